@@ -1,0 +1,71 @@
+cmake_minimum_required(VERSION 3.25)
+project(robocut VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
+endif()
+
+option(ROBOCUT_STRICT "Treat warnings as errors" OFF)
+set(ROBOCUT_SANITIZE "" CACHE STRING "Sanitizers: empty, 'address,undefined' or 'thread'")
+option(ROBOCUT_HARDWARE_TESTS "Build tests that need a real arm, CAN bus or RT kernel" OFF)
+option(ROBOCUT_BUILD_TESTS "Build the tests" ON)
+option(ROBOCUT_BUILD_BENCHMARKS "Build the benchmarks" ON)
+option(ROBOCUT_RTSAN_TESTS "Link the RTSan runtime into the real-time allocation tests" ON)
+
+# Every executable lands in build/bin/.
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(Ceres REQUIRED)
+find_package(NLopt REQUIRED)
+find_package(spdlog REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(nlohmann_json 3.10 REQUIRED)
+find_package(tomlplusplus REQUIRED)
+find_package(Threads REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(SYSTEMD REQUIRED IMPORTED_TARGET libsystemd)
+find_library(LIBSVM_LIBRARY NAMES svm REQUIRED)
+find_path(LIBSVM_INCLUDE_DIR NAMES svm.h PATH_SUFFIXES libsvm REQUIRED)
+add_library(robocut_libsvm INTERFACE)
+target_link_libraries(robocut_libsvm INTERFACE ${LIBSVM_LIBRARY})
+target_include_directories(robocut_libsvm SYSTEM INTERFACE ${LIBSVM_INCLUDE_DIR})
+
+# Warning and sanitizer flags live on this interface target, not globally.
+add_library(robocut_flags INTERFACE)
+target_compile_options(robocut_flags INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wconversion
+  -Wno-sign-conversion)
+if(ROBOCUT_STRICT)
+  target_compile_options(robocut_flags INTERFACE -Werror)
+endif()
+if(ROBOCUT_SANITIZE)
+  target_compile_options(robocut_flags INTERFACE -fsanitize=${ROBOCUT_SANITIZE} -fno-omit-frame-pointer
+    -fno-sanitize-recover=all)
+  target_link_options(robocut_flags INTERFACE -fsanitize=${ROBOCUT_SANITIZE})
+endif()
+
+# Version and git hash, baked into the logs and `version` replies.
+execute_process(COMMAND git rev-parse --short=12 HEAD WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
+  OUTPUT_VARIABLE ROBOCUT_GIT_HASH OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+if(NOT ROBOCUT_GIT_HASH)
+  set(ROBOCUT_GIT_HASH "unknown")
+endif()
+configure_file(src/common/version.cpp.in ${PROJECT_BINARY_DIR}/generated/version.cpp @ONLY)
+
+set(ROBOCUT_FIRMWARE_DIR ${PROJECT_SOURCE_DIR}/firmware_cfg)
+
+add_subdirectory(src)
+add_subdirectory(tools)
+
+if(ROBOCUT_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+
+include(GNUInstallDirs)
+install(DIRECTORY firmware_cfg/ DESTINATION ${CMAKE_INSTALL_SYSCONFDIR}/robocut
+  PATTERN "systemd" EXCLUDE)

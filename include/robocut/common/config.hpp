@@ -1,0 +1,127 @@
+// Typed, validated configuration loaded from firmware_cfg/robocut.toml.
+// Every key has the default given here; the shipped file documents each one.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <string>
+#include <string_view>
+
+namespace robocut::common {
+
+struct RobotConfig {
+  std::string host = "127.0.0.1";     ///< controller address
+  int rtde_port = 30004;              ///< RTDE
+  int dashboard_port = 29999;         ///< dashboard server
+  int primary_port = 30001;           ///< primary interface (receives the control program)
+  double rtde_frequency_hz = 500.0;   ///< output recipe frequency (e-Series: 1..500)
+  double read_timeout_ms = 50.0;      ///< no data package for this long is a fault
+  std::string control_script = "robocut_control.script";  ///< relative to the config file
+};
+
+struct NetFtConfig {
+  std::string host = "127.0.0.1";
+  int port = 49152;
+  double rate_hz = 1000.0;              ///< RDT rate the sensor is set to (for staleness checks)
+  std::string mode = "realtime";        ///< "realtime" (0x0002) or "buffered" (0x0003)
+  double counts_per_force = 1'000'000;  ///< counts per N
+  double counts_per_torque = 1'000'000; ///< counts per N m
+  std::string family = "netft";         ///< status-word map: "netft" or "axia"
+};
+
+struct CanConfig {
+  std::string interface = "can0";
+  std::string protocol = "ati_oem";  ///< "ati_oem" (Net CAN OEM) or "netft_basic"
+  int base_id = 0;                   ///< 0..127, CAN id = base << 4 | opcode
+  double receive_timeout_ms = 20.0;
+};
+
+struct SensorConfig {
+  std::string transport = "netft_udp";  ///< "netft_udp" or "can"
+  NetFtConfig netft;
+  CanConfig can;
+  double filter_cutoff_hz = 30.0;  ///< 2nd-order Butterworth low-pass before decimation
+  std::string gravity_file;        ///< calibration written by robocut-ft-calib ("" = none)
+};
+
+struct ForcePidConfig {
+  double kp = 0.002;                 ///< [m/s per N] of force error
+  double ki = 0.004;                 ///< [m/s per N s]
+  double kd = 0.0;                   ///< [m/s per N/s]
+  double derivative_cutoff_hz = 10;  ///< low-pass on the measurement used by the D term
+  double integral_limit_mps = 0.02;  ///< anti-windup bound on Ki * integral [m/s]
+};
+
+struct SawConfig {
+  double amplitude_m = 0.02;     ///< sawing displacement bound, +-
+  double kp_per_s = 20.0;        ///< x position gain [1/s]
+};
+
+struct ControlConfig {
+  double period_ms = 10.0;             ///< control period (100 Hz default; 2..10 ms)
+  int policy_decimation = 10;          ///< set-points may change every Nth tick (10 Hz)
+  double target_force_min_n = -30.0;   ///< Fz~ lower bound (paper: -30 N)
+  double target_force_max_n = 0.0;     ///< Fz~ upper bound
+  double saw_speed_max_cm_s = 2.0;     ///< Vs~ upper bound (paper: 2 cm/s)
+  double max_speed_z_mps = 0.05;       ///< commanded vertical speed limit
+  double max_accel_z_mps2 = 0.5;       ///< commanded vertical acceleration limit
+  double max_speed_x_mps = 0.05;       ///< commanded sawing speed limit
+  double max_accel_x_mps2 = 1.0;       ///< commanded sawing acceleration limit
+  double contact_force_n = 1.5;        ///< |Fz| that counts as contact during approach
+  double approach_speed_mps = 0.01;    ///< descent speed while looking for contact
+  ForcePidConfig pid;
+  SawConfig saw;
+};
+
+struct SafetyConfig {
+  double force_limit_n = 60.0;         ///< any |F| beyond this latches force_limit
+  double sensor_max_age_ms = 20.0;     ///< sensor sample older than this latches sensor_stale
+  double robot_max_age_ms = 20.0;      ///< robot state older than this latches robot_stale
+  double slice_timeout_s = 10.0;       ///< a slice taking longer is a fault (paper: 10 s)
+  std::array<double, 3> workspace_min_m{-0.8, -0.8, -0.05};
+  std::array<double, 3> workspace_max_m{0.8, 0.8, 0.8};
+  double blackbox_seconds = 5.0;       ///< state kept for the fault dump
+};
+
+struct ThreadConfig {
+  int priority = 80;  ///< SCHED_FIFO 1..99
+  int cpu = -1;       ///< CPU to pin to, -1 = no pinning
+};
+
+struct ThreadsConfig {
+  std::string rt_policy = "best_effort";  ///< "enforce" or "best_effort"
+  ThreadConfig control{80, -1};
+  ThreadConfig sensor{85, -1};
+  ThreadConfig rtde{84, -1};
+  int learner_nice = 10;  ///< 0..19
+};
+
+struct PathsConfig {
+  std::string socket = "/run/robocut/robocutd.sock";
+  std::string log_dir = "/var/lib/robocut/logs";
+  std::string model_dir = "/var/lib/robocut/models";
+  double log_cap_mb = 2048.0;  ///< total size of session logs before recording is refused
+  std::string command_group = "robocut";  ///< group allowed to send motion commands
+};
+
+struct Config {
+  std::string source;  ///< file the configuration came from ("" for built-in defaults)
+  RobotConfig robot;
+  SensorConfig sensor;
+  ControlConfig control;
+  SafetyConfig safety;
+  ThreadsConfig threads;
+  PathsConfig paths;
+};
+
+/// Load and validate `path`. Throws ConfigError listing every problem found (file:line: key =
+/// value: what is allowed), or IoError if the file cannot be read.
+Config load_config(const std::string& path);
+/// Same, from text; `source_name` is used in messages.
+Config parse_config(std::string_view text, const std::string& source_name);
+/// The effective configuration as TOML (every key, defaults included).
+std::string to_toml(const Config& cfg);
+/// FNV-1a 64 digest of to_toml(cfg), hex; identifies a configuration in session logs.
+std::string config_digest(const Config& cfg);
+
+}  // namespace robocut::common

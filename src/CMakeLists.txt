@@ -1,0 +1,25 @@
+# One static library per module; thin programs in apps/.
+function(robocut_module name)
+  cmake_parse_arguments(M "" "" "SOURCES;DEPS" ${ARGN})
+  add_library(robocut_${name} STATIC ${M_SOURCES})
+  add_library(robocut::${name} ALIAS robocut_${name})
+  target_include_directories(robocut_${name} PUBLIC
+    $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
+    $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/src>)
+  target_link_libraries(robocut_${name} PUBLIC ${M_DEPS} PRIVATE robocut_flags)
+endfunction()
+
+robocut_module(common
+  SOURCES common/clock.cpp common/error.cpp common/fault.cpp common/phase.cpp common/config.cpp
+          ${PROJECT_BINARY_DIR}/generated/version.cpp
+  DEPS Eigen3::Eigen tomlplusplus::tomlplusplus)
+
+robocut_module(rt
+  SOURCES rt/rt_thread.cpp
+  DEPS robocut::common Threads::Threads)
+
+robocut_module(log
+  SOURCES log/session_log.cpp log/session_recorder.cpp
+  DEPS robocut::common robocut::rt)
+
+add_subdirectory(apps)

@@ -1,0 +1,11 @@
+function(robocut_app name)
+  cmake_parse_arguments(A "" "" "SOURCES;DEPS" ${ARGN})
+  add_executable(${name} ${A_SOURCES})
+  target_link_libraries(${name} PRIVATE ${A_DEPS} robocut_flags)
+  install(TARGETS ${name} RUNTIME DESTINATION bin)
+endfunction()
+
+robocut_app(robocutd SOURCES robocutd_main.cpp
+  DEPS robocut::common robocut::rt CLI11::CLI11 spdlog::spdlog)
+robocut_app(robocut-jitter SOURCES jitter_main.cpp
+  DEPS robocut::common robocut::rt CLI11::CLI11 nlohmann_json::nlohmann_json)

@@ -1,0 +1,115 @@
+// robocut-jitter: a cyclictest-like measurement of the periodic timer used by the control loop.
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+
+#include <atomic>
+#include <cstdio>
+#include <iostream>
+#include <thread>
+
+#include "robocut/common/clock.hpp"
+#include "robocut/common/error.hpp"
+#include "robocut/rt/periodic_timer.hpp"
+#include "robocut/rt/rt_thread.hpp"
+
+using robocut::common::kNsPerS;
+
+int main(int argc, char** argv) {
+  CLI::App app{"robocut-jitter: wake-up latency of the periodic timer on a SCHED_FIFO thread"};
+  double rate_hz = 100;
+  double seconds = 10;
+  int priority = 80;
+  int cpu = -1;
+  int busy_cpu = -2;
+  bool json = false;
+  app.add_option("--rate", rate_hz, "Timer rate [Hz]")->check(CLI::Range(1.0, 10000.0));
+  app.add_option("--seconds", seconds, "Duration [s]")->check(CLI::Range(0.1, 86400.0));
+  app.add_option("--priority", priority, "SCHED_FIFO priority (0 = SCHED_OTHER)")
+      ->check(CLI::Range(0, 99));
+  app.add_option("--cpu", cpu, "Pin the timer thread to this CPU (-1 = no pinning)");
+  app.add_option("--busy-cpu", busy_cpu,
+                 "Run a CPU-bound SCHED_OTHER load pinned to this CPU (-1 = unpinned)");
+  app.add_flag("--json", json, "Print the result as one JSON object");
+  CLI11_PARSE(app, argc, argv);
+
+  std::atomic<bool> stop{false};
+  std::thread busy;
+  if (busy_cpu >= -1) {
+    busy = std::thread([&] {
+      if (busy_cpu >= 0) {
+        cpu_set_t set;
+        CPU_ZERO(&set);
+        CPU_SET(static_cast<unsigned>(busy_cpu), &set);
+        pthread_setaffinity_np(pthread_self(), sizeof set, &set);
+      }
+      volatile double x = 1.0;
+      while (!stop.load(std::memory_order_relaxed)) x = x * 1.0000001 + 1e-9;
+    });
+  }
+
+  robocut::rt::RtThreadSpec spec;
+  spec.name = "rc-jitter";
+  spec.priority = priority;
+  spec.cpu = cpu;
+  spec.policy = robocut::rt::RtPolicy::kBestEffort;
+  robocut::rt::TimerStats stats;
+  const auto period = static_cast<robocut::common::TimeNs>(1e9 / rate_hz);
+  const auto ticks = static_cast<std::uint64_t>(seconds * rate_hz);
+  robocut::rt::RtSetupReport report;
+  try {
+    auto th = robocut::rt::start_rt_thread(
+        spec,
+        [&] {
+          robocut::common::MonotonicClock clock;
+          robocut::rt::PeriodicTimer timer(clock, period);
+          timer.start();
+          const auto every = static_cast<std::uint64_t>(rate_hz);
+          for (std::uint64_t i = 0; i < ticks; ++i) {
+            auto info = timer.rt_wait_next();
+            if (!json && every > 0 && info.tick % every == 0 && info.tick > 0) {
+              // Progress every second, off the measured path (after the wake-up was stamped).
+              std::fprintf(stderr, "\r%llu/%llu s", static_cast<unsigned long long>(info.tick / every),
+                           static_cast<unsigned long long>(ticks / every));
+            }
+          }
+          stats = timer.stats();
+        },
+        &report);
+    th.join();
+  } catch (const robocut::Error& e) {
+    std::cerr << "robocut-jitter: " << e.what() << '\n';
+    stop = true;
+    if (busy.joinable()) busy.join();
+    return 1;
+  }
+  stop = true;
+  if (busy.joinable()) busy.join();
+  if (!json) std::fprintf(stderr, "\n");
+  if (!report.warnings.empty()) std::cerr << "robocut-jitter: warning: " << report.warnings;
+
+  const auto& h = stats.latency;
+  auto us = [](std::int64_t ns) { return static_cast<double>(ns) / 1000.0; };
+  if (json) {
+    nlohmann::json j{{"rate_hz", rate_hz},         {"seconds", seconds},
+                     {"priority", priority},       {"fifo", report.fifo},
+                     {"cpu", cpu},                 {"busy_cpu", busy_cpu},
+                     {"ticks", stats.ticks},       {"overruns", stats.overruns},
+                     {"missed", stats.missed},     {"min_us", us(h.min_ns())},
+                     {"mean_us", h.mean_ns() / 1000.0}, {"p50_us", us(h.percentile_ns(0.5))},
+                     {"p99_us", us(h.percentile_ns(0.99))},
+                     {"p999_us", us(h.percentile_ns(0.999))}, {"max_us", us(h.max_ns())}};
+    std::cout << j.dump() << '\n';
+  } else {
+    std::printf("rate %.0f Hz, %llu wake-ups, SCHED_FIFO %s, busy load %s\n", rate_hz,
+                static_cast<unsigned long long>(stats.ticks), report.fifo ? "yes" : "no",
+                busy_cpu >= -1 ? "on" : "off");
+    std::printf("latency [us]: min %.1f  p50 %.1f  p99 %.1f  p99.9 %.1f  max %.1f\n",
+                us(h.min_ns()), us(h.percentile_ns(0.5)), us(h.percentile_ns(0.99)),
+                us(h.percentile_ns(0.999)), us(h.max_ns()));
+    std::printf("overruns %llu (periods missed %llu)\n",
+                static_cast<unsigned long long>(stats.overruns),
+                static_cast<unsigned long long>(stats.missed));
+  }
+  (void)kNsPerS;
+  return 0;
+}

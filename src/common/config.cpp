@@ -1,0 +1,429 @@
+#include "robocut/common/config.hpp"
+
+#include <toml++/toml.h>
+
+#include <cstdio>
+#include <fstream>
+#include <functional>
+#include <set>
+#include <sstream>
+#include <vector>
+
+#include "robocut/common/error.hpp"
+
+namespace robocut::common {
+namespace {
+
+std::string fmt_num(double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%g", v);
+  return buf;
+}
+
+std::string describe(const toml::node& n) {
+  std::ostringstream os;
+  if (n.is_string()) {
+    os << '"' << *n.value<std::string>() << '"';
+  } else if (n.is_table()) {
+    os << "a table";
+  } else if (n.is_array()) {
+    os << "an array";
+  } else {
+    n.visit([&os](auto&& v) { os << v; });
+  }
+  return os.str();
+}
+
+/// Reads one TOML table into a struct, remembering which keys it used so the rest can be reported
+/// as unknown. Errors are collected, not thrown, so one run reports every problem in the file.
+class Section {
+ public:
+  Section(const toml::table* t, std::string path, std::string file, std::vector<std::string>& errs)
+      : table_(t), path_(std::move(path)), file_(std::move(file)), errs_(errs) {}
+
+  void number(std::string_view key, double& out, double lo, double hi) {
+    const toml::node* n = find(key);
+    if (n == nullptr) return;
+    auto v = n->value<double>();
+    if (!n->is_number() || !v) {
+      type_error(*n, key, "a number");
+      return;
+    }
+    if (!(*v >= lo && *v <= hi)) {
+      error(*n, full(key) + " = " + fmt_num(*v) + ": must be in [" + fmt_num(lo) + ", " +
+                    fmt_num(hi) + "]");
+      return;
+    }
+    out = *v;
+  }
+
+  void integer(std::string_view key, int& out, int lo, int hi) {
+    const toml::node* n = find(key);
+    if (n == nullptr) return;
+    if (!n->is_integer()) {
+      type_error(*n, key, "an integer");
+      return;
+    }
+    const auto v = *n->value<std::int64_t>();
+    if (v < lo || v > hi) {
+      error(*n, full(key) + " = " + std::to_string(v) + ": must be an integer in [" +
+                    std::to_string(lo) + ", " + std::to_string(hi) + "]");
+      return;
+    }
+    out = static_cast<int>(v);
+  }
+
+  void string(std::string_view key, std::string& out, std::vector<std::string_view> choices = {}) {
+    const toml::node* n = find(key);
+    if (n == nullptr) return;
+    if (!n->is_string()) {
+      type_error(*n, key, "a string");
+      return;
+    }
+    std::string v = *n->value<std::string>();
+    if (!choices.empty()) {
+      bool ok = false;
+      std::string list;
+      for (auto c : choices) {
+        ok = ok || (c == v);
+        list += (list.empty() ? "" : ", ") + std::string("\"") + std::string(c) + "\"";
+      }
+      if (!ok) {
+        error(*n, full(key) + " = \"" + v + "\": must be one of " + list);
+        return;
+      }
+    }
+    out = std::move(v);
+  }
+
+  void vec3(std::string_view key, std::array<double, 3>& out, double lo, double hi) {
+    const toml::node* n = find(key);
+    if (n == nullptr) return;
+    const toml::array* a = n->as_array();
+    if (a == nullptr || a->size() != 3) {
+      type_error(*n, key, "an array of 3 numbers");
+      return;
+    }
+    std::array<double, 3> v{};
+    for (std::size_t i = 0; i < 3; ++i) {
+      auto x = (*a)[i].value<double>();
+      if (!(*a)[i].is_number() || !x) {
+        type_error(*n, key, "an array of 3 numbers");
+        return;
+      }
+      if (!(*x >= lo && *x <= hi)) {
+        error(*n, full(key) + "[" + std::to_string(i) + "] = " + fmt_num(*x) + ": must be in [" +
+                      fmt_num(lo) + ", " + fmt_num(hi) + "]");
+        return;
+      }
+      v[i] = *x;
+    }
+    out = v;
+  }
+
+  Section sub(std::string_view key) {
+    const toml::node* n = find(key);
+    const toml::table* t = nullptr;
+    if (n != nullptr) {
+      t = n->as_table();
+      if (t == nullptr) type_error(*n, key, "a table");
+    }
+    return Section(t, full(key), file_, errs_);
+  }
+
+  /// Report every key of the table that no reader asked for.
+  void finish() const {
+    if (table_ == nullptr) return;
+    for (auto&& [k, v] : *table_) {
+      if (used_.count(std::string(k.str())) == 0) {
+        std::string known;
+        for (const auto& u : asked_) known += (known.empty() ? "" : ", ") + u;
+        errs_.push_back(where(k.source()) + "unknown key '" + full(k.str()) + "'" +
+                        (known.empty() ? "" : " (known here: " + known + ")"));
+      }
+    }
+  }
+
+  void error(const toml::node& n, const std::string& msg) { errs_.push_back(where(n.source()) + msg); }
+
+ private:
+  const toml::node* find(std::string_view key) {
+    asked_.emplace_back(key);
+    if (table_ == nullptr) return nullptr;
+    const toml::node* n = table_->get(key);
+    if (n != nullptr) used_.insert(std::string(key));
+    return n;
+  }
+  [[nodiscard]] std::string full(std::string_view key) const {
+    return path_.empty() ? std::string(key) : path_ + "." + std::string(key);
+  }
+  [[nodiscard]] std::string where(const toml::source_region& r) const {
+    return file_ + ":" + std::to_string(r.begin.line) + ": ";
+  }
+  void type_error(const toml::node& n, std::string_view key, std::string_view expected) {
+    error(n, full(key) + ": expected " + std::string(expected) + ", got " + describe(n));
+  }
+
+  const toml::table* table_;
+  std::string path_;
+  std::string file_;
+  std::vector<std::string>& errs_;
+  std::set<std::string> used_;
+  std::vector<std::string> asked_;
+};
+
+void read_thread(Section s, ThreadConfig& t) {
+  s.integer("priority", t.priority, 1, 99);
+  s.integer("cpu", t.cpu, -1, 1023);
+  s.finish();
+}
+
+Config read_all(const toml::table& root, const std::string& file) {
+  std::vector<std::string> errs;
+  Config c;
+  c.source = file;
+  Section top(&root, "", file, errs);
+
+  {
+    Section s = top.sub("robot");
+    auto& r = c.robot;
+    s.string("host", r.host);
+    s.integer("rtde_port", r.rtde_port, 0, 65535);
+    s.integer("dashboard_port", r.dashboard_port, 0, 65535);
+    s.integer("primary_port", r.primary_port, 0, 65535);
+    s.number("rtde_frequency_hz", r.rtde_frequency_hz, 1.0, 500.0);
+    s.number("read_timeout_ms", r.read_timeout_ms, 2.0, 10'000.0);
+    s.string("control_script", r.control_script);
+    s.finish();
+  }
+  {
+    Section s = top.sub("sensor");
+    auto& f = c.sensor;
+    s.string("transport", f.transport, {"netft_udp", "can"});
+    s.number("filter_cutoff_hz", f.filter_cutoff_hz, 0.5, 500.0);
+    s.string("gravity_file", f.gravity_file);
+    {
+      Section n = s.sub("netft");
+      n.string("host", f.netft.host);
+      n.integer("port", f.netft.port, 0, 65535);
+      n.number("rate_hz", f.netft.rate_hz, 1.0, 8000.0);
+      n.string("mode", f.netft.mode, {"realtime", "buffered"});
+      n.number("counts_per_force", f.netft.counts_per_force, 1e-6, 1e12);
+      n.number("counts_per_torque", f.netft.counts_per_torque, 1e-6, 1e12);
+      n.string("family", f.netft.family, {"netft", "axia"});
+      n.finish();
+    }
+    {
+      Section n = s.sub("can");
+      n.string("interface", f.can.interface);
+      n.string("protocol", f.can.protocol, {"ati_oem", "netft_basic"});
+      n.integer("base_id", f.can.base_id, 0, 127);
+      n.number("receive_timeout_ms", f.can.receive_timeout_ms, 1.0, 10'000.0);
+      n.finish();
+    }
+    s.finish();
+  }
+  {
+    Section s = top.sub("control");
+    auto& k = c.control;
+    s.number("period_ms", k.period_ms, 1.0, 100.0);
+    s.integer("policy_decimation", k.policy_decimation, 1, 1000);
+    s.number("target_force_min_n", k.target_force_min_n, -30.0, 0.0);
+    s.number("target_force_max_n", k.target_force_max_n, -30.0, 0.0);
+    s.number("saw_speed_max_cm_s", k.saw_speed_max_cm_s, 0.0, 2.0);
+    s.number("max_speed_z_mps", k.max_speed_z_mps, 1e-4, 0.25);
+    s.number("max_accel_z_mps2", k.max_accel_z_mps2, 1e-3, 5.0);
+    s.number("max_speed_x_mps", k.max_speed_x_mps, 1e-4, 0.25);
+    s.number("max_accel_x_mps2", k.max_accel_x_mps2, 1e-3, 5.0);
+    s.number("contact_force_n", k.contact_force_n, 0.1, 20.0);
+    s.number("approach_speed_mps", k.approach_speed_mps, 1e-4, 0.05);
+    {
+      Section p = s.sub("pid");
+      p.number("kp", k.pid.kp, 0.0, 1.0);
+      p.number("ki", k.pid.ki, 0.0, 10.0);
+      p.number("kd", k.pid.kd, 0.0, 1.0);
+      p.number("derivative_cutoff_hz", k.pid.derivative_cutoff_hz, 0.1, 250.0);
+      p.number("integral_limit_mps", k.pid.integral_limit_mps, 0.0, 0.25);
+      p.finish();
+    }
+    {
+      Section p = s.sub("saw");
+      p.number("amplitude_m", k.saw.amplitude_m, 0.001, 0.02);
+      p.number("kp_per_s", k.saw.kp_per_s, 0.1, 200.0);
+      p.finish();
+    }
+    s.finish();
+    if (c.control.target_force_min_n >= c.control.target_force_max_n) {
+      errs.push_back(file + ": control.target_force_min_n (" + fmt_num(k.target_force_min_n) +
+                     ") must be below control.target_force_max_n (" +
+                     fmt_num(k.target_force_max_n) + ")");
+    }
+    if (k.period_ms * 1e-3 * 500.0 < 0.999) {
+      errs.push_back(file + ": control.period_ms = " + fmt_num(k.period_ms) +
+                     ": the control rate may be at most 500 Hz (period >= 2 ms)");
+    }
+  }
+  {
+    Section s = top.sub("safety");
+    auto& z = c.safety;
+    s.number("force_limit_n", z.force_limit_n, 1.0, 200.0);
+    s.number("sensor_max_age_ms", z.sensor_max_age_ms, 1.0, 1000.0);
+    s.number("robot_max_age_ms", z.robot_max_age_ms, 1.0, 1000.0);
+    s.number("slice_timeout_s", z.slice_timeout_s, 0.5, 120.0);
+    s.vec3("workspace_min_m", z.workspace_min_m, -2.0, 2.0);
+    s.vec3("workspace_max_m", z.workspace_max_m, -2.0, 2.0);
+    s.number("blackbox_seconds", z.blackbox_seconds, 0.1, 60.0);
+    s.finish();
+    for (int i = 0; i < 3; ++i) {
+      if (z.workspace_min_m[i] >= z.workspace_max_m[i]) {
+        errs.push_back(file + ": safety.workspace_min_m[" + std::to_string(i) +
+                       "] must be below safety.workspace_max_m[" + std::to_string(i) + "]");
+      }
+    }
+    if (z.force_limit_n <= -c.control.target_force_min_n) {
+      errs.push_back(file + ": safety.force_limit_n (" + fmt_num(z.force_limit_n) +
+                     ") must exceed the largest target force |control.target_force_min_n| (" +
+                     fmt_num(-c.control.target_force_min_n) + ")");
+    }
+  }
+  {
+    Section s = top.sub("threads");
+    auto& t = c.threads;
+    s.string("rt_policy", t.rt_policy, {"enforce", "best_effort"});
+    read_thread(s.sub("control"), t.control);
+    read_thread(s.sub("sensor"), t.sensor);
+    read_thread(s.sub("rtde"), t.rtde);
+    s.integer("learner_nice", t.learner_nice, 0, 19);
+    s.finish();
+  }
+  {
+    Section s = top.sub("paths");
+    auto& p = c.paths;
+    s.string("socket", p.socket);
+    s.string("log_dir", p.log_dir);
+    s.string("model_dir", p.model_dir);
+    s.number("log_cap_mb", p.log_cap_mb, 1.0, 1e7);
+    s.string("command_group", p.command_group);
+    s.finish();
+    if (p.socket.size() >= 108) {
+      errs.push_back(file + ": paths.socket is " + std::to_string(p.socket.size()) +
+                     " characters: a Unix socket path must be shorter than 108");
+    }
+  }
+  top.finish();
+
+  if (!errs.empty()) {
+    std::string msg = std::to_string(errs.size()) + " configuration error" +
+                      (errs.size() == 1 ? "" : "s") + ":";
+    for (const auto& e : errs) msg += "\n  " + e;
+    throw ConfigError(msg);
+  }
+  return c;
+}
+
+toml::array arr3(const std::array<double, 3>& a) { return toml::array{a[0], a[1], a[2]}; }
+
+}  // namespace
+
+Config parse_config(std::string_view text, const std::string& source_name) {
+  toml::table root;
+  try {
+    root = toml::parse(text, std::string_view(source_name));
+  } catch (const toml::parse_error& e) {
+    throw ConfigError(source_name + ":" + std::to_string(e.source().begin.line) + ":" +
+                      std::to_string(e.source().begin.column) + ": TOML syntax error: " +
+                      std::string(e.description()));
+  }
+  return read_all(root, source_name);
+}
+
+Config load_config(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw IoError("cannot open configuration file '" + path + "': " + errno_text(errno));
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return parse_config(ss.str(), path);
+}
+
+std::string to_toml(const Config& c) {
+  auto thread = [](const ThreadConfig& t) {
+    return toml::table{{"priority", t.priority}, {"cpu", t.cpu}};
+  };
+  toml::table root{
+      {"robot", toml::table{{"host", c.robot.host},
+                            {"rtde_port", c.robot.rtde_port},
+                            {"dashboard_port", c.robot.dashboard_port},
+                            {"primary_port", c.robot.primary_port},
+                            {"rtde_frequency_hz", c.robot.rtde_frequency_hz},
+                            {"read_timeout_ms", c.robot.read_timeout_ms},
+                            {"control_script", c.robot.control_script}}},
+      {"sensor",
+       toml::table{{"transport", c.sensor.transport},
+                   {"filter_cutoff_hz", c.sensor.filter_cutoff_hz},
+                   {"gravity_file", c.sensor.gravity_file},
+                   {"netft", toml::table{{"host", c.sensor.netft.host},
+                                         {"port", c.sensor.netft.port},
+                                         {"rate_hz", c.sensor.netft.rate_hz},
+                                         {"mode", c.sensor.netft.mode},
+                                         {"counts_per_force", c.sensor.netft.counts_per_force},
+                                         {"counts_per_torque", c.sensor.netft.counts_per_torque},
+                                         {"family", c.sensor.netft.family}}},
+                   {"can", toml::table{{"interface", c.sensor.can.interface},
+                                       {"protocol", c.sensor.can.protocol},
+                                       {"base_id", c.sensor.can.base_id},
+                                       {"receive_timeout_ms", c.sensor.can.receive_timeout_ms}}}}},
+      {"control",
+       toml::table{{"period_ms", c.control.period_ms},
+                   {"policy_decimation", c.control.policy_decimation},
+                   {"target_force_min_n", c.control.target_force_min_n},
+                   {"target_force_max_n", c.control.target_force_max_n},
+                   {"saw_speed_max_cm_s", c.control.saw_speed_max_cm_s},
+                   {"max_speed_z_mps", c.control.max_speed_z_mps},
+                   {"max_accel_z_mps2", c.control.max_accel_z_mps2},
+                   {"max_speed_x_mps", c.control.max_speed_x_mps},
+                   {"max_accel_x_mps2", c.control.max_accel_x_mps2},
+                   {"contact_force_n", c.control.contact_force_n},
+                   {"approach_speed_mps", c.control.approach_speed_mps},
+                   {"pid", toml::table{{"kp", c.control.pid.kp},
+                                       {"ki", c.control.pid.ki},
+                                       {"kd", c.control.pid.kd},
+                                       {"derivative_cutoff_hz", c.control.pid.derivative_cutoff_hz},
+                                       {"integral_limit_mps", c.control.pid.integral_limit_mps}}},
+                   {"saw", toml::table{{"amplitude_m", c.control.saw.amplitude_m},
+                                       {"kp_per_s", c.control.saw.kp_per_s}}}}},
+      {"safety", toml::table{{"force_limit_n", c.safety.force_limit_n},
+                             {"sensor_max_age_ms", c.safety.sensor_max_age_ms},
+                             {"robot_max_age_ms", c.safety.robot_max_age_ms},
+                             {"slice_timeout_s", c.safety.slice_timeout_s},
+                             {"workspace_min_m", arr3(c.safety.workspace_min_m)},
+                             {"workspace_max_m", arr3(c.safety.workspace_max_m)},
+                             {"blackbox_seconds", c.safety.blackbox_seconds}}},
+      {"threads", toml::table{{"rt_policy", c.threads.rt_policy},
+                              {"control", thread(c.threads.control)},
+                              {"sensor", thread(c.threads.sensor)},
+                              {"rtde", thread(c.threads.rtde)},
+                              {"learner_nice", c.threads.learner_nice}}},
+      {"paths", toml::table{{"socket", c.paths.socket},
+                            {"log_dir", c.paths.log_dir},
+                            {"model_dir", c.paths.model_dir},
+                            {"log_cap_mb", c.paths.log_cap_mb},
+                            {"command_group", c.paths.command_group}}},
+  };
+  std::ostringstream os;
+  os << root << '\n';
+  return os.str();
+}
+
+std::string config_digest(const Config& cfg) {
+  const std::string text = to_toml(cfg);
+  std::uint64_t h = 1469598103934665603ULL;
+  for (unsigned char ch : text) {
+    h ^= ch;
+    h *= 1099511628211ULL;
+  }
+  char buf[17];
+  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
+  return buf;
+}
+
+}  // namespace robocut::common

@@ -1,0 +1,68 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# robocut_test(NAME SOURCES ... DEPS ... [LABELS ...]): one gtest binary, tests discovered.
+function(robocut_test name)
+  cmake_parse_arguments(T "" "" "SOURCES;DEPS;LABELS" ${ARGN})
+  add_executable(${name} ${T_SOURCES})
+  target_link_libraries(${name} PRIVATE ${T_DEPS} GTest::gtest GTest::gtest_main GTest::gmock
+    robocut_flags)
+  target_compile_definitions(${name} PRIVATE
+    ROBOCUT_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    ROBOCUT_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
+  if(NOT T_LABELS)
+    set(T_LABELS unit)
+  endif()
+  gtest_discover_tests(${name} PROPERTIES LABELS "${T_LABELS}" DISCOVERY_TIMEOUT 60)
+endfunction()
+
+robocut_test(common_test
+  SOURCES common/config_test.cpp common/fault_test.cpp common/clock_test.cpp
+  DEPS robocut::common)
+
+robocut_test(rt_test
+  SOURCES rt/spsc_ring_test.cpp rt/latest_slot_test.cpp rt/periodic_timer_test.cpp
+          rt/rt_thread_test.cpp
+  DEPS robocut::rt)
+
+robocut_test(log_test
+  SOURCES log/session_log_test.cpp log/session_recorder_test.cpp
+  DEPS robocut::log)
+
+# Real-time allocation checks: the RTSan runtime from libclang-rt-19-dev, linked whole into the
+# test binary (g++ has no -fsanitize=realtime; we bracket RT sections with __rtsan_realtime_enter
+# and __rtsan_realtime_exit). Not combinable with ASan/TSan builds.
+set(ROBOCUT_RTSAN_LIB /usr/lib/llvm-19/lib/clang/19/lib/linux/libclang_rt.rtsan-x86_64.a)
+if(ROBOCUT_RTSAN_TESTS AND NOT ROBOCUT_SANITIZE)
+  if(NOT EXISTS ${ROBOCUT_RTSAN_LIB})
+    message(FATAL_ERROR "RTSan runtime not found at ${ROBOCUT_RTSAN_LIB}: run tools/setup-deps.sh "
+                        "(libclang-rt-19-dev) or configure with -DROBOCUT_RTSAN_TESTS=OFF")
+  endif()
+  set(ROBOCUT_HAVE_RTSAN ON PARENT_SCOPE)
+  set(ROBOCUT_HAVE_RTSAN ON)
+  function(robocut_rtsan_test name)
+    cmake_parse_arguments(T "" "" "SOURCES;DEPS" ${ARGN})
+    robocut_test(${name} SOURCES ${T_SOURCES} DEPS ${T_DEPS} LABELS "unit;rtsan")
+    target_link_options(${name} PRIVATE -Wl,--whole-archive ${ROBOCUT_RTSAN_LIB}
+      -Wl,--no-whole-archive)
+    target_link_libraries(${name} PRIVATE dl rt)
+  endfunction()
+  robocut_rtsan_test(rt_alloc_test SOURCES rt/rt_alloc_test.cpp DEPS robocut::rt robocut::log)
+endif()
+
+# Program-level checks of robocutd --check-config.
+add_test(NAME robocutd_check_config_accepts_shipped_file
+  COMMAND robocutd --check-config ${PROJECT_SOURCE_DIR}/firmware_cfg/robocut.toml)
+set_tests_properties(robocutd_check_config_accepts_shipped_file PROPERTIES LABELS unit
+  PASS_REGULAR_EXPRESSION "target_force_min_n = -30")
+add_test(NAME robocutd_check_config_rejects_bad_file
+  COMMAND robocutd --check-config ${PROJECT_SOURCE_DIR}/tests/data/bad_config.toml)
+set_tests_properties(robocutd_check_config_rejects_bad_file PROPERTIES LABELS unit WILL_FAIL TRUE)
+add_test(NAME robocutd_check_config_names_line_and_key
+  COMMAND robocutd --check-config ${PROJECT_SOURCE_DIR}/tests/data/bad_config.toml)
+set_tests_properties(robocutd_check_config_names_line_and_key PROPERTIES LABELS unit
+  PASS_REGULAR_EXPRESSION "bad_config.toml:4: control.target_force_min_n = -45: must be in \\[-30, 0\\]")
+
+if(ROBOCUT_BUILD_BENCHMARKS)
+  add_subdirectory(bench)
+endif()

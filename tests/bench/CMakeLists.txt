@@ -1,0 +1,7 @@
+find_package(benchmark REQUIRED)
+function(robocut_bench name)
+  cmake_parse_arguments(B "" "" "SOURCES;DEPS" ${ARGN})
+  add_executable(${name} ${B_SOURCES})
+  target_link_libraries(${name} PRIVATE ${B_DEPS} benchmark::benchmark robocut_flags)
+endfunction()
+robocut_bench(bench_rt SOURCES rt_bench.cpp DEPS robocut::rt robocut::log)

@@ -1,0 +1,82 @@
+#include "robocut/rt/rt_thread.hpp"
+
+#include <gtest/gtest.h>
+#include <pthread.h>
+#include <sched.h>
+#include <sys/resource.h>
+
+#include <atomic>
+
+#include "robocut/common/error.hpp"
+
+using namespace robocut::rt;
+
+TEST(RtThread, ParsesPolicyNamesAndRejectsOthers) {
+  EXPECT_EQ(parse_rt_policy("enforce"), RtPolicy::kEnforce);
+  EXPECT_EQ(parse_rt_policy("best_effort"), RtPolicy::kBestEffort);
+  EXPECT_THROW(parse_rt_policy("sometimes"), robocut::UsageError);
+}
+
+TEST(RtThread, RunsBodyWithRequestedNameAndReportsWhatItGot) {
+  RtThreadSpec spec;
+  spec.name = "rc-test-thread";
+  spec.priority = 10;
+  spec.lock_memory = false;
+  spec.policy = RtPolicy::kBestEffort;
+  std::atomic<int> policy{-1};
+  char name[16] = {};
+  RtSetupReport rep;
+  auto th = start_rt_thread(
+      spec,
+      [&] {
+        int pol = 0;
+        sched_param sp{};
+        pthread_getschedparam(pthread_self(), &pol, &sp);
+        policy = pol;
+        pthread_getname_np(pthread_self(), name, sizeof name);
+      },
+      &rep);
+  th.join();
+  EXPECT_STREQ(name, "rc-test-thread");
+  // Root (as here and in CI) gets SCHED_FIFO; an unprivileged run reports why not.
+  if (rep.fifo) {
+    EXPECT_EQ(policy.load(), SCHED_FIFO);
+    EXPECT_TRUE(rep.warnings.empty());
+  } else {
+    EXPECT_NE(rep.warnings.find("SCHED_FIFO"), std::string::npos);
+  }
+}
+
+TEST(RtThread, EnforcePolicyFailsWithTheReasonWhenRealTimeCannotBeHad) {
+  RtThreadSpec spec;
+  spec.name = "rc-enforce";
+  spec.cpu = 4096;  // no such CPU: pinning must fail on any machine
+  spec.lock_memory = false;
+  spec.priority = 0;
+  spec.policy = RtPolicy::kEnforce;
+  bool ran = false;
+  try {
+    auto th = start_rt_thread(spec, [&] { ran = true; });
+    th.join();
+    FAIL() << "expected RealtimeError";
+  } catch (const robocut::RealtimeError& e) {
+    EXPECT_NE(std::string(e.what()).find("CPU 4096"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("best_effort"), std::string::npos);
+  }
+  EXPECT_FALSE(ran);
+}
+
+TEST(RtThread, BestEffortPolicyRunsAnywayAndWarns) {
+  RtThreadSpec spec;
+  spec.cpu = 4096;
+  spec.lock_memory = false;
+  spec.priority = 0;
+  spec.policy = RtPolicy::kBestEffort;
+  bool ran = false;
+  RtSetupReport rep;
+  auto th = start_rt_thread(spec, [&] { ran = true; }, &rep);
+  th.join();
+  EXPECT_TRUE(ran);
+  EXPECT_FALSE(rep.pinned);
+  EXPECT_NE(rep.warnings.find("CPU 4096"), std::string::npos);
+}
