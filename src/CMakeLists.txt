@@ -22,4 +22,18 @@ robocut_module(log
   SOURCES log/session_log.cpp log/session_recorder.cpp
   DEPS robocut::common robocut::rt)
 
+robocut_module(ft
+  SOURCES ft/ft.cpp
+  DEPS robocut::common)
+
+robocut_module(control
+  SOURCES control/cutting_controller.cpp
+  DEPS robocut::common)
+
+robocut_module(sim
+  SOURCES sim/food.cpp sim/cutting_model.cpp sim/arm.cpp sim/sensor.cpp sim/plant.cpp
+          sim/lockstep.cpp sim/experiments.cpp
+  DEPS robocut::common robocut::control robocut::ft robocut::log)
+target_compile_definitions(robocut_sim PRIVATE ROBOCUT_FIRMWARE_DIR="${ROBOCUT_FIRMWARE_DIR}")
+
 add_subdirectory(apps)

@@ -66,3 +66,10 @@ set_tests_properties(robocutd_check_config_names_line_and_key PROPERTIES LABELS 
 if(ROBOCUT_BUILD_BENCHMARKS)
   add_subdirectory(bench)
 endif()
+
+robocut_test(control_test SOURCES control/cutting_controller_test.cpp DEPS robocut::control)
+robocut_test(ft_test SOURCES ft/butterworth_test.cpp DEPS robocut::ft)
+robocut_test(sim_test
+  SOURCES sim/cutting_model_test.cpp sim/library_test.cpp sim/plant_test.cpp
+  DEPS robocut::sim)
+robocut_test(sim_behaviour_test SOURCES sim/behaviour_test.cpp DEPS robocut::sim)

@@ -19,14 +19,14 @@ struct AtomicStorage {
   static_assert(std::is_trivially_copyable_v<T>, "payload must be trivially copyable");
   std::atomic<std::uint64_t> words[kWordsFor<T>];
 
-  void store(const T& v) noexcept {
+  void store(const T& v, std::memory_order order = std::memory_order_relaxed) noexcept {
     std::uint64_t buf[kWordsFor<T>] = {};
     std::memcpy(buf, &v, sizeof(T));
-    for (std::size_t i = 0; i < kWordsFor<T>; ++i) words[i].store(buf[i], std::memory_order_relaxed);
+    for (std::size_t i = 0; i < kWordsFor<T>; ++i) words[i].store(buf[i], order);
   }
-  void load(T& out) const noexcept {
+  void load(T& out, std::memory_order order = std::memory_order_relaxed) const noexcept {
     std::uint64_t buf[kWordsFor<T>];
-    for (std::size_t i = 0; i < kWordsFor<T>; ++i) buf[i] = words[i].load(std::memory_order_relaxed);
+    for (std::size_t i = 0; i < kWordsFor<T>; ++i) buf[i] = words[i].load(order);
     std::memcpy(&out, buf, sizeof(T));
   }
 };

@@ -1,6 +1,8 @@
 // Latest-value slot: one writer publishes, any number of readers take the newest value.
-// A seqlock whose payload is copied through relaxed atomics (well defined in C++), with the
-// fences of Boehm's recipe. The writer is wait-free; a reader retries while a write is in
+// A seqlock whose payload is copied through atomic words (well defined in C++). No standalone
+// fences (TSan cannot check them): payload stores are release and payload loads acquire, which
+// orders "sequence odd" before every payload word and every payload word before the re-check
+// (free on x86, where these are plain moves). The writer is wait-free; a reader retries while a write is in
 // progress, at most `max_tries` times, so an RT reader is bounded too.
 //
 // Thread contract: one writer thread calls write(); any thread may call read()/version().
@@ -20,8 +22,8 @@ class LatestSlot {
   void write(const T& v) noexcept {
     const std::uint64_t s = seq_.load(std::memory_order_relaxed);
     seq_.store(s + 1, std::memory_order_relaxed);  // odd: write in progress
-    std::atomic_thread_fence(std::memory_order_release);
-    data_.store(v);
+    // Release on each word: a reader that sees any new word also sees the odd sequence.
+    data_.store(v, std::memory_order_release);
     seq_.store(s + 2, std::memory_order_release);
   }
 
@@ -34,8 +36,7 @@ class LatestSlot {
       if (s1 == 0) return 0;
       if ((s1 & 1U) != 0U) continue;
       T tmp;
-      data_.load(tmp);
-      std::atomic_thread_fence(std::memory_order_acquire);
+      data_.load(tmp, std::memory_order_acquire);  // keeps the re-check after the copy
       const std::uint64_t s2 = seq_.load(std::memory_order_relaxed);
       if (s1 == s2) {
         out = tmp;

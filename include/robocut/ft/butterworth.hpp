@@ -1,0 +1,57 @@
+// Second-order Butterworth low-pass, designed by the bilinear transform with pre-warping so the
+// -3 dB point lands exactly on the requested cutoff. Direct form II transposed. RT-safe.
+#pragma once
+
+#include <cmath>
+
+namespace robocut::ft {
+
+class Butterworth2 {
+ public:
+  Butterworth2() = default;
+  /// `cutoff_hz` must be below `sample_hz / 2`; it is clamped to 0.45 * sample_hz otherwise.
+  Butterworth2(double cutoff_hz, double sample_hz) { design(cutoff_hz, sample_hz); }
+
+  void design(double cutoff_hz, double sample_hz) noexcept {
+    if (cutoff_hz > 0.45 * sample_hz) cutoff_hz = 0.45 * sample_hz;
+    // Pre-warp: analog prototype frequency whose bilinear image is cutoff_hz.
+    const double k = std::tan(M_PI * cutoff_hz / sample_hz);
+    const double k2 = k * k;
+    const double sqrt2 = std::sqrt(2.0);
+    const double norm = 1.0 / (1.0 + sqrt2 * k + k2);
+    b0_ = k2 * norm;
+    b1_ = 2.0 * b0_;
+    b2_ = b0_;
+    a1_ = 2.0 * (k2 - 1.0) * norm;
+    a2_ = (1.0 - sqrt2 * k + k2) * norm;
+  }
+
+  /// Start from steady state at `x` (no start-up transient).
+  void reset(double x = 0.0) noexcept {
+    // Steady state of DF-II-T with unit DC gain: y = x.
+    z1_ = x * (1.0 - b0_);
+    z2_ = x * (b2_ - a2_);
+  }
+
+  double rt_step(double x) noexcept {
+    const double y = b0_ * x + z1_;
+    z1_ = b1_ * x - a1_ * y + z2_;
+    z2_ = b2_ * x - a2_ * y;
+    return y;
+  }
+
+  /// |H(e^{jw})| at `f_hz` for sample rate `fs_hz` (for tests and docs).
+  [[nodiscard]] double gain_at(double f_hz, double fs_hz) const noexcept {
+    const double w = 2.0 * M_PI * f_hz / fs_hz;
+    const double cr = std::cos(w), ci = -std::sin(w), c2r = std::cos(2 * w), c2i = -std::sin(2 * w);
+    const double nr = b0_ + b1_ * cr + b2_ * c2r, ni = b1_ * ci + b2_ * c2i;
+    const double dr = 1.0 + a1_ * cr + a2_ * c2r, di = a1_ * ci + a2_ * c2i;
+    return std::sqrt((nr * nr + ni * ni) / (dr * dr + di * di));
+  }
+
+ private:
+  double b0_ = 1, b1_ = 0, b2_ = 0, a1_ = 0, a2_ = 0;
+  double z1_ = 0, z2_ = 0;
+};
+
+}  // namespace robocut::ft

@@ -1,0 +1,58 @@
+// Simulated wrist F/T sensor. It reads the wrench the environment applies to the tool, in the
+// sensor frame, plus gravity of the knives and the mount, a bias with slow drift, white noise and
+// count quantisation.
+//
+// Frames (docs/simulator.md): sensor frame = tool frame; z_s along the tool axis (base +y),
+// at wrist 3 = 0 x_s = base x and y_s = base -z. The fruit knife points along +y_s, the serrated
+// knife along -y_s, so the knife pointing down is chosen by wrist 3 (0 or pi).
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+
+#include "robocut/common/random.hpp"
+#include "robocut/common/types.hpp"
+#include "robocut/sim/food.hpp"
+
+namespace robocut::sim {
+
+struct SensorParams {
+  double noise_force_n = 0.4;        ///< white noise sigma per force axis [N]
+  double noise_torque_nm = 0.01;     ///< [N m]
+  double bias_force_n = 2.0;         ///< initial bias, uniform in +- this [N]
+  double bias_torque_nm = 0.1;
+  double drift_force_n_sqrt_s = 0.05;  ///< bias random walk [N / sqrt(s)]
+  double drift_torque_nm_sqrt_s = 0.002;
+  double resolution_n = 1.0 / 16.0;    ///< force quantum of the ADC path [N]
+  double resolution_nm = 1.0 / 500.0;  ///< torque quantum [N m]
+  double counts_per_force = 1e6;       ///< RDT counts per N
+  double counts_per_torque = 1e6;      ///< RDT counts per N m
+  double saturation_n = 600.0;         ///< |F| beyond this sets the saturation status
+};
+
+/// Tool-to-base rotation for a wrist-3 angle (flange facing base +y).
+Eigen::Matrix3d tool_rotation(double q6_rad);
+
+class SimSensor {
+ public:
+  SimSensor(const KnifeLibrary& knives, SensorParams p, std::uint64_t seed);
+
+  /// One sample. `contact_env_on_tool_base` is the contact force of the food on the knife in
+  /// base axes, acting at the down knife's edge. Returns the raw reading in the sensor frame.
+  common::Wrench rt_sample(const common::Vec3& contact_env_on_tool_base, double q6_rad,
+                           double dt) noexcept;
+  /// The same reading as RDT counts, and whether a channel saturated.
+  void to_counts(const common::Wrench& w, std::int32_t counts[6], bool& saturated) const noexcept;
+  /// The noiseless, bias-free gravity wrench for a wrist angle (for calibration tests).
+  [[nodiscard]] common::Wrench gravity_wrench(double q6_rad) const noexcept;
+  [[nodiscard]] const SensorParams& params() const noexcept { return p_; }
+  [[nodiscard]] common::Vec6 bias() const noexcept { return bias_; }
+
+ private:
+  const KnifeLibrary& knives_;
+  SensorParams p_;
+  common::Rng rng_;
+  common::Vec6 bias_;
+};
+
+}  // namespace robocut::sim

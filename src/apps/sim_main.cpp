@@ -1,0 +1,218 @@
+// robocut-sim: the simulated cell. Offline lockstep experiments (cut, table, min-force); the
+// protocol servers (serve) arrive with the RTDE and F/T issues.
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+
+#include <cstdio>
+#include <iostream>
+#include <memory>
+
+#include "robocut/common/config.hpp"
+#include "robocut/common/error.hpp"
+#include "robocut/common/version.hpp"
+#include "robocut/sim/experiments.hpp"
+#include "robocut/sim/lockstep.hpp"
+
+using namespace robocut;
+using nlohmann::json;
+
+namespace {
+
+constexpr int kExitOk = 0;
+constexpr int kExitError = 1;
+constexpr int kExitUsage = 2;
+
+struct Common {
+  std::string config;
+  std::string foods;
+  std::string knives;
+};
+
+std::string policy_text(double fz, double vs) {
+  char buf[96];
+  std::snprintf(buf, sizeof buf, "fixed Fz~=%.1f N Vs~=%.2f cm/s", fz, vs);
+  return buf;
+}
+
+json result_json(const sim::SliceResult& r) {
+  return json{{"outcome", r.cut ? "cut" : (r.halted ? "halted" : "stuck")},
+              {"time_s", r.time_s},
+              {"energy_j", r.energy_j},
+              {"work_x_j", r.work_x_j},
+              {"work_z_j", r.work_z_j},
+              {"peak_fz_n", r.peak_fz_n},
+              {"peak_fx_n", r.peak_fx_n},
+              {"crack_m", r.crack_m},
+              {"height_m", r.height_m},
+              {"control_ticks", r.control_ticks}};
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"robocut-sim: simulated UR5e, F/T sensor and food (lockstep experiments)"};
+  app.require_subcommand(1);
+  Common c;
+  c.config = sim::firmware_path("robocut.toml");
+  c.foods = sim::firmware_path("foods.toml");
+  c.knives = sim::firmware_path("knives.toml");
+  app.add_option("--config", c.config, "robocut.toml (control gains and limits)")->capture_default_str();
+  app.add_option("--foods", c.foods, "Food library")->capture_default_str();
+  app.add_option("--knives", c.knives, "Knife library")->capture_default_str();
+  app.set_version_flag("--version", std::string("robocut-sim ") + version_string());
+
+  // cut
+  auto* cut = app.add_subcommand("cut", "Cut one slice in lockstep with a fixed policy");
+  sim::SliceSpec spec;
+  std::string knife = "fruit";
+  std::string log_path;
+  bool json_out = false, nominal = false;
+  cut->add_option("--food", spec.food, "Food id (see foods.toml)")->required();
+  cut->add_option("--knife", knife, "fruit or serrated")
+      ->check(CLI::IsMember({"fruit", "serrated"}))
+      ->capture_default_str();
+  cut->add_option("--fz", spec.fz_n, "Target force Fz~ [N], in [-30, 0]")
+      ->check(CLI::Range(-30.0, 0.0))
+      ->capture_default_str();
+  cut->add_option("--vs", spec.vs_cm_s, "Sawing speed Vs~ [cm/s], in [0, 2]")
+      ->check(CLI::Range(0.0, 2.0))
+      ->capture_default_str();
+  cut->add_option("--seed", spec.seed, "Seed of the food sample and the sensor noise")
+      ->capture_default_str();
+  cut->add_flag("--nominal", nominal, "Use the library's nominal food (no per-sample variation)");
+  cut->add_option("--timeout", spec.timeout_s, "Slice time-out [s]")->capture_default_str();
+  cut->add_option("--log", log_path, "Write the session log (CSV) here");
+  cut->add_flag("--json", json_out, "Print the result as JSON");
+
+  // table
+  auto* table = app.add_subcommand("table", "Outcome of every food x knife x paper policy");
+  std::uint64_t table_seed = 1;
+  bool table_json = false;
+  table->add_option("--seed", table_seed, "Seed (sensor noise and heterogeneity)")->capture_default_str();
+  table->add_flag("--json", table_json, "Print as JSON");
+
+  // min-force
+  auto* minf = app.add_subcommand("min-force",
+                                  "Smallest |Fz~| that cuts within 10 s, at Vs~ = 0 and 2 cm/s");
+  bool minf_json = false;
+  minf->add_flag("--json", minf_json, "Print as JSON");
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? kExitOk : kExitUsage;
+  }
+
+  try {
+    const auto cfg = common::load_config(c.config);
+    const auto foods = sim::FoodLibrary::load(c.foods);
+    const auto knives = sim::KnifeLibrary::load(c.knives);
+    sim::Lockstep ls(foods, knives, cfg);
+
+    if (*cut) {
+      (void)foods.get(spec.food);  // unknown food: a clear error before anything runs
+      spec.knife = sim::parse_knife(knife);
+      spec.randomise = !nominal;
+      std::unique_ptr<log::SessionLogWriter> writer;
+      if (!log_path.empty()) {
+        log::Metadata m{{"food", spec.food},
+                        {"knife", knife},
+                        {"policy", policy_text(spec.fz_n, spec.vs_cm_s)},
+                        {"seed", std::to_string(spec.seed)},
+                        {"control_rate_hz", std::to_string(1000.0 / cfg.control.period_ms)},
+                        {"config_digest", common::config_digest(cfg)},
+                        {"source", "robocut-sim cut (lockstep)"}};
+        log::add_standard_metadata(m);
+        writer = std::make_unique<log::SessionLogWriter>(log_path, m);
+      }
+      sim::SliceOptions opt;
+      opt.log = writer.get();
+      const auto r = ls.run_slice(spec, opt);
+      if (writer) writer->close();
+      if (json_out) {
+        json j = result_json(r);
+        j["food"] = spec.food;
+        j["knife"] = knife;
+        j["fz_n"] = spec.fz_n;
+        j["vs_cm_s"] = spec.vs_cm_s;
+        j["seed"] = spec.seed;
+        if (!log_path.empty()) j["log"] = log_path;
+        std::cout << j.dump(2) << '\n';
+      } else {
+        std::printf("%s with the %s knife at Fz~ = %.1f N, Vs~ = %.2f cm/s (seed %llu):\n",
+                    spec.food.c_str(), knife.c_str(), spec.fz_n, spec.vs_cm_s,
+                    static_cast<unsigned long long>(spec.seed));
+        std::printf("  outcome   %s\n", r.cut ? "cut" : "stuck");
+        std::printf("  time      %.2f s%s\n", r.time_s, r.cut ? "" : " (time-out)");
+        std::printf("  energy    %.3f J (Ex %.3f, Ez %.3f)\n", r.energy_j, r.work_x_j, r.work_z_j);
+        std::printf("  peak |Fz| %.1f N, peak |Fx| %.1f N\n", r.peak_fz_n, r.peak_fx_n);
+        std::printf("  crack     %.1f of %.1f mm\n", r.crack_m * 1e3, r.height_m * 1e3);
+        if (!log_path.empty()) std::printf("  log       %s\n", log_path.c_str());
+      }
+      return kExitOk;
+    }
+
+    if (*table) {
+      const auto rows = sim::outcome_table(ls, foods, table_seed);
+      if (table_json) {
+        json j = json::array();
+        for (const auto& r : rows) {
+          json o = result_json(r.result);
+          o["food"] = r.food;
+          o["label"] = r.label;
+          o["knife"] = sim::knife_name(r.knife);
+          o["policy"] = r.policy;
+          j.push_back(o);
+        }
+        std::cout << j.dump(2) << '\n';
+      } else {
+        std::printf("Outcome (time to cut [s] or STUCK) per food, knife and paper policy\n");
+        std::printf("chop = (-30 N, 0 cm/s), saw = (-30 N, 2 cm/s), label = (-15 N, 1 cm/s)\n\n");
+        std::printf("| food | label | fruit chop | fruit saw | fruit label | serrated chop | "
+                    "serrated saw | serrated label |\n|---|---|---|---|---|---|---|---|\n");
+        for (std::size_t i = 0; i < rows.size(); i += 6) {
+          std::printf("| %s | %s |", rows[i].food.c_str(), rows[i].label.c_str());
+          for (std::size_t k = 0; k < 6; ++k) {
+            const auto& r = rows[i + k].result;
+            if (r.cut) {
+              std::printf(" %.1f |", r.time_s);
+            } else {
+              std::printf(" STUCK |");
+            }
+          }
+          std::printf("\n");
+        }
+      }
+      return kExitOk;
+    }
+
+    if (*minf) {
+      json j = json::array();
+      if (!minf_json) {
+        std::printf("Smallest |Fz~| [N] that cuts within 10 s (0 = none up to 30 N)\n\n"
+                    "| food | knife | Vs~ = 0 | Vs~ = 2 cm/s |\n|---|---|---|---|\n");
+      }
+      for (const auto& id : foods.ids()) {
+        const auto k = sim::parse_knife(foods.get(id).label);
+        const int f0 = sim::min_cutting_force(ls, id, k, 0.0, 1);
+        const int f2 = sim::min_cutting_force(ls, id, k, 2.0, 1);
+        if (minf_json) {
+          j.push_back({{"food", id}, {"knife", sim::knife_name(k)}, {"vs0_n", f0}, {"vs2_n", f2}});
+        } else {
+          auto cell = [](int f) { return f == 0 ? std::string(">30") : std::to_string(f); };
+          std::printf("| %s | %s | %s | %s |\n", id.c_str(), sim::knife_name(k), cell(f0).c_str(),
+                      cell(f2).c_str());
+        }
+      }
+      if (minf_json) std::cout << j.dump(2) << '\n';
+      return kExitOk;
+    }
+  } catch (const Error& e) {
+    std::fprintf(stderr, "robocut-sim: %s\n", e.what());
+    return kExitUsage;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "robocut-sim: unexpected error: %s\n", e.what());
+    return kExitError;
+  }
+  return kExitOk;
+}

@@ -1,0 +1,202 @@
+// The five behaviours the simulator must reproduce (paper-spec.md; cutting-physics notes 4.8).
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <map>
+#include <set>
+
+#include "robocut/sim/experiments.hpp"
+#include "sim_fixture.hpp"
+
+using namespace robocut;
+using robocut::sim::KnifeId;
+using robocut::test::spec;
+
+namespace {
+const std::vector<std::string> kPaperSerrated{"baguette", "potato", "lemon", "carrot", "sweet_potato"};
+const std::vector<std::string> kPaperFruit{"cucumber", "tofu", "butter", "cheese", "sausage"};
+}  // namespace
+
+// (1) The paper's labelling rule: fruit knife, Fz~ = -15 N, Vs~ = 1 cm/s, 10 s.
+TEST(Behaviour1, FruitKnifeIsStuckOnThePapersHardFoodsAndCutsTheSoftOnes) {
+  auto ls = test::lockstep();
+  for (const auto& f : kPaperSerrated) {
+    EXPECT_FALSE(ls.run_slice(spec(f, KnifeId::kFruit, -15, 1.0)).cut) << f;
+  }
+  for (const auto& f : kPaperFruit) {
+    const auto r = ls.run_slice(spec(f, KnifeId::kFruit, -15, 1.0));
+    EXPECT_TRUE(r.cut) << f;
+    EXPECT_LT(r.time_s, 10.0) << f;
+  }
+}
+
+TEST(Behaviour1, SerratedKnifeWithTheSerratedFixedPolicyCutsAllTenFoods) {
+  auto ls = test::lockstep();
+  for (const auto& list : {kPaperSerrated, kPaperFruit}) {
+    for (const auto& f : list) {
+      EXPECT_TRUE(ls.run_slice(spec(f, KnifeId::kSerrated, -30, 2.0)).cut) << f;
+    }
+  }
+}
+
+TEST(Behaviour1, LibraryLabelsOfEveryFoodFollowTheRule) {
+  auto ls = test::lockstep();
+  const auto& lib = test::foods();
+  ASSERT_GE(lib.ids().size(), 14U);
+  int serrated = 0;
+  for (const auto& id : lib.ids()) {
+    EXPECT_EQ(sim::rule_label(ls, id, 1, false), lib.get(id).label) << id;
+    serrated += lib.get(id).label == "serrated" ? 1 : 0;
+  }
+  for (const auto& f : kPaperSerrated) EXPECT_EQ(lib.get(f).label, "serrated") << f;
+  for (const auto& f : kPaperFruit) EXPECT_EQ(lib.get(f).label, "fruit") << f;
+  // Both classes are well populated (the knife classifier needs both).
+  EXPECT_GE(serrated, 5);
+  EXPECT_GE(static_cast<int>(lib.ids().size()) - serrated, 5);
+}
+
+// (2) Randomised samples never change class.
+TEST(Behaviour2, NoFoodChangesClassOverTwentyRandomisedSamples) {
+  auto ls = test::lockstep();
+  const auto& lib = test::foods();
+  std::map<std::string, int> flips;
+  for (const auto& id : lib.ids()) {
+    for (std::uint64_t seed = 100; seed < 120; ++seed) {
+      if (sim::rule_label(ls, id, seed, true) != lib.get(id).label) ++flips[id];
+    }
+  }
+  for (const auto& [id, n] : flips) ADD_FAILURE() << id << " changed class in " << n << " of 20";
+}
+
+TEST(Behaviour2, SerratedSawCutsEveryFoodOverTwentyRandomisedSamples) {
+  auto ls = test::lockstep();
+  for (const auto& id : test::foods().ids()) {
+    int stuck = 0;
+    for (std::uint64_t seed = 200; seed < 220; ++seed) {
+      auto s = spec(id, KnifeId::kSerrated, -30, 2.0, seed, true);
+      s.post_cut_s = 0;
+      stuck += ls.run_slice(s).cut ? 0 : 1;
+    }
+    EXPECT_EQ(stuck, 0) << id;
+  }
+}
+
+// (3) Chopping with the serrated knife fails on sweet potato, lemon and carrot.
+TEST(Behaviour3, SerratedKnifeChoppingFailsOnSweetPotatoLemonAndCarrot) {
+  auto ls = test::lockstep();
+  for (const auto& f : {"sweet_potato", "lemon", "carrot"}) {
+    EXPECT_FALSE(ls.run_slice(spec(f, KnifeId::kSerrated, -30, 0.0)).cut) << f;
+  }
+  // ... while it still chops the soft foods.
+  for (const auto& f : kPaperFruit) EXPECT_TRUE(ls.run_slice(spec(f, KnifeId::kSerrated, -30, 0.0)).cut) << f;
+}
+
+// (4) Sawing lowers the force needed, by an amount that differs between foods.
+TEST(Behaviour4, SawingLowersTheMinimalCuttingForceByDifferentAmounts) {
+  auto ls = test::lockstep();
+  std::set<int> reductions;
+  int lowered = 0;
+  for (const auto& id : test::foods().ids()) {
+    const auto k = sim::parse_knife(test::foods().get(id).label);
+    const int f0 = sim::min_cutting_force(ls, id, k, 0.0, 1);
+    const int f2 = sim::min_cutting_force(ls, id, k, 2.0, 1);
+    ASSERT_GT(f2, 0) << id << " does not cut even when sawing at 30 N";
+    const int f0e = f0 == 0 ? 31 : f0;  // "more than 30 N"
+    EXPECT_LE(f2, f0e) << id << ": sawing must never need more force";
+    if (f2 < f0e) ++lowered;
+    reductions.insert(f0e - f2);
+  }
+  EXPECT_GE(lowered, 8);               // most foods benefit
+  EXPECT_GE(reductions.size(), 5U);    // and by different amounts
+  // The hard foods cannot be chopped at all but can be sawn (the paper's reason to saw).
+  for (const auto& f : kPaperSerrated) {
+    if (f == "baguette") continue;  // foam: chopping works, sawing needs far less
+    EXPECT_EQ(sim::min_cutting_force(ls, f, KnifeId::kSerrated, 0.0, 1), 0) << f;
+  }
+}
+
+// (5) Force traces look like cutting.
+namespace {
+struct Trace {
+  std::vector<double> t, f;  // |Fz|
+  double done = -1;
+};
+Trace trace(const std::string& food, KnifeId k, double fz, double vs) {
+  auto ls = test::lockstep();
+  sim::SliceOptions o;
+  o.keep_samples = true;
+  auto s = spec(food, k, fz, vs);
+  s.post_cut_s = 0.4;
+  const auto r = ls.run_slice(s, o);
+  Trace tr;
+  for (const auto& x : r.samples) {
+    tr.t.push_back(x.t_s);
+    tr.f.push_back(-x.fz_n);
+  }
+  tr.done = r.cut ? r.time_s : -1;
+  return tr;
+}
+}  // namespace
+
+TEST(Behaviour5, IndentationRampsThenDropsAtCrackInitiation) {
+  // Lemon peel with the serrated knife: the force climbs while the peel deflects, then falls
+  // once the peel breaks and the crack runs into the soft flesh.
+  const Trace tr = trace("lemon", KnifeId::kSerrated, -30, 2.0);
+  ASSERT_GT(tr.done, 0);
+  std::size_t ipk = 0;
+  for (std::size_t i = 0; i < tr.f.size() && tr.t[i] < 0.5 * tr.done; ++i) {
+    if (tr.f[i] > tr.f[ipk]) ipk = i;
+  }
+  EXPECT_GT(tr.f[ipk], 8.0);
+  // Ramp: the 100 ms before the peak rise by at least half the peak.
+  const std::size_t i0 = ipk >= 10 ? ipk - 10 : 0;
+  EXPECT_LT(tr.f[i0], 0.5 * tr.f[ipk]);
+  // Drop: within 0.5 s after the peak the force falls below 70 % of it.
+  double mn = tr.f[ipk];
+  for (std::size_t i = ipk; i < tr.f.size() && tr.t[i] < tr.t[ipk] + 0.5; ++i) mn = std::min(mn, tr.f[i]);
+  EXPECT_LT(mn, 0.7 * tr.f[ipk]);
+}
+
+TEST(Behaviour5, SteadyCuttingShowsASawtoothFromToughnessHeterogeneity) {
+  const Trace tr = trace("potato", KnifeId::kSerrated, -30, 2.0);
+  ASSERT_GT(tr.done, 0);
+  // Count swings of at least 0.5 N between local extrema in the middle of the cut.
+  int swings = 0;
+  double last_ext = -1;
+  int dir = 0;
+  for (std::size_t i = 1; i < tr.f.size(); ++i) {
+    if (tr.t[i] < 0.2 * tr.done || tr.t[i] > 0.8 * tr.done) continue;
+    if (last_ext < 0) last_ext = tr.f[i];
+    const double d = tr.f[i] - last_ext;
+    if (dir >= 0 && d < -0.5) {
+      ++swings;
+      dir = -1;
+      last_ext = tr.f[i];
+    } else if (dir <= 0 && d > 0.5) {
+      ++swings;
+      dir = 1;
+      last_ext = tr.f[i];
+    } else if ((dir > 0 && tr.f[i] > last_ext) || (dir < 0 && tr.f[i] < last_ext)) {
+      last_ext = tr.f[i];
+    }
+  }
+  EXPECT_GE(swings, 10);
+}
+
+TEST(Behaviour5, BoardContactGivesAForceSpike) {
+  // Cucumber, fruit knife chop: about 10 N while cutting, then the board stops the knife and the
+  // controller's 30 N arrive at once.
+  const Trace tr = trace("cucumber", KnifeId::kFruit, -30, 0.0);
+  ASSERT_GT(tr.done, 0);
+  std::vector<double> cutting;
+  double after = 0;
+  for (std::size_t i = 0; i < tr.f.size(); ++i) {
+    if (tr.t[i] > 0.3 * tr.done && tr.t[i] < 0.9 * tr.done) cutting.push_back(tr.f[i]);
+    if (tr.t[i] > tr.done) after = std::max(after, tr.f[i]);
+  }
+  ASSERT_FALSE(cutting.empty());
+  std::nth_element(cutting.begin(), cutting.begin() + cutting.size() / 2, cutting.end());
+  const double median = cutting[cutting.size() / 2];
+  EXPECT_GT(after, 2.0 * median);
+  EXPECT_GT(after, 20.0);
+}

@@ -1,0 +1,126 @@
+#include "robocut/sim/plant.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "sim_fixture.hpp"
+
+using namespace robocut::sim;
+using robocut::common::Vec3;
+
+namespace {
+Plant make_plant() {
+  Plant p(robocut::test::foods(), robocut::test::knives(), PlantConfig{}, 3);
+  p.load_food("cucumber", 3, false);
+  return p;
+}
+}  // namespace
+
+TEST(KinematicArm, TracksAVelocityCommandThroughALag) {
+  KinematicArm arm;
+  arm.command_velocity(Vec3(0.01, 0, 0), 10.0);
+  for (int i = 0; i < 25; ++i) arm.step(0.001);  // one time constant
+  EXPECT_NEAR(arm.velocity().x(), 0.01 * (1 - std::exp(-1.0)), 0.0007);
+  for (int i = 0; i < 500; ++i) arm.step(0.001);
+  EXPECT_NEAR(arm.velocity().x(), 0.01, 1e-6);
+}
+
+TEST(KinematicArm, RespectsTheAccelerationLimit) {
+  KinematicArm arm;
+  arm.command_velocity(Vec3(0, 0, -0.05), 0.5);
+  arm.step(0.001);
+  EXPECT_NEAR(arm.velocity().z(), -0.0005, 1e-9);
+}
+
+TEST(KinematicArm, LinearMoveArrivesAndStops) {
+  KinematicArm arm;
+  arm.set_position(Vec3(0, 0, 0.3));
+  arm.command_move(Vec3(0.05, 0.02, 0.25), 0.1, 1.0);
+  int steps = 0;
+  while (!arm.motion_done() && steps < 10000) {
+    arm.step(0.001);
+    ++steps;
+  }
+  EXPECT_LT(steps, 10000);
+  EXPECT_NEAR((arm.position() - Vec3(0.05, 0.02, 0.25)).norm(), 0.0, 1e-9);
+  EXPECT_LE(arm.velocity().norm(), 1e-12);
+}
+
+TEST(KinematicArm, WristMoveOutsideTheJointRangeIsRefused) {
+  KinematicArm arm;
+  EXPECT_FALSE(arm.command_wrist(7.0));
+  EXPECT_TRUE(arm.command_wrist(M_PI));
+}
+
+TEST(Plant, WristThreeChoosesTheKnifeThatIsDown) {
+  Plant p = make_plant();
+  p.arm().set_wrist(0.0);
+  EXPECT_EQ(p.knife_down(), KnifeId::kFruit);
+  p.arm().set_wrist(M_PI);
+  EXPECT_EQ(p.knife_down(), KnifeId::kSerrated);
+  p.arm().set_wrist(M_PI / 2);
+  EXPECT_FALSE(p.knife_down().has_value());
+  // The edge is below the TCP either way (both knives point radially, the down one at -z).
+  p.arm().set_wrist(M_PI);
+  EXPECT_LT(p.edge_position().z(), p.arm().position().z() - 0.1);
+}
+
+TEST(Plant, PressingDownReadsNegativeFzInTheTaskFrame) {
+  Plant p = make_plant();
+  p.arm().set_wrist(0.0);
+  p.place_edge_above_food(0.0);
+  // Tare in free air, then press 1 mm into the food.
+  Vec3 tare = Vec3::Zero();
+  for (int i = 0; i < 200; ++i) {
+    p.step();
+    tare += p.sensor_reading().force_n;
+  }
+  tare /= 200;
+  p.arm().set_position(p.arm().position() - Vec3(0, 0, 0.0005));
+  Vec3 meas = Vec3::Zero();
+  for (int i = 0; i < 200; ++i) {
+    p.step();
+    meas += p.sensor_reading().force_n;
+  }
+  meas /= 200;
+  const Vec3 task = -(tool_rotation(0.0) * (meas - tare));
+  EXPECT_LT(task.z(), -1.0);
+  EXPECT_GT(p.contact_force_base().z(), 1.0);  // the food pushes the knife up
+}
+
+TEST(SimSensor, GravityDependsOnTheWristAngleAndNoiseHasTheConfiguredSpread) {
+  const auto& k = robocut::test::knives();
+  SensorParams sp;
+  SimSensor s(k, sp, 5);
+  const auto g0 = s.gravity_wrench(0.0);
+  const auto g1 = s.gravity_wrench(M_PI);
+  const double m = k.mount_mass_kg + k.get(KnifeId::kFruit).mass_kg + k.get(KnifeId::kSerrated).mass_kg;
+  EXPECT_NEAR(g0.force_n.norm(), m * 9.80665, 1e-9);
+  EXPECT_GT((g0.torque_nm - g1.torque_nm).norm(), 1e-3);
+  double sum = 0, sum2 = 0;
+  const int n = 20000;
+  for (int i = 0; i < n; ++i) {
+    const double fx = s.rt_sample(Vec3::Zero(), 0.0, 0.001).force_n.x();
+    sum += fx;
+    sum2 += fx * fx;
+  }
+  const double var = sum2 / n - (sum / n) * (sum / n);
+  // Noise 0.4 N plus quantisation (1/16 N)^2/12 plus a little drift.
+  EXPECT_NEAR(std::sqrt(var), 0.4, 0.06);
+}
+
+TEST(SimSensor, QuantisesToTheResolutionAndConvertsToCounts) {
+  SensorParams sp;
+  sp.noise_force_n = 0;
+  sp.drift_force_n_sqrt_s = 0;
+  SimSensor s(robocut::test::knives(), sp, 1);
+  const auto w = s.rt_sample(Vec3(1.03, 0, 0), 0.0, 0.001);
+  const double q = w.force_n.x() / sp.resolution_n;
+  EXPECT_NEAR(q, std::round(q), 1e-9);
+  std::int32_t c[6];
+  bool sat = true;
+  s.to_counts(w, c, sat);
+  EXPECT_FALSE(sat);
+  EXPECT_EQ(c[0], static_cast<std::int32_t>(std::lround(w.force_n.x() * 1e6)));
+}
