@@ -35,5 +35,7 @@ robocut_module(sim
           sim/lockstep.cpp sim/experiments.cpp
   DEPS robocut::common robocut::control robocut::ft robocut::log)
 target_compile_definitions(robocut_sim PRIVATE ROBOCUT_FIRMWARE_DIR="${ROBOCUT_FIRMWARE_DIR}")
+# The plant never relies on errno from libm: let sqrt compile to one instruction.
+target_compile_options(robocut_sim PRIVATE -fno-math-errno)
 
 add_subdirectory(apps)

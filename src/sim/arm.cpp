@@ -57,10 +57,14 @@ void KinematicArm::step(double dt) noexcept {
       break;
     case ArmMode::kVelocity: {
       // First-order lag toward the command, then the acceleration limit.
-      Vec3 dv = (v_cmd_ - vel_) * std::min(dt / p_.lag_s, 1.0);
+      if (dt != lag_dt_) {
+        lag_dt_ = dt;
+        lag_gain_ = std::min(dt / p_.lag_s, 1.0);
+      }
+      Vec3 dv = (v_cmd_ - vel_) * lag_gain_;
       const double dv_max = accel_ * dt;
-      const double n = dv.norm();
-      if (n > dv_max) dv *= dv_max / n;
+      const double n2 = dv.squaredNorm();
+      if (n2 > dv_max * dv_max) dv *= dv_max / std::sqrt(n2);
       vel_ += dv;
       pos_ += vel_ * dt;
       break;

@@ -30,8 +30,12 @@ FoodSample FoodSample::draw(const FoodParams& base, std::uint64_t seed, bool ran
     s.p.width_m *= 1.0 + rng.uniform(-v.size, v.size);
     if (s.p.foam) s.p.foam->sigma_p_pa *= fe;
   }
-  s.redraw_field(seed);
+  s.redraw_field(field_seed(seed, 0));
   return s;
+}
+
+std::uint64_t FoodSample::field_seed(std::uint64_t sample_seed, int slice) {
+  return sample_seed * 1315423911ULL + static_cast<std::uint64_t>(slice) + 1;
 }
 
 void FoodSample::redraw_field(std::uint64_t seed) {
@@ -39,16 +43,18 @@ void FoodSample::redraw_field(std::uint64_t seed) {
   common::Rng rng(seed * 0x9E3779B97F4A7C15ULL + 17);
   const double a = std::exp(-kFieldStep / p.variability.correlation_m);
   const double b = std::sqrt(1.0 - a * a);
-  double x = rng.normal();
+  std::array<double, kFieldN + 1> n;
+  rng.table_normals(n.data(), kFieldN + 1);
+  double x = n[kFieldN];
   for (int i = 0; i < kFieldN; ++i) {
-    x = a * x + b * rng.normal();
+    x = a * x + b * n[static_cast<std::size_t>(i)];
     const double hv = 1.0 + p.variability.heterogeneity * x;
     h[static_cast<std::size_t>(i)] = static_cast<float>(std::clamp(hv, 0.5, 1.6));
   }
 }
 
 double FoodSample::field(double c) const noexcept {
-  int i = static_cast<int>(c / kFieldStep);
+  int i = static_cast<int>(c * (1.0 / kFieldStep));
   i = std::clamp(i, 0, kFieldN - 1);
   return h[static_cast<std::size_t>(i)];
 }
@@ -57,7 +63,30 @@ double FoodSample::field(double c) const noexcept {
 // CuttingModel
 
 CuttingModel::CuttingModel(const FoodSample& food, const KnifeParams& knife, double k_s)
-    : food_(food), knife_(knife), k_s_(k_s), height_(food.p.cut_height_m()) {}
+    : food_(food), knife_(knife), k_s_(k_s), inv_k_s_(1.0 / k_s), height_(food.p.cut_height_m()) {
+  table_scale_ = kTableN / height_;
+  for (int i = 0; i <= kTableN; ++i) {
+    area_[static_cast<std::size_t>(i)] = flank_area_exact(height_ * i / kTableN);
+    chord_[static_cast<std::size_t>(i)] = chord_exact(height_ * i / kTableN);
+  }
+  const auto& p = food.p;
+  const double pen = knife.push_penalty * (1.0 + p.extensibility * (1.0 - knife.trapping));
+  auto make = [&](double e, double sy, double r) {
+    Layer l;
+    l.e = e;
+    l.r_eff = r * pen;
+    const double pw = std::min(e * knife.thickness_m / (2.0 * kWedgeLength), sy);
+    l.wedge = pw * knife.thickness_m * 0.5;
+    return l;
+  };
+  flesh_ = make(p.e_pa, p.sigma_y_pa, p.r_j_m2);
+  skin_ = make(p.skin_e_pa > 0 ? p.skin_e_pa : p.e_pa,
+               p.skin_sigma_y_pa > 0 ? p.skin_sigma_y_pa : p.sigma_y_pa, p.skin_r_j_m2);
+  eta_ = knife.slicing_efficiency * p.chi;
+  init_chord_ = p.shape == Shape::kBlock ? p.width_m
+                                         : std::min(2.0 * std::sqrt(p.diameter_m * p.delta_i_m), p.diameter_m);
+  friction_pw_ = std::min(p.e_pa * knife.thickness_m / (2.0 * kWedgeLength), p.sigma_y_pa);
+}
 
 void CuttingModel::reset_cut() noexcept {
   c_ = 0;
@@ -66,6 +95,15 @@ void CuttingModel::reset_cut() noexcept {
 }
 
 double CuttingModel::chord(double s) const noexcept {
+  if (s <= 0) return chord_[0];
+  if (s >= height_) return chord_[kTableN];
+  const double u = s * table_scale_;
+  const int i = static_cast<int>(u);
+  const double w = u - i;
+  return chord_[static_cast<std::size_t>(i)] * (1 - w) + chord_[static_cast<std::size_t>(i) + 1] * w;
+}
+
+double CuttingModel::chord_exact(double s) const noexcept {
   const auto& p = food_.p;
   if (p.shape == Shape::kBlock) return p.width_m;
   const double D = p.diameter_m;
@@ -74,6 +112,15 @@ double CuttingModel::chord(double s) const noexcept {
 }
 
 double CuttingModel::flank_area(double d) const noexcept {
+  if (d <= 0) return 0;
+  if (d >= height_) return area_[kTableN];
+  const double u = d * table_scale_;
+  const int i = static_cast<int>(u);
+  const double w = u - i;
+  return area_[static_cast<std::size_t>(i)] * (1 - w) + area_[static_cast<std::size_t>(i) + 1] * w;
+}
+
+double CuttingModel::flank_area_exact(double d) const noexcept {
   if (d <= 0) return 0;
   const auto& p = food_.p;
   if (p.shape == Shape::kBlock) return 2.0 * p.width_m * std::min(d, p.height_m);
@@ -125,7 +172,7 @@ void CuttingModel::edge_force(double d, double& f, double& df) const noexcept {
       f = sig * L * fo.width_m;
       df = dsig * L * fo.width_m / room;
     } else {
-      const double e = (in_skin(c_) && p.skin_e_pa > 0) ? p.skin_e_pa : p.e_pa;
+      const double e = layer(c_).e;
       f = e * L * delta;  // beta = 1, line contact
       df = e * L;
     }
@@ -137,28 +184,16 @@ void CuttingModel::edge_force(double d, double& f, double& df) const noexcept {
 }
 
 double CuttingModel::threshold_n(double vz, double vx) const noexcept {
-  const auto& p = food_.p;
-  const bool skin = in_skin(c_);
-  const double r_layer = skin ? p.skin_r_j_m2 : p.r_j_m2;
-  const double e_loc = (skin && p.skin_e_pa > 0) ? p.skin_e_pa : p.e_pa;
-  const double sy_loc = (skin && p.skin_sigma_y_pa > 0) ? p.skin_sigma_y_pa : p.sigma_y_pa;
-  const double r_eff = r_layer * knife_.push_penalty * (1.0 + p.extensibility * (1.0 - knife_.trapping));
-  const double xi = std::abs(vx) / std::max(vz, kMinPushSpeed);
-  const double xi2 = xi * xi;
-  const double eta = knife_.slicing_efficiency * p.chi;
-  const double phi = 1.0 - eta * xi2 / (1.0 + xi2);
+  const Layer& l = layer(c_);
+  // xi = |vx| / vz_eff;  xi^2 / (1 + xi^2) = vx^2 / (vx^2 + vz_eff^2): one division.
+  const double vze = std::max(vz, kMinPushSpeed);
+  const double vx2 = vx * vx;
+  const double phi = 1.0 - eta_ * vx2 / (vx2 + vze * vze);
   const double psi = knife_.kerf_removal ? phi : 1.0;
-  const double pw = std::min(e_loc * knife_.thickness_m / (2.0 * kWedgeLength), sy_loc);
-  const double wedge = pw * knife_.thickness_m * 0.5;
   const double alpha = initiated_ ? 1.0 : knife_.alpha_init;
-  double L;
-  if (initiated_) {
-    L = chord(c_);
-  } else {
-    L = p.shape == Shape::kBlock ? p.width_m
-                                 : std::min(2.0 * std::sqrt(p.diameter_m * p.delta_i_m), p.diameter_m);
-  }
-  return L * (r_eff * food_.field(c_) * alpha * phi + wedge * psi) + p.c_v * L * std::max(vz, 0.0);
+  const double L = initiated_ ? chord(c_) : init_chord_;
+  return L * (l.r_eff * food_.field(c_) * alpha * phi + l.wedge * psi) +
+         food_.p.c_v * L * std::max(vz, 0.0);
 }
 
 bool CuttingModel::complete() const noexcept {
@@ -173,40 +208,59 @@ ContactForces CuttingModel::step(const ContactInput& in) noexcept {
   const auto& p = food_.p;
   const double vz = in.vz_down_mps;
   const double vx = in.vx_mps;
-  const double speed = std::sqrt(vx * vx + vz * vz);
+  const double speed2 = vx * vx + vz * vz;
 
   // Flank friction from the contact of the previous step (explicit).
   double ffz = 0, ffx = 0;
   const double area = flank_area(std::min(d_e_, height_));
-  if (area > 0 && speed > 0) {
-    const double pw = std::min(p.e_pa * knife_.thickness_m / (2.0 * kWedgeLength), p.sigma_y_pa);
-    const double n = kFrictionScale * pw * area;
-    const double ff = (p.mu * n + p.tau_a_pa * area) * std::tanh(speed / kFrictionVel);
-    ffz = ff * vz / speed;
-    ffx = ff * vx / speed;
+  if (area > 0 && speed2 > 0) {
+    // Coulomb friction against the relative velocity, regularised as v / sqrt(v0^2 + |v|^2)
+    // (the smooth sign of |v| / v0 times the unit vector v / |v|, folded into one root).
+    const double n = kFrictionScale * friction_pw_ * area;
+    const double ff = p.mu * n + p.tau_a_pa * area;
+    const double inv = ff / std::sqrt(kFrictionVel * kFrictionVel + speed2);
+    ffz = inv * vz;
+    ffx = inv * vx;
   }
 
-  // Quasi-static balance through the structure: k_s (depth - d) - ffz = G(d), G convex and
-  // increasing, so a bracketed Newton iteration from the last solution converges in a few steps.
+  // Quasi-static balance through the structure: k_s (depth - d) - ffz = G(d), with G the edge
+  // force (crack at c_, no advance) plus the board.
   const double target = in.depth_m;
-  double lo = std::min(target, 0.0) - 1.0;
-  double hi = target + std::abs(ffz) / k_s_ + 1e-9;
-  double d = std::clamp(d_e_, lo, hi);
-  double g = 0, dg = 0;
-  for (int it = 0; it < 12; ++it) {
-    edge_force(d, g, dg);
-    const double h = k_s_ * (target - d) - ffz - g;
-    if (std::abs(h) < 1e-7) break;
-    if (h > 0) {
-      lo = d;
-    } else {
-      hi = d;
+  double d, g;
+  if (!p.foam) {
+    // G is piecewise linear once the contact stiffness E L uses the chord at the last edge
+    // depth (it moves by micrometres per step): solve it in closed form, segment by segment.
+    const double K = layer(c_).e * chord(std::clamp(d_e_, 0.0, height_));
+    const double rhs = k_s_ * target - ffz;
+    d = rhs * inv_k_s_;                                    // edge not touching (d <= c)
+    if (d > c_ && d > 0.0) {
+      const double c0 = std::max(c_, 0.0);
+      d = (rhs + K * c0) / (k_s_ + K);                     // indenting
+      if (d > height_) d = (rhs + K * c0 + kBoardStiffness * height_) / (k_s_ + K + kBoardStiffness);
     }
-    double nd = d + h / (k_s_ + dg);
-    if (!(nd > lo && nd < hi)) nd = 0.5 * (lo + hi);
-    d = nd;
+    g = k_s_ * (target - d) - ffz;
+  } else {
+    // Foam: convex G, bracketed Newton from the last solution.
+    double lo = std::min(target, 0.0) - 1.0;
+    double hi = target + std::abs(ffz) / k_s_ + 1e-9;
+    d = std::clamp(d_e_, lo, hi);
+    double dg = 0;
+    g = 0;
+    for (int it = 0; it < 12; ++it) {
+      edge_force(d, g, dg);
+      const double h = k_s_ * (target - d) - ffz - g;
+      if (std::abs(h) < 1e-5) break;  // 10 uN: far below sensor resolution
+      if (h > 0) {
+        lo = d;
+      } else {
+        hi = d;
+      }
+      double nd = d + h / (k_s_ + dg);
+      if (!(nd > lo && nd < hi)) nd = 0.5 * (lo + hi);
+      d = nd;
+      if (it == 11) edge_force(d, g, dg);
+    }
   }
-  edge_force(d, g, dg);
   double board = d > height_ ? kBoardStiffness * (d - height_) : 0.0;
   double f_edge = g - board;
 
@@ -224,8 +278,7 @@ ContactForces CuttingModel::step(const ContactInput& in) noexcept {
       const double eps = std::min(foam_strain_for(fc, L), p.foam->eps_d - 1e-4);
       cn = (dn - eps * height_) / (1.0 - eps);
     } else {
-      const double e = (in_skin(c_) && p.skin_e_pa > 0) ? p.skin_e_pa : p.e_pa;
-      cn = dn - fc / (e * L);
+      cn = dn - fc / (layer(c_).e * L);
     }
     cn = std::min(cn, height_);
     if (cn > c_) {
@@ -245,15 +298,13 @@ ContactForces CuttingModel::step(const ContactInput& in) noexcept {
   out.push_z_n = f_edge + board + ffz;
 
   // Horizontal: edge drag, the slicing share of fracture work, flank and board friction.
-  const double sx = std::tanh(vx / kEdgeVel);
+  const double sx = vx / std::sqrt(kEdgeVel * kEdgeVel + vx * vx);  // smooth sign(vx)
   double fx = knife_.edge_friction * f_edge * sx;
   if (out.advancing) {
-    const double xi = std::abs(vx) / std::max(vz, kMinPushSpeed);
-    const double eta = knife_.slicing_efficiency * p.chi;
-    const double r_layer = in_skin(c_) ? p.skin_r_j_m2 : p.r_j_m2;
-    const double r_eff =
-        r_layer * knife_.push_penalty * (1.0 + p.extensibility * (1.0 - knife_.trapping));
-    fx += sx * r_eff * chord(c_) * eta * xi / (1.0 + xi * xi);
+    // xi / (1 + xi^2) = |vx| vz_eff / (vx^2 + vz_eff^2)
+    const double vze = std::max(vz, kMinPushSpeed);
+    const double share = std::abs(vx) * vze / (vx * vx + vze * vze);
+    fx += sx * layer(c_).r_eff * chord(c_) * eta_ * share;
   }
   fx += ffx + kBoardFriction * board * sx;
   out.push_x_n = fx;

@@ -57,8 +57,9 @@ SliceResult Lockstep::run_slice(const SliceSpec& spec, const SliceOptions& opt) 
   double done_at = -1;
   const double contact_n = cfg_.control.contact_force_n;
 
-  for (long step = 0;; ++step) {
-    if (step % decim == 0) {
+  for (int countdown = 0;; --countdown) {
+    if (countdown == 0) {
+      countdown = decim;
       const double t = common::ns_to_s(plant.time_ns() - t0);
       const Vec3 pos = plant.arm().position();
       // Work over the last control interval, with the force measured at its start.

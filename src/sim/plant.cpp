@@ -10,7 +10,12 @@ using common::Vec3;
 
 Plant::Plant(const FoodLibrary& foods, const KnifeLibrary& knives, PlantConfig cfg,
              std::uint64_t seed)
-    : foods_(foods), knives_(knives), cfg_(cfg), arm_(cfg.arm), sensor_(knives, cfg.sensor, seed) {
+    : foods_(foods),
+      knives_(knives),
+      cfg_(cfg),
+      arm_(cfg.arm),
+      sensor_(knives, cfg.sensor, seed),
+      dt_ns_(static_cast<common::TimeNs>(std::llround(cfg.physics_dt_s * 1e9))) {
   arm_.set_position(Vec3(0, 0, 0.3));
 }
 
@@ -20,31 +25,41 @@ void Plant::load_food(const std::string& food_id, std::uint64_t seed, bool rando
   for (KnifeId k : {KnifeId::kFruit, KnifeId::kSerrated}) {
     models_[static_cast<int>(k)] =
         std::make_unique<CuttingModel>(*sample_, knives_.get(k), cfg_.structure_stiffness_n_m);
-  }
-  start_slice(0);
+  }  // draw() made the field of slice 0
 }
 
 void Plant::start_slice(int index) {
   if (!sample_) throw UsageError("no food loaded");
-  sample_->redraw_field(food_seed_ * 1315423911ULL + static_cast<std::uint64_t>(index) + 1);
+  sample_->redraw_field(FoodSample::field_seed(food_seed_, index));
   for (auto& m : models_) {
     if (m) m->reset_cut();
   }
 }
 
 std::optional<KnifeId> Plant::knife_down() const noexcept {
-  const double c = std::cos(arm_.wrist());
+  if (arm_.wrist() == down_q6_) return down_;
+  down_q6_ = arm_.wrist();
+  down_ = compute_knife_down(down_q6_);
+  return down_;
+}
+
+std::optional<KnifeId> Plant::compute_knife_down(double q6) noexcept {
+  const double c = std::cos(q6);
   if (c > 0.999) return KnifeId::kFruit;
   if (c < -0.999) return KnifeId::kSerrated;
   return std::nullopt;
 }
 
 Vec3 Plant::edge_position() const noexcept {
-  const auto k = knife_down().value_or(KnifeId::kFruit);
-  const auto& kp = knives_.get(k);
-  const Eigen::Matrix3d r = tool_rotation(arm_.wrist());
-  const Vec3 local(0, k == KnifeId::kFruit ? kp.edge_offset_m : -kp.edge_offset_m, kp.lateral_offset_m);
-  return arm_.position() + r * local;
+  if (arm_.wrist() != edge_q6_) {
+    edge_q6_ = arm_.wrist();
+    const auto k = knife_down().value_or(KnifeId::kFruit);
+    const auto& kp = knives_.get(k);
+    const Vec3 local(0, k == KnifeId::kFruit ? kp.edge_offset_m : -kp.edge_offset_m,
+                     kp.lateral_offset_m);
+    edge_offset_ = tool_rotation(edge_q6_) * local;
+  }
+  return arm_.position() + edge_offset_;
 }
 
 double Plant::food_top_z_m() const noexcept { return sample_ ? sample_->p.cut_height_m() : 0.0; }
@@ -60,7 +75,7 @@ void Plant::place_edge_above_food(double gap_m, double x_m) {
 void Plant::step() noexcept {
   const double dt = cfg_.physics_dt_s;
   arm_.step(dt);
-  t_ns_ += static_cast<common::TimeNs>(std::llround(dt * 1e9));
+  t_ns_ += dt_ns_;
 
   forces_ = ContactForces{};
   contact_base_.setZero();

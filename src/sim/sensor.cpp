@@ -9,7 +9,11 @@ using common::Vec3;
 
 namespace {
 constexpr double kG = 9.80665;
+/// Round to nearest without a libm call (x86-64 baseline has no SSE4.1 roundsd).
+inline double round_fast(double x) noexcept {
+  return static_cast<double>(static_cast<std::int64_t>(x + (x >= 0 ? 0.5 : -0.5)));
 }
+}  // namespace
 
 Eigen::Matrix3d tool_rotation(double q6) {
   Eigen::Matrix3d r0;
@@ -19,6 +23,7 @@ Eigen::Matrix3d tool_rotation(double q6) {
 
 SimSensor::SimSensor(const KnifeLibrary& knives, SensorParams p, std::uint64_t seed)
     : knives_(knives), p_(p), rng_(seed ^ 0xF75E5A11ULL) {
+  (void)common::NormalTable::get();  // build the table here, not on the first RT sample
   for (int i = 0; i < 3; ++i) bias_[i] = rng_.uniform(-p_.bias_force_n, p_.bias_force_n);
   for (int i = 3; i < 6; ++i) bias_[i] = rng_.uniform(-p_.bias_torque_nm, p_.bias_torque_nm);
 }
@@ -48,27 +53,42 @@ common::Wrench SimSensor::gravity_wrench(double q6) const noexcept {
   return w;
 }
 
-common::Wrench SimSensor::rt_sample(const Vec3& contact_base, double q6, double dt) noexcept {
-  const Eigen::Matrix3d r = tool_rotation(q6);
-  const Vec3 f_tool = r.transpose() * contact_base;
+void SimSensor::update_pose_cache(double q6) noexcept {
+  if (q6 == cached_q6_) return;
+  cached_q6_ = q6;
+  r_ = tool_rotation(q6);
+  gravity_ = gravity_wrench(q6);
   // The edge of the knife that points down: fruit along +y_t near q6 = 0, serrated along -y_t.
   const bool fruit_down = std::cos(q6) > 0;
   const auto& k = knives_.get(fruit_down ? KnifeId::kFruit : KnifeId::kSerrated);
-  const Vec3 edge(0, fruit_down ? k.edge_offset_m : -k.edge_offset_m, k.lateral_offset_m);
-  common::Wrench w = gravity_wrench(q6);
-  w.force_n += f_tool;
-  w.torque_nm += edge.cross(f_tool);
+  edge_ = Vec3(0, fruit_down ? k.edge_offset_m : -k.edge_offset_m, k.lateral_offset_m);
+}
 
-  const double sq = std::sqrt(dt);
-  for (int i = 0; i < 3; ++i) {
-    bias_[i] += p_.drift_force_n_sqrt_s * sq * rng_.fast_normal();
-    bias_[i + 3] += p_.drift_torque_nm_sqrt_s * sq * rng_.fast_normal();
+common::Wrench SimSensor::rt_sample(const Vec3& contact_base, double q6, double dt) noexcept {
+  update_pose_cache(q6);
+  const Vec3 f_tool = r_.transpose() * contact_base;
+  common::Wrench w = gravity_;
+  w.force_n += f_tool;
+  w.torque_nm += edge_.cross(f_tool);
+
+  // Bias random walk, updated every 10th sample (same statistics, a tenth of the draws).
+  double n[6];
+  if (++drift_count_ >= 10) {
+    drift_count_ = 0;
+    const double sq = std::sqrt(10.0 * dt);
+    rng_.table_normals(n, 6);
+    for (int i = 0; i < 3; ++i) {
+      bias_[i] += p_.drift_force_n_sqrt_s * sq * n[i];
+      bias_[i + 3] += p_.drift_torque_nm_sqrt_s * sq * n[i + 3];
+    }
   }
+  rng_.table_normals(n, 6);
+  const double qf = 1.0 / p_.resolution_n, qt = 1.0 / p_.resolution_nm;
   for (int i = 0; i < 3; ++i) {
-    double f = w.force_n[i] + bias_[i] + p_.noise_force_n * rng_.fast_normal();
-    w.force_n[i] = std::round(f / p_.resolution_n) * p_.resolution_n;
-    double t = w.torque_nm[i] + bias_[i + 3] + p_.noise_torque_nm * rng_.fast_normal();
-    w.torque_nm[i] = std::round(t / p_.resolution_nm) * p_.resolution_nm;
+    const double f = w.force_n[i] + bias_[i] + p_.noise_force_n * n[i];
+    w.force_n[i] = round_fast(f * qf) * p_.resolution_n;
+    const double t = w.torque_nm[i] + bias_[i + 3] + p_.noise_torque_nm * n[i + 3];
+    w.torque_nm[i] = round_fast(t * qt) * p_.resolution_nm;
   }
   return w;
 }

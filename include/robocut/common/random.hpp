@@ -3,10 +3,46 @@
 // on every platform (no std:: distributions, whose output is implementation-defined).
 #pragma once
 
+#include <array>
 #include <cmath>
 #include <cstdint>
 
 namespace robocut::common {
+
+/// Inverse normal CDF at 4096 equiprobable points, scaled to unit variance: a 12-bit index into it
+/// is a quantised standard normal (tails cut at about 3.5 sigma).
+class NormalTable {
+ public:
+  static constexpr int kBits = 12;
+  static constexpr int kSize = 1 << kBits;
+  static const NormalTable& get() {
+    static const NormalTable kTable;
+    return kTable;
+  }
+  double operator[](std::uint64_t i) const noexcept { return v_[i & (kSize - 1)]; }
+
+ private:
+  NormalTable() {
+    double var = 0;
+    for (int i = 0; i < kSize; ++i) {
+      const double p = (i + 0.5) / kSize;
+      // Newton on Phi(x) = p, Phi(x) = erfc(-x / sqrt 2) / 2.
+      double x = 0;
+      for (int it = 0; it < 60; ++it) {
+        const double f = 0.5 * std::erfc(-x / std::sqrt(2.0)) - p;
+        const double d = std::exp(-0.5 * x * x) / std::sqrt(2.0 * M_PI);
+        const double step = f / d;
+        x -= step;
+        if (std::abs(step) < 1e-13) break;
+      }
+      v_[static_cast<std::size_t>(i)] = x;
+      var += x * x;
+    }
+    const double scale = 1.0 / std::sqrt(var / kSize);
+    for (auto& x : v_) x *= scale;
+  }
+  std::array<double, kSize> v_{};
+};
 
 class Rng {
  public:
@@ -59,6 +95,16 @@ class Rng {
                                          (r >> 48));
     // mean 4 * 32767.5, variance 4 * (65536^2 - 1) / 12
     return (s - 131070.0) * (1.0 / 37837.23);
+  }
+
+  /// `n` quantised standard normals from the inverse-CDF table, five per 64-bit draw: the cheapest
+  /// generator here, for per-sample sensor noise.
+  void table_normals(double* out, int n) noexcept {
+    const NormalTable& t = NormalTable::get();
+    while (n > 0) {
+      std::uint64_t r = next_u64();
+      for (int k = 0; k < 5 && n > 0; ++k, --n, r >>= NormalTable::kBits) *out++ = t[r];
+    }
   }
 
   /// Lognormal factor with median 1 and log-standard deviation `sigma`.

@@ -61,6 +61,7 @@ class KinematicArm {
   double move_speed_ = 0.05;
   double move_speed_now_ = 0;
   double q6_ = 0, q6_target_ = 0, q6_speed_ = 0;
+  double lag_dt_ = -1, lag_gain_ = 0;  // min(dt / lag, 1) for the last dt
 };
 
 }  // namespace robocut::sim

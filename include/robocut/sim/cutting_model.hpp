@@ -24,6 +24,8 @@ struct FoodSample {
   static FoodSample draw(const FoodParams& base, std::uint64_t seed, bool randomise = true);
   /// New heterogeneity field for another slice of the same sample.
   void redraw_field(std::uint64_t seed);
+  /// Seed of the heterogeneity field of slice `slice` of the sample drawn from `sample_seed`.
+  static std::uint64_t field_seed(std::uint64_t sample_seed, int slice);
   [[nodiscard]] double field(double c) const noexcept;
 };
 
@@ -68,20 +70,39 @@ class CuttingModel {
   static constexpr double kWedgeLength = 4e-3;    ///< l_w [m]
   static constexpr double kFrictionScale = 0.01;  ///< lambda_f
   static constexpr double kMinPushSpeed = 5e-4;   ///< floor of v_z in the slice-push ratio [m/s]
-  static constexpr double kFrictionVel = 1e-4;    ///< tanh regularisation of friction [m/s]
-  static constexpr double kEdgeVel = 1e-3;        ///< tanh regularisation of edge drag [m/s]
+  static constexpr double kFrictionVel = 1e-4;    ///< regularisation speed of friction [m/s]
+  static constexpr double kEdgeVel = 1e-3;        ///< regularisation speed of edge drag [m/s]
 
  private:
   [[nodiscard]] double chord(double s) const noexcept;
+  [[nodiscard]] double chord_exact(double s) const noexcept;
   [[nodiscard]] double flank_area(double d) const noexcept;
+  [[nodiscard]] double flank_area_exact(double d) const noexcept;
   [[nodiscard]] bool in_skin(double c) const noexcept;
   /// Edge force and its slope at edge depth d with the crack at c_ (no advance).
   void edge_force(double d, double& f, double& df) const noexcept;
   [[nodiscard]] double foam_strain_for(double f_edge, double L) const noexcept;
 
+  /// Material constants of one layer (flesh or skin), fixed per sample and knife.
+  struct Layer {
+    double e = 0;       // modulus in the indentation law
+    double r_eff = 0;   // R * S_k * (1 + X (1 - T_k))
+    double wedge = 0;   // W = p_w t_k / 2
+  };
+  [[nodiscard]] const Layer& layer(double c) const noexcept { return in_skin(c) ? skin_ : flesh_; }
+
+  static constexpr int kTableN = 128;
+  std::array<double, kTableN + 1> area_{};   // flank area at depth i * height / kTableN
+  std::array<double, kTableN + 1> chord_{};  // chord at depth i * height / kTableN
+  double table_scale_ = 1;  // kTableN / height
+  Layer flesh_, skin_;
+  double eta_ = 0;          // slicing efficiency eta_k * chi
+  double init_chord_ = 0;   // contact chord before initiation
+  double friction_pw_ = 0;  // wedge pressure of the flesh (flank clamping)
   const FoodSample& food_;
   const KnifeParams& knife_;
   double k_s_;
+  double inv_k_s_;
   double height_;
   double c_ = 0;          // crack depth [m]
   double d_e_ = -1;       // edge depth after compliance [m]

@@ -5,6 +5,7 @@
 // lies in the x-z plane. See docs/simulator.md for the frames and sign conventions.
 #pragma once
 
+#include <cmath>
 #include <memory>
 #include <optional>
 #include <string>
@@ -75,6 +76,12 @@ class Plant {
   std::uint64_t food_seed_ = 0;
   common::TimeNs t_ns_ = 0;
   common::Wrench reading_;
+  static std::optional<KnifeId> compute_knife_down(double q6) noexcept;
+  common::TimeNs dt_ns_;
+  mutable double down_q6_ = std::nan("");   // knife-down cache, per wrist angle
+  mutable std::optional<KnifeId> down_;
+  mutable double edge_q6_ = std::nan("");   // edge offset cache, per wrist angle
+  mutable common::Vec3 edge_offset_ = common::Vec3::Zero();
   common::Vec3 contact_base_ = common::Vec3::Zero();
   ContactForces forces_;
 };

@@ -8,6 +8,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <cmath>
 #include <cstdint>
 
 #include "robocut/common/random.hpp"
@@ -49,10 +50,18 @@ class SimSensor {
   [[nodiscard]] common::Vec6 bias() const noexcept { return bias_; }
 
  private:
+  void update_pose_cache(double q6) noexcept;
+
   const KnifeLibrary& knives_;
   SensorParams p_;
   common::Rng rng_;
   common::Vec6 bias_;
+  // Rotation and gravity only change with wrist 3: recomputed when it moves.
+  double cached_q6_ = std::nan("");
+  Eigen::Matrix3d r_ = Eigen::Matrix3d::Identity();
+  common::Wrench gravity_;
+  common::Vec3 edge_ = common::Vec3::Zero();
+  int drift_count_ = 0;
 };
 
 }  // namespace robocut::sim
