@@ -48,6 +48,7 @@ if(ROBOCUT_RTSAN_TESTS AND NOT ROBOCUT_SANITIZE)
     target_link_libraries(${name} PRIVATE dl rt)
   endfunction()
   robocut_rtsan_test(rt_alloc_test SOURCES rt/rt_alloc_test.cpp DEPS robocut::rt robocut::log)
+  robocut_rtsan_test(control_alloc_test SOURCES control/control_alloc_test.cpp DEPS robocut::sim)
 endif()
 
 # Program-level checks of robocutd --check-config.

@@ -13,119 +13,147 @@ Lockstep::Lockstep(const FoodLibrary& foods, const KnifeLibrary& knives, const c
                    PlantConfig plant_cfg)
     : foods_(foods), knives_(knives), cfg_(cfg), plant_cfg_(plant_cfg) {}
 
-SliceResult Lockstep::run_slice(const SliceSpec& spec, const SliceOptions& opt) {
-  Plant plant(foods_, knives_, plant_cfg_, spec.seed);
-  plant.load_food(spec.food, spec.seed, spec.randomise);
-  plant.arm().set_wrist(spec.knife == KnifeId::kFruit ? 0.0 : M_PI);
-  plant.place_edge_above_food(spec.start_gap_m);
+SliceRunner::SliceRunner(const FoodLibrary& foods, const KnifeLibrary& knives,
+                         const common::Config& cfg, const PlantConfig& plant_cfg,
+                         const SliceSpec& spec, const SliceOptions& opt)
+    : cfg_(cfg),
+      spec_(spec),
+      opt_(opt),
+      plant_(foods, knives, plant_cfg, spec.seed),
+      ctrl_(control::ControllerParams::from_config(cfg.control)),
+      contact_z_(std::nan("")) {
+  plant_.load_food(spec.food, spec.seed, spec.randomise);
+  plant_.arm().set_wrist(spec.knife == KnifeId::kFruit ? 0.0 : M_PI);
+  plant_.place_edge_above_food(spec.start_gap_m);
 
-  const double dt = plant.dt();
-  const double ctrl_dt = cfg_.control.period_ms * 1e-3;
-  const int decim = std::max(1, static_cast<int>(std::lround(ctrl_dt / dt)));
-  const Eigen::Matrix3d rot = tool_rotation(plant.arm().wrist());
+  dt_ = plant_.dt();
+  ctrl_dt_ = cfg.control.period_ms * 1e-3;
+  decim_ = std::max(1, static_cast<int>(std::lround(ctrl_dt_ / dt_)));
+  rot_ = tool_rotation(plant_.arm().wrist());
+  accel_ = std::max(cfg.control.max_accel_z_mps2, cfg.control.max_accel_x_mps2);
+  contact_n_ = cfg.control.contact_force_n;
 
   // Tare in free air: 100 ms average of the raw reading (gravity + bias at this orientation).
-  Vec3 tare = Vec3::Zero();
   constexpr int kTareSamples = 100;
   for (int i = 0; i < kTareSamples; ++i) {
-    plant.step();
-    tare += plant.sensor_reading().force_n;
+    plant_.step();
+    tare_ += plant_.sensor_reading().force_n;
   }
-  tare /= kTareSamples;
-  const common::TimeNs t0 = plant.time_ns();
+  tare_ /= kTareSamples;
+  t0_ = plant_.time_ns();
 
-  // Measured task-frame force: what the tool applies to the food, base axes.
-  auto measure = [&]() -> Vec3 { return -(rot * (plant.sensor_reading().force_n - tare)); };
+  filt_x_.design(cfg.sensor.filter_cutoff_hz, 1.0 / dt_);
+  filt_z_.design(cfg.sensor.filter_cutoff_hz, 1.0 / dt_);
+  const Vec3 m0 = -(rot_ * (plant_.sensor_reading().force_n - tare_));
+  filt_x_.reset(m0.x());
+  filt_z_.reset(m0.z());
+  fx_ = m0.x();
+  fz_ = m0.z();
+  x_center_ = plant_.arm().position().x();
+  ctrl_.reset(x_center_, m0.z());
+  sp_ = {spec.fz_n, spec.vs_cm_s * 0.01};
+  res_.height_m = plant_.food_top_z_m();
+  last_pos_ = plant_.arm().position();
+  if (opt_.keep_samples) {
+    res_.samples.reserve(static_cast<std::size_t>(spec.timeout_s / ctrl_dt_ + spec.post_cut_s / ctrl_dt_) + 4);
+  }
+}
 
-  ft::Butterworth2 filt_x(cfg_.sensor.filter_cutoff_hz, 1.0 / dt);
-  ft::Butterworth2 filt_z(cfg_.sensor.filter_cutoff_hz, 1.0 / dt);
-  Vec3 m0 = measure();
-  filt_x.reset(m0.x());
-  filt_z.reset(m0.z());
+void SliceRunner::record(const control::ControllerOutput& out, double t) {
+  if (opt_.keep_samples) res_.samples.push_back({t, fx_, fz_});
+  if (opt_.log == nullptr) return;
+  log::LogRecord r;
+  r.t_s = t;
+  r.wrench[0] = fx_;
+  r.wrench[2] = fz_;
+  const auto pose = plant_.arm().pose();
+  for (int k = 0; k < 3; ++k) {
+    r.tcp_pose[k] = pose.position_m[k];
+    r.tcp_pose[k + 3] = pose.rotvec_rad[k];
+    r.tcp_speed[k] = plant_.arm().velocity()[k];
+  }
+  r.target_fz_n = out.fz_target_n;
+  r.target_vs_mps = out.vs_mps;
+  r.cmd_vx_mps = out.vx_mps;
+  r.cmd_vz_mps = out.vz_mps;
+  r.phase = done_at_ >= 0 ? common::Phase::kDone
+                          : (spec_.max_control_ticks > 0 ? common::Phase::kTrialCut
+                                                         : common::Phase::kCutting);
+  r.limits = out.limits;
+  r.slice = 0;
+  r.episode = static_cast<std::int32_t>(out.reversals / 2);
+  opt_.log->write(r);
+}
 
-  control::CuttingController ctrl(control::ControllerParams::from_config(cfg_.control));
-  const double x_center = plant.arm().position().x();
-  ctrl.reset(x_center, m0.z());
-  const control::SetPoints sp{spec.fz_n, spec.vs_cm_s * 0.01};
+void SliceRunner::finish() noexcept {
+  over_ = true;
+  if (!res_.cut) res_.energy_j = std::abs(res_.work_x_j) + std::abs(res_.work_z_j);
+  res_.crack_m = plant_.cut()->crack_m();
+  if (!std::isnan(contact_z_)) res_.descent_m = contact_z_ - plant_.arm().position().z();
+}
 
-  SliceResult res;
-  res.height_m = plant.food_top_z_m();
-  const double accel = std::max(cfg_.control.max_accel_z_mps2, cfg_.control.max_accel_x_mps2);
-  double fx = m0.x(), fz = m0.z();
-  Vec3 last_pos = plant.arm().position();
-  double contact_z = std::nan("");
-  double done_at = -1;
-  const double contact_n = cfg_.control.contact_force_n;
+bool SliceRunner::rt_tick() noexcept {
+  if (over_) return false;
+  const double t = common::ns_to_s(plant_.time_ns() - t0_);
+  const Vec3 pos = plant_.arm().position();
+  // Work over the last control interval, with the force measured at its start.
+  const Vec3 dpos = pos - last_pos_;
+  res_.work_x_j += fx_ * dpos.x();
+  res_.work_z_j += fz_ * dpos.z();
+  last_pos_ = pos;
 
-  for (int countdown = 0;; --countdown) {
-    if (countdown == 0) {
-      countdown = decim;
-      const double t = common::ns_to_s(plant.time_ns() - t0);
-      const Vec3 pos = plant.arm().position();
-      // Work over the last control interval, with the force measured at its start.
-      const Vec3 dpos = pos - last_pos;
-      res.work_x_j += fx * dpos.x();
-      res.work_z_j += fz * dpos.z();
-      last_pos = pos;
-
-      const control::ControllerInput in{fz, pos.x()};
-      const auto out = ctrl.rt_step(sp, in, ctrl_dt);
-      plant.arm().command_velocity(Vec3(out.vx_mps, 0, out.vz_mps), accel);
-      ++res.control_ticks;
-      res.peak_fz_n = std::max(res.peak_fz_n, std::abs(fz));
-      res.peak_fx_n = std::max(res.peak_fx_n, std::abs(fx));
-      if (std::isnan(contact_z) && std::abs(fz) >= contact_n) contact_z = pos.z();
-      if (opt.keep_samples) res.samples.push_back({t, fx, fz});
-      if (opt.log != nullptr) {
-        log::LogRecord r;
-        r.t_s = t;
-        r.wrench[0] = fx;
-        r.wrench[2] = fz;
-        const auto pose = plant.arm().pose();
-        for (int k = 0; k < 3; ++k) {
-          r.tcp_pose[k] = pose.position_m[k];
-          r.tcp_pose[k + 3] = pose.rotvec_rad[k];
-          r.tcp_speed[k] = plant.arm().velocity()[k];
-        }
-        r.target_fz_n = out.fz_target_n;
-        r.target_vs_mps = out.vs_mps;
-        r.cmd_vx_mps = out.vx_mps;
-        r.cmd_vz_mps = out.vz_mps;
-        r.phase = done_at >= 0 ? common::Phase::kDone
-                               : (spec.max_control_ticks > 0 ? common::Phase::kTrialCut
-                                                             : common::Phase::kCutting);
-        r.limits = out.limits;
-        r.slice = 0;
-        r.episode = static_cast<std::int32_t>(out.reversals / 2);
-        opt.log->write(r);
-      }
-
-      if (done_at < 0) {
-        if (plant.cut()->complete()) {
-          res.cut = true;
-          res.time_s = t;
-          done_at = t;
-          res.energy_j = std::abs(res.work_x_j) + std::abs(res.work_z_j);
-        } else if (spec.max_control_ticks > 0 && res.control_ticks >= spec.max_control_ticks) {
-          res.halted = true;
-          res.time_s = t;
-          break;
-        } else if (t >= spec.timeout_s) {
-          res.time_s = t;
-          break;
-        }
-      }
-      if (done_at >= 0 && t - done_at >= spec.post_cut_s) break;
+  const control::ControllerInput in{fz_, pos.x()};
+  const auto out = ctrl_.rt_step(sp_, in, ctrl_dt_);
+  plant_.arm().command_velocity(Vec3(out.vx_mps, 0, out.vz_mps), accel_);
+  ++res_.control_ticks;
+  res_.peak_fz_n = std::max(res_.peak_fz_n, std::abs(fz_));
+  res_.peak_fx_n = std::max(res_.peak_fx_n, std::abs(fx_));
+  if (std::isnan(contact_z_) && std::abs(fz_) >= contact_n_) contact_z_ = pos.z();
+  if (opt_.keep_samples || opt_.log != nullptr) {
+    try {
+      record(out, t);
+    } catch (...) {
+      // A failing log (disk full) must not stop the simulated cut; the writer keeps its error.
     }
-    plant.step();
-    const Vec3 m = measure();
-    fx = filt_x.rt_step(m.x());
-    fz = filt_z.rt_step(m.z());
   }
-  if (!res.cut) res.energy_j = std::abs(res.work_x_j) + std::abs(res.work_z_j);
-  res.crack_m = plant.cut()->crack_m();
-  if (!std::isnan(contact_z)) res.descent_m = contact_z - plant.arm().position().z();
-  return res;
+
+  if (done_at_ < 0) {
+    if (plant_.cut()->complete()) {
+      res_.cut = true;
+      res_.time_s = t;
+      done_at_ = t;
+      res_.energy_j = std::abs(res_.work_x_j) + std::abs(res_.work_z_j);
+    } else if (spec_.max_control_ticks > 0 && res_.control_ticks >= spec_.max_control_ticks) {
+      res_.halted = true;
+      res_.time_s = t;
+      finish();
+      return false;
+    } else if (t >= spec_.timeout_s) {
+      res_.time_s = t;
+      finish();
+      return false;
+    }
+  }
+  if (done_at_ >= 0 && t - done_at_ >= spec_.post_cut_s) {
+    finish();
+    return false;
+  }
+  // Physics until the next control tick: measured task-frame force (what the tool applies to
+  // the food, base axes), low-passed at the sensor rate.
+  for (int i = 0; i < decim_; ++i) {
+    plant_.step();
+    const Vec3 m = -(rot_ * (plant_.sensor_reading().force_n - tare_));
+    fx_ = filt_x_.rt_step(m.x());
+    fz_ = filt_z_.rt_step(m.z());
+  }
+  return true;
+}
+
+SliceResult Lockstep::run_slice(const SliceSpec& spec, const SliceOptions& opt) {
+  SliceRunner runner(foods_, knives_, cfg_, plant_cfg_, spec, opt);
+  while (runner.rt_tick()) {
+  }
+  return runner.result();
 }
 
 }  // namespace robocut::sim

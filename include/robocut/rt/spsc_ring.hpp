@@ -32,7 +32,8 @@ class SpscRing {
   /// Allocates `capacity` (>= 1) slots once; nothing allocates after this.
   explicit SpscRing(std::size_t capacity, OnFull policy = OnFull::kRejectNew)
       : capacity_(capacity < 1 ? 1 : capacity),
-        slots_(capacity_ + 1),
+        slots_(pow2_above(capacity_)),
+        mask_(slots_ - 1),
         policy_(policy),
         storage_(new AtomicStorage<T>[slots_]) {}
 
@@ -42,32 +43,48 @@ class SpscRing {
   /// Producer side. Returns false only under kRejectNew when full.
   bool try_push(const T& v) noexcept {
     const std::uint64_t t = tail_.load(std::memory_order_relaxed);
-    std::uint64_t h = head_.load(std::memory_order_acquire);
+    // The head only moves forward: a stale copy can only make the ring look fuller than it is,
+    // so reload it only then (saves a shared cache line per push).
+    std::uint64_t h = head_cache_;
+    if (t - h >= capacity_) {
+      h = head_cache_ = head_.load(std::memory_order_acquire);
+    }
     if (t - h >= capacity_) {
       if (policy_ == OnFull::kRejectNew) {
-        dropped_.fetch_add(1, std::memory_order_relaxed);
+        bump(dropped_);
         return false;
       }
       // Take the oldest record away from the consumer. If the CAS fails the consumer just
       // popped it, so there is room either way.
       if (head_.compare_exchange_strong(h, h + 1, std::memory_order_acq_rel)) {
-        overwritten_.fetch_add(1, std::memory_order_relaxed);
+        bump(overwritten_);
       }
     }
-    // With capacity+1 slots the slot written here is never the one at head.
-    storage_[t % slots_].store(v);
+    // With more slots than capacity the slot written here is never the one at head.
+    storage_[t & mask_].store(v);
     tail_.store(t + 1, std::memory_order_release);
-    pushed_.fetch_add(1, std::memory_order_relaxed);
+    bump(pushed_);
     return true;
   }
 
   /// Consumer side. Returns false when empty.
   bool try_pop(T& out) noexcept {
+    if (policy_ == OnFull::kRejectNew) {
+      // Only the consumer moves the head: no CAS needed.
+      const std::uint64_t h = head_.load(std::memory_order_relaxed);
+      if (h == tail_cache_) {
+        tail_cache_ = tail_.load(std::memory_order_acquire);
+        if (h == tail_cache_) return false;
+      }
+      storage_[h & mask_].load(out);
+      head_.store(h + 1, std::memory_order_release);
+      return true;
+    }
     std::uint64_t h = head_.load(std::memory_order_acquire);
     for (;;) {
       const std::uint64_t t = tail_.load(std::memory_order_acquire);
       if (h == t) return false;
-      storage_[h % slots_].load(out);
+      storage_[h & mask_].load(out);
       // Claim it; a failure means the producer overwrote this record meanwhile: the copy may be
       // torn, so drop it and read the new oldest.
       if (head_.compare_exchange_strong(h, h + 1, std::memory_order_acq_rel)) return true;
@@ -89,12 +106,25 @@ class SpscRing {
   [[nodiscard]] OnFull policy() const noexcept { return policy_; }
 
  private:
+  /// Counters are written by the producer only: a plain load + store, no locked RMW.
+  static void bump(std::atomic<std::uint64_t>& c) noexcept {
+    c.store(c.load(std::memory_order_relaxed) + 1, std::memory_order_relaxed);
+  }
+  /// Smallest power of two strictly greater than n (slots index by mask, not modulo).
+  static std::size_t pow2_above(std::size_t n) noexcept {
+    std::size_t p = 1;
+    while (p <= n) p <<= 1;
+    return p;
+  }
   const std::size_t capacity_;
   const std::size_t slots_;
+  const std::size_t mask_;
   const OnFull policy_;
   std::unique_ptr<AtomicStorage<T>[]> storage_;
   alignas(kCacheLine) std::atomic<std::uint64_t> head_{0};  // next record to read
+  std::uint64_t tail_cache_ = 0;                            // consumer's copy of tail_
   alignas(kCacheLine) std::atomic<std::uint64_t> tail_{0};  // next slot to write
+  std::uint64_t head_cache_ = 0;                            // producer's copy of head_
   alignas(kCacheLine) std::atomic<std::uint64_t> pushed_{0};
   std::atomic<std::uint64_t> dropped_{0};
   std::atomic<std::uint64_t> overwritten_{0};

@@ -8,6 +8,7 @@
 
 #include "robocut/common/config.hpp"
 #include "robocut/control/cutting_controller.hpp"
+#include "robocut/ft/butterworth.hpp"
 #include "robocut/log/session_log.hpp"
 #include "robocut/sim/plant.hpp"
 
@@ -50,6 +51,42 @@ struct SliceResult {
 struct SliceOptions {
   log::SessionLogWriter* log = nullptr;  ///< write every control tick here
   bool keep_samples = false;
+};
+
+/// One slice in progress. The constructor does all allocation (plant, food sample, tare); after
+/// that rt_tick() advances one control period (physics steps + one controller step) without
+/// allocating, unless SliceOptions asks for a log or kept samples.
+class SliceRunner {
+ public:
+  SliceRunner(const FoodLibrary& foods, const KnifeLibrary& knives, const common::Config& cfg,
+              const PlantConfig& plant_cfg, const SliceSpec& spec, const SliceOptions& opt);
+  /// Advance one control tick; false once the slice is over (result() is then final).
+  bool rt_tick() noexcept;
+  [[nodiscard]] const SliceResult& result() const noexcept { return res_; }
+  [[nodiscard]] const Plant& plant() const noexcept { return plant_; }
+
+ private:
+  void finish() noexcept;
+  void record(const control::ControllerOutput& out, double t);
+
+  const common::Config& cfg_;
+  SliceSpec spec_;
+  SliceOptions opt_;
+  Plant plant_;
+  double dt_, ctrl_dt_, accel_, x_center_, contact_n_;
+  int decim_;
+  Eigen::Matrix3d rot_;
+  common::Vec3 tare_ = common::Vec3::Zero();
+  common::TimeNs t0_ = 0;
+  ft::Butterworth2 filt_x_, filt_z_;
+  control::CuttingController ctrl_;
+  control::SetPoints sp_;
+  SliceResult res_;
+  double fx_ = 0, fz_ = 0;
+  common::Vec3 last_pos_ = common::Vec3::Zero();
+  double contact_z_;
+  double done_at_ = -1;
+  bool over_ = false;
 };
 
 class Lockstep {

@@ -1,0 +1,37 @@
+// The control step and the plant step allocate nothing over a whole simulated slice: checked by
+// the RTSan runtime (every malloc, free, mutex lock or blocking call inside aborts the test).
+#include <gtest/gtest.h>
+
+#include "../sim/sim_fixture.hpp"
+#include "../support/rtsan.hpp"
+#include "robocut/control/cutting_controller.hpp"
+#include "robocut/sim/lockstep.hpp"
+
+using namespace robocut;
+
+TEST(ControlAlloc, ControllerStepAllocatesNothing) {
+  control::CuttingController c(control::ControllerParams::from_config(test::config().control));
+  c.reset(0, 0);
+  double vz = 0;
+  {
+    test::RtSection rt;
+    for (int i = 0; i < 10000; ++i) vz += c.rt_step({-20, 0.01}, {-5.0 - (i % 7), 0.001 * (i % 5)}, 0.01).vz_mps;
+  }
+  EXPECT_LT(vz, 0.0);
+}
+
+TEST(ControlAlloc, WholeLockstepSliceAllocatesNothingAfterSetUp) {
+  for (auto [food, knife, fz, vs] : {std::tuple{"potato", sim::KnifeId::kSerrated, -30.0, 2.0},
+                                     std::tuple{"bread", sim::KnifeId::kSerrated, -30.0, 2.0},
+                                     std::tuple{"carrot", sim::KnifeId::kFruit, -15.0, 1.0}}) {
+    sim::SliceRunner runner(test::foods(), test::knives(), test::config(), sim::PlantConfig{},
+                            test::spec(food, knife, fz, vs, 5, true), sim::SliceOptions{});
+    int ticks = 0;
+    {
+      test::RtSection rt;
+      while (runner.rt_tick()) ++ticks;
+    }
+    EXPECT_GT(ticks, 100) << food;
+    EXPECT_EQ(runner.result().control_ticks, ticks + 1) << food;
+  }
+}
