@@ -10,7 +10,7 @@ function(robocut_module name)
 endfunction()
 
 robocut_module(common
-  SOURCES common/clock.cpp common/error.cpp common/fault.cpp common/phase.cpp common/config.cpp
+  SOURCES common/clock.cpp common/error.cpp common/fault.cpp common/phase.cpp common/config.cpp common/files.cpp
           ${PROJECT_BINARY_DIR}/generated/version.cpp
   DEPS Eigen3::Eigen tomlplusplus::tomlplusplus)
 
@@ -37,5 +37,9 @@ robocut_module(sim
 target_compile_definitions(robocut_sim PRIVATE ROBOCUT_FIRMWARE_DIR="${ROBOCUT_FIRMWARE_DIR}")
 # The plant never relies on errno from libm: let sqrt compile to one instruction.
 target_compile_options(robocut_sim PRIVATE -fno-math-errno)
+
+robocut_module(knife
+  SOURCES knife/features.cpp knife/dataset.cpp knife/classifier.cpp knife/experiment.cpp
+  DEPS robocut::common robocut::sim robocut_libsvm)
 
 add_subdirectory(apps)

@@ -48,7 +48,8 @@ if(ROBOCUT_RTSAN_TESTS AND NOT ROBOCUT_SANITIZE)
     target_link_libraries(${name} PRIVATE dl rt)
   endfunction()
   robocut_rtsan_test(rt_alloc_test SOURCES rt/rt_alloc_test.cpp DEPS robocut::rt robocut::log)
-  robocut_rtsan_test(control_alloc_test SOURCES control/control_alloc_test.cpp DEPS robocut::sim)
+  robocut_rtsan_test(control_alloc_test SOURCES control/control_alloc_test.cpp
+    DEPS robocut::sim robocut::knife)
 endif()
 
 # Program-level checks of robocutd --check-config.
@@ -74,3 +75,5 @@ robocut_test(sim_test
   SOURCES sim/cutting_model_test.cpp sim/library_test.cpp sim/plant_test.cpp
   DEPS robocut::sim)
 robocut_test(sim_behaviour_test SOURCES sim/behaviour_test.cpp DEPS robocut::sim)
+robocut_test(knife_test SOURCES knife/knife_test.cpp DEPS robocut::knife)
+robocut_test(knife_experiment_test SOURCES knife/experiment_test.cpp DEPS robocut::knife)

@@ -11,6 +11,7 @@
 
 #include "robocut/common/error.hpp"
 #include "common/toml_reader.hpp"
+#include "robocut/common/files.hpp"
 
 namespace robocut::common {
 namespace {
@@ -179,11 +180,9 @@ Config parse_config(std::string_view text, const std::string& source_name) {
 }
 
 Config load_config(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw IoError("cannot open configuration file '" + path + "': " + errno_text(errno));
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return parse_config(ss.str(), path);
+  std::ifstream probe(path, std::ios::binary);
+  if (!probe) throw IoError("cannot open configuration file '" + path + "': " + errno_text(errno));
+  return parse_config(read_file(path), path);
 }
 
 std::string to_toml(const Config& c) {
@@ -265,16 +264,6 @@ void throw_if_errors(const std::vector<std::string>& errs) {
 }
 }  // namespace detail
 
-std::string config_digest(const Config& cfg) {
-  const std::string text = to_toml(cfg);
-  std::uint64_t h = 1469598103934665603ULL;
-  for (unsigned char ch : text) {
-    h ^= ch;
-    h *= 1099511628211ULL;
-  }
-  char buf[17];
-  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
-  return buf;
-}
+std::string config_digest(const Config& cfg) { return fnv1a64_hex(to_toml(cfg)); }
 
 }  // namespace robocut::common

@@ -7,6 +7,7 @@
 
 #include "common/toml_reader.hpp"
 #include "robocut/common/error.hpp"
+#include "robocut/common/files.hpp"
 
 #ifndef ROBOCUT_FIRMWARE_DIR
 #define ROBOCUT_FIRMWARE_DIR "/etc/robocut"
@@ -16,14 +17,6 @@ namespace robocut::sim {
 namespace {
 
 using common::detail::Section;
-
-std::string read_file(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw IoError("cannot open '" + path + "': " + errno_text(errno));
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
 
 toml::table parse_toml(const std::string& text, const std::string& source) {
   try {
@@ -156,7 +149,7 @@ FoodLibrary FoodLibrary::parse(const std::string& text, const std::string& sourc
   return lib;
 }
 
-FoodLibrary FoodLibrary::load(const std::string& path) { return parse(read_file(path), path); }
+FoodLibrary FoodLibrary::load(const std::string& path) { return parse(common::read_file(path), path); }
 
 const FoodParams& FoodLibrary::get(const std::string& id) const {
   auto it = foods_.find(id);
@@ -208,7 +201,7 @@ KnifeLibrary KnifeLibrary::parse(const std::string& text, const std::string& sou
   return lib;
 }
 
-KnifeLibrary KnifeLibrary::load(const std::string& path) { return parse(read_file(path), path); }
+KnifeLibrary KnifeLibrary::load(const std::string& path) { return parse(common::read_file(path), path); }
 
 std::string firmware_path(const std::string& name) {
   if (const char* env = std::getenv("ROBOCUT_FIRMWARE_DIR"); env != nullptr && *env != '\0') {

@@ -19,10 +19,11 @@ SliceRunner::SliceRunner(const FoodLibrary& foods, const KnifeLibrary& knives,
     : cfg_(cfg),
       spec_(spec),
       opt_(opt),
-      plant_(foods, knives, plant_cfg, spec.seed),
+      plant_(foods, knives, plant_cfg, spec.seed * 7919 + static_cast<std::uint64_t>(spec.slice_index)),
       ctrl_(control::ControllerParams::from_config(cfg.control)),
       contact_z_(std::nan("")) {
   plant_.load_food(spec.food, spec.seed, spec.randomise);
+  if (spec.slice_index != 0) plant_.start_slice(spec.slice_index);
   plant_.arm().set_wrist(spec.knife == KnifeId::kFruit ? 0.0 : M_PI);
   plant_.place_edge_above_food(spec.start_gap_m);
 
@@ -55,7 +56,11 @@ SliceRunner::SliceRunner(const FoodLibrary& foods, const KnifeLibrary& knives,
   res_.height_m = plant_.food_top_z_m();
   last_pos_ = plant_.arm().position();
   if (opt_.keep_samples) {
-    res_.samples.reserve(static_cast<std::size_t>(spec.timeout_s / ctrl_dt_ + spec.post_cut_s / ctrl_dt_) + 4);
+    // Reserve what the slice can produce, so keeping samples does not allocate per tick.
+    const double ticks = spec.max_control_ticks > 0
+                             ? spec.max_control_ticks
+                             : std::min((spec.timeout_s + spec.post_cut_s) / ctrl_dt_, 1e6);
+    res_.samples.reserve(static_cast<std::size_t>(ticks) + 4);
   }
 }
 
@@ -117,18 +122,20 @@ bool SliceRunner::rt_tick() noexcept {
     }
   }
 
+  if (done_at_ < 0 && plant_.cut()->complete()) {
+    res_.cut = true;
+    res_.time_s = t;
+    done_at_ = t;
+    res_.energy_j = std::abs(res_.work_x_j) + std::abs(res_.work_z_j);
+  }
+  if (spec_.max_control_ticks > 0 && res_.control_ticks >= spec_.max_control_ticks) {
+    res_.halted = true;  // a trial cut: halted after its sample count, cut through or not
+    if (done_at_ < 0) res_.time_s = t;
+    finish();
+    return false;
+  }
   if (done_at_ < 0) {
-    if (plant_.cut()->complete()) {
-      res_.cut = true;
-      res_.time_s = t;
-      done_at_ = t;
-      res_.energy_j = std::abs(res_.work_x_j) + std::abs(res_.work_z_j);
-    } else if (spec_.max_control_ticks > 0 && res_.control_ticks >= spec_.max_control_ticks) {
-      res_.halted = true;
-      res_.time_s = t;
-      finish();
-      return false;
-    } else if (t >= spec_.timeout_s) {
+    if (t >= spec_.timeout_s) {
       res_.time_s = t;
       finish();
       return false;

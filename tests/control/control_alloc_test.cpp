@@ -35,3 +35,26 @@ TEST(ControlAlloc, WholeLockstepSliceAllocatesNothingAfterSetUp) {
     EXPECT_EQ(runner.result().control_ticks, ticks + 1) << food;
   }
 }
+
+#include "robocut/common/random.hpp"
+#include "robocut/knife/classifier.hpp"
+
+TEST(ControlAlloc, KnifeModelDecisionAllocatesNothing) {
+  // Unlike libsvm's svm_predict (which mallocs per call), the exported decision function is
+  // RT-safe.
+  common::Rng rng(3);
+  std::vector<knife::Sample> train;
+  for (int i = 0; i < 40; ++i) {
+    knife::Sample s{"f", i, i % 2 == 0 ? 1 : -1, {}};
+    for (int k = 0; k < 4; ++k) s.x.push_back(rng.normal() + (s.y > 0 ? 2.0 : 0.0));
+    train.push_back(s);
+  }
+  const auto m = knife::train_model(train, knife::FeatureSpec{});
+  const double x[4] = {1, 1, 1, 1};
+  double d = 0;
+  {
+    test::RtSection rt;
+    for (int i = 0; i < 1000; ++i) d += m.decision(x);
+  }
+  EXPECT_TRUE(std::isfinite(d));
+}

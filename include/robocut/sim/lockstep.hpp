@@ -20,6 +20,7 @@ struct SliceSpec {
   double fz_n = -15.0;        ///< target force Fz~ [N]
   double vs_cm_s = 1.0;       ///< sawing speed Vs~ [cm/s]
   std::uint64_t seed = 1;     ///< food sample, heterogeneity and sensor noise
+  int slice_index = 0;        ///< which cross-section of the sample (new toughness field)
   bool randomise = true;      ///< per-sample variability on
   double timeout_s = 10.0;    ///< a slice not complete by then is "stuck" (paper: 10 s)
   double start_gap_m = 0.002; ///< edge this far above the food at the start

@@ -1,0 +1,61 @@
+// The knife experiments on the simulated plant, with two-sided thresholds: a big silent change in
+// either direction fails, so someone looks. Thresholds bracket the values measured when the
+// simulator was calibrated (docs/results.md, seed 1), with room for noise between seeds.
+#include <gtest/gtest.h>
+
+#include "../sim/sim_fixture.hpp"
+#include "robocut/knife/experiment.hpp"
+
+using namespace robocut;
+
+namespace {
+const std::vector<knife::TrialRow>& data() {
+  static const auto kRows = [] {
+    auto ls = test::lockstep();
+    return knife::collect(ls, test::foods(), test::foods().ids(), knife::paper_parameter_sets(), 5, 1,
+                          knife::FeatureSpec{});
+  }();
+  return kRows;
+}
+}  // namespace
+
+TEST(KnifeExperiment, CollectsTheFullDesignWithLibraryLabels) {
+  ASSERT_EQ(data().size(), 14U * 6U * 5U);  // 420 trial cuts, as the paper
+  for (const auto& r : data()) EXPECT_EQ(r.label, test::foods().get(r.food).label);
+}
+
+TEST(KnifeExperiment, HardFoodsStallAtTheTrialTargetAndSoftOnesDoNot) {
+  // The mechanism behind the classifier (cutting-physics 4.8 c): at (-10 N, 0.5 cm/s) the fruit
+  // knife stalls at the target on hard foods; soft foods keep cutting well below it.
+  for (const auto& r : data()) {
+    if (r.fz_n != -10 || r.vs_cm_s != 0.5) continue;
+    if (r.food == "potato" || r.food == "carrot" || r.food == "sweet_potato") {
+      EXPECT_LT(r.fz_mean_n, -9.0) << r.food;
+    }
+    if (r.food == "tofu" || r.food == "butter" || r.food == "cheese") {
+      EXPECT_GT(r.fz_mean_n, -6.0) << r.food;
+    }
+  }
+}
+
+TEST(KnifeExperiment, ReproducesThePapersAccuraciesWithinMeasuredBands) {
+  knife::ExperimentOptions o;
+  const auto r = knife::run_experiment(data(), o);
+  ASSERT_EQ(r.single_set.size(), 6U);
+  for (const auto& s : r.single_set) {
+    EXPECT_GE(s.accuracy, 0.6) << s.set.fz_n << " " << s.set.vs_cm_s;  // measured 0.77-1.00
+    EXPECT_GT(s.paper, 0.0);
+  }
+  // (-5 N, 0) is the weakest set in the paper (0.76) and here (measured 0.77).
+  EXPECT_LE(r.single_set[0].accuracy, 0.9);
+  EXPECT_GE(r.pair_accuracy, 0.85);  // measured 0.92; paper 1.00
+  EXPECT_GE(r.unseen_split_accuracy, 0.7);  // measured 0.85; paper 1.00
+  EXPECT_LE(r.unseen_split_accuracy, 1.0);
+  EXPECT_EQ(r.holdout.splits, 1001);
+  EXPECT_GE(r.holdout.mean, 0.85);  // measured 0.92
+  EXPECT_LE(r.holdout.mean, 0.98);  // perfection here would mean the simulator became trivial
+  EXPECT_LT(r.holdout.worst, r.holdout.mean);
+  ASSERT_EQ(r.holdout.foods.size(), 14U);
+  // Deformable bread-like foods are the hard ones to recognise from a trial cut.
+  EXPECT_EQ(r.holdout.foods.front().food, "baguette");  // measured: 42 % error when unseen
+}
