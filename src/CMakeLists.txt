@@ -23,8 +23,9 @@ robocut_module(log
   DEPS robocut::common robocut::rt)
 
 robocut_module(ft
-  SOURCES ft/ft.cpp
-  DEPS robocut::common)
+  SOURCES ft/ft.cpp ft/rdt.cpp ft/status.cpp ft/sequence.cpp ft/gravity.cpp ft/netft_udp.cpp
+          ft/can.cpp ft/file_source.cpp ft/source_factory.cpp
+  DEPS robocut::common robocut::rt robocut::log Ceres::ceres)
 
 robocut_module(control
   SOURCES control/cutting_controller.cpp
@@ -32,7 +33,7 @@ robocut_module(control
 
 robocut_module(sim
   SOURCES sim/food.cpp sim/cutting_model.cpp sim/arm.cpp sim/sensor.cpp sim/plant.cpp
-          sim/lockstep.cpp sim/experiments.cpp
+          sim/lockstep.cpp sim/experiments.cpp sim/netft_server.cpp
   DEPS robocut::common robocut::control robocut::ft robocut::log)
 target_compile_definitions(robocut_sim PRIVATE ROBOCUT_FIRMWARE_DIR="${ROBOCUT_FIRMWARE_DIR}")
 # The plant never relies on errno from libm: let sqrt compile to one instruction.

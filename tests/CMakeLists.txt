@@ -77,3 +77,14 @@ robocut_test(sim_test
 robocut_test(sim_behaviour_test SOURCES sim/behaviour_test.cpp DEPS robocut::sim)
 robocut_test(knife_test SOURCES knife/knife_test.cpp DEPS robocut::knife)
 robocut_test(knife_experiment_test SOURCES knife/experiment_test.cpp DEPS robocut::knife)
+robocut_test(ft_protocol_test SOURCES ft/rdt_test.cpp ft/can_test.cpp DEPS robocut::ft)
+robocut_test(ft_loopback_test SOURCES ft/netft_loopback_test.cpp DEPS robocut::ft robocut::sim
+  LABELS integration)
+robocut_test(ft_replay_calib_test SOURCES ft/file_gravity_test.cpp DEPS robocut::ft robocut::sim)
+robocut_test(sim_serve_test SOURCES ft/sim_serve_test.cpp DEPS robocut::ft nlohmann_json::nlohmann_json
+  LABELS integration)
+
+if(ROBOCUT_HARDWARE_TESTS)
+  # Needs a kernel with SocketCAN and a vcan0 interface: modprobe vcan; ip link add dev vcan0 type vcan; ip link set vcan0 up
+  robocut_test(ft_vcan_test SOURCES ft/vcan_test.cpp DEPS robocut::ft LABELS hardware)
+endif()

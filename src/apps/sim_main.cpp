@@ -3,6 +3,10 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
+#include <array>
+#include <atomic>
+#include <cmath>
+#include <csignal>
 #include <cstdio>
 #include <iostream>
 #include <memory>
@@ -12,6 +16,9 @@
 #include "robocut/common/version.hpp"
 #include "robocut/sim/experiments.hpp"
 #include "robocut/sim/lockstep.hpp"
+#include "robocut/sim/netft_server.hpp"
+#include "robocut/rt/latest_slot.hpp"
+#include "robocut/rt/periodic_timer.hpp"
 
 using namespace robocut;
 using nlohmann::json;
@@ -90,6 +97,30 @@ int main(int argc, char** argv) {
   bool table_json = false;
   table->add_option("--seed", table_seed, "Seed (sensor noise and heterogeneity)")->capture_default_str();
   table->add_flag("--json", table_json, "Print as JSON");
+
+  // serve
+  auto* serve = app.add_subcommand("serve", "Run the simulated cell in real time behind the device protocols "
+                                            "(this build: the Net F/T sensor; RTDE and dashboard follow)");
+  std::string s_food = "cucumber", s_knife = "fruit";
+  int s_netft_port = 49152;
+  double s_rate = 1000, s_seconds = 0;
+  robocut::sim::NetFtServerOptions so;
+  serve->add_option("--food", s_food, "Food in the vise")->capture_default_str();
+  serve->add_option("--knife", s_knife, "Knife pointing down at start (fruit, serrated)")
+      ->check(CLI::IsMember({"fruit", "serrated"}))->capture_default_str();
+  serve->add_option("--netft-port", s_netft_port, "Net F/T RDT UDP port (0 = kernel-assigned)")
+      ->check(CLI::Range(0, 65535))->capture_default_str();
+  serve->add_option("--netft-rate", s_rate, "RDT rate [Hz]")->check(CLI::Range(1.0, 7000.0))->capture_default_str();
+  serve->add_option("--netft-loss", so.loss_probability, "Fault: random datagram loss probability")
+      ->check(CLI::Range(0.0, 1.0));
+  serve->add_option("--netft-drop-every", so.drop_every, "Fault: drop every Nth datagram");
+  serve->add_option("--netft-burst", so.burst_length, "Fault: burst length (with --netft-burst-every)");
+  serve->add_option("--netft-burst-every", so.burst_every, "Fault: a burst every N datagrams");
+  serve->add_option("--netft-delay-ms", so.delay_ms, "Fault: delay every datagram");
+  serve->add_flag("--netft-stuck", so.stuck, "Fault: frozen values and device counter");
+  serve->add_flag("--netft-saturate", so.saturate, "Fault: saturation status");
+  serve->add_option("--netft-silence-after", so.silence_after_s, "Fault: stop sending N s after the start");
+  serve->add_option("--seconds", s_seconds, "Exit after N s (0 = until SIGINT/SIGTERM)");
 
   // min-force
   auto* minf = app.add_subcommand("min-force",
@@ -183,6 +214,46 @@ int main(int argc, char** argv) {
           std::printf("\n");
         }
       }
+      return kExitOk;
+    }
+
+    if (*serve) {
+      static std::atomic<bool> stop{false};
+      std::signal(SIGINT, [](int) { stop = true; });
+      std::signal(SIGTERM, [](int) { stop = true; });
+      sim::Plant plant(foods, knives, sim::PlantConfig{}, 1);
+      plant.load_food(s_food, 1, true);
+      plant.arm().set_wrist(sim::parse_knife(s_knife) == sim::KnifeId::kFruit ? 0.0 : M_PI);
+      plant.place_edge_above_food(0.02);
+      rt::LatestSlot<std::array<std::int32_t, 6>> counts;
+      so.port = s_netft_port;
+      so.rate_hz = s_rate;
+      sim::NetFtServer netft(so, [&](std::int32_t out[6]) {
+        std::array<std::int32_t, 6> v{};
+        counts.read(v);
+        std::copy(v.begin(), v.end(), out);
+      });
+      netft.start();
+      // Ports as one JSON line, so a test or the daemon can find kernel-assigned ports.
+      std::printf("%s\n", json{{"netft_port", netft.port()}, {"food", s_food}}.dump().c_str());
+      std::fflush(stdout);
+      common::MonotonicClock clock;
+      rt::PeriodicTimer timer(clock, static_cast<common::TimeNs>(plant.dt() * 1e9));
+      timer.start();
+      const common::TimeNs t_end = s_seconds > 0 ? clock.now_ns() + static_cast<common::TimeNs>(s_seconds * 1e9) : 0;
+      while (!stop.load() && (t_end == 0 || clock.now_ns() < t_end)) {
+        plant.step();
+        std::array<std::int32_t, 6> reading{};
+        bool sat = false;
+        plant.sensor().to_counts(plant.sensor_reading(), reading.data(), sat);
+        counts.write(reading);
+        timer.rt_wait_next();
+      }
+      netft.stop();
+      const auto st = netft.stats();
+      std::fprintf(stderr, "robocut-sim: served %llu Net F/T records in %llu datagrams (%llu dropped by fault knobs)\n",
+                   static_cast<unsigned long long>(st.records_sent), static_cast<unsigned long long>(st.datagrams_sent),
+                   static_cast<unsigned long long>(st.dropped));
       return kExitOk;
     }
 

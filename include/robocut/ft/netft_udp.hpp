@@ -1,0 +1,82 @@
+// Net F/T / Axia RDT over UDP: a receive thread (real-time when configured) decodes datagrams,
+// accounts sequences, converts counts to N and N m, rejects bad input, applies tare and gravity
+// compensation, and publishes to a latest-value slot and a full-rate ring.
+#pragma once
+
+#include <atomic>
+#include <memory>
+#include <optional>
+#include <string>
+#include <thread>
+
+#include <Eigen/Core>
+
+#include "robocut/ft/gravity.hpp"
+#include "robocut/ft/sequence.hpp"
+#include "robocut/ft/status.hpp"
+#include "robocut/ft/wrench_source.hpp"
+#include "robocut/rt/latest_slot.hpp"
+#include "robocut/rt/rt_thread.hpp"
+#include "robocut/rt/spsc_ring.hpp"
+
+namespace robocut::ft {
+
+struct NetFtOptions {
+  std::string host = "127.0.0.1";
+  int port = 49152;
+  bool buffered = false;                 ///< 0x0003 instead of 0x0002
+  std::uint32_t sample_count = 0;        ///< 0 = stream until stop
+  double counts_per_force = 1e6;
+  double counts_per_torque = 1e6;
+  DeviceFamily family = DeviceFamily::kNetFt;
+  double max_force_n = 10000;            ///< |F| beyond this is impossible: rejected
+  double max_torque_nm = 1000;
+  int receive_timeout_ms = 100;          ///< a silent period this long counts as stale
+  int start_retries = 10;                ///< resend the start request (UDP may lose it)
+  std::size_t ring_capacity = 4096;      ///< full-rate samples for contact detection
+  bool realtime_thread = false;          ///< receive on a SCHED_FIFO thread
+  rt::RtThreadSpec thread{"rc-ft", 85, -1, false, 64 * 1024, rt::RtPolicy::kBestEffort};
+};
+
+class NetFtUdpSource final : public WrenchSource {
+ public:
+  explicit NetFtUdpSource(NetFtOptions opt);
+  ~NetFtUdpSource() override;
+
+  void start() override;
+  void stop() override;
+  bool rt_latest(FtSample& out) const noexcept override { return slot_.read(out) > 0; }
+  [[nodiscard]] FtStats stats() const override;
+  void tare(int samples) override;
+  /// Ask the device to tare itself (command 0x0042).
+  void device_bias();
+  /// Gravity compensation with the sensor orientation published by the robot-state thread.
+  void set_gravity(const GravityModel& g, const rt::LatestSlot<Rotation>* orientation);
+  /// Full-rate samples (overwrite-oldest), for contact detection on the raw stream.
+  rt::SpscRing<FtSample>& ring() noexcept { return ring_; }
+  /// Local UDP port (after start).
+  [[nodiscard]] int local_port() const noexcept { return local_port_; }
+
+ private:
+  void run();
+  void send_command(std::uint16_t cmd, std::uint32_t count);
+
+  NetFtOptions opt_;
+  int fd_ = -1;
+  int local_port_ = 0;
+  std::thread th_;
+  std::atomic<bool> running_{false};
+  rt::LatestSlot<FtSample> slot_;
+  rt::SpscRing<FtSample> ring_;
+  SequenceTracker seq_;
+  std::atomic<int> tare_request_{0};
+  common::Vec6 bias_ = common::Vec6::Zero();
+  std::optional<GravityModel> gravity_;
+  const rt::LatestSlot<Rotation>* orientation_ = nullptr;
+  // Counters written by the receive thread only.
+  std::atomic<std::uint64_t> malformed_{0}, rejected_{0}, status_faults_{0}, saturated_{0}, stale_{0};
+  std::atomic<std::uint64_t> received_{0}, lost_{0}, reordered_{0}, duplicated_{0}, stalled_{0}, backward_{0};
+  std::atomic<double> rate_hz_{0};
+};
+
+}  // namespace robocut::ft

@@ -1,0 +1,42 @@
+// Build the configured F/T source: [sensor] transport = "netft_udp" or "can".
+#pragma once
+
+#include <memory>
+
+#include "robocut/common/config.hpp"
+#include "robocut/ft/can.hpp"
+#include "robocut/ft/wrench_source.hpp"
+#include "robocut/rt/latest_slot.hpp"
+
+#include <atomic>
+#include <thread>
+
+namespace robocut::ft {
+
+/// ATI Net CAN OEM board as a WrenchSource: a polling thread reads gauges at `rate_hz`.
+class CanWrenchSource final : public WrenchSource {
+ public:
+  /// Takes ownership of the transport.
+  CanWrenchSource(std::unique_ptr<CanTransport> t, int base, double rate_hz, int timeout_ms);
+  ~CanWrenchSource() override;
+  void start() override;
+  void stop() override;
+  bool rt_latest(FtSample& out) const noexcept override { return slot_.read(out) > 0; }
+  [[nodiscard]] FtStats stats() const override;
+  void tare(int samples) override;
+
+ private:
+  std::unique_ptr<CanTransport> t_;
+  AtiCanOemSensor sensor_;
+  double rate_hz_;
+  std::thread th_;
+  std::atomic<bool> running_{false};
+  std::atomic<bool> tare_{false};
+  rt::LatestSlot<FtSample> slot_;
+  std::atomic<std::uint64_t> received_{0}, status_faults_{0}, timeouts_{0};
+};
+
+/// The source named by the configuration. Throws IoError / UsageError with what to fix.
+std::unique_ptr<WrenchSource> make_wrench_source(const common::SensorConfig& cfg);
+
+}  // namespace robocut::ft

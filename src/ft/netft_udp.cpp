@@ -1,0 +1,223 @@
+#include "robocut/ft/netft_udp.hpp"
+
+#include <arpa/inet.h>
+#include <netdb.h>
+#include <netinet/in.h>
+#include <poll.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cmath>
+#include <cstring>
+
+#include "robocut/common/error.hpp"
+#include "robocut/ft/rdt.hpp"
+
+namespace robocut::ft {
+
+NetFtUdpSource::NetFtUdpSource(NetFtOptions opt)
+    : opt_(std::move(opt)), ring_(opt_.ring_capacity, rt::OnFull::kOverwriteOldest) {}
+
+NetFtUdpSource::~NetFtUdpSource() { stop(); }
+
+void NetFtUdpSource::send_command(std::uint16_t cmd, std::uint32_t count) {
+  std::uint8_t buf[rdt::kRequestSize];
+  rdt::encode_request({cmd, count}, buf);
+  if (::send(fd_, buf, sizeof buf, 0) != static_cast<ssize_t>(sizeof buf)) {
+    throw IoError("sending RDT command 0x" + std::to_string(cmd) + " to " + opt_.host + ":" +
+                  std::to_string(opt_.port) + " failed: " + errno_text(errno));
+  }
+}
+
+void NetFtUdpSource::start() {
+  if (running_.load()) return;
+  addrinfo hints{};
+  hints.ai_family = AF_INET;
+  hints.ai_socktype = SOCK_DGRAM;
+  addrinfo* res = nullptr;
+  const int gai = getaddrinfo(opt_.host.c_str(), std::to_string(opt_.port).c_str(), &hints, &res);
+  if (gai != 0) {
+    throw IoError("cannot resolve F/T sensor address '" + opt_.host + "': " + gai_strerror(gai) +
+                  " (check sensor.netft.host)");
+  }
+  fd_ = ::socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0);
+  if (fd_ < 0) {
+    freeaddrinfo(res);
+    throw IoError("cannot create a UDP socket: " + errno_text(errno));
+  }
+  // A large receive buffer rides out scheduling hiccups without loss (root may force it).
+  int rcv = 4 * 1024 * 1024;
+  if (::setsockopt(fd_, SOL_SOCKET, SO_RCVBUFFORCE, &rcv, sizeof rcv) != 0) {
+    ::setsockopt(fd_, SOL_SOCKET, SO_RCVBUF, &rcv, sizeof rcv);
+  }
+  // connect(): the kernel then only delivers datagrams from the sensor.
+  if (::connect(fd_, res->ai_addr, res->ai_addrlen) != 0) {
+    const int e = errno;
+    freeaddrinfo(res);
+    ::close(fd_);
+    fd_ = -1;
+    throw IoError("cannot reach the F/T sensor at " + opt_.host + ":" + std::to_string(opt_.port) +
+                  ": " + errno_text(e));
+  }
+  freeaddrinfo(res);
+  sockaddr_in local{};
+  socklen_t len = sizeof local;
+  ::getsockname(fd_, reinterpret_cast<sockaddr*>(&local), &len);
+  local_port_ = ntohs(local.sin_port);
+
+  // Start, retrying: the request travels over UDP too. Wait for the first datagram each time.
+  const std::uint16_t cmd = opt_.buffered ? rdt::kStartBuffered : rdt::kStartRealtime;
+  bool answered = false;
+  for (int i = 0; i < std::max(1, opt_.start_retries) && !answered; ++i) {
+    send_command(cmd, opt_.sample_count);
+    pollfd p{fd_, POLLIN, 0};
+    answered = ::poll(&p, 1, opt_.receive_timeout_ms) == 1;
+  }
+  if (!answered) {
+    ::close(fd_);
+    fd_ = -1;
+    throw IoError("the F/T sensor at " + opt_.host + ":" + std::to_string(opt_.port) + " sent no data after " +
+                  std::to_string(opt_.start_retries) + " start requests: check the address, that RDT is "
+                  "enabled on the sensor's web page, and that nothing else holds its stream");
+  }
+  seq_.reset_stream();
+  running_.store(true);
+  if (opt_.realtime_thread) {
+    th_ = rt::start_rt_thread(opt_.thread, [this] { run(); });
+  } else {
+    th_ = std::thread([this] { run(); });
+  }
+}
+
+void NetFtUdpSource::stop() {
+  if (!running_.exchange(false)) {
+    if (th_.joinable()) th_.join();
+    return;
+  }
+  if (th_.joinable()) th_.join();
+  if (fd_ >= 0) {
+    try {
+      send_command(rdt::kStop, 0);  // the sensor keeps streaming otherwise
+    } catch (const IoError&) {
+    }
+    ::close(fd_);
+    fd_ = -1;
+  }
+}
+
+void NetFtUdpSource::device_bias() { send_command(rdt::kSetSoftwareBias, 0); }
+
+void NetFtUdpSource::tare(int samples) { tare_request_.store(std::max(1, samples)); }
+
+void NetFtUdpSource::set_gravity(const GravityModel& g, const rt::LatestSlot<Rotation>* o) {
+  gravity_ = g;
+  orientation_ = o;
+}
+
+void NetFtUdpSource::run() {
+  constexpr int kMaxRecords = 64;
+  alignas(8) std::uint8_t buf[rdt::kRecordSize * kMaxRecords + 64];
+  rdt::Record recs[kMaxRecords];
+  common::MonotonicClock clock;
+  common::Vec6 tare_sum = common::Vec6::Zero();
+  int tare_left = 0, tare_n = 0;
+  common::TimeNs rate_t0 = clock.now_ns();
+  std::uint64_t rate_n = 0;
+  Rotation r_bs;
+  auto bump = [](std::atomic<std::uint64_t>& c) { c.store(c.load(std::memory_order_relaxed) + 1, std::memory_order_relaxed); };
+
+  while (running_.load(std::memory_order_acquire)) {
+    pollfd p{fd_, POLLIN, 0};
+    const int pr = ::poll(&p, 1, opt_.receive_timeout_ms);
+    if (pr == 0) {
+      bump(stale_);
+      continue;
+    }
+    if (pr < 0) continue;  // EINTR
+    const ssize_t n = ::recv(fd_, buf, sizeof buf, MSG_DONTWAIT);
+    if (n < 0) continue;
+    const common::TimeNs now = clock.now_ns();
+    rdt::DatagramError err;
+    const int count = rdt::decode_datagram(buf, static_cast<std::size_t>(n), recs, kMaxRecords, err);
+    if (err != rdt::DatagramError::kNone) {
+      bump(malformed_);
+      continue;
+    }
+    if (const int req = tare_request_.exchange(0); req > 0) {
+      tare_left = req;
+      tare_sum.setZero();
+      tare_n = 0;
+    }
+    for (int i = 0; i < count; ++i) {
+      const rdt::Record& r = recs[i];
+      if (seq_.rt_update(r.rdt_sequence, r.ft_sequence) != SequenceTracker::Verdict::kNew) continue;
+      const StatusInfo st = decode_status(r.status, opt_.family);
+      if (st.error) {
+        bump(status_faults_);
+        if (st.saturated) bump(saturated_);
+        continue;
+      }
+      FtSample s;
+      s.t_ns = now;
+      s.sequence = r.rdt_sequence;
+      s.status = r.status;
+      bool ok = true;
+      for (int k = 0; k < 3; ++k) {
+        s.raw[k] = r.counts[k] / opt_.counts_per_force;
+        s.raw[k + 3] = r.counts[k + 3] / opt_.counts_per_torque;
+        ok = ok && std::isfinite(s.raw[k]) && std::isfinite(s.raw[k + 3]) &&
+             std::abs(s.raw[k]) <= opt_.max_force_n && std::abs(s.raw[k + 3]) <= opt_.max_torque_nm;
+      }
+      if (!ok) {
+        bump(rejected_);
+        continue;
+      }
+      common::Wrench w = s.raw_wrench();
+      if (gravity_) {
+        if (orientation_ != nullptr) orientation_->read(r_bs);
+        w = gravity_->rt_compensate(w, r_bs.matrix());
+      }
+      if (tare_left > 0) {
+        tare_sum += w.as_vector();
+        ++tare_n;
+        if (--tare_left == 0) bias_ = tare_sum / tare_n;
+      }
+      s.set_wrench(common::Wrench::from_vector(w.as_vector() - bias_));
+      slot_.write(s);
+      ring_.try_push(s);
+      ++rate_n;
+    }
+    const auto& ss = seq_.stats();
+    received_.store(ss.received, std::memory_order_relaxed);
+    lost_.store(ss.lost, std::memory_order_relaxed);
+    reordered_.store(ss.reordered, std::memory_order_relaxed);
+    duplicated_.store(ss.duplicated, std::memory_order_relaxed);
+    stalled_.store(ss.ft_stalled, std::memory_order_relaxed);
+    backward_.store(ss.ft_backward, std::memory_order_relaxed);
+    if (now - rate_t0 >= common::kNsPerS) {
+      rate_hz_.store(static_cast<double>(rate_n) * 1e9 / static_cast<double>(now - rate_t0), std::memory_order_relaxed);
+      rate_t0 = now;
+      rate_n = 0;
+    }
+  }
+}
+
+FtStats NetFtUdpSource::stats() const {
+  FtStats s;
+  s.received = received_.load();
+  s.lost = lost_.load();
+  s.reordered = reordered_.load();
+  s.duplicated = duplicated_.load();
+  s.ft_stalled = stalled_.load();
+  s.ft_backward = backward_.load();
+  s.malformed = malformed_.load();
+  s.rejected = rejected_.load();
+  s.status_faults = status_faults_.load();
+  s.saturated = saturated_.load();
+  s.stale = stale_.load();
+  s.rate_hz = rate_hz_.load();
+  return s;
+}
+
+}  // namespace robocut::ft

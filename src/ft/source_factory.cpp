@@ -1,0 +1,91 @@
+#include "robocut/ft/source_factory.hpp"
+
+#include "robocut/common/error.hpp"
+#include "robocut/ft/netft_udp.hpp"
+#include "robocut/ft/status.hpp"
+#include "robocut/rt/periodic_timer.hpp"
+
+namespace robocut::ft {
+
+CanWrenchSource::CanWrenchSource(std::unique_ptr<CanTransport> t, int base, double rate_hz, int timeout_ms)
+    : t_(std::move(t)), sensor_(*t_, base, timeout_ms), rate_hz_(rate_hz) {}
+
+CanWrenchSource::~CanWrenchSource() { stop(); }
+
+void CanWrenchSource::start() {
+  if (running_.load()) return;
+  sensor_.initialise();  // throws naming what did not answer
+  running_ = true;
+  th_ = std::thread([this] {
+    common::MonotonicClock clock;
+    rt::PeriodicTimer timer(clock, static_cast<common::TimeNs>(1e9 / rate_hz_));
+    timer.start();
+    std::uint32_t seq = 0;
+    while (running_.load()) {
+      if (tare_.exchange(false)) sensor_.tare();
+      common::Wrench w;
+      std::uint16_t st = 0;
+      if (sensor_.read(w, st)) {
+        if (decode_can_oem_status(st).error) {
+          status_faults_.fetch_add(1);
+        } else {
+          FtSample s;
+          s.t_ns = clock.now_ns();
+          s.sequence = ++seq;
+          s.status = st;
+          s.set_raw(w);
+          s.set_wrench(w);
+          slot_.write(s);
+          received_.fetch_add(1);
+        }
+      } else {
+        timeouts_.fetch_add(1);
+      }
+      timer.rt_wait_next();
+    }
+  });
+}
+
+void CanWrenchSource::stop() {
+  running_ = false;
+  if (th_.joinable()) th_.join();
+}
+
+FtStats CanWrenchSource::stats() const {
+  FtStats s;
+  s.received = received_.load();
+  s.status_faults = status_faults_.load();
+  s.stale = timeouts_.load();
+  s.malformed = sensor_.bad_replies();
+  return s;
+}
+
+void CanWrenchSource::tare(int) { tare_ = true; }
+
+std::unique_ptr<WrenchSource> make_wrench_source(const common::SensorConfig& cfg) {
+  if (cfg.transport == "netft_udp") {
+    NetFtOptions o;
+    o.host = cfg.netft.host;
+    o.port = cfg.netft.port;
+    o.buffered = cfg.netft.mode == "buffered";
+    o.counts_per_force = cfg.netft.counts_per_force;
+    o.counts_per_torque = cfg.netft.counts_per_torque;
+    o.family = parse_family(cfg.netft.family);
+    auto src = std::make_unique<NetFtUdpSource>(o);
+    if (!cfg.gravity_file.empty()) src->set_gravity(GravityModel::load(cfg.gravity_file), nullptr);
+    return src;
+  }
+  if (cfg.transport == "can") {
+    if (cfg.can.protocol != "ati_oem") {
+      throw UsageError("sensor.can.protocol = \"" + cfg.can.protocol +
+                       "\": only \"ati_oem\" streams through a WrenchSource in this build (the Net F/T "
+                       "basic-CAN codec exists, its polling source does not yet)");
+    }
+    auto t = std::make_unique<SocketCanTransport>(cfg.can.interface);  // clear error without AF_CAN
+    return std::make_unique<CanWrenchSource>(std::move(t), cfg.can.base_id, 1000.0,
+                                             static_cast<int>(cfg.can.receive_timeout_ms));
+  }
+  throw UsageError("unknown sensor.transport '" + cfg.transport + "'");
+}
+
+}  // namespace robocut::ft

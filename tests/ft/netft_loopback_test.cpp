@@ -1,0 +1,248 @@
+// Net F/T source against (1) a scripted fake sensor socket, checking protocol facts, and (2) the
+// simulator's server, streaming for real on loopback. Kernel-assigned ports; assertions are on
+// counts and values, never on elapsed time. Waiting polls a counter up to a generous deadline.
+#include <arpa/inet.h>
+#include <gtest/gtest.h>
+#include <netinet/in.h>
+#include <poll.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <ctime>
+#include <functional>
+
+#include "robocut/common/error.hpp"
+#include "robocut/ft/netft_udp.hpp"
+#include "robocut/ft/rdt.hpp"
+#include "robocut/sim/netft_server.hpp"
+
+using namespace robocut;
+namespace rdt = robocut::ft::rdt;
+
+namespace {
+
+/// Poll `done` every millisecond until it holds or `seconds` pass.
+bool wait_until(const std::function<bool()>& done, double seconds = 60) {
+  timespec ts{0, 1'000'000};
+  for (int i = 0; i < static_cast<int>(seconds * 1000); ++i) {
+    if (done()) return true;
+    nanosleep(&ts, nullptr);
+  }
+  return done();
+}
+
+/// A UDP socket standing in for the sensor.
+struct FakeSensor {
+  int fd;
+  int port;
+  sockaddr_in peer{};
+  FakeSensor() {
+    fd = ::socket(AF_INET, SOCK_DGRAM, 0);
+    sockaddr_in a{};
+    a.sin_family = AF_INET;
+    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    ::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a);
+    socklen_t l = sizeof a;
+    ::getsockname(fd, reinterpret_cast<sockaddr*>(&a), &l);
+    port = ntohs(a.sin_port);
+  }
+  ~FakeSensor() { ::close(fd); }
+  /// Receive one request (blocking up to 5 s) and remember who sent it.
+  bool receive(std::uint8_t* b, std::size_t& n) {
+    pollfd p{fd, POLLIN, 0};
+    if (::poll(&p, 1, 5000) != 1) return false;
+    socklen_t l = sizeof peer;
+    const ssize_t r = ::recvfrom(fd, b, 64, 0, reinterpret_cast<sockaddr*>(&peer), &l);
+    n = r > 0 ? static_cast<std::size_t>(r) : 0;
+    return r > 0;
+  }
+  void send(const std::uint8_t* b, std::size_t n) { ::sendto(fd, b, n, 0, reinterpret_cast<sockaddr*>(&peer), sizeof peer); }
+  void send_record(std::uint32_t seq, std::uint32_t status, std::int32_t fz_counts) {
+    rdt::Record r;
+    r.rdt_sequence = seq;
+    r.ft_sequence = seq * 7;
+    r.status = status;
+    r.counts[2] = fz_counts;
+    std::uint8_t b[36];
+    rdt::encode_record(r, b);
+    send(b, 36);
+  }
+};
+
+}  // namespace
+
+TEST(NetFtSource, SendsTheRealStartRequestAndRejectsEveryMalformedClass) {
+  FakeSensor sensor;
+  ft::NetFtOptions o;
+  o.port = sensor.port;
+  o.max_force_n = 1000;
+  o.start_retries = 50;
+  ft::NetFtUdpSource src(o);
+  std::thread starter([&] { src.start(); });
+  std::uint8_t req[64];
+  std::size_t n = 0;
+  ASSERT_TRUE(sensor.receive(req, n));
+  ASSERT_EQ(n, 8U);
+  EXPECT_EQ(std::vector<std::uint8_t>(req, req + 8), (std::vector<std::uint8_t>{0x12, 0x34, 0, 2, 0, 0, 0, 0}));
+  sensor.send_record(1, 0, -5'000'000);  // -5 N: answers the start
+  starter.join();
+
+  std::uint8_t junk[35] = {};
+  sensor.send(junk, 35);                       // partial record -> malformed
+  sensor.send(junk, 0);                        // empty -> malformed
+  sensor.send_record(2, 0x80020000, 0);        // saturation -> status fault
+  sensor.send_record(3, 0, 2'000'000'000);     // 2000 N: impossible -> rejected
+  sensor.send_record(3, 0, -1'000'000);        // duplicate sequence -> dropped
+  sensor.send_record(4, 0, -7'000'000);        // good
+  sensor.send_record(6, 0, -8'000'000);        // good, one lost before it
+  ASSERT_TRUE(wait_until([&] { return src.stats().lost == 1 && src.stats().malformed == 2; }));
+  const auto s = src.stats();
+  EXPECT_EQ(s.status_faults, 1U);
+  EXPECT_EQ(s.saturated, 1U);
+  EXPECT_EQ(s.rejected, 1U);
+  EXPECT_EQ(s.duplicated, 1U);
+  ft::FtSample last;
+  ASSERT_TRUE(src.rt_latest(last));
+  EXPECT_EQ(last.sequence, 6U);
+  EXPECT_DOUBLE_EQ(last.wrench().force_n.z(), -8.0);
+  src.stop();
+  // Stop on exit: the sensor would stream forever otherwise.
+  ASSERT_TRUE(sensor.receive(req, n));
+  EXPECT_EQ(req[3], 0x00);
+  EXPECT_EQ(req[2], 0x00);
+}
+
+TEST(NetFtSource, HostSideTareZeroesTheMeanOfTheNextSamples) {
+  FakeSensor sensor;
+  ft::NetFtOptions o;
+  o.port = sensor.port;
+  o.start_retries = 50;
+  ft::NetFtUdpSource src(o);
+  std::thread starter([&] { src.start(); });
+  std::uint8_t req[64];
+  std::size_t n;
+  ASSERT_TRUE(sensor.receive(req, n));
+  sensor.send_record(1, 0, -3'000'000);
+  starter.join();
+  ASSERT_TRUE(wait_until([&] { return src.stats().received >= 1; }));
+  src.tare(4);
+  for (std::uint32_t i = 2; i <= 5; ++i) sensor.send_record(i, 0, -2'000'000);  // tared at -2 N
+  sensor.send_record(6, 0, -12'000'000);
+  ASSERT_TRUE(wait_until([&] { return src.stats().received >= 6; }));
+  ft::FtSample s;
+  ASSERT_TRUE(src.rt_latest(s));
+  EXPECT_DOUBLE_EQ(s.wrench().force_n.z(), -10.0);
+  EXPECT_DOUBLE_EQ(s.raw_wrench().force_n.z(), -12.0);
+}
+
+TEST(NetFtSource, UnreachableSensorFailsWithWhatToCheck) {
+  FakeSensor silent;  // bound, never answers
+  ft::NetFtOptions o;
+  o.port = silent.port;
+  o.start_retries = 2;
+  o.receive_timeout_ms = 20;
+  ft::NetFtUdpSource src(o);
+  try {
+    src.start();
+    FAIL();
+  } catch (const robocut::IoError& e) {
+    EXPECT_NE(std::string(e.what()).find("sent no data after 2 start requests"), std::string::npos);
+  }
+}
+
+namespace {
+struct Synthetic {
+  std::atomic<std::int32_t> n{0};
+  void operator()(std::int32_t c[6]) {
+    const int k = n.fetch_add(1);
+    for (int i = 0; i < 6; ++i) c[i] = (k % 1000) * 1000 + i;
+  }
+};
+}  // namespace
+
+TEST(NetFtLoopback, StreamsTenSecondsAtOneKilohertzWithoutLoss) {
+  Synthetic syn;
+  sim::NetFtServerOptions so;
+  so.rate_hz = 1000;
+  sim::NetFtServer server(so, [&](std::int32_t c[6]) { syn(c); });
+  server.start();
+  ft::NetFtOptions o;
+  o.port = server.port();
+  o.sample_count = 10000;  // 10 s at 1 kHz
+  o.realtime_thread = true;
+  ft::NetFtUdpSource src(o);
+  src.start();
+  ASSERT_TRUE(wait_until([&] { return src.stats().received >= 10000; }, 120));
+  const auto s = src.stats();
+  EXPECT_EQ(s.received, 10000U);
+  EXPECT_EQ(s.lost, 0U);
+  EXPECT_EQ(s.duplicated, 0U);
+  EXPECT_EQ(s.reordered, 0U);
+  EXPECT_EQ(s.malformed, 0U);
+  EXPECT_EQ(server.stats().records_sent, 10000U);
+  ft::FtSample last;
+  ASSERT_TRUE(src.rt_latest(last));
+  EXPECT_EQ(last.sequence, 10000U);
+}
+
+TEST(NetFtLoopback, AccountsExactlyForInjectedLoss) {
+  Synthetic syn;
+  sim::NetFtServerOptions so;
+  so.rate_hz = 2000;
+  so.drop_every = 7;
+  sim::NetFtServer server(so, [&](std::int32_t c[6]) { syn(c); });
+  server.start();
+  ft::NetFtOptions o;
+  o.port = server.port();
+  o.sample_count = 7001;  // datagrams 7, 14, ..., 7000 dropped; the last one (7001) arrives
+  ft::NetFtUdpSource src(o);
+  src.start();
+  ASSERT_TRUE(wait_until([&] { return src.stats().received + src.stats().lost >= 7001; }, 120));
+  const auto s = src.stats();
+  EXPECT_EQ(server.stats().dropped, 1000U);
+  EXPECT_EQ(s.lost, 1000U);
+  EXPECT_EQ(s.received, 6001U);
+}
+
+TEST(NetFtLoopback, BufferedModeCarriesSeveralRecordsPerDatagram) {
+  Synthetic syn;
+  sim::NetFtServerOptions so;
+  so.rate_hz = 2000;
+  so.buffered_records = 8;
+  sim::NetFtServer server(so, [&](std::int32_t c[6]) { syn(c); });
+  server.start();
+  ft::NetFtOptions o;
+  o.port = server.port();
+  o.buffered = true;
+  o.sample_count = 800;
+  ft::NetFtUdpSource src(o);
+  src.start();
+  ASSERT_TRUE(wait_until([&] { return src.stats().received >= 800; }, 60));
+  EXPECT_EQ(src.stats().lost, 0U);
+  EXPECT_EQ(server.stats().datagrams_sent, 100U);
+}
+
+TEST(NetFtLoopback, SaturationAndSilenceKnobsAreReportedNotPassedOn) {
+  Synthetic syn;
+  sim::NetFtServerOptions so;
+  so.rate_hz = 1000;
+  sim::NetFtServer server(so, [&](std::int32_t c[6]) { syn(c); });
+  server.start();
+  ft::NetFtOptions o;
+  o.port = server.port();
+  o.receive_timeout_ms = 20;
+  ft::NetFtUdpSource src(o);
+  src.start();
+  ASSERT_TRUE(wait_until([&] { return src.stats().received >= 50; }));
+  server.set_saturate(true);
+  ASSERT_TRUE(wait_until([&] { return src.stats().saturated >= 20; }));
+  ft::FtSample before, after;
+  src.rt_latest(before);
+  ASSERT_TRUE(wait_until([&] { return src.stats().saturated >= 40; }));
+  src.rt_latest(after);
+  EXPECT_EQ(before.sequence, after.sequence) << "saturated samples must not reach the slot";
+  server.set_silent(true);
+  const auto stale0 = src.stats().stale;
+  ASSERT_TRUE(wait_until([&] { return src.stats().stale >= stale0 + 3; }));
+}

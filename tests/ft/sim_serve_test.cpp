@@ -1,0 +1,38 @@
+// robocut-sim serve as a separate process, read through the real Net F/T client: the simulated
+// sensor on the wire reads the knife mount's gravity (the knife is in free air).
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <ctime>
+#include <nlohmann/json.hpp>
+
+#include "robocut/ft/netft_udp.hpp"
+
+using namespace robocut;
+
+TEST(SimServe, StreamsThePlantsSensorOverNetFt) {
+  FILE* p = popen(ROBOCUT_BIN_DIR "/robocut-sim serve --netft-port 0 --seconds 20", "r");
+  ASSERT_NE(p, nullptr);
+  char line[512] = {};
+  ASSERT_NE(std::fgets(line, sizeof line, p), nullptr);
+  const auto j = nlohmann::json::parse(line);
+  ft::NetFtOptions o;
+  o.port = j.at("netft_port").get<int>();
+  o.sample_count = 500;
+  ft::NetFtUdpSource src(o);
+  src.start();
+  timespec ts{0, 1'000'000};
+  for (int i = 0; i < 60000 && src.stats().received < 500; ++i) nanosleep(&ts, nullptr);
+  const auto s = src.stats();
+  EXPECT_EQ(s.received, 500U);
+  EXPECT_EQ(s.lost, 0U);
+  ft::FtSample smp;
+  ASSERT_TRUE(src.rt_latest(smp));
+  // Mount 0.35 kg + knives 0.16 kg: 5.0 N of gravity, plus a bias of up to 2 N per axis.
+  const double f = smp.wrench().force_n.norm();
+  EXPECT_GT(f, 1.0);
+  EXPECT_LT(f, 9.0);
+  src.stop();
+  std::system("pkill -INT -f 'robocut-sim serve --netft-port 0 --seconds 20' >/dev/null 2>&1");
+  pclose(p);
+}
