@@ -88,3 +88,6 @@ if(ROBOCUT_HARDWARE_TESTS)
   # Needs a kernel with SocketCAN and a vcan0 interface: modprobe vcan; ip link add dev vcan0 type vcan; ip link set vcan0 up
   robocut_test(ft_vcan_test SOURCES ft/vcan_test.cpp DEPS robocut::ft LABELS hardware)
 endif()
+robocut_test(ur_codec_test SOURCES ur/rtde_codec_test.cpp DEPS robocut::ur)
+robocut_test(ur_loopback_test SOURCES ur/rtde_loopback_test.cpp DEPS robocut::ur robocut::sim
+  LABELS integration)

@@ -1,0 +1,56 @@
+// The simulated UR5e behind the RTDE server: the plant's arm, the controller's fields, and what
+// the control program (firmware_cfg/robocut_control.script) does with the register map, executed
+// directly (the simulator does not interpret URScript). Runs in the RTDE server's thread.
+#pragma once
+
+#include <array>
+#include <atomic>
+#include <cstdint>
+
+#include "robocut/rt/latest_slot.hpp"
+#include "robocut/sim/plant.hpp"
+#include "robocut/sim/rtde_server.hpp"
+
+namespace robocut::sim {
+
+class SimRobot final : public RtdeBackend {
+ public:
+  explicit SimRobot(Plant& plant);
+
+  bool output_type(std::string_view name, ur::rtde::FieldType& t) const override;
+  void output_value(std::string_view name, std::uint8_t* out) const override;
+  bool input_type(std::string_view name, ur::rtde::FieldType& t) const override;
+  void input_value(std::string_view name, const std::uint8_t* in) override;
+  void cycle(double t_s, bool inputs_seen) override;
+
+  /// Fault knob: a protective stop (arm halted, safety mode 3) at controller time `t_s`.
+  void protective_stop_at(double t_s) noexcept { pstop_at_.store(t_s); }
+  /// Dashboard side: clear the protective stop (after the 5 s rule was checked there).
+  void unlock_protective_stop() noexcept { unlock_.store(true); }
+  void set_program_running(bool on) noexcept { program_running_.store(on); }
+  [[nodiscard]] bool program_running() const noexcept { return program_running_.load(); }
+  [[nodiscard]] std::int32_t safety_mode() const noexcept { return safety_mode_.load(); }
+  [[nodiscard]] double protective_stop_time() const noexcept { return pstop_time_.load(); }
+  [[nodiscard]] double time_s() const noexcept { return t_.load(); }
+  /// The sensor reading in counts, for the Net F/T server (written every cycle).
+  [[nodiscard]] const rt::LatestSlot<std::array<std::int32_t, 6>>& sensor_counts() const noexcept { return counts_; }
+
+ private:
+  Plant& plant_;
+  std::array<std::int32_t, 48> in_int_{};
+  std::array<double, 48> in_double_{};
+  std::array<std::int32_t, 48> out_int_{};
+  std::array<double, 48> out_double_{};
+  std::int32_t last_seq_ = 0;
+  double last_input_t_ = 0;
+  bool watchdog_armed_ = false;
+  std::atomic<double> pstop_at_{-1};
+  std::atomic<double> pstop_time_{-1};
+  std::atomic<bool> unlock_{false};
+  std::atomic<bool> program_running_{true};
+  std::atomic<std::int32_t> safety_mode_{1};
+  std::atomic<double> t_{0};
+  rt::LatestSlot<std::array<std::int32_t, 6>> counts_;
+};
+
+}  // namespace robocut::sim
