@@ -15,6 +15,7 @@ option(ROBOCUT_HARDWARE_TESTS "Build tests that need a real arm, CAN bus or RT k
 option(ROBOCUT_BUILD_TESTS "Build the tests" ON)
 option(ROBOCUT_BUILD_BENCHMARKS "Build the benchmarks" ON)
 option(ROBOCUT_RTSAN_TESTS "Link the RTSan runtime into the real-time allocation tests" ON)
+option(ROBOCUT_FUZZ "Build libFuzzer targets (needs clang: CXX=clang++-19)" OFF)
 
 # Every executable lands in build/bin/.
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)

@@ -91,3 +91,13 @@ endif()
 robocut_test(ur_codec_test SOURCES ur/rtde_codec_test.cpp DEPS robocut::ur)
 robocut_test(ur_loopback_test SOURCES ur/rtde_loopback_test.cpp DEPS robocut::ur robocut::sim
   LABELS integration)
+
+if(ROBOCUT_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "ROBOCUT_FUZZ needs clang (configure with CXX=clang++-19; tools/fuzz.sh does it)")
+  endif()
+  add_executable(rtde_codec_fuzz fuzz/rtde_codec_fuzz.cpp)
+  target_compile_options(rtde_codec_fuzz PRIVATE -fsanitize=fuzzer,address,undefined)
+  target_link_options(rtde_codec_fuzz PRIVATE -fsanitize=fuzzer,address,undefined)
+  target_link_libraries(rtde_codec_fuzz PRIVATE robocut::ur)
+endif()

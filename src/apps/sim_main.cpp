@@ -17,6 +17,8 @@
 #include "robocut/sim/experiments.hpp"
 #include "robocut/sim/lockstep.hpp"
 #include "robocut/sim/netft_server.hpp"
+#include "robocut/sim/rtde_server.hpp"
+#include "robocut/sim/sim_robot.hpp"
 #include "robocut/rt/latest_slot.hpp"
 #include "robocut/rt/periodic_timer.hpp"
 
@@ -99,8 +101,8 @@ int main(int argc, char** argv) {
   table->add_flag("--json", table_json, "Print as JSON");
 
   // serve
-  auto* serve = app.add_subcommand("serve", "Run the simulated cell in real time behind the device protocols "
-                                            "(this build: the Net F/T sensor; RTDE and dashboard follow)");
+  auto* serve = app.add_subcommand("serve", "Run the simulated cell in real time behind the device protocols: "
+                                            "RTDE (robot) and Net F/T (sensor); the dashboard server follows");
   std::string s_food = "cucumber", s_knife = "fruit";
   int s_netft_port = 49152;
   double s_rate = 1000, s_seconds = 0;
@@ -121,6 +123,14 @@ int main(int argc, char** argv) {
   serve->add_flag("--netft-saturate", so.saturate, "Fault: saturation status");
   serve->add_option("--netft-silence-after", so.silence_after_s, "Fault: stop sending N s after the start");
   serve->add_option("--seconds", s_seconds, "Exit after N s (0 = until SIGINT/SIGTERM)");
+  int s_rtde_port = 30004;
+  double s_pstop_at = -1, s_drop_at = -1, s_skip_at = -1;
+  int s_skip_n = 0;
+  serve->add_option("--rtde-port", s_rtde_port, "RTDE port (0 = kernel-assigned)")->check(CLI::Range(0, 65535))->capture_default_str();
+  serve->add_option("--protective-stop-at", s_pstop_at, "Fault: protective stop at controller time S");
+  serve->add_option("--drop-rtde-at", s_drop_at, "Fault: drop every RTDE connection at controller time S");
+  serve->add_option("--skip-cycles-at", s_skip_at, "Fault: skip output cycles from controller time S ...");
+  serve->add_option("--skip-cycles", s_skip_n, "... this many 2 ms cycles");
 
   // min-force
   auto* minf = app.add_subcommand("min-force",
@@ -225,35 +235,50 @@ int main(int argc, char** argv) {
       plant.load_food(s_food, 1, true);
       plant.arm().set_wrist(sim::parse_knife(s_knife) == sim::KnifeId::kFruit ? 0.0 : M_PI);
       plant.place_edge_above_food(0.02);
-      rt::LatestSlot<std::array<std::int32_t, 6>> counts;
+      // The RTDE server's 500 Hz cycle drives the plant; the Net F/T server samples it.
+      sim::SimRobot robot(plant);
+      if (s_pstop_at >= 0) robot.protective_stop_at(s_pstop_at);
+      sim::RtdeServerOptions ro;
+      ro.port = s_rtde_port;
+      sim::RtdeServer rtde_server(ro, robot);
       so.port = s_netft_port;
       so.rate_hz = s_rate;
       sim::NetFtServer netft(so, [&](std::int32_t out[6]) {
         std::array<std::int32_t, 6> v{};
-        counts.read(v);
+        robot.sensor_counts().read(v);
         std::copy(v.begin(), v.end(), out);
       });
+      rtde_server.start();
       netft.start();
       // Ports as one JSON line, so a test or the daemon can find kernel-assigned ports.
-      std::printf("%s\n", json{{"netft_port", netft.port()}, {"food", s_food}}.dump().c_str());
+      std::printf("%s\n", json{{"rtde_port", rtde_server.port()}, {"netft_port", netft.port()}, {"food", s_food}}.dump().c_str());
       std::fflush(stdout);
       common::MonotonicClock clock;
-      rt::PeriodicTimer timer(clock, static_cast<common::TimeNs>(plant.dt() * 1e9));
+      rt::PeriodicTimer timer(clock, 10 * common::kNsPerMs);
       timer.start();
       const common::TimeNs t_end = s_seconds > 0 ? clock.now_ns() + static_cast<common::TimeNs>(s_seconds * 1e9) : 0;
+      bool dropped = false, skipped = false;
       while (!stop.load() && (t_end == 0 || clock.now_ns() < t_end)) {
-        plant.step();
-        std::array<std::int32_t, 6> reading{};
-        bool sat = false;
-        plant.sensor().to_counts(plant.sensor_reading(), reading.data(), sat);
-        counts.write(reading);
+        const double t = robot.time_s();
+        if (!dropped && s_drop_at >= 0 && t >= s_drop_at) {
+          rtde_server.drop_connections();
+          dropped = true;
+        }
+        if (!skipped && s_skip_at >= 0 && t >= s_skip_at) {
+          rtde_server.skip_cycles(s_skip_n);
+          skipped = true;
+        }
         timer.rt_wait_next();
       }
       netft.stop();
+      rtde_server.stop();
       const auto st = netft.stats();
-      std::fprintf(stderr, "robocut-sim: served %llu Net F/T records in %llu datagrams (%llu dropped by fault knobs)\n",
-                   static_cast<unsigned long long>(st.records_sent), static_cast<unsigned long long>(st.datagrams_sent),
-                   static_cast<unsigned long long>(st.dropped));
+      const auto rs = rtde_server.stats();
+      std::fprintf(stderr, "robocut-sim: %llu RTDE cycles, %llu data packages sent, %llu input packages; "
+                           "%llu Net F/T records in %llu datagrams (%llu dropped by fault knobs)\n",
+                   static_cast<unsigned long long>(rs.cycles), static_cast<unsigned long long>(rs.data_packages_sent),
+                   static_cast<unsigned long long>(rs.inputs_received), static_cast<unsigned long long>(st.records_sent),
+                   static_cast<unsigned long long>(st.datagrams_sent), static_cast<unsigned long long>(st.dropped));
       return kExitOk;
     }
 

@@ -2,6 +2,8 @@
 
 #include <cstring>
 
+static_assert(__BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__, "the RTDE codec assumes a little-endian host");
+
 namespace robocut::ur::rtde {
 
 namespace {
@@ -56,7 +58,8 @@ void put_u32(std::uint8_t* p, std::uint32_t v) noexcept {
   for (int i = 0; i < 4; ++i) p[i] = static_cast<std::uint8_t>(v >> (24 - 8 * i));
 }
 void put_u64(std::uint8_t* p, std::uint64_t v) noexcept {
-  for (int i = 0; i < 8; ++i) p[i] = static_cast<std::uint8_t>(v >> (56 - 8 * i));
+  v = __builtin_bswap64(v);
+  std::memcpy(p, &v, 8);
 }
 void put_f64(std::uint8_t* p, double v) noexcept {
   std::uint64_t u;
@@ -64,12 +67,14 @@ void put_f64(std::uint8_t* p, double v) noexcept {
   put_u64(p, u);
 }
 std::uint32_t get_u32(const std::uint8_t* p) noexcept {
-  return (std::uint32_t{p[0]} << 24) | (std::uint32_t{p[1]} << 16) | (std::uint32_t{p[2]} << 8) | p[3];
+  std::uint32_t v;
+  std::memcpy(&v, p, 4);
+  return __builtin_bswap32(v);  // big-endian on the wire, little-endian host (x86-64, arm64)
 }
 std::uint64_t get_u64(const std::uint8_t* p) noexcept {
-  std::uint64_t v = 0;
-  for (int i = 0; i < 8; ++i) v = (v << 8) | p[i];
-  return v;
+  std::uint64_t v;
+  std::memcpy(&v, p, 8);
+  return __builtin_bswap64(v);
 }
 double get_f64(const std::uint8_t* p) noexcept {
   const std::uint64_t u = get_u64(p);
