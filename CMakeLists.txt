@@ -49,6 +49,12 @@ if(ROBOCUT_SANITIZE)
   target_link_options(robocut_flags INTERFACE -fsanitize=${ROBOCUT_SANITIZE})
 endif()
 
+if(ROBOCUT_FUZZ)
+  # Coverage instrumentation for the libraries too, or the fuzzer is blind to the code it tests.
+  target_compile_options(robocut_flags INTERFACE -fsanitize=fuzzer-no-link,address,undefined)
+  target_link_options(robocut_flags INTERFACE -fsanitize=address,undefined)
+endif()
+
 # Version and git hash, baked into the logs and `version` replies.
 execute_process(COMMAND git rev-parse --short=12 HEAD WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
   OUTPUT_VARIABLE ROBOCUT_GIT_HASH OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)

@@ -32,12 +32,12 @@ robocut_module(control
   DEPS robocut::common)
 
 robocut_module(ur
-  SOURCES ur/rtde_codec.cpp ur/robot_state.cpp ur/rtde_client.cpp
+  SOURCES ur/rtde_codec.cpp ur/robot_state.cpp ur/rtde_client.cpp ur/dashboard_client.cpp
   DEPS robocut::common robocut::rt)
 
 robocut_module(sim
   SOURCES sim/food.cpp sim/cutting_model.cpp sim/arm.cpp sim/sensor.cpp sim/plant.cpp
-          sim/lockstep.cpp sim/experiments.cpp sim/netft_server.cpp sim/rtde_server.cpp sim/sim_robot.cpp
+          sim/lockstep.cpp sim/experiments.cpp sim/netft_server.cpp sim/rtde_server.cpp sim/sim_robot.cpp sim/dashboard_server.cpp
   DEPS robocut::common robocut::control robocut::ft robocut::log robocut::ur)
 target_compile_definitions(robocut_sim PRIVATE ROBOCUT_FIRMWARE_DIR="${ROBOCUT_FIRMWARE_DIR}")
 # The plant never relies on errno from libm: let sqrt compile to one instruction.

@@ -101,3 +101,6 @@ if(ROBOCUT_FUZZ)
   target_link_options(rtde_codec_fuzz PRIVATE -fsanitize=fuzzer,address,undefined)
   target_link_libraries(rtde_codec_fuzz PRIVATE robocut::ur)
 endif()
+robocut_test(ur_script_test SOURCES ur/script_test.cpp DEPS robocut::ur)
+robocut_test(ur_dashboard_test SOURCES ur/dashboard_test.cpp DEPS robocut::ur robocut::sim
+  LABELS integration)

@@ -18,6 +18,7 @@
 #include "robocut/sim/lockstep.hpp"
 #include "robocut/sim/netft_server.hpp"
 #include "robocut/sim/rtde_server.hpp"
+#include "robocut/sim/dashboard_server.hpp"
 #include "robocut/sim/sim_robot.hpp"
 #include "robocut/rt/latest_slot.hpp"
 #include "robocut/rt/periodic_timer.hpp"
@@ -123,7 +124,9 @@ int main(int argc, char** argv) {
   serve->add_flag("--netft-saturate", so.saturate, "Fault: saturation status");
   serve->add_option("--netft-silence-after", so.silence_after_s, "Fault: stop sending N s after the start");
   serve->add_option("--seconds", s_seconds, "Exit after N s (0 = until SIGINT/SIGTERM)");
-  int s_rtde_port = 30004;
+  int s_rtde_port = 30004, s_dash_port = 29999, s_primary_port = 30001;
+  serve->add_option("--dashboard-port", s_dash_port, "Dashboard port (0 = kernel-assigned)")->check(CLI::Range(0, 65535))->capture_default_str();
+  serve->add_option("--primary-port", s_primary_port, "Primary interface port (0 = kernel-assigned)")->check(CLI::Range(0, 65535))->capture_default_str();
   double s_pstop_at = -1, s_drop_at = -1, s_skip_at = -1;
   int s_skip_n = 0;
   serve->add_option("--rtde-port", s_rtde_port, "RTDE port (0 = kernel-assigned)")->check(CLI::Range(0, 65535))->capture_default_str();
@@ -248,10 +251,14 @@ int main(int argc, char** argv) {
         robot.sensor_counts().read(v);
         std::copy(v.begin(), v.end(), out);
       });
+      sim::DashboardServer dashboard(robot, s_dash_port, s_primary_port);
       rtde_server.start();
       netft.start();
+      dashboard.start();
       // Ports as one JSON line, so a test or the daemon can find kernel-assigned ports.
-      std::printf("%s\n", json{{"rtde_port", rtde_server.port()}, {"netft_port", netft.port()}, {"food", s_food}}.dump().c_str());
+      std::printf("%s\n", json{{"rtde_port", rtde_server.port()}, {"netft_port", netft.port()},
+                                     {"dashboard_port", dashboard.dashboard_port()},
+                                     {"primary_port", dashboard.primary_port()}, {"food", s_food}}.dump().c_str());
       std::fflush(stdout);
       common::MonotonicClock clock;
       rt::PeriodicTimer timer(clock, 10 * common::kNsPerMs);
@@ -270,6 +277,7 @@ int main(int argc, char** argv) {
         }
         timer.rt_wait_next();
       }
+      dashboard.stop();
       netft.stop();
       rtde_server.stop();
       const auto st = netft.stats();

@@ -73,7 +73,7 @@ void SimRobot::output_value(std::string_view n, std::uint8_t* out) const {
     const auto w = plant_.sensor_reading().as_vector();
     put_vec6(out, w.data());
   } else if (n == "robot_mode") {
-    rtde::put_u32(out, 7);  // RUNNING
+    rtde::put_u32(out, static_cast<std::uint32_t>(robot_mode_.load()));
   } else if (n == "safety_mode" || n == "safety_status") {
     rtde::put_u32(out, static_cast<std::uint32_t>(smode));
   } else if (n == "safety_status_bits") {
@@ -134,7 +134,8 @@ void SimRobot::cycle(double t, bool inputs_seen) {
     arm.command_stop(10.0);
   }
   if (unlock_.exchange(false) && safety_mode_.load() == 3) safety_mode_.store(1);
-  const bool moving_allowed = safety_mode_.load() == 1 && program_running_.load();
+  const bool moving_allowed = safety_mode_.load() == 1 && program_running_.load() && robot_mode_.load() == 7;
+  if (robot_mode_.load() != 7) arm.command_stop(10.0);
 
   if (program_running_.load()) {
     if (inputs_seen) {

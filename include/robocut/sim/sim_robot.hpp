@@ -32,6 +32,9 @@ class SimRobot final : public RtdeBackend {
   [[nodiscard]] std::int32_t safety_mode() const noexcept { return safety_mode_.load(); }
   [[nodiscard]] double protective_stop_time() const noexcept { return pstop_time_.load(); }
   [[nodiscard]] double time_s() const noexcept { return t_.load(); }
+  /// Robot mode as RTDE reports it (3 POWER_OFF, 5 IDLE, 7 RUNNING); the dashboard changes it.
+  void set_robot_mode(std::int32_t m) noexcept { robot_mode_.store(m); }
+  [[nodiscard]] std::int32_t robot_mode() const noexcept { return robot_mode_.load(); }
   /// The sensor reading in counts, for the Net F/T server (written every cycle).
   [[nodiscard]] const rt::LatestSlot<std::array<std::int32_t, 6>>& sensor_counts() const noexcept { return counts_; }
 
@@ -50,6 +53,7 @@ class SimRobot final : public RtdeBackend {
   std::atomic<bool> program_running_{true};
   std::atomic<std::int32_t> safety_mode_{1};
   std::atomic<double> t_{0};
+  std::atomic<std::int32_t> robot_mode_{7};
   rt::LatestSlot<std::array<std::int32_t, 6>> counts_;
 };
 
