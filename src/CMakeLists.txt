@@ -28,7 +28,7 @@ robocut_module(ft
   DEPS robocut::common robocut::rt robocut::log Ceres::ceres)
 
 robocut_module(control
-  SOURCES control/cutting_controller.cpp
+  SOURCES control/cutting_controller.cpp control/safety.cpp control/sequencer.cpp
   DEPS robocut::common)
 
 robocut_module(ur
@@ -37,7 +37,7 @@ robocut_module(ur
 
 robocut_module(sim
   SOURCES sim/food.cpp sim/cutting_model.cpp sim/arm.cpp sim/sensor.cpp sim/plant.cpp
-          sim/lockstep.cpp sim/experiments.cpp sim/netft_server.cpp sim/rtde_server.cpp sim/sim_robot.cpp sim/dashboard_server.cpp
+          sim/lockstep.cpp sim/experiments.cpp sim/netft_server.cpp sim/rtde_server.cpp sim/sim_robot.cpp sim/dashboard_server.cpp sim/lockstep_cell.cpp
   DEPS robocut::common robocut::control robocut::ft robocut::log robocut::ur)
 target_compile_definitions(robocut_sim PRIVATE ROBOCUT_FIRMWARE_DIR="${ROBOCUT_FIRMWARE_DIR}")
 # The plant never relies on errno from libm: let sqrt compile to one instruction.

@@ -104,3 +104,4 @@ endif()
 robocut_test(ur_script_test SOURCES ur/script_test.cpp DEPS robocut::ur)
 robocut_test(ur_dashboard_test SOURCES ur/dashboard_test.cpp DEPS robocut::ur robocut::sim
   LABELS integration)
+robocut_test(sequencer_test SOURCES control/sequencer_test.cpp DEPS robocut::sim robocut::knife)

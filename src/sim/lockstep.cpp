@@ -147,11 +147,15 @@ bool SliceRunner::rt_tick() noexcept {
   }
   // Physics until the next control tick: measured task-frame force (what the tool applies to
   // the food, base axes), low-passed at the sensor rate.
+  // Only x and z of -R (F - tare) are used: written out, the per-step cost is 6 multiplies.
+  const double r00 = rot_(0, 0), r01 = rot_(0, 1), r02 = rot_(0, 2);
+  const double r20 = rot_(2, 0), r21 = rot_(2, 1), r22 = rot_(2, 2);
   for (int i = 0; i < decim_; ++i) {
     plant_.step();
-    const Vec3 m = -(rot_ * (plant_.sensor_reading().force_n - tare_));
-    fx_ = filt_x_.rt_step(m.x());
-    fz_ = filt_z_.rt_step(m.z());
+    const Vec3& f = plant_.sensor_reading().force_n;
+    const double dx = f.x() - tare_.x(), dy = f.y() - tare_.y(), dz = f.z() - tare_.z();
+    fx_ = filt_x_.rt_step(-(r00 * dx + r01 * dy + r02 * dz));
+    fz_ = filt_z_.rt_step(-(r20 * dx + r21 * dy + r22 * dz));
   }
   return true;
 }

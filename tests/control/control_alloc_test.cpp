@@ -58,3 +58,53 @@ TEST(ControlAlloc, KnifeModelDecisionAllocatesNothing) {
   }
   EXPECT_TRUE(std::isfinite(d));
 }
+
+#include "robocut/ur/robot_state.hpp"
+#include "robocut/ur/register_map.hpp"
+
+TEST(ControlAlloc, RtdeStateDecodingAndCommandEncodingAllocateNothing) {
+  std::string types;
+  const char* kT[] = {"DOUBLE", "VECTOR6D", "VECTOR6D", "VECTOR6D", "INT32", "INT32", "UINT32", "UINT32", "UINT32",
+                      "INT32", "INT32", "INT32", "INT32", "DOUBLE", "DOUBLE", "DOUBLE", "DOUBLE"};
+  for (std::size_t i = 0; i < ur::default_output_fields().size(); ++i) types += (i ? "," : "") + std::string(kT[i]);
+  const auto out = ur::Recipe::from_reply(ur::default_output_fields(), types, 1, false);
+  const auto in = ur::Recipe::from_reply(ur::command_input_fields(),
+                                         "INT32,INT32,DOUBLE,DOUBLE,DOUBLE,DOUBLE,DOUBLE,DOUBLE,DOUBLE,DOUBLE", 1, true);
+  ur::StateDecoder dec(out);
+  ur::CommandEncoder enc(in);
+  std::vector<std::uint8_t> payload(out.bytes, 0);
+  ur::RobotState s;
+  const double p[8] = {0.01, 0, -0.02, 1, 0, 0, 0, 0};
+  std::size_t bytes = 0;
+  bool ok = true;
+  {
+    test::RtSection rt;
+    for (int i = 0; i < 1000; ++i) {
+      ok = ok && dec.rt_decode(payload, s);
+      bytes += enc.rt_encode(ur::regs::kCmdSpeedL, i, p).size();
+    }
+  }
+  EXPECT_TRUE(ok);
+  EXPECT_EQ(bytes, 1000U * (4 + 4 + 4 + 64));
+}
+
+#include "robocut/sim/lockstep_cell.hpp"
+
+TEST(ControlAlloc, WholeSessionOfTheControlStepAllocatesNothing) {
+  // Sequencer + safety + controller + plant over approach, three slices, retracts and advances.
+  sim::LockstepCell c(test::foods(), test::knives(), test::config(), "cucumber", 3, sim::KnifeId::kSerrated);
+  control::SetPointSource src;
+  src.fixed = {-30.0, 0.02};
+  ASSERT_TRUE(c.sequencer().request_cut(3, src));
+  control::SequencerOutput out;
+  int ticks = 0;
+  {
+    test::RtSection rt;
+    while (out.phase != common::Phase::kDone && out.phase != common::Phase::kFault && ticks < 20000) {
+      out = c.rt_tick();
+      ++ticks;
+    }
+  }
+  EXPECT_EQ(out.phase, common::Phase::kDone);
+  EXPECT_EQ(c.sequencer().slices_done(), 3);
+}

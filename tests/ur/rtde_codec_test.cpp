@@ -135,3 +135,59 @@ TEST(Recipe, NotFoundAndInUseNameTheFieldAndTheLikelyCause) {
   EXPECT_EQ(r.bytes, 8U + 48 + 4);
   EXPECT_EQ(r.fields[2].offset, 56U);
 }
+
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <thread>
+
+#include "robocut/ur/knife_switch.hpp"
+#include "robocut/ur/rtde_client.hpp"
+
+TEST(KnifeSwitch, TurnsByPiInsideTheJointRangeTowardZero) {
+  EXPECT_NEAR(*knife_switch_target(0.0), M_PI, 1e-12);   // either fits: the one nearer zero (tie: up)
+  EXPECT_NEAR(*knife_switch_target(M_PI), 0.0, 1e-12);
+  EXPECT_NEAR(*knife_switch_target(1.5 * M_PI), 0.5 * M_PI, 1e-12);  // +pi would leave +2 pi
+  EXPECT_NEAR(*knife_switch_target(-1.5 * M_PI), -0.5 * M_PI, 1e-12);
+  EXPECT_FALSE(knife_switch_target(0.0, -1.0, 1.0).has_value());      // a narrowed range
+  // Repeated switches never walk out of the range.
+  double q = 0.3;
+  for (int i = 0; i < 20; ++i) {
+    q = *knife_switch_target(q);
+    EXPECT_LE(std::abs(q), 2 * M_PI);
+  }
+}
+
+TEST(RtdeClient, AControllerRefusingProtocolTwoGetsAClearError) {
+  const int ls = ::socket(AF_INET, SOCK_STREAM, 0);
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  ::bind(ls, reinterpret_cast<sockaddr*>(&a), sizeof a);
+  ::listen(ls, 1);
+  socklen_t l = sizeof a;
+  ::getsockname(ls, reinterpret_cast<sockaddr*>(&a), &l);
+  std::thread old_controller([ls] {
+    const int fd = ::accept(ls, nullptr, nullptr);
+    std::uint8_t req[5];
+    ::recv(fd, req, 5, MSG_WAITALL);
+    const std::uint8_t refuse[4] = {0x00, 0x04, 0x56, 0x00};
+    ::send(fd, refuse, 4, 0);
+    std::uint8_t b[64];
+    ::recv(fd, b, sizeof b, 0);  // until the client closes
+    ::close(fd);
+  });
+  RtdeClientOptions o;
+  o.port = ntohs(a.sin_port);
+  RtdeClient c(o);
+  try {
+    c.connect();
+    ADD_FAILURE() << "expected FormatError";
+  } catch (const robocut::FormatError& e) {
+    EXPECT_THAT(e.what(), ::testing::HasSubstr("refused RTDE protocol version 2"));
+  }
+  old_controller.join();
+  ::close(ls);
+}

@@ -1,0 +1,61 @@
+// Safety supervisor: runs every control tick before the command goes out. Each check latches a
+// named fault (common::Fault); a latched fault stops the knife and refuses motion until reset().
+// Pure and allocation-free: the same in the daemon, lockstep and replay.
+#pragma once
+
+#include <cstdint>
+
+#include "robocut/common/clock.hpp"
+#include "robocut/common/config.hpp"
+#include "robocut/common/fault.hpp"
+
+namespace robocut::control {
+
+struct SafetyLimits {
+  double force_limit_n = 60;
+  common::TimeNs sensor_max_age_ns = 20 * common::kNsPerMs;
+  common::TimeNs robot_max_age_ns = 20 * common::kNsPerMs;
+  /// A slice still running this long after it started is a sequencer failure: fault. The
+  /// sequencer itself ends a slice at slice_timeout_s (the paper's 10 s) as "stuck"; the
+  /// supervisor's guard is that plus 2 s.
+  double slice_guard_s = 12;
+  double workspace_min_m[3] = {-0.8, -0.8, -0.05};
+  double workspace_max_m[3] = {0.8, 0.8, 0.8};
+
+  static SafetyLimits from_config(const common::SafetyConfig& s);
+};
+
+struct SafetyInput {
+  common::TimeNs now_ns = 0;
+  common::TimeNs sensor_stamp_ns = 0;  ///< when the newest F/T sample arrived
+  common::TimeNs robot_stamp_ns = 0;   ///< when the newest robot state arrived
+  double wrench[6] = {};               ///< measured, task frame
+  double tcp_m[3] = {};                ///< TCP position, base frame
+  double cmd_mps[2] = {};              ///< the command about to go out (vx, vz)
+  std::int32_t safety_mode = 1;        ///< RTDE safety_mode (1 normal, 3 protective stop, ...)
+  std::int32_t robot_mode = 7;         ///< RTDE robot_mode (7 running)
+  bool program_running = true;
+  bool slice_active = false;
+  double slice_elapsed_s = 0;
+};
+
+class SafetySupervisor {
+ public:
+  explicit SafetySupervisor(const SafetyLimits& l) : l_(l) {}
+  /// Check one tick; returns the latched fault (kNone if running). RT-safe.
+  common::Fault rt_check(const SafetyInput& in) noexcept;
+  /// Latch a fault from outside (operator stop, connection lost).
+  void rt_latch(common::Fault f) noexcept {
+    if (latched_ == common::Fault::kNone) latched_ = f;
+  }
+  [[nodiscard]] common::Fault latched() const noexcept { return latched_; }
+  /// Clear the latch. The next rt_check() must pass before motion is allowed again.
+  void reset() noexcept { latched_ = common::Fault::kNone; }
+  [[nodiscard]] const SafetyLimits& limits() const noexcept { return l_; }
+
+ private:
+  SafetyLimits l_;
+  common::Fault latched_ = common::Fault::kNone;
+};
+
+}  // namespace robocut::control

@@ -1,0 +1,151 @@
+// Cut sequencer: the state machine around the low-level controller, plus the safety supervisor.
+// One call per control tick, pure and allocation-free: the same object in the daemon (with RTDE
+// and the F/T source), in lockstep (with the plant) and in replay.
+//
+//  Idle -> Approach (move above the food, descend slowly until contact is felt)
+//       -> TrialCut (fixed set-points, halted after N samples) -> Retract -> Idle
+//       -> Cutting (one slice: episodes of one back-and-forth stroke; set-points may change every
+//          policy_decimation-th tick) -> Retract -> Advance (slice thickness along y)
+//          -> Approach (next slice) ... -> Done
+//  Idle -> KnifeSwitch (wrist 3 by pi, inside the joint range, confirmed by the joint angle)
+//  any  -> Fault (stop; retract when the robot itself is healthy) -> reset -> Idle
+#pragma once
+
+#include <array>
+#include <cstdint>
+
+#include "robocut/common/fault.hpp"
+#include "robocut/common/phase.hpp"
+#include "robocut/control/cutting_controller.hpp"
+#include "robocut/control/safety.hpp"
+
+namespace robocut::control {
+
+struct SequencerConfig {
+  double start_m[3] = {0.0, 0.0, 0.30};   ///< TCP above the first slice position
+  double slice_thickness_m = 0.01;        ///< advance along +y between slices
+  double contact_force_n = 1.5;           ///< |Fz| that counts as touching the food
+  double approach_speed_mps = 0.01;       ///< descent while looking for contact
+  double move_speed_mps = 0.1;            ///< point-to-point moves
+  double move_accel_mps2 = 0.5;
+  double retract_m = 0.03;                ///< lift above the contact height after a slice
+  double board_tcp_z_m = 0.19;            ///< TCP height at which the down knife touches the board
+  double board_margin_m = 0.0005;         ///< the slice is through within this of the board
+  double slice_timeout_s = 10.0;          ///< a slice not through by then ends as "stuck" (paper)
+  double chop_episode_s = 2.0;            ///< episode length when Vs~ = 0 (no strokes to count)
+  int policy_decimation = 10;             ///< set-points may change every Nth tick (10 Hz)
+  double wrist_speed_rps = 1.0;
+  double wrist_tolerance_rad = 0.01;
+  double wrist_min_rad = -6.283185307179586, wrist_max_rad = 6.283185307179586;
+  double stop_decel_mps2 = 2.0;
+};
+
+/// What the robot should do this tick.
+struct MotionCommand {
+  enum Kind : std::int32_t { kNone = 0, kSpeedL = 1, kStop = 2, kMoveL = 3, kMoveWrist = 4 } kind = kNone;
+  double v_mps[3] = {};     ///< speedl
+  double accel = 0;         ///< speedl acceleration / stop deceleration / move acceleration
+  double target_m[3] = {};  ///< movel
+  double speed = 0;         ///< movel [m/s] / wrist [rad/s]
+  double q6_rad = 0;        ///< wrist 3 target
+  std::int32_t seq = 0;     ///< increments with every new discrete command (not speedl)
+};
+
+struct SequencerInput {
+  common::TimeNs now_ns = 0;
+  double fx_n = 0, fz_n = 0;       ///< measured, task frame (pressing down < 0)
+  double tcp_m[3] = {};            ///< TCP position, base frame
+  double q6_rad = 0;               ///< wrist 3
+  bool motion_done = true;         ///< the last discrete command has finished
+  SafetyInput safety;              ///< everything the supervisor checks (stamps, modes, ...)
+};
+
+struct SliceStats {
+  bool cut = false;        ///< reached the board (false: stuck at the time-out)
+  double time_s = 0;       ///< from contact to the end of the slice
+  double energy_j = 0;     ///< |sum Fx dx| + |sum Fz dz|
+  double peak_fz_n = 0, peak_fx_n = 0;
+  int episodes = 0;
+};
+
+struct TrialResult {
+  static constexpr int kMaxSamples = 1000;
+  int samples = 0;
+  std::array<double, kMaxSamples> fx{}, fz{};
+};
+
+struct SequencerOutput {
+  MotionCommand cmd;
+  common::Phase phase = common::Phase::kIdle;
+  common::Fault fault = common::Fault::kNone;
+  ControllerOutput ctrl;   ///< when cutting
+  std::int32_t slice = -1;
+  std::int32_t episode = 0;
+  SetPoints sp_applied{};        ///< the set-points in force
+  bool slice_finished = false;   ///< this tick ended a slice (stats in last_slice())
+  bool trial_finished = false;   ///< this tick ended a trial cut (samples in trial())
+};
+
+/// The set-point source while cutting: a fixed policy or the learner, asked at the policy rate.
+struct SetPointSource {
+  SetPoints fixed{-30.0, 0.0};
+  /// Optional: called at every policy tick with the current observation; may change `sp`.
+  void (*policy)(void* ctx, const SequencerInput& in, SetPoints& sp) = nullptr;
+  void* ctx = nullptr;
+};
+
+class Sequencer {
+ public:
+  Sequencer(const SequencerConfig& cfg, const ControllerParams& ctrl, const SafetyLimits& limits, double dt_s);
+
+  // Requests (from the command thread through a ring); false if not allowed now.
+  bool request_home() noexcept;
+  bool request_trial_cut(SetPoints sp, int samples) noexcept;
+  bool request_cut(int slices, const SetPointSource& src) noexcept;
+  bool request_switch_knife() noexcept;
+  void request_stop() noexcept;   ///< immediate safe stop: latches operator_stop
+  bool request_reset() noexcept;  ///< clears a latched fault; false if the cause persists
+
+  /// One control tick. RT-safe.
+  SequencerOutput rt_tick(const SequencerInput& in) noexcept;
+
+  [[nodiscard]] common::Phase phase() const noexcept { return phase_; }
+  [[nodiscard]] const SliceStats& last_slice() const noexcept { return last_slice_; }
+  [[nodiscard]] const TrialResult& trial() const noexcept { return trial_; }
+  [[nodiscard]] const SafetySupervisor& safety() const noexcept { return safety_; }
+  [[nodiscard]] int slices_done() const noexcept { return slices_done_; }
+
+ private:
+  enum class Step : std::uint8_t { kNone, kMoveAbove, kDescend, kWorking, kLift, kAdvance, kTurn };
+  void go(common::Phase p, Step s) noexcept { phase_ = p; step_ = s; }
+  MotionCommand move_to(const double t[3]) noexcept;
+  MotionCommand stop_cmd() noexcept;
+
+  SequencerConfig cfg_;
+  CuttingController ctrl_;
+  SafetySupervisor safety_;
+  double dt_;
+  common::Phase phase_ = common::Phase::kIdle;
+  Step step_ = Step::kNone;
+  common::Phase after_approach_ = common::Phase::kCutting;
+  std::int32_t seq_ = 0;
+  bool issued_ = false;       // the current discrete move was sent
+  int slices_left_ = 0;
+  int slice_ = -1;
+  int slices_done_ = 0;
+  double slice_y_ = 0;
+  double contact_z_ = 0;
+  common::TimeNs slice_t0_ = 0;
+  std::uint64_t ticks_in_phase_ = 0;
+  SetPoints sp_{};
+  SetPointSource src_{};
+  int trial_target_ = 200;
+  TrialResult trial_;
+  SliceStats cur_, last_slice_;
+  double last_pos_[3] = {};
+  double work_x_ = 0, work_z_ = 0;
+  double wrist_target_ = 0;
+  bool retract_after_fault_ = false;
+};
+
+}  // namespace robocut::control

@@ -1,0 +1,307 @@
+#include "robocut/control/sequencer.hpp"
+
+#include <cmath>
+
+#include "robocut/ur/knife_switch.hpp"
+
+namespace robocut::control {
+
+using common::Fault;
+using common::Phase;
+
+Sequencer::Sequencer(const SequencerConfig& cfg, const ControllerParams& ctrl, const SafetyLimits& limits, double dt)
+    : cfg_(cfg), ctrl_(ctrl), safety_(limits), dt_(dt) {
+  slice_y_ = cfg.start_m[1];
+}
+
+MotionCommand Sequencer::move_to(const double t[3]) noexcept {
+  MotionCommand c;
+  c.kind = MotionCommand::kMoveL;
+  for (int i = 0; i < 3; ++i) c.target_m[i] = t[i];
+  c.speed = cfg_.move_speed_mps;
+  c.accel = cfg_.move_accel_mps2;
+  c.seq = ++seq_;
+  return c;
+}
+
+MotionCommand Sequencer::stop_cmd() noexcept {
+  MotionCommand c;
+  c.kind = MotionCommand::kStop;
+  c.accel = cfg_.stop_decel_mps2;
+  c.seq = ++seq_;
+  return c;
+}
+
+namespace {
+bool idle_like(Phase p) { return p == Phase::kIdle || p == Phase::kDone; }
+/// Faults after which the robot itself is not in a state to move: no retract.
+bool robot_side(Fault f) {
+  return f == Fault::kProtectiveStop || f == Fault::kRobotMode || f == Fault::kProgramNotRunning ||
+         f == Fault::kRobotStale || f == Fault::kConnectionLost;
+}
+}  // namespace
+
+bool Sequencer::request_home() noexcept {
+  if (!idle_like(phase_)) return false;
+  go(Phase::kHome, Step::kMoveAbove);
+  issued_ = false;
+  ticks_in_phase_ = 0;
+  return true;
+}
+
+bool Sequencer::request_trial_cut(SetPoints sp, int samples) noexcept {
+  if (!idle_like(phase_) || samples < 1 || samples > TrialResult::kMaxSamples) return false;
+  sp_ = sp;
+  trial_target_ = samples;
+  trial_.samples = 0;
+  after_approach_ = Phase::kTrialCut;
+  go(Phase::kApproach, Step::kMoveAbove);
+  issued_ = false;
+  ticks_in_phase_ = 0;
+  return true;
+}
+
+bool Sequencer::request_cut(int slices, const SetPointSource& src) noexcept {
+  if (!idle_like(phase_) || slices < 1) return false;
+  src_ = src;
+  sp_ = src.fixed;
+  slices_left_ = slices;
+  after_approach_ = Phase::kCutting;
+  go(Phase::kApproach, Step::kMoveAbove);
+  issued_ = false;
+  ticks_in_phase_ = 0;
+  return true;
+}
+
+bool Sequencer::request_switch_knife() noexcept {
+  if (!idle_like(phase_)) return false;
+  go(Phase::kKnifeSwitch, Step::kLift);
+  issued_ = false;
+  ticks_in_phase_ = 0;
+  return true;
+}
+
+void Sequencer::request_stop() noexcept { safety_.rt_latch(Fault::kOperatorStop); }
+
+bool Sequencer::request_reset() noexcept {
+  if (phase_ != Phase::kFault) return false;
+  safety_.reset();
+  go(Phase::kIdle, Step::kNone);
+  issued_ = false;
+  return true;
+}
+
+SequencerOutput Sequencer::rt_tick(const SequencerInput& in) noexcept {
+  SequencerOutput out;
+  ++ticks_in_phase_;
+  const double t_slice = common::ns_to_s(in.now_ns - slice_t0_);
+
+  // ---- Safety, every tick, before any command goes out.
+  SafetyInput si = in.safety;
+  si.now_ns = in.now_ns;
+  si.wrench[0] = in.fx_n;
+  si.wrench[2] = in.fz_n;
+  for (int i = 0; i < 3; ++i) si.tcp_m[i] = in.tcp_m[i];
+  si.slice_active = phase_ == Phase::kCutting;
+  si.slice_elapsed_s = t_slice;
+  const Fault f = safety_.rt_check(si);
+  if (f != Fault::kNone && phase_ != Phase::kFault) {
+    go(Phase::kFault, Step::kNone);
+    retract_after_fault_ = !robot_side(f);
+    issued_ = false;
+    ticks_in_phase_ = 0;
+    out.cmd = stop_cmd();  // zero velocity first
+    out.phase = phase_;
+    out.fault = f;
+    return out;
+  }
+  out.fault = f;
+
+  auto motion_finished = [&] { return issued_ && ticks_in_phase_ > 2 && in.motion_done; };
+
+  switch (phase_) {
+    case Phase::kFault:
+      // Stopped; then lift the knife out of the food when the robot itself can move.
+      if (retract_after_fault_ && !issued_ && ticks_in_phase_ > 20) {
+        const double up[3] = {in.tcp_m[0], in.tcp_m[1], in.tcp_m[2] + cfg_.retract_m};
+        out.cmd = move_to(up);
+        issued_ = true;
+      }
+      break;
+
+    case Phase::kIdle:
+    case Phase::kDone:
+      break;
+
+    case Phase::kHome:
+      if (!issued_) {
+        out.cmd = move_to(cfg_.start_m);
+        issued_ = true;
+        ticks_in_phase_ = 1;
+      } else if (motion_finished()) {
+        slice_y_ = cfg_.start_m[1];
+        go(Phase::kIdle, Step::kNone);
+      }
+      break;
+
+    case Phase::kApproach:
+      if (step_ == Step::kMoveAbove) {
+        if (!issued_) {
+          const double above[3] = {cfg_.start_m[0], slice_y_, cfg_.start_m[2]};
+          out.cmd = move_to(above);
+          issued_ = true;
+          ticks_in_phase_ = 1;
+        } else if (motion_finished()) {
+          step_ = Step::kDescend;
+          issued_ = false;
+        }
+      } else {  // descend slowly until the food pushes back
+        out.cmd.kind = MotionCommand::kSpeedL;
+        out.cmd.v_mps[2] = -cfg_.approach_speed_mps;
+        out.cmd.accel = cfg_.move_accel_mps2;
+        if (std::abs(in.fz_n) >= cfg_.contact_force_n) {
+          contact_z_ = in.tcp_m[2];
+          slice_t0_ = in.now_ns;
+          ctrl_.reset(in.tcp_m[0], in.fz_n, -cfg_.approach_speed_mps, 0.0);
+          cur_ = SliceStats{};
+          for (int i = 0; i < 3; ++i) last_pos_[i] = in.tcp_m[i];
+          if (after_approach_ == Phase::kCutting) ++slice_;
+          go(after_approach_, Step::kWorking);
+          ticks_in_phase_ = 0;
+        } else if (in.tcp_m[2] <= cfg_.board_tcp_z_m + cfg_.board_margin_m) {
+          // Down to the board without touching anything: no food here.
+          slices_left_ = 0;
+          go(Phase::kRetract, Step::kLift);
+          contact_z_ = in.tcp_m[2];
+          issued_ = false;
+        }
+      }
+      break;
+
+    case Phase::kTrialCut: {
+      const auto c = ctrl_.rt_step(sp_, {in.fz_n, in.tcp_m[0]}, dt_);
+      out.ctrl = c;
+      out.cmd.kind = MotionCommand::kSpeedL;
+      out.cmd.v_mps[0] = c.vx_mps;
+      out.cmd.v_mps[2] = c.vz_mps;
+      out.cmd.accel = cfg_.move_accel_mps2;
+      trial_.fx[static_cast<std::size_t>(trial_.samples)] = in.fx_n;
+      trial_.fz[static_cast<std::size_t>(trial_.samples)] = in.fz_n;
+      if (++trial_.samples >= trial_target_) {
+        out.trial_finished = true;
+        out.cmd = stop_cmd();
+        go(Phase::kRetract, Step::kLift);
+        issued_ = false;
+      }
+      break;
+    }
+
+    case Phase::kCutting: {
+      if (src_.policy != nullptr && ticks_in_phase_ % static_cast<std::uint64_t>(cfg_.policy_decimation) == 1) {
+        src_.policy(src_.ctx, in, sp_);
+      }
+      const auto c = ctrl_.rt_step(sp_, {in.fz_n, in.tcp_m[0]}, dt_);
+      out.ctrl = c;
+      const double dz = in.tcp_m[2] - last_pos_[2];
+      cur_.peak_fz_n = std::max(cur_.peak_fz_n, std::abs(in.fz_n));
+      cur_.peak_fx_n = std::max(cur_.peak_fx_n, std::abs(in.fx_n));
+      // Work split per axis (E^x, E^z of the paper), summed as magnitudes at the end.
+      work_x_ += in.fx_n * (in.tcp_m[0] - last_pos_[0]);
+      work_z_ += in.fz_n * dz;
+      for (int i = 0; i < 3; ++i) last_pos_[i] = in.tcp_m[i];
+      cur_.episodes = c.vs_mps > 0 ? static_cast<int>(c.reversals / 2) : static_cast<int>(t_slice / cfg_.chop_episode_s);
+      out.episode = cur_.episodes;
+      out.cmd.kind = MotionCommand::kSpeedL;
+      out.cmd.v_mps[0] = c.vx_mps;
+      out.cmd.v_mps[2] = c.vz_mps;
+      out.cmd.accel = cfg_.move_accel_mps2;
+      const bool through = in.tcp_m[2] <= cfg_.board_tcp_z_m + cfg_.board_margin_m;
+      if (through || t_slice >= cfg_.slice_timeout_s) {
+        cur_.cut = through;
+        cur_.time_s = t_slice;
+        cur_.energy_j = std::abs(work_x_) + std::abs(work_z_);
+        work_x_ = work_z_ = 0;
+        last_slice_ = cur_;
+        ++slices_done_;
+        --slices_left_;
+        out.slice_finished = true;
+        out.cmd = stop_cmd();
+        go(Phase::kRetract, Step::kLift);
+        issued_ = false;
+      }
+      break;
+    }
+
+    case Phase::kRetract:
+      if (!issued_) {
+        const double up[3] = {in.tcp_m[0], in.tcp_m[1], std::max(contact_z_ + cfg_.retract_m, in.tcp_m[2])};
+        out.cmd = move_to(up);
+        issued_ = true;
+        ticks_in_phase_ = 1;
+      } else if (motion_finished()) {
+        issued_ = false;
+        if (after_approach_ == Phase::kTrialCut) {
+          go(Phase::kIdle, Step::kNone);
+        } else if (slices_left_ > 0) {
+          go(Phase::kAdvance, Step::kAdvance);
+        } else {
+          go(Phase::kDone, Step::kNone);
+        }
+      }
+      break;
+
+    case Phase::kAdvance:
+      if (!issued_) {
+        slice_y_ += cfg_.slice_thickness_m;
+        const double next[3] = {cfg_.start_m[0], slice_y_, in.tcp_m[2]};
+        out.cmd = move_to(next);
+        issued_ = true;
+        ticks_in_phase_ = 1;
+      } else if (motion_finished()) {
+        go(Phase::kApproach, Step::kDescend);
+        issued_ = false;
+      }
+      break;
+
+    case Phase::kKnifeSwitch:
+      if (step_ == Step::kLift) {
+        if (!issued_) {
+          const double up[3] = {in.tcp_m[0], in.tcp_m[1], std::max(in.tcp_m[2], cfg_.start_m[2])};
+          out.cmd = move_to(up);
+          issued_ = true;
+          ticks_in_phase_ = 1;
+        } else if (motion_finished()) {
+          const auto target = ur::knife_switch_target(in.q6_rad, cfg_.wrist_min_rad, cfg_.wrist_max_rad);
+          if (!target) {
+            safety_.rt_latch(Fault::kInternal);  // cannot turn either way inside the range
+            break;
+          }
+          wrist_target_ = *target;
+          step_ = Step::kTurn;
+          issued_ = false;
+        }
+      } else {
+        if (!issued_) {
+          out.cmd.kind = MotionCommand::kMoveWrist;
+          out.cmd.q6_rad = wrist_target_;
+          out.cmd.speed = cfg_.wrist_speed_rps;
+          out.cmd.seq = ++seq_;
+          issued_ = true;
+          ticks_in_phase_ = 1;
+        } else if (motion_finished() && std::abs(in.q6_rad - wrist_target_) < cfg_.wrist_tolerance_rad) {
+          go(Phase::kIdle, Step::kNone);  // confirmed by the joint angle
+          issued_ = false;
+        }
+      }
+      break;
+
+    default:
+      break;
+  }
+  out.phase = phase_;
+  out.slice = (phase_ == Phase::kCutting) ? slice_ : -1;
+  out.sp_applied = sp_;
+  return out;
+}
+
+}  // namespace robocut::control

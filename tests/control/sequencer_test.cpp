@@ -1,0 +1,147 @@
+// The control step (sequencer + safety + controller) against the plant in lockstep.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "../sim/sim_fixture.hpp"
+#include "robocut/knife/features.hpp"
+#include "robocut/sim/lockstep_cell.hpp"
+
+using namespace robocut;
+using common::Fault;
+using common::Phase;
+
+namespace {
+sim::LockstepCell cell(const std::string& food, sim::KnifeId k = sim::KnifeId::kFruit,
+                       const common::Config& cfg = test::config()) {
+  return sim::LockstepCell(test::foods(), test::knives(), cfg, food, 3, k);
+}
+}  // namespace
+
+TEST(Sequencer, HomeTrialCutKnifeSwitchAndThreeSlices) {
+  auto c = cell("cucumber");
+  ASSERT_TRUE(c.sequencer().request_home());
+  auto out = c.run_until_settled(20);
+  EXPECT_EQ(out.phase, Phase::kIdle);
+
+  // Trial cut: halted after 200 samples, then retracted.
+  ASSERT_TRUE(c.sequencer().request_trial_cut({-10.0, 0.005}, 200));
+  out = c.run_until_settled(30);
+  EXPECT_EQ(out.phase, Phase::kIdle);
+  ASSERT_EQ(c.sequencer().trial().samples, 200);
+  std::vector<double> fx(c.sequencer().trial().fx.begin(), c.sequencer().trial().fx.begin() + 200);
+  std::vector<double> fz(c.sequencer().trial().fz.begin(), c.sequencer().trial().fz.begin() + 200);
+  const auto feat = knife::trial_features(fx, fz, knife::FeatureSpec{});
+  EXPECT_LT(feat.fz_n, -1.0);   // it touched and pressed
+  EXPECT_GT(feat.fz_n, -10.5);  // cucumber: cutting below the target
+
+  // Knife switch: wrist 3 by pi, confirmed by the joint angle.
+  ASSERT_TRUE(c.sequencer().request_switch_knife());
+  out = c.run_until_settled(20);
+  EXPECT_EQ(out.phase, Phase::kIdle);
+  EXPECT_EQ(c.plant().knife_down(), sim::KnifeId::kSerrated);
+
+  // Three slices with the serrated fixed policy.
+  control::SetPointSource src;
+  src.fixed = {-30.0, 0.02};
+  ASSERT_TRUE(c.sequencer().request_cut(3, src));
+  int finished = 0;
+  int cut = 0;
+  const double y0 = c.plant().arm().position().y();
+  for (int i = 0; i < 20000; ++i) {
+    out = c.rt_tick();
+    if (out.slice_finished) {
+      ++finished;
+      cut += c.sequencer().last_slice().cut ? 1 : 0;
+      EXPECT_LT(c.sequencer().last_slice().time_s, 10.0);
+      EXPECT_GT(c.sequencer().last_slice().energy_j, 0.0);
+      EXPECT_LE(c.sequencer().last_slice().peak_fz_n, 60.0);  // below the safety limit
+    }
+    if (out.phase == Phase::kDone || out.phase == Phase::kFault) break;
+  }
+  EXPECT_EQ(out.phase, Phase::kDone);
+  EXPECT_EQ(finished, 3);
+  EXPECT_EQ(cut, 3);
+  EXPECT_NEAR(c.plant().arm().position().y() - y0, 0.02, 1e-6);  // advanced twice by 1 cm
+}
+
+TEST(Sequencer, AStuckSliceEndsAtTheTimeOutWithoutAFault) {
+  auto c = cell("potato");  // fruit knife on potato: stuck under the labelling policy
+  control::SetPointSource src;
+  src.fixed = {-15.0, 0.01};
+  ASSERT_TRUE(c.sequencer().request_cut(1, src));
+  control::SequencerOutput out;
+  bool finished = false;
+  for (int i = 0; i < 5000 && out.phase != Phase::kDone; ++i) {
+    out = c.rt_tick();
+    finished = finished || out.slice_finished;
+    ASSERT_NE(out.phase, Phase::kFault) << common::fault_name(out.fault);
+  }
+  EXPECT_TRUE(finished);
+  EXPECT_FALSE(c.sequencer().last_slice().cut);
+  EXPECT_NEAR(c.sequencer().last_slice().time_s, 10.0, 0.02);
+}
+
+TEST(Sequencer, ForceBeyondTheLimitLatchesAFaultStopsRetractsAndWaitsForReset) {
+  auto cfg = test::config();
+  // Just above the 30 N target (the validated configuration would refuse this): the transients
+  // at the stroke reversals in potato (peaks near 38 N, docs/img/potato_serrated_saw.png) cross it.
+  cfg.safety.force_limit_n = 31;
+  auto c = cell("potato", sim::KnifeId::kSerrated, cfg);
+  control::SetPointSource src;
+  src.fixed = {-30.0, 0.02};
+  ASSERT_TRUE(c.sequencer().request_cut(1, src));
+  auto out = c.run_until_settled(30);
+  ASSERT_EQ(out.phase, Phase::kFault);
+  EXPECT_EQ(c.sequencer().safety().latched(), Fault::kForceLimit);
+  const double z_fault = c.plant().arm().position().z();
+  for (int i = 0; i < 300; ++i) out = c.rt_tick();  // stop, then retract
+  EXPECT_GT(c.plant().arm().position().z(), z_fault + 0.02);
+  EXPECT_FALSE(c.sequencer().request_cut(1, src)) << "motion refused until reset";
+  EXPECT_TRUE(c.sequencer().request_reset());
+  EXPECT_EQ(c.rt_tick().phase, Phase::kIdle);
+}
+
+TEST(Sequencer, SensorStreamStoppingMidCutFaultsWithinTheAgeAndStopsTheKnife) {
+  auto c = cell("potato", sim::KnifeId::kSerrated);
+  control::SetPointSource src;
+  src.fixed = {-30.0, 0.02};
+  ASSERT_TRUE(c.sequencer().request_cut(1, src));
+  control::SequencerOutput out;
+  for (int i = 0; i < 3000 && out.phase != Phase::kCutting; ++i) out = c.rt_tick();
+  ASSERT_EQ(out.phase, Phase::kCutting);
+  for (int i = 0; i < 100; ++i) out = c.rt_tick();  // 1 s into the cut
+  c.set_sensor_silent(true);
+  const double t0 = c.time_s();  // the last sample arrived just before this
+  int ticks = 0;
+  while (out.phase != Phase::kFault && ticks < 100) {
+    out = c.rt_tick();
+    ++ticks;
+  }
+  ASSERT_EQ(out.phase, Phase::kFault);
+  EXPECT_EQ(c.sequencer().safety().latched(), Fault::kSensorStale);
+  // Latched at the first tick where the sample is older than 20 ms: the tick at +30 ms
+  // (ticks every 10 ms; the physics after that tick is not counted).
+  const double latched_at = c.time_s() - 0.010 - t0;
+  EXPECT_GT(latched_at, 0.020 - 1e-9);
+  EXPECT_LE(latched_at, 0.020 + 0.010 + 1e-9);
+  double peak = 0;
+  for (int i = 0; i < 50; ++i) {
+    c.rt_tick();
+    peak = std::max(peak, std::abs(c.plant().contact_force_base().z()));
+  }
+  EXPECT_LT(peak, 60.0);  // no force beyond the limit while stopping blind
+  EXPECT_LT(std::abs(c.plant().arm().velocity().x()), 1e-3);
+}
+
+TEST(Sequencer, OperatorStopIsImmediateAndNamed) {
+  auto c = cell("tofu");
+  control::SetPointSource src;
+  ASSERT_TRUE(c.sequencer().request_cut(1, src));
+  for (int i = 0; i < 50; ++i) c.rt_tick();
+  c.sequencer().request_stop();
+  const auto out = c.rt_tick();
+  EXPECT_EQ(out.phase, Phase::kFault);
+  EXPECT_EQ(out.fault, Fault::kOperatorStop);
+  EXPECT_EQ(out.cmd.kind, control::MotionCommand::kStop);
+}
