@@ -12,6 +12,7 @@
 #include <cstring>
 
 #include "robocut/common/error.hpp"
+#include "robocut/rt/counter.hpp"
 #include "robocut/ft/rdt.hpp"
 
 namespace robocut::ft {
@@ -125,7 +126,7 @@ void NetFtUdpSource::run() {
   common::TimeNs rate_t0 = clock.now_ns();
   std::uint64_t rate_n = 0;
   Rotation r_bs;
-  auto bump = [](std::atomic<std::uint64_t>& c) { c.store(c.load(std::memory_order_relaxed) + 1, std::memory_order_relaxed); };
+  using rt::bump;
 
   while (running_.load(std::memory_order_acquire)) {
     pollfd p{fd_, POLLIN, 0};

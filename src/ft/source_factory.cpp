@@ -1,6 +1,7 @@
 #include "robocut/ft/source_factory.hpp"
 
 #include "robocut/common/error.hpp"
+#include "robocut/rt/counter.hpp"
 #include "robocut/ft/netft_udp.hpp"
 #include "robocut/ft/status.hpp"
 #include "robocut/rt/periodic_timer.hpp"
@@ -27,7 +28,7 @@ void CanWrenchSource::start() {
       std::uint16_t st = 0;
       if (sensor_.read(w, st)) {
         if (decode_can_oem_status(st).error) {
-          status_faults_.fetch_add(1);
+          rt::bump(status_faults_);
         } else {
           FtSample s;
           s.t_ns = clock.now_ns();
@@ -36,10 +37,10 @@ void CanWrenchSource::start() {
           s.set_raw(w);
           s.set_wrench(w);
           slot_.write(s);
-          received_.fetch_add(1);
+          rt::bump(received_);
         }
       } else {
-        timeouts_.fetch_add(1);
+        rt::bump(timeouts_);
       }
       timer.rt_wait_next();
     }

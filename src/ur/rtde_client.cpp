@@ -13,6 +13,7 @@
 
 #include "robocut/common/clock.hpp"
 #include "robocut/common/error.hpp"
+#include "robocut/rt/counter.hpp"
 
 namespace robocut::ur {
 
@@ -179,7 +180,7 @@ void RtdeClient::run() {
   s.packages = 0;
   double last_ts = std::nan("");
   const double period = 1.0 / (500.0 / std::max(1.0, std::floor(500.0 / opt_.frequency_hz)));
-  auto bump = [](std::atomic<std::uint64_t>& c) { c.store(c.load(std::memory_order_relaxed) + 1, std::memory_order_relaxed); };
+  using rt::bump;
   // Data that arrived with the last set-up reply is already in rx_: process before polling.
   bool first = true;
   while (running_.load(std::memory_order_acquire)) {

@@ -3,6 +3,8 @@
 // counts and values, never on elapsed time. Waiting polls a counter up to a generous deadline.
 #include <arpa/inet.h>
 #include <gtest/gtest.h>
+
+#include "../support/wait.hpp"
 #include <netinet/in.h>
 #include <poll.h>
 #include <sys/socket.h>
@@ -18,19 +20,10 @@
 #include "robocut/sim/netft_server.hpp"
 
 using namespace robocut;
+using robocut::test::wait_until;
 namespace rdt = robocut::ft::rdt;
 
 namespace {
-
-/// Poll `done` every millisecond until it holds or `seconds` pass.
-bool wait_until(const std::function<bool()>& done, double seconds = 60) {
-  timespec ts{0, 1'000'000};
-  for (int i = 0; i < static_cast<int>(seconds * 1000); ++i) {
-    if (done()) return true;
-    nanosleep(&ts, nullptr);
-  }
-  return done();
-}
 
 /// A UDP socket standing in for the sensor.
 struct FakeSensor {

@@ -6,6 +6,7 @@
 #include <ctime>
 #include <nlohmann/json.hpp>
 
+#include "../support/wait.hpp"
 #include "robocut/ft/netft_udp.hpp"
 
 using namespace robocut;
@@ -21,8 +22,7 @@ TEST(SimServe, StreamsThePlantsSensorOverNetFt) {
   o.sample_count = 500;
   ft::NetFtUdpSource src(o);
   src.start();
-  timespec ts{0, 1'000'000};
-  for (int i = 0; i < 60000 && src.stats().received < 500; ++i) nanosleep(&ts, nullptr);
+  ASSERT_TRUE(test::wait_until([&] { return src.stats().received >= 500; }));
   const auto s = src.stats();
   EXPECT_EQ(s.received, 500U);
   EXPECT_EQ(s.lost, 0U);

@@ -2,6 +2,8 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include "../support/wait.hpp"
+
 #include <ctime>
 #include <functional>
 
@@ -15,16 +17,9 @@
 #include "robocut/ur/rtde_client.hpp"
 
 using namespace robocut;
+using robocut::test::wait_until;
 
 namespace {
-bool wait_until(const std::function<bool()>& done, double seconds = 60) {
-  timespec ts{0, 1'000'000};
-  for (int i = 0; i < static_cast<int>(seconds * 1000); ++i) {
-    if (done()) return true;
-    nanosleep(&ts, nullptr);
-  }
-  return done();
-}
 struct Cell {
   sim::Plant plant{test::foods(), test::knives(), sim::PlantConfig{}, 1};
   sim::SimRobot robot{plant};

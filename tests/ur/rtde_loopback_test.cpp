@@ -3,6 +3,8 @@
 #include <arpa/inet.h>
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+
+#include "../support/wait.hpp"
 #include <netinet/in.h>
 #include <sys/socket.h>
 #include <unistd.h>
@@ -19,18 +21,10 @@
 #include "robocut/ur/rtde_client.hpp"
 
 using namespace robocut;
+using robocut::test::wait_until;
 namespace regs = ur::regs;
 
 namespace {
-
-bool wait_until(const std::function<bool()>& done, double seconds = 60) {
-  timespec ts{0, 1'000'000};
-  for (int i = 0; i < static_cast<int>(seconds * 1000); ++i) {
-    if (done()) return true;
-    nanosleep(&ts, nullptr);
-  }
-  return done();
-}
 
 /// Plant + simulated UR5e + RTDE server.
 struct Cell {

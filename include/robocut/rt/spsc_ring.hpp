@@ -16,6 +16,7 @@
 #include <new>
 
 #include "robocut/rt/atomic_copy.hpp"
+#include "robocut/rt/counter.hpp"
 
 namespace robocut::rt {
 
@@ -40,7 +41,8 @@ class SpscRing {
   SpscRing(const SpscRing&) = delete;
   SpscRing& operator=(const SpscRing&) = delete;
 
-  /// Producer side. Returns false only under kRejectNew when full.
+  /// Producer side. Returns false only under kRejectNew when full. (Counters are the producer's:
+  /// rt::bump, no locked read-modify-write.)
   bool try_push(const T& v) noexcept {
     const std::uint64_t t = tail_.load(std::memory_order_relaxed);
     // The head only moves forward: a stale copy can only make the ring look fuller than it is,
@@ -106,10 +108,6 @@ class SpscRing {
   [[nodiscard]] OnFull policy() const noexcept { return policy_; }
 
  private:
-  /// Counters are written by the producer only: a plain load + store, no locked RMW.
-  static void bump(std::atomic<std::uint64_t>& c) noexcept {
-    c.store(c.load(std::memory_order_relaxed) + 1, std::memory_order_relaxed);
-  }
   /// Smallest power of two strictly greater than n (slots index by mask, not modulo).
   static std::size_t pow2_above(std::size_t n) noexcept {
     std::size_t p = 1;
