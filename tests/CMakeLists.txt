@@ -105,3 +105,15 @@ robocut_test(ur_script_test SOURCES ur/script_test.cpp DEPS robocut::ur)
 robocut_test(ur_dashboard_test SOURCES ur/dashboard_test.cpp DEPS robocut::ur robocut::sim
   LABELS integration)
 robocut_test(sequencer_test SOURCES control/sequencer_test.cpp DEPS robocut::sim robocut::knife)
+
+# robocut-sim session: the SVM picks the serrated knife for potato and cuts three slices.
+add_test(NAME robocut_sim_session_selects_the_serrated_knife_for_potato
+  COMMAND robocut-sim session --food potato --slices 3)
+set_tests_properties(robocut_sim_session_selects_the_serrated_knife_for_potato PROPERTIES LABELS unit
+  PASS_REGULAR_EXPRESSION "serrated knife \\(library: serrated\\).*\\| 3 \\| cut \\|")
+add_test(NAME robocut_sim_session_keeps_the_fruit_knife_for_cucumber
+  COMMAND robocut-sim session --food cucumber --slices 2)
+set_tests_properties(robocut_sim_session_keeps_the_fruit_knife_for_cucumber PROPERTIES LABELS unit
+  PASS_REGULAR_EXPRESSION "fruit knife \\(library: fruit\\).*\\| 2 \\| cut \\|")
+add_test(NAME robocut_sim_session_rejects_an_unknown_food COMMAND robocut-sim session --food durian)
+set_tests_properties(robocut_sim_session_rejects_an_unknown_food PROPERTIES LABELS unit WILL_FAIL TRUE)

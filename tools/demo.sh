@@ -43,6 +43,15 @@ run cucumber serrated -30 2 "saw -30N/2cm/s"
 run potato   serrated -30 2 "saw -30N/2cm/s"
 
 echo
+echo "== full sessions in lockstep: home, two trial cuts with the fruit knife, knife selection by the"
+echo "   shipped SVM (firmware_cfg/models/knife_default.model), knife switch, three slices"
+for food in cucumber potato; do
+  "$sim" session --food "$food" --slices 3 --log "$out/session_$food.csv"
+  /usr/bin/python3 tools/plot_session.py "$out/session_$food.csv" -o "$out/session_$food.png" \
+    --title "$food: trial cuts, knife selection, three slices" >/dev/null
+done
+
+echo
 echo "== written to $out"
 ls -1 "$out" | sed 's/^/   /'
 echo "Plot a log yourself: /usr/bin/python3 tools/plot_session.py LOG -o PNG"

@@ -10,7 +10,7 @@ robocut_app(robocutd SOURCES robocutd_main.cpp
 robocut_app(robocut-jitter SOURCES jitter_main.cpp
   DEPS robocut::common robocut::rt CLI11::CLI11 nlohmann_json::nlohmann_json)
 robocut_app(robocut-sim SOURCES sim_main.cpp
-  DEPS robocut::sim CLI11::CLI11 nlohmann_json::nlohmann_json)
+  DEPS robocut::sim robocut::knife CLI11::CLI11 nlohmann_json::nlohmann_json)
 robocut_app(robocut-knife SOURCES knife_main.cpp
   DEPS robocut::knife CLI11::CLI11 nlohmann_json::nlohmann_json)
 robocut_app(robocut-ft-calib SOURCES ft_calib_main.cpp

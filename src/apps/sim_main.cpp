@@ -16,6 +16,8 @@
 #include "robocut/common/version.hpp"
 #include "robocut/sim/experiments.hpp"
 #include "robocut/sim/lockstep.hpp"
+#include "robocut/sim/lockstep_cell.hpp"
+#include "robocut/knife/classifier.hpp"
 #include "robocut/sim/netft_server.hpp"
 #include "robocut/sim/rtde_server.hpp"
 #include "robocut/sim/dashboard_server.hpp"
@@ -134,6 +136,20 @@ int main(int argc, char** argv) {
   serve->add_option("--drop-rtde-at", s_drop_at, "Fault: drop every RTDE connection at controller time S");
   serve->add_option("--skip-cycles-at", s_skip_at, "Fault: skip output cycles from controller time S ...");
   serve->add_option("--skip-cycles", s_skip_n, "... this many 2 ms cycles");
+
+  // session
+  auto* session = app.add_subcommand("session", "A full session in lockstep: home, trial cuts, knife selection "
+                                                "by the SVM, knife switch, slices with the paper's fixed policy");
+  std::string ss_food = "cucumber", ss_model = sim::firmware_path("models/knife_default.model"), ss_log;
+  int ss_slices = 3;
+  std::uint64_t ss_seed = 7;
+  bool ss_json = false;
+  session->add_option("--food", ss_food, "Food in the vise")->capture_default_str();
+  session->add_option("--slices", ss_slices, "Slices to cut")->check(CLI::Range(1, 50))->capture_default_str();
+  session->add_option("--model", ss_model, "Knife classifier model")->capture_default_str();
+  session->add_option("--seed", ss_seed, "Seed of the food sample")->capture_default_str();
+  session->add_option("--log", ss_log, "Write the session log (CSV) here");
+  session->add_flag("--json", ss_json, "Print the result as JSON");
 
   // min-force
   auto* minf = app.add_subcommand("min-force",
@@ -287,6 +303,110 @@ int main(int argc, char** argv) {
                    static_cast<unsigned long long>(rs.cycles), static_cast<unsigned long long>(rs.data_packages_sent),
                    static_cast<unsigned long long>(rs.inputs_received), static_cast<unsigned long long>(st.records_sent),
                    static_cast<unsigned long long>(st.datagrams_sent), static_cast<unsigned long long>(st.dropped));
+      return kExitOk;
+    }
+
+    if (*session) {
+      const auto model = knife::KnifeModel::load(ss_model);
+      (void)foods.get(ss_food);
+      sim::LockstepCell cell(foods, knives, cfg, ss_food, ss_seed, sim::KnifeId::kFruit);
+      std::unique_ptr<log::SessionLogWriter> writer;
+      if (!ss_log.empty()) {
+        log::Metadata m{{"food", ss_food}, {"knife", "selected by the SVM"}, {"policy", "paper fixed policy"},
+                        {"seed", std::to_string(ss_seed)}, {"control_rate_hz", std::to_string(1000.0 / cfg.control.period_ms)},
+                        {"config_digest", common::config_digest(cfg)}, {"source", "robocut-sim session (lockstep)"}};
+        log::add_standard_metadata(m);
+        writer = std::make_unique<log::SessionLogWriter>(ss_log, m);
+      }
+      std::vector<control::SliceStats> slices;
+      auto run = [&](double max_s) {
+        control::SequencerOutput out;
+        const double t_end = cell.time_s() + max_s;
+        bool started = false;
+        while (cell.time_s() < t_end) {
+          out = cell.rt_tick();
+          if (writer) {
+            log::LogRecord r;
+            r.t_s = cell.time_s();
+            r.wrench[0] = cell.fx_n();
+            r.wrench[2] = cell.fz_n();
+            const auto pose = cell.plant().arm().pose();
+            for (int k = 0; k < 3; ++k) {
+              r.tcp_pose[k] = pose.position_m[k];
+              r.tcp_pose[k + 3] = pose.rotvec_rad[k];
+              r.tcp_speed[k] = cell.plant().arm().velocity()[k];
+            }
+            r.target_fz_n = out.sp_applied.fz_target_n;
+            r.target_vs_mps = out.sp_applied.vs_mps;
+            r.cmd_vx_mps = out.cmd.v_mps[0];
+            r.cmd_vz_mps = out.cmd.v_mps[2];
+            r.phase = out.phase;
+            r.fault = out.fault;
+            r.limits = out.ctrl.limits;
+            r.slice = out.slice;
+            r.episode = out.episode;
+            writer->write(r);
+          }
+          if (out.slice_finished) slices.push_back(cell.sequencer().last_slice());
+          if (out.phase != common::Phase::kIdle && out.phase != common::Phase::kDone) started = true;
+          if (out.phase == common::Phase::kFault) {
+            throw Error(std::string("fault during the session: ") + std::string(common::fault_name(out.fault)));
+          }
+          if (started && (out.phase == common::Phase::kIdle || out.phase == common::Phase::kDone)) return;
+        }
+        throw Error("the session did not finish within " + std::to_string(max_s) + " simulated s");
+      };
+      cell.sequencer().request_home();
+      run(30);
+      std::vector<double> x;
+      for (const auto& t : model.spec.trials) {
+        cell.sequencer().request_trial_cut({t.fz_n, t.vs_cm_s * 0.01}, model.spec.samples);
+        run(60);
+        const auto& tr = cell.sequencer().trial();
+        const std::vector<double> fx(tr.fx.begin(), tr.fx.begin() + tr.samples), fz(tr.fz.begin(), tr.fz.begin() + tr.samples);
+        const auto f = knife::trial_features(fx, fz, model.spec);
+        x.push_back(f.fx_n);
+        x.push_back(f.fz_n);
+      }
+      const auto pred = model.predict(x);
+      const bool serrated = pred.y > 0;
+      if (serrated) {
+        cell.sequencer().request_switch_knife();
+        run(30);
+      }
+      control::SetPointSource src;
+      src.fixed = serrated ? control::SetPoints{-30.0, 0.02} : control::SetPoints{-30.0, 0.0};
+      cell.sequencer().request_cut(ss_slices, src);
+      run(ss_slices * 30.0);
+      if (writer) writer->close();
+      const std::string label = foods.get(ss_food).label;
+      if (ss_json) {
+        json j{{"food", ss_food}, {"features", x}, {"decision", pred.decision}, {"knife", serrated ? "serrated" : "fruit"},
+               {"library_label", label}, {"slices", json::array()}};
+        for (const auto& sl : slices) {
+          j["slices"].push_back({{"outcome", sl.cut ? "cut" : "stuck"}, {"time_s", sl.time_s}, {"energy_j", sl.energy_j},
+                                 {"peak_fz_n", sl.peak_fz_n}, {"peak_fx_n", sl.peak_fx_n}, {"episodes", sl.episodes}});
+        }
+        if (!ss_log.empty()) j["log"] = ss_log;
+        std::cout << j.dump(2) << '\n';
+      } else {
+        std::printf("%s: trial cuts -> features [%s] -> SVM decision %+.2f -> %s knife (library: %s)\n", ss_food.c_str(),
+                    [&] {
+                      std::string t;
+                      for (double v : x) t += (t.empty() ? "" : ", ") + std::to_string(v).substr(0, 6);
+                      return t;
+                    }().c_str(),
+                    pred.decision, serrated ? "serrated" : "fruit", label.c_str());
+        std::printf("  policy: %s\n", serrated ? "saw, Fz~ = -30 N, Vs~ = 2 cm/s" : "chop, Fz~ = -30 N, Vs~ = 0");
+        std::printf("  | slice | outcome | time [s] | energy [J] | peak |Fz| [N] | peak |Fx| [N] | episodes |\n"
+                    "  |---|---|---|---|---|---|---|\n");
+        for (std::size_t i = 0; i < slices.size(); ++i) {
+          const auto& sl = slices[i];
+          std::printf("  | %zu | %s | %.2f | %.3f | %.1f | %.1f | %d |\n", i + 1, sl.cut ? "cut" : "stuck", sl.time_s,
+                      sl.energy_j, sl.peak_fz_n, sl.peak_fx_n, sl.episodes);
+        }
+        if (!ss_log.empty()) std::printf("  log: %s\n", ss_log.c_str());
+      }
       return kExitOk;
     }
 

@@ -241,6 +241,8 @@ SequencerOutput Sequencer::rt_tick(const SequencerInput& in) noexcept {
       } else if (motion_finished()) {
         issued_ = false;
         if (after_approach_ == Phase::kTrialCut) {
+          // A trial cut consumes a cross-section: the next approach starts a slice further on.
+          slice_y_ += cfg_.slice_thickness_m;
           go(Phase::kIdle, Step::kNone);
         } else if (slices_left_ > 0) {
           go(Phase::kAdvance, Step::kAdvance);

@@ -66,6 +66,9 @@ control::SequencerOutput LockstepCell::rt_tick() noexcept {
   if (out.phase == common::Phase::kApproach && last_phase_ != common::Phase::kApproach) {
     tare_left_ = 50;
     tare_sum_.setZero();
+    // The sequencer approaches a new position each time: a fresh cross-section of the food
+    // (the plant is 2-D; the previous crack belongs to the previous position).
+    if (approaches_++ > 0) plant_.start_slice(approaches_);
   }
   last_phase_ = out.phase;
 

@@ -41,7 +41,8 @@ TEST(Sequencer, HomeTrialCutKnifeSwitchAndThreeSlices) {
   EXPECT_EQ(out.phase, Phase::kIdle);
   EXPECT_EQ(c.plant().knife_down(), sim::KnifeId::kSerrated);
 
-  // Three slices with the serrated fixed policy.
+  // Three slices with the serrated fixed policy, each on a fresh cross-section (the trial cut
+  // used the first one): comparable times, not a fast second pass through an existing crack.
   control::SetPointSource src;
   src.fixed = {-30.0, 0.02};
   ASSERT_TRUE(c.sequencer().request_cut(3, src));
@@ -54,6 +55,7 @@ TEST(Sequencer, HomeTrialCutKnifeSwitchAndThreeSlices) {
       ++finished;
       cut += c.sequencer().last_slice().cut ? 1 : 0;
       EXPECT_LT(c.sequencer().last_slice().time_s, 10.0);
+      EXPECT_GT(c.sequencer().last_slice().time_s, 1.0);
       EXPECT_GT(c.sequencer().last_slice().energy_j, 0.0);
       EXPECT_LE(c.sequencer().last_slice().peak_fz_n, 60.0);  // below the safety limit
     }
@@ -62,7 +64,8 @@ TEST(Sequencer, HomeTrialCutKnifeSwitchAndThreeSlices) {
   EXPECT_EQ(out.phase, Phase::kDone);
   EXPECT_EQ(finished, 3);
   EXPECT_EQ(cut, 3);
-  EXPECT_NEAR(c.plant().arm().position().y() - y0, 0.02, 1e-6);  // advanced twice by 1 cm
+  // 1 cm past the trial cut's cross-section, then two advances of 1 cm.
+  EXPECT_NEAR(c.plant().arm().position().y() - y0, 0.03, 1e-6);
 }
 
 TEST(Sequencer, AStuckSliceEndsAtTheTimeOutWithoutAFault) {

@@ -27,6 +27,7 @@ class LockstepCell {
   /// Fault knob: the F/T stream stops (its stamp freezes).
   void set_sensor_silent(bool on) noexcept { sensor_silent_ = on; }
   [[nodiscard]] double fz_n() const noexcept { return fz_; }
+  [[nodiscard]] double fx_n() const noexcept { return fx_; }
 
  private:
   Plant plant_;
@@ -44,6 +45,7 @@ class LockstepCell {
   bool sensor_silent_ = false;
   common::TimeNs sensor_stamp_ = 0;
   double tare_q6_ = 1e9;
+  int approaches_ = 0;
 };
 
 /// The sequencer's configuration for the simulated cell: start above the food, board height from
