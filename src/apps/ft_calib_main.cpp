@@ -27,8 +27,9 @@ std::vector<ft::CalibrationPose> read_poses(const std::string& path) {
   ++n;
   if (!line.empty() && line.back() == '\r') line.pop_back();
   if (line != kHeader) {
-    throw FormatError(path + ":1: header must be '" + std::string(kHeader) +
-                      "' (sensor orientation as a UR rotation vector, then the mean static wrench)");
+    throw FormatError(
+        path + ":1: header must be '" + std::string(kHeader) +
+        "' (sensor orientation as a UR rotation vector, then the mean static wrench)");
   }
   std::vector<ft::CalibrationPose> poses;
   while (std::getline(in, line)) {
@@ -41,13 +42,16 @@ std::vector<ft::CalibrationPose> read_poses(const std::string& path) {
     while (std::getline(ss, cell, ',')) {
       if (k >= 9) throw FormatError(path + ":" + std::to_string(n) + ": more than 9 columns");
       auto r = std::from_chars(cell.data(), cell.data() + cell.size(), v[k]);
-      if (cell.empty() || r.ec != std::errc{} || r.ptr != cell.data() + cell.size() || !std::isfinite(v[k])) {
-        throw FormatError(path + ":" + std::to_string(n) + ": column " + std::to_string(k + 1) + ": '" + cell +
-                          "' is not a finite number");
+      if (cell.empty() || r.ec != std::errc{} || r.ptr != cell.data() + cell.size() ||
+          !std::isfinite(v[k])) {
+        throw FormatError(path + ":" + std::to_string(n) + ": column " + std::to_string(k + 1) +
+                          ": '" + cell + "' is not a finite number");
       }
       ++k;
     }
-    if (k != 9) throw FormatError(path + ":" + std::to_string(n) + ": " + std::to_string(k) + " columns, expected 9");
+    if (k != 9)
+      throw FormatError(path + ":" + std::to_string(n) + ": " + std::to_string(k) +
+                        " columns, expected 9");
     ft::CalibrationPose p;
     p.r_bs = ft::rotvec_to_matrix({v[0], v[1], v[2]});
     p.reading = {{v[3], v[4], v[5]}, {v[6], v[7], v[8]}};
@@ -58,38 +62,53 @@ std::vector<ft::CalibrationPose> read_poses(const std::string& path) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"robocut-ft-calib: mass, centre of mass and biases of the knife mount from static poses\n"
-               "Input CSV: rx,ry,rz,fx,fy,fz,tx,ty,tz per pose (sensor orientation as a UR rotation\n"
-               "vector; mean static reading in N and N m). 10 or more poses, tilted about two axes."};
+  CLI::App app{
+      "robocut-ft-calib: mass, centre of mass and biases of the knife mount from static poses\n"
+      "Input CSV: rx,ry,rz,fx,fy,fz,tx,ty,tz per pose (sensor orientation as a UR rotation\n"
+      "vector; mean static reading in N and N m). 10 or more poses, tilted about two axes."};
   std::string in, out;
   bool json = false;
   app.add_option("poses", in, "POSES_AND_WRENCHES.csv")->required();
-  app.add_option("-o,--output", out, "TOML file for sensor.gravity_file (written atomically)")->required();
+  app.add_option("-o,--output", out, "TOML file for sensor.gravity_file (written atomically)")
+      ->required();
   app.add_flag("--json", json, "Print the result as JSON");
   CLI11_PARSE(app, argc, argv);
   try {
     const auto poses = read_poses(in);
     const auto r = ft::calibrate_gravity(poses);
-    common::write_file_atomic(out, r.model.to_toml(r.force_rms_n, r.torque_rms_nm, static_cast<int>(poses.size())));
+    common::write_file_atomic(
+        out, r.model.to_toml(r.force_rms_n, r.torque_rms_nm, static_cast<int>(poses.size())));
     if (json) {
-      std::cout << nlohmann::json{{"poses", poses.size()}, {"mass_kg", r.model.mass_kg},
-                                  {"com_m", {r.model.com_m.x(), r.model.com_m.y(), r.model.com_m.z()}},
-                                  {"force_bias_n", {r.model.force_bias_n.x(), r.model.force_bias_n.y(), r.model.force_bias_n.z()}},
-                                  {"torque_bias_nm", {r.model.torque_bias_nm.x(), r.model.torque_bias_nm.y(), r.model.torque_bias_nm.z()}},
-                                  {"force_rms_n", r.force_rms_n}, {"torque_rms_nm", r.torque_rms_nm},
-                                  {"pose_residual_n", r.pose_residual}, {"converged", r.converged}, {"output", out}}
+      std::cout << nlohmann::json{{"poses", poses.size()},
+                                  {"mass_kg", r.model.mass_kg},
+                                  {"com_m",
+                                   {r.model.com_m.x(), r.model.com_m.y(), r.model.com_m.z()}},
+                                  {"force_bias_n",
+                                   {r.model.force_bias_n.x(), r.model.force_bias_n.y(),
+                                    r.model.force_bias_n.z()}},
+                                  {"torque_bias_nm",
+                                   {r.model.torque_bias_nm.x(), r.model.torque_bias_nm.y(),
+                                    r.model.torque_bias_nm.z()}},
+                                  {"force_rms_n", r.force_rms_n},
+                                  {"torque_rms_nm", r.torque_rms_nm},
+                                  {"pose_residual_n", r.pose_residual},
+                                  {"converged", r.converged},
+                                  {"output", out}}
                        .dump(2)
                 << '\n';
     } else {
-      std::printf("%zu poses: mass %.4f kg, centre of mass (%.4f, %.4f, %.4f) m\n", poses.size(), r.model.mass_kg,
-                  r.model.com_m.x(), r.model.com_m.y(), r.model.com_m.z());
-      std::printf("  force bias (%.3f, %.3f, %.3f) N, torque bias (%.4f, %.4f, %.4f) N m\n", r.model.force_bias_n.x(),
-                  r.model.force_bias_n.y(), r.model.force_bias_n.z(), r.model.torque_bias_nm.x(),
-                  r.model.torque_bias_nm.y(), r.model.torque_bias_nm.z());
-      std::printf("  residual RMS %.3f N, %.4f N m%s\n", r.force_rms_n, r.torque_rms_nm, r.converged ? "" : " (NOT converged)");
+      std::printf("%zu poses: mass %.4f kg, centre of mass (%.4f, %.4f, %.4f) m\n", poses.size(),
+                  r.model.mass_kg, r.model.com_m.x(), r.model.com_m.y(), r.model.com_m.z());
+      std::printf("  force bias (%.3f, %.3f, %.3f) N, torque bias (%.4f, %.4f, %.4f) N m\n",
+                  r.model.force_bias_n.x(), r.model.force_bias_n.y(), r.model.force_bias_n.z(),
+                  r.model.torque_bias_nm.x(), r.model.torque_bias_nm.y(),
+                  r.model.torque_bias_nm.z());
+      std::printf("  residual RMS %.3f N, %.4f N m%s\n", r.force_rms_n, r.torque_rms_nm,
+                  r.converged ? "" : " (NOT converged)");
       for (std::size_t i = 0; i < r.pose_residual.size(); ++i) {
         if (r.pose_residual[i] > 3 * r.force_rms_n + 0.5) {
-          std::printf("  pose %zu is an outlier (%.2f N): was the tool touched or moving?\n", i + 1, r.pose_residual[i]);
+          std::printf("  pose %zu is an outlier (%.2f N): was the tool touched or moving?\n", i + 1,
+                      r.pose_residual[i]);
         }
       }
       std::printf("  wrote %s\n", out.c_str());

@@ -68,7 +68,8 @@ int main(int argc, char** argv) {
             auto info = timer.rt_wait_next();
             if (!json && every > 0 && info.tick % every == 0 && info.tick > 0) {
               // Progress every second, off the measured path (after the wake-up was stamped).
-              std::fprintf(stderr, "\r%llu/%llu s", static_cast<unsigned long long>(info.tick / every),
+              std::fprintf(stderr, "\r%llu/%llu s",
+                           static_cast<unsigned long long>(info.tick / every),
                            static_cast<unsigned long long>(ticks / every));
             }
           }
@@ -90,14 +91,21 @@ int main(int argc, char** argv) {
   const auto& h = stats.latency;
   auto us = [](std::int64_t ns) { return static_cast<double>(ns) / 1000.0; };
   if (json) {
-    nlohmann::json j{{"rate_hz", rate_hz},         {"seconds", seconds},
-                     {"priority", priority},       {"fifo", report.fifo},
-                     {"cpu", cpu},                 {"busy_cpu", busy_cpu},
-                     {"ticks", stats.ticks},       {"overruns", stats.overruns},
-                     {"missed", stats.missed},     {"min_us", us(h.min_ns())},
-                     {"mean_us", h.mean_ns() / 1000.0}, {"p50_us", us(h.percentile_ns(0.5))},
+    nlohmann::json j{{"rate_hz", rate_hz},
+                     {"seconds", seconds},
+                     {"priority", priority},
+                     {"fifo", report.fifo},
+                     {"cpu", cpu},
+                     {"busy_cpu", busy_cpu},
+                     {"ticks", stats.ticks},
+                     {"overruns", stats.overruns},
+                     {"missed", stats.missed},
+                     {"min_us", us(h.min_ns())},
+                     {"mean_us", h.mean_ns() / 1000.0},
+                     {"p50_us", us(h.percentile_ns(0.5))},
                      {"p99_us", us(h.percentile_ns(0.99))},
-                     {"p999_us", us(h.percentile_ns(0.999))}, {"max_us", us(h.max_ns())}};
+                     {"p999_us", us(h.percentile_ns(0.999))},
+                     {"max_us", us(h.max_ns())}};
     std::cout << j.dump() << '\n';
   } else {
     std::printf("rate %.0f Hz, %llu wake-ups, SCHED_FIFO %s, busy load %s\n", rate_hz,

@@ -35,7 +35,8 @@ std::vector<std::string> split_list(const std::string& s) {
 
 /// "fz:vs,fz:vs" -> trial cuts.
 std::vector<knife::TrialCut> parse_sets(const std::string& s) {
-  knife::FeatureSpec tmp = knife::FeatureSpec::parse("trials=" + s + ";samples=200;drop=50,50;fx=abs");
+  knife::FeatureSpec tmp =
+      knife::FeatureSpec::parse("trials=" + s + ";samples=200;drop=50,50;fx=abs");
   return tmp.trials;
 }
 
@@ -56,8 +57,8 @@ void progress_bar(int done, int total) {
   }
   const int w = 40;
   const int fill = done * w / total;
-  std::fprintf(stderr, "\r[%.*s%*s] %d/%d trial cuts", fill, "========================================",
-               w - fill, "", done, total);
+  std::fprintf(stderr, "\r[%.*s%*s] %d/%d trial cuts", fill,
+               "========================================", w - fill, "", done, total);
   if (done == total) std::fprintf(stderr, "\n");
 }
 
@@ -79,8 +80,11 @@ int main(int argc, char** argv) {
   int c_reps = 5;
   std::uint64_t c_seed = 1;
   collect->add_option("--foods", c_foods, "Comma-separated food ids (default: all)");
-  collect->add_option("--params", c_params, "Trial cuts as FZ:VS[,FZ:VS...] (N, cm/s)")->capture_default_str();
-  collect->add_option("--reps", c_reps, "Randomised samples per food")->check(CLI::Range(1, 1000))->capture_default_str();
+  collect->add_option("--params", c_params, "Trial cuts as FZ:VS[,FZ:VS...] (N, cm/s)")
+      ->capture_default_str();
+  collect->add_option("--reps", c_reps, "Randomised samples per food")
+      ->check(CLI::Range(1, 1000))
+      ->capture_default_str();
   collect->add_option("--seed", c_seed, "Seed")->capture_default_str();
   collect->add_option("-o,--output", c_out, "Dataset CSV to write")->required();
 
@@ -92,7 +96,9 @@ int main(int argc, char** argv) {
   train->add_option("data", t_data, "Dataset CSV")->required();
   train->add_option("-o,--output", t_out, "Model file to write (atomically)")->required();
   train->add_option("--features", t_spec, "Feature spec")->capture_default_str();
-  train->add_option("--folds", t_folds, "Cross-validation folds")->check(CLI::Range(2, 50))->capture_default_str();
+  train->add_option("--folds", t_folds, "Cross-validation folds")
+      ->check(CLI::Range(2, 50))
+      ->capture_default_str();
   train->add_option("--seed", t_seed, "Fold assignment seed")->capture_default_str();
   train->add_flag("--json", t_json, "Print the result as JSON");
 
@@ -103,11 +109,13 @@ int main(int argc, char** argv) {
   eval->add_option("data", e_data, "Dataset CSV")->required();
   eval->add_flag("--json", e_json, "Print the result as JSON");
 
-  auto* exp = app.add_subcommand("experiment", "The paper's knife experiments and the 1001 hold-out splits");
+  auto* exp = app.add_subcommand("experiment",
+                                 "The paper's knife experiments and the 1001 hold-out splits");
   knife::ExperimentOptions eo;
   bool x_json = false, x_no_holdout = false;
   std::string x_data;
-  exp->add_option("--reps", eo.reps, "Trials per food and parameter set (paper: 5)")->capture_default_str();
+  exp->add_option("--reps", eo.reps, "Trials per food and parameter set (paper: 5)")
+      ->capture_default_str();
   exp->add_option("--seed", eo.seed, "Seed")->capture_default_str();
   exp->add_option("--data", x_data, "Use this dataset instead of collecting one");
   exp->add_flag("--no-holdout", x_no_holdout, "Skip the 1001 hold-out splits");
@@ -131,16 +139,16 @@ int main(int argc, char** argv) {
       const int reps = *collect ? c_reps : eo.reps;
       const auto seed = *collect ? c_seed : eo.seed;
       const bool show = !(*exp && x_json);
-      auto rows = knife::collect(ls, foods, ids, sets, reps, seed, knife::FeatureSpec{},
-                                 [&](int d, int t) {
-                                   if (show) progress_bar(d, t);
-                                 });
+      auto rows =
+          knife::collect(ls, foods, ids, sets, reps, seed, knife::FeatureSpec{}, [&](int d, int t) {
+            if (show) progress_bar(d, t);
+          });
       if (*collect) {
         knife::Dataset d;
         d.rows = rows;
         d.save(c_out);
-        std::printf("wrote %zu trial cuts (%zu foods x %zu parameter sets x %d) to %s\n", rows.size(),
-                    ids.size(), sets.size(), reps, c_out.c_str());
+        std::printf("wrote %zu trial cuts (%zu foods x %zu parameter sets x %d) to %s\n",
+                    rows.size(), ids.size(), sets.size(), reps, c_out.c_str());
         return kExitOk;
       }
       knife::Dataset d;
@@ -160,38 +168,60 @@ int main(int argc, char** argv) {
       json j;
       j["single_set"] = json::array();
       for (const auto& s : r.single_set) {
-        j["single_set"].push_back({{"fz", s.set.fz_n}, {"vs", s.set.vs_cm_s}, {"accuracy", s.accuracy}, {"paper", s.paper}});
+        j["single_set"].push_back({{"fz", s.set.fz_n},
+                                   {"vs", s.set.vs_cm_s},
+                                   {"accuracy", s.accuracy},
+                                   {"paper", s.paper}});
       }
       j["pair_accuracy"] = r.pair_accuracy;
       j["unseen_foods"] = r.unseen;
       j["unseen_split_accuracy"] = r.unseen_split_accuracy;
       json hard = json::array();
       for (const auto& f : r.holdout.foods) {
-        hard.push_back({{"food", f.food}, {"label", f.label}, {"error_rate", f.error_rate},
-                        {"mean_margin", f.mean_margin}, {"min_margin", f.min_margin}});
+        hard.push_back({{"food", f.food},
+                        {"label", f.label},
+                        {"error_rate", f.error_rate},
+                        {"mean_margin", f.mean_margin},
+                        {"min_margin", f.min_margin}});
       }
-      j["holdout4"] = {{"splits", r.holdout.splits}, {"mean", r.holdout.mean}, {"worst", r.holdout.worst},
-                       {"worst_split", r.holdout.worst_split}, {"hardest_foods", hard}};
+      j["holdout4"] = {{"splits", r.holdout.splits},
+                       {"mean", r.holdout.mean},
+                       {"worst", r.holdout.worst},
+                       {"worst_split", r.holdout.worst_split},
+                       {"hardest_foods", hard}};
       j["trials"] = r.trials;
       if (x_json) {
         std::cout << j.dump(2) << '\n';
         return kExitOk;
       }
-      std::printf("Knife selection experiments (%d simulated trial cuts, %d per food and set)\n\n", r.trials, eo.reps);
-      std::printf("(1) single parameter set, train:validation 3:7\n\n| Fz~ [N] | Vs~ [cm/s] | accuracy | paper |\n|---|---|---|---|\n");
-      for (const auto& s : r.single_set) std::printf("| %.0f | %.1f | %s | %s |\n", s.set.fz_n, s.set.vs_cm_s, pct(s.accuracy).c_str(), pct(s.paper).c_str());
-      std::printf("\n(2) the pair (-5 N, 0) + (-10 N, 0.5 cm/s): accuracy %s (paper 1.00)\n", pct(r.pair_accuracy).c_str());
+      std::printf("Knife selection experiments (%d simulated trial cuts, %d per food and set)\n\n",
+                  r.trials, eo.reps);
+      std::printf(
+          "(1) single parameter set, train:validation 3:7\n\n| Fz~ [N] | Vs~ [cm/s] | accuracy | "
+          "paper |\n|---|---|---|---|\n");
+      for (const auto& s : r.single_set)
+        std::printf("| %.0f | %.1f | %s | %s |\n", s.set.fz_n, s.set.vs_cm_s,
+                    pct(s.accuracy).c_str(), pct(s.paper).c_str());
+      std::printf("\n(2) the pair (-5 N, 0) + (-10 N, 0.5 cm/s): accuracy %s (paper 1.00)\n",
+                  pct(r.pair_accuracy).c_str());
       std::string uf;
       for (const auto& f : r.unseen) uf += (uf.empty() ? "" : ", ") + f;
-      std::printf("(3) trained on the other foods, tested on unseen %s: accuracy %s (paper 1.00)\n", uf.c_str(), pct(r.unseen_split_accuracy).c_str());
+      std::printf("(3) trained on the other foods, tested on unseen %s: accuracy %s (paper 1.00)\n",
+                  uf.c_str(), pct(r.unseen_split_accuracy).c_str());
       if (eo.holdout) {
         std::string ws;
         for (const auto& f : r.holdout.worst_split) ws += (ws.empty() ? "" : ", ") + f;
-        std::printf("(4) every way of holding out 4 foods: %d splits, mean accuracy %s, worst %s (held out: %s)\n\n",
-                    r.holdout.splits, pct(r.holdout.mean).c_str(), pct(r.holdout.worst).c_str(), ws.c_str());
-        std::printf("| food | knife | error rate when unseen | mean margin | min margin |\n|---|---|---|---|---|\n");
+        std::printf(
+            "(4) every way of holding out 4 foods: %d splits, mean accuracy %s, worst %s (held "
+            "out: %s)\n\n",
+            r.holdout.splits, pct(r.holdout.mean).c_str(), pct(r.holdout.worst).c_str(),
+            ws.c_str());
+        std::printf(
+            "| food | knife | error rate when unseen | mean margin | min margin "
+            "|\n|---|---|---|---|---|\n");
         for (const auto& f : r.holdout.foods) {
-          std::printf("| %s | %s | %s | %.2f | %.2f |\n", f.food.c_str(), f.label.c_str(), pct(f.error_rate).c_str(), f.mean_margin, f.min_margin);
+          std::printf("| %s | %s | %s | %.2f | %.2f |\n", f.food.c_str(), f.label.c_str(),
+                      pct(f.error_rate).c_str(), f.mean_margin, f.min_margin);
         }
       }
       return kExitOk;
@@ -200,7 +230,8 @@ int main(int argc, char** argv) {
       const auto d = knife::Dataset::load(x_data);
       eo.holdout = !x_no_holdout;
       const auto r = knife::run_experiment(d.rows, eo);
-      json j{{"pair_accuracy", r.pair_accuracy}, {"unseen_split_accuracy", r.unseen_split_accuracy}};
+      json j{{"pair_accuracy", r.pair_accuracy},
+             {"unseen_split_accuracy", r.unseen_split_accuracy}};
       std::cout << j.dump(2) << '\n';
       return kExitOk;
     }
@@ -216,16 +247,23 @@ int main(int argc, char** argv) {
       m.save(t_out);
       const double train_acc = knife::accuracy(m, samples);
       if (t_json) {
-        std::cout << json{{"model", t_out}, {"samples", samples.size()}, {"c", m.c}, {"gamma", m.gamma},
-                          {"cv_accuracy", rep.cv_accuracy}, {"train_accuracy", train_acc},
-                          {"support_vectors", m.support_vectors()}, {"features", spec.to_string()}}
+        std::cout << json{{"model", t_out},
+                          {"samples", samples.size()},
+                          {"c", m.c},
+                          {"gamma", m.gamma},
+                          {"cv_accuracy", rep.cv_accuracy},
+                          {"train_accuracy", train_acc},
+                          {"support_vectors", m.support_vectors()},
+                          {"features", spec.to_string()}}
                          .dump(2)
                   << '\n';
       } else {
-        std::printf("trained on %zu samples (%s)\n  C = 2^%g, gamma = 2^%g (grid of %d, %d-fold CV accuracy %.3f)\n"
-                    "  %d support vectors, training accuracy %.3f\n  wrote %s\n",
-                    samples.size(), m.trained_on.c_str(), rep.best_log2_c, rep.best_log2_gamma, rep.evaluated,
-                    t_folds, rep.cv_accuracy, m.support_vectors(), train_acc, t_out.c_str());
+        std::printf(
+            "trained on %zu samples (%s)\n  C = 2^%g, gamma = 2^%g (grid of %d, %d-fold CV "
+            "accuracy %.3f)\n"
+            "  %d support vectors, training accuracy %.3f\n  wrote %s\n",
+            samples.size(), m.trained_on.c_str(), rep.best_log2_c, rep.best_log2_gamma,
+            rep.evaluated, t_folds, rep.cv_accuracy, m.support_vectors(), train_acc, t_out.c_str());
       }
       return kExitOk;
     }
@@ -243,13 +281,16 @@ int main(int argc, char** argv) {
       }
       const double acc = static_cast<double>(tp + tn) / static_cast<double>(samples.size());
       if (e_json) {
-        std::cout << json{{"samples", samples.size()}, {"accuracy", acc}, {"serrated_as_serrated", tp},
-                          {"fruit_as_fruit", tn}, {"fruit_as_serrated", fp}, {"serrated_as_fruit", fn}}
+        std::cout << json{{"samples", samples.size()},  {"accuracy", acc},
+                          {"serrated_as_serrated", tp}, {"fruit_as_fruit", tn},
+                          {"fruit_as_serrated", fp},    {"serrated_as_fruit", fn}}
                          .dump(2)
                   << '\n';
       } else {
-        std::printf("%zu samples: accuracy %.3f\n  serrated->serrated %d, fruit->fruit %d, fruit->serrated %d, serrated->fruit %d\n",
-                    samples.size(), acc, tp, tn, fp, fn);
+        std::printf(
+            "%zu samples: accuracy %.3f\n  serrated->serrated %d, fruit->fruit %d, fruit->serrated "
+            "%d, serrated->fruit %d\n",
+            samples.size(), acc, tp, tn, fp, fn);
       }
       return kExitOk;
     }

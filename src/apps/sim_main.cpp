@@ -14,16 +14,16 @@
 #include "robocut/common/config.hpp"
 #include "robocut/common/error.hpp"
 #include "robocut/common/version.hpp"
+#include "robocut/knife/classifier.hpp"
+#include "robocut/rt/latest_slot.hpp"
+#include "robocut/rt/periodic_timer.hpp"
+#include "robocut/sim/dashboard_server.hpp"
 #include "robocut/sim/experiments.hpp"
 #include "robocut/sim/lockstep.hpp"
 #include "robocut/sim/lockstep_cell.hpp"
-#include "robocut/knife/classifier.hpp"
 #include "robocut/sim/netft_server.hpp"
 #include "robocut/sim/rtde_server.hpp"
-#include "robocut/sim/dashboard_server.hpp"
 #include "robocut/sim/sim_robot.hpp"
-#include "robocut/rt/latest_slot.hpp"
-#include "robocut/rt/periodic_timer.hpp"
 
 using namespace robocut;
 using nlohmann::json;
@@ -68,7 +68,8 @@ int main(int argc, char** argv) {
   c.config = sim::firmware_path("robocut.toml");
   c.foods = sim::firmware_path("foods.toml");
   c.knives = sim::firmware_path("knives.toml");
-  app.add_option("--config", c.config, "robocut.toml (control gains and limits)")->capture_default_str();
+  app.add_option("--config", c.config, "robocut.toml (control gains and limits)")
+      ->capture_default_str();
   app.add_option("--foods", c.foods, "Food library")->capture_default_str();
   app.add_option("--knives", c.knives, "Knife library")->capture_default_str();
   app.set_version_flag("--version", std::string("robocut-sim ") + version_string());
@@ -100,52 +101,76 @@ int main(int argc, char** argv) {
   auto* table = app.add_subcommand("table", "Outcome of every food x knife x paper policy");
   std::uint64_t table_seed = 1;
   bool table_json = false;
-  table->add_option("--seed", table_seed, "Seed (sensor noise and heterogeneity)")->capture_default_str();
+  table->add_option("--seed", table_seed, "Seed (sensor noise and heterogeneity)")
+      ->capture_default_str();
   table->add_flag("--json", table_json, "Print as JSON");
 
   // serve
-  auto* serve = app.add_subcommand("serve", "Run the simulated cell in real time behind the device protocols: "
-                                            "RTDE (robot) and Net F/T (sensor); the dashboard server follows");
+  auto* serve =
+      app.add_subcommand("serve",
+                         "Run the simulated cell in real time behind the device protocols: "
+                         "RTDE (robot) and Net F/T (sensor); the dashboard server follows");
   std::string s_food = "cucumber", s_knife = "fruit";
   int s_netft_port = 49152;
   double s_rate = 1000, s_seconds = 0;
   robocut::sim::NetFtServerOptions so;
   serve->add_option("--food", s_food, "Food in the vise")->capture_default_str();
   serve->add_option("--knife", s_knife, "Knife pointing down at start (fruit, serrated)")
-      ->check(CLI::IsMember({"fruit", "serrated"}))->capture_default_str();
+      ->check(CLI::IsMember({"fruit", "serrated"}))
+      ->capture_default_str();
   serve->add_option("--netft-port", s_netft_port, "Net F/T RDT UDP port (0 = kernel-assigned)")
-      ->check(CLI::Range(0, 65535))->capture_default_str();
-  serve->add_option("--netft-rate", s_rate, "RDT rate [Hz]")->check(CLI::Range(1.0, 7000.0))->capture_default_str();
+      ->check(CLI::Range(0, 65535))
+      ->capture_default_str();
+  serve->add_option("--netft-rate", s_rate, "RDT rate [Hz]")
+      ->check(CLI::Range(1.0, 7000.0))
+      ->capture_default_str();
   serve->add_option("--netft-loss", so.loss_probability, "Fault: random datagram loss probability")
       ->check(CLI::Range(0.0, 1.0));
   serve->add_option("--netft-drop-every", so.drop_every, "Fault: drop every Nth datagram");
-  serve->add_option("--netft-burst", so.burst_length, "Fault: burst length (with --netft-burst-every)");
+  serve->add_option("--netft-burst", so.burst_length,
+                    "Fault: burst length (with --netft-burst-every)");
   serve->add_option("--netft-burst-every", so.burst_every, "Fault: a burst every N datagrams");
   serve->add_option("--netft-delay-ms", so.delay_ms, "Fault: delay every datagram");
   serve->add_flag("--netft-stuck", so.stuck, "Fault: frozen values and device counter");
   serve->add_flag("--netft-saturate", so.saturate, "Fault: saturation status");
-  serve->add_option("--netft-silence-after", so.silence_after_s, "Fault: stop sending N s after the start");
+  serve->add_option("--netft-silence-after", so.silence_after_s,
+                    "Fault: stop sending N s after the start");
   serve->add_option("--seconds", s_seconds, "Exit after N s (0 = until SIGINT/SIGTERM)");
   int s_rtde_port = 30004, s_dash_port = 29999, s_primary_port = 30001;
-  serve->add_option("--dashboard-port", s_dash_port, "Dashboard port (0 = kernel-assigned)")->check(CLI::Range(0, 65535))->capture_default_str();
-  serve->add_option("--primary-port", s_primary_port, "Primary interface port (0 = kernel-assigned)")->check(CLI::Range(0, 65535))->capture_default_str();
+  serve->add_option("--dashboard-port", s_dash_port, "Dashboard port (0 = kernel-assigned)")
+      ->check(CLI::Range(0, 65535))
+      ->capture_default_str();
+  serve
+      ->add_option("--primary-port", s_primary_port, "Primary interface port (0 = kernel-assigned)")
+      ->check(CLI::Range(0, 65535))
+      ->capture_default_str();
   double s_pstop_at = -1, s_drop_at = -1, s_skip_at = -1;
   int s_skip_n = 0;
-  serve->add_option("--rtde-port", s_rtde_port, "RTDE port (0 = kernel-assigned)")->check(CLI::Range(0, 65535))->capture_default_str();
-  serve->add_option("--protective-stop-at", s_pstop_at, "Fault: protective stop at controller time S");
-  serve->add_option("--drop-rtde-at", s_drop_at, "Fault: drop every RTDE connection at controller time S");
-  serve->add_option("--skip-cycles-at", s_skip_at, "Fault: skip output cycles from controller time S ...");
+  serve->add_option("--rtde-port", s_rtde_port, "RTDE port (0 = kernel-assigned)")
+      ->check(CLI::Range(0, 65535))
+      ->capture_default_str();
+  serve->add_option("--protective-stop-at", s_pstop_at,
+                    "Fault: protective stop at controller time S");
+  serve->add_option("--drop-rtde-at", s_drop_at,
+                    "Fault: drop every RTDE connection at controller time S");
+  serve->add_option("--skip-cycles-at", s_skip_at,
+                    "Fault: skip output cycles from controller time S ...");
   serve->add_option("--skip-cycles", s_skip_n, "... this many 2 ms cycles");
 
   // session
-  auto* session = app.add_subcommand("session", "A full session in lockstep: home, trial cuts, knife selection "
-                                                "by the SVM, knife switch, slices with the paper's fixed policy");
-  std::string ss_food = "cucumber", ss_model = sim::firmware_path("models/knife_default.model"), ss_log;
+  auto* session =
+      app.add_subcommand("session",
+                         "A full session in lockstep: home, trial cuts, knife selection "
+                         "by the SVM, knife switch, slices with the paper's fixed policy");
+  std::string ss_food = "cucumber", ss_model = sim::firmware_path("models/knife_default.model"),
+              ss_log;
   int ss_slices = 3;
   std::uint64_t ss_seed = 7;
   bool ss_json = false;
   session->add_option("--food", ss_food, "Food in the vise")->capture_default_str();
-  session->add_option("--slices", ss_slices, "Slices to cut")->check(CLI::Range(1, 50))->capture_default_str();
+  session->add_option("--slices", ss_slices, "Slices to cut")
+      ->check(CLI::Range(1, 50))
+      ->capture_default_str();
   session->add_option("--model", ss_model, "Knife classifier model")->capture_default_str();
   session->add_option("--seed", ss_seed, "Seed of the food sample")->capture_default_str();
   session->add_option("--log", ss_log, "Write the session log (CSV) here");
@@ -228,8 +253,9 @@ int main(int argc, char** argv) {
       } else {
         std::printf("Outcome (time to cut [s] or STUCK) per food, knife and paper policy\n");
         std::printf("chop = (-30 N, 0 cm/s), saw = (-30 N, 2 cm/s), label = (-15 N, 1 cm/s)\n\n");
-        std::printf("| food | label | fruit chop | fruit saw | fruit label | serrated chop | "
-                    "serrated saw | serrated label |\n|---|---|---|---|---|---|---|---|\n");
+        std::printf(
+            "| food | label | fruit chop | fruit saw | fruit label | serrated chop | "
+            "serrated saw | serrated label |\n|---|---|---|---|---|---|---|---|\n");
         for (std::size_t i = 0; i < rows.size(); i += 6) {
           std::printf("| %s | %s |", rows[i].food.c_str(), rows[i].label.c_str());
           for (std::size_t k = 0; k < 6; ++k) {
@@ -272,14 +298,19 @@ int main(int argc, char** argv) {
       netft.start();
       dashboard.start();
       // Ports as one JSON line, so a test or the daemon can find kernel-assigned ports.
-      std::printf("%s\n", json{{"rtde_port", rtde_server.port()}, {"netft_port", netft.port()},
-                                     {"dashboard_port", dashboard.dashboard_port()},
-                                     {"primary_port", dashboard.primary_port()}, {"food", s_food}}.dump().c_str());
+      std::printf("%s\n", json{{"rtde_port", rtde_server.port()},
+                               {"netft_port", netft.port()},
+                               {"dashboard_port", dashboard.dashboard_port()},
+                               {"primary_port", dashboard.primary_port()},
+                               {"food", s_food}}
+                              .dump()
+                              .c_str());
       std::fflush(stdout);
       common::MonotonicClock clock;
       rt::PeriodicTimer timer(clock, 10 * common::kNsPerMs);
       timer.start();
-      const common::TimeNs t_end = s_seconds > 0 ? clock.now_ns() + static_cast<common::TimeNs>(s_seconds * 1e9) : 0;
+      const common::TimeNs t_end =
+          s_seconds > 0 ? clock.now_ns() + static_cast<common::TimeNs>(s_seconds * 1e9) : 0;
       bool dropped = false, skipped = false;
       while (!stop.load() && (t_end == 0 || clock.now_ns() < t_end)) {
         const double t = robot.time_s();
@@ -298,11 +329,15 @@ int main(int argc, char** argv) {
       rtde_server.stop();
       const auto st = netft.stats();
       const auto rs = rtde_server.stats();
-      std::fprintf(stderr, "robocut-sim: %llu RTDE cycles, %llu data packages sent, %llu input packages; "
-                           "%llu Net F/T records in %llu datagrams (%llu dropped by fault knobs)\n",
-                   static_cast<unsigned long long>(rs.cycles), static_cast<unsigned long long>(rs.data_packages_sent),
-                   static_cast<unsigned long long>(rs.inputs_received), static_cast<unsigned long long>(st.records_sent),
-                   static_cast<unsigned long long>(st.datagrams_sent), static_cast<unsigned long long>(st.dropped));
+      std::fprintf(stderr,
+                   "robocut-sim: %llu RTDE cycles, %llu data packages sent, %llu input packages; "
+                   "%llu Net F/T records in %llu datagrams (%llu dropped by fault knobs)\n",
+                   static_cast<unsigned long long>(rs.cycles),
+                   static_cast<unsigned long long>(rs.data_packages_sent),
+                   static_cast<unsigned long long>(rs.inputs_received),
+                   static_cast<unsigned long long>(st.records_sent),
+                   static_cast<unsigned long long>(st.datagrams_sent),
+                   static_cast<unsigned long long>(st.dropped));
       return kExitOk;
     }
 
@@ -312,9 +347,13 @@ int main(int argc, char** argv) {
       sim::LockstepCell cell(foods, knives, cfg, ss_food, ss_seed, sim::KnifeId::kFruit);
       std::unique_ptr<log::SessionLogWriter> writer;
       if (!ss_log.empty()) {
-        log::Metadata m{{"food", ss_food}, {"knife", "selected by the SVM"}, {"policy", "paper fixed policy"},
-                        {"seed", std::to_string(ss_seed)}, {"control_rate_hz", std::to_string(1000.0 / cfg.control.period_ms)},
-                        {"config_digest", common::config_digest(cfg)}, {"source", "robocut-sim session (lockstep)"}};
+        log::Metadata m{{"food", ss_food},
+                        {"knife", "selected by the SVM"},
+                        {"policy", "paper fixed policy"},
+                        {"seed", std::to_string(ss_seed)},
+                        {"control_rate_hz", std::to_string(1000.0 / cfg.control.period_ms)},
+                        {"config_digest", common::config_digest(cfg)},
+                        {"source", "robocut-sim session (lockstep)"}};
         log::add_standard_metadata(m);
         writer = std::make_unique<log::SessionLogWriter>(ss_log, m);
       }
@@ -348,11 +387,14 @@ int main(int argc, char** argv) {
             writer->write(r);
           }
           if (out.slice_finished) slices.push_back(cell.sequencer().last_slice());
-          if (out.phase != common::Phase::kIdle && out.phase != common::Phase::kDone) started = true;
+          if (out.phase != common::Phase::kIdle && out.phase != common::Phase::kDone)
+            started = true;
           if (out.phase == common::Phase::kFault) {
-            throw Error(std::string("fault during the session: ") + std::string(common::fault_name(out.fault)));
+            throw Error(std::string("fault during the session: ") +
+                        std::string(common::fault_name(out.fault)));
           }
-          if (started && (out.phase == common::Phase::kIdle || out.phase == common::Phase::kDone)) return;
+          if (started && (out.phase == common::Phase::kIdle || out.phase == common::Phase::kDone))
+            return;
         }
         throw Error("the session did not finish within " + std::to_string(max_s) + " simulated s");
       };
@@ -363,7 +405,8 @@ int main(int argc, char** argv) {
         cell.sequencer().request_trial_cut({t.fz_n, t.vs_cm_s * 0.01}, model.spec.samples);
         run(60);
         const auto& tr = cell.sequencer().trial();
-        const std::vector<double> fx(tr.fx.begin(), tr.fx.begin() + tr.samples), fz(tr.fz.begin(), tr.fz.begin() + tr.samples);
+        const std::vector<double> fx(tr.fx.begin(), tr.fx.begin() + tr.samples),
+            fz(tr.fz.begin(), tr.fz.begin() + tr.samples);
         const auto f = knife::trial_features(fx, fz, model.spec);
         x.push_back(f.fx_n);
         x.push_back(f.fz_n);
@@ -381,29 +424,41 @@ int main(int argc, char** argv) {
       if (writer) writer->close();
       const std::string label = foods.get(ss_food).label;
       if (ss_json) {
-        json j{{"food", ss_food}, {"features", x}, {"decision", pred.decision}, {"knife", serrated ? "serrated" : "fruit"},
-               {"library_label", label}, {"slices", json::array()}};
+        json j{{"food", ss_food},           {"features", x},
+               {"decision", pred.decision}, {"knife", serrated ? "serrated" : "fruit"},
+               {"library_label", label},    {"slices", json::array()}};
         for (const auto& sl : slices) {
-          j["slices"].push_back({{"outcome", sl.cut ? "cut" : "stuck"}, {"time_s", sl.time_s}, {"energy_j", sl.energy_j},
-                                 {"peak_fz_n", sl.peak_fz_n}, {"peak_fx_n", sl.peak_fx_n}, {"episodes", sl.episodes}});
+          j["slices"].push_back({{"outcome", sl.cut ? "cut" : "stuck"},
+                                 {"time_s", sl.time_s},
+                                 {"energy_j", sl.energy_j},
+                                 {"peak_fz_n", sl.peak_fz_n},
+                                 {"peak_fx_n", sl.peak_fx_n},
+                                 {"episodes", sl.episodes}});
         }
         if (!ss_log.empty()) j["log"] = ss_log;
         std::cout << j.dump(2) << '\n';
       } else {
-        std::printf("%s: trial cuts -> features [%s] -> SVM decision %+.2f -> %s knife (library: %s)\n", ss_food.c_str(),
-                    [&] {
-                      std::string t;
-                      for (double v : x) t += (t.empty() ? "" : ", ") + std::to_string(v).substr(0, 6);
-                      return t;
-                    }().c_str(),
-                    pred.decision, serrated ? "serrated" : "fruit", label.c_str());
-        std::printf("  policy: %s\n", serrated ? "saw, Fz~ = -30 N, Vs~ = 2 cm/s" : "chop, Fz~ = -30 N, Vs~ = 0");
-        std::printf("  | slice | outcome | time [s] | energy [J] | peak |Fz| [N] | peak |Fx| [N] | episodes |\n"
-                    "  |---|---|---|---|---|---|---|\n");
+        std::printf(
+            "%s: trial cuts -> features [%s] -> SVM decision %+.2f -> %s knife (library: %s)\n",
+            ss_food.c_str(),
+            [&] {
+              std::string t;
+              for (double v : x) t += (t.empty() ? "" : ", ") + std::to_string(v).substr(0, 6);
+              return t;
+            }()
+                .c_str(),
+            pred.decision, serrated ? "serrated" : "fruit", label.c_str());
+        std::printf("  policy: %s\n",
+                    serrated ? "saw, Fz~ = -30 N, Vs~ = 2 cm/s" : "chop, Fz~ = -30 N, Vs~ = 0");
+        std::printf(
+            "  | slice | outcome | time [s] | energy [J] | peak |Fz| [N] | peak |Fx| [N] | "
+            "episodes |\n"
+            "  |---|---|---|---|---|---|---|\n");
         for (std::size_t i = 0; i < slices.size(); ++i) {
           const auto& sl = slices[i];
-          std::printf("  | %zu | %s | %.2f | %.3f | %.1f | %.1f | %d |\n", i + 1, sl.cut ? "cut" : "stuck", sl.time_s,
-                      sl.energy_j, sl.peak_fz_n, sl.peak_fx_n, sl.episodes);
+          std::printf("  | %zu | %s | %.2f | %.3f | %.1f | %.1f | %d |\n", i + 1,
+                      sl.cut ? "cut" : "stuck", sl.time_s, sl.energy_j, sl.peak_fz_n, sl.peak_fx_n,
+                      sl.episodes);
         }
         if (!ss_log.empty()) std::printf("  log: %s\n", ss_log.c_str());
       }
@@ -413,8 +468,9 @@ int main(int argc, char** argv) {
     if (*minf) {
       json j = json::array();
       if (!minf_json) {
-        std::printf("Smallest |Fz~| [N] that cuts within 10 s (0 = none up to 30 N)\n\n"
-                    "| food | knife | Vs~ = 0 | Vs~ = 2 cm/s |\n|---|---|---|---|\n");
+        std::printf(
+            "Smallest |Fz~| [N] that cuts within 10 s (0 = none up to 30 N)\n\n"
+            "| food | knife | Vs~ = 0 | Vs~ = 2 cm/s |\n|---|---|---|---|\n");
       }
       for (const auto& id : foods.ids()) {
         const auto k = sim::parse_knife(foods.get(id).label);

@@ -9,15 +9,15 @@
 #include <sstream>
 #include <vector>
 
-#include "robocut/common/error.hpp"
 #include "common/toml_reader.hpp"
+#include "robocut/common/error.hpp"
 #include "robocut/common/files.hpp"
 
 namespace robocut::common {
 namespace {
 
-using detail::Section;
 using detail::fmt_num;
+using detail::Section;
 
 void read_thread(Section s, ThreadConfig& t) {
   s.integer("priority", t.priority, 1, 99);
@@ -173,8 +173,8 @@ Config parse_config(std::string_view text, const std::string& source_name) {
     root = toml::parse(text, std::string_view(source_name));
   } catch (const toml::parse_error& e) {
     throw ConfigError(source_name + ":" + std::to_string(e.source().begin.line) + ":" +
-                      std::to_string(e.source().begin.column) + ": TOML syntax error: " +
-                      std::string(e.description()));
+                      std::to_string(e.source().begin.column) +
+                      ": TOML syntax error: " + std::string(e.description()));
   }
   return read_all(root, source_name);
 }
@@ -257,8 +257,8 @@ std::string to_toml(const Config& c) {
 namespace detail {
 void throw_if_errors(const std::vector<std::string>& errs) {
   if (errs.empty()) return;
-  std::string msg = std::to_string(errs.size()) + " configuration error" +
-                    (errs.size() == 1 ? "" : "s") + ":";
+  std::string msg =
+      std::to_string(errs.size()) + " configuration error" + (errs.size() == 1 ? "" : "s") + ":";
   for (const auto& e : errs) msg += "\n  " + e;
   throw ConfigError(msg);
 }

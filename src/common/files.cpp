@@ -30,10 +30,12 @@ std::string fnv1a64_hex(std::string_view data) {
 
 void write_file_atomic(const std::string& path, std::string_view content) {
   const auto slash = path.rfind('/');
-  const std::string dir = slash == std::string::npos ? "." : (slash == 0 ? "/" : path.substr(0, slash));
+  const std::string dir =
+      slash == std::string::npos ? "." : (slash == 0 ? "/" : path.substr(0, slash));
   std::string tmpl = path + ".tmp.XXXXXX";
   const int fd = mkstemp(tmpl.data());
-  if (fd < 0) throw IoError("cannot create a temporary file next to '" + path + "': " + errno_text(errno));
+  if (fd < 0)
+    throw IoError("cannot create a temporary file next to '" + path + "': " + errno_text(errno));
   auto fail = [&](const char* what) {
     const int e = errno;
     ::close(fd);

@@ -5,8 +5,8 @@
 namespace robocut::common {
 namespace {
 constexpr std::array<std::string_view, kPhaseCount> kNames{
-    "idle", "home", "approach", "trial_cut", "cutting", "retract", "advance", "knife_switch",
-    "done", "fault"};
+    "idle",    "home",    "approach",     "trial_cut", "cutting",
+    "retract", "advance", "knife_switch", "done",      "fault"};
 }
 
 std::string_view phase_name(Phase p) {

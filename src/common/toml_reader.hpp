@@ -143,9 +143,11 @@ class Section {
     }
   }
 
-  void error(const toml::node& n, const std::string& msg) { errs_.push_back(where(n.source()) + msg); }
+  void error(const toml::node& n, const std::string& msg) {
+    errs_.push_back(where(n.source()) + msg);
+  }
 
- /// The underlying table (null when the section is absent).
+  /// The underlying table (null when the section is absent).
   [[nodiscard]] const toml::table* table() const { return table_; }
   /// Mark `key` as known without reading it (the caller reads it itself).
   void accept(std::string_view key) { (void)find(key); }

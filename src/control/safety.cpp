@@ -43,10 +43,12 @@ Fault SafetySupervisor::rt_check(const SafetyInput& in) noexcept {
     }
     if (f == Fault::kNone) {
       for (int i = 0; i < 3; ++i) {
-        if (in.tcp_m[i] < l_.workspace_min_m[i] || in.tcp_m[i] > l_.workspace_max_m[i]) f = Fault::kWorkspace;
+        if (in.tcp_m[i] < l_.workspace_min_m[i] || in.tcp_m[i] > l_.workspace_max_m[i])
+          f = Fault::kWorkspace;
       }
     }
-    if (f == Fault::kNone && in.slice_active && in.slice_elapsed_s > l_.slice_guard_s) f = Fault::kSliceTimeout;
+    if (f == Fault::kNone && in.slice_active && in.slice_elapsed_s > l_.slice_guard_s)
+      f = Fault::kSliceTimeout;
   }
   latched_ = f;
   return f;

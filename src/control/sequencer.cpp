@@ -9,7 +9,8 @@ namespace robocut::control {
 using common::Fault;
 using common::Phase;
 
-Sequencer::Sequencer(const SequencerConfig& cfg, const ControllerParams& ctrl, const SafetyLimits& limits, double dt)
+Sequencer::Sequencer(const SequencerConfig& cfg, const ControllerParams& ctrl,
+                     const SafetyLimits& limits, double dt)
     : cfg_(cfg), ctrl_(ctrl), safety_(limits), dt_(dt) {
   slice_y_ = cfg.start_m[1];
 }
@@ -197,7 +198,8 @@ SequencerOutput Sequencer::rt_tick(const SequencerInput& in) noexcept {
     }
 
     case Phase::kCutting: {
-      if (src_.policy != nullptr && ticks_in_phase_ % static_cast<std::uint64_t>(cfg_.policy_decimation) == 1) {
+      if (src_.policy != nullptr &&
+          ticks_in_phase_ % static_cast<std::uint64_t>(cfg_.policy_decimation) == 1) {
         src_.policy(src_.ctx, in, sp_);
       }
       const auto c = ctrl_.rt_step(sp_, {in.fz_n, in.tcp_m[0]}, dt_);
@@ -209,7 +211,8 @@ SequencerOutput Sequencer::rt_tick(const SequencerInput& in) noexcept {
       work_x_ += in.fx_n * (in.tcp_m[0] - last_pos_[0]);
       work_z_ += in.fz_n * dz;
       for (int i = 0; i < 3; ++i) last_pos_[i] = in.tcp_m[i];
-      cur_.episodes = c.vs_mps > 0 ? static_cast<int>(c.reversals / 2) : static_cast<int>(t_slice / cfg_.chop_episode_s);
+      cur_.episodes = c.vs_mps > 0 ? static_cast<int>(c.reversals / 2)
+                                   : static_cast<int>(t_slice / cfg_.chop_episode_s);
       out.episode = cur_.episodes;
       out.cmd.kind = MotionCommand::kSpeedL;
       out.cmd.v_mps[0] = c.vx_mps;
@@ -234,7 +237,8 @@ SequencerOutput Sequencer::rt_tick(const SequencerInput& in) noexcept {
 
     case Phase::kRetract:
       if (!issued_) {
-        const double up[3] = {in.tcp_m[0], in.tcp_m[1], std::max(contact_z_ + cfg_.retract_m, in.tcp_m[2])};
+        const double up[3] = {in.tcp_m[0], in.tcp_m[1],
+                              std::max(contact_z_ + cfg_.retract_m, in.tcp_m[2])};
         out.cmd = move_to(up);
         issued_ = true;
         ticks_in_phase_ = 1;
@@ -273,7 +277,8 @@ SequencerOutput Sequencer::rt_tick(const SequencerInput& in) noexcept {
           issued_ = true;
           ticks_in_phase_ = 1;
         } else if (motion_finished()) {
-          const auto target = ur::knife_switch_target(in.q6_rad, cfg_.wrist_min_rad, cfg_.wrist_max_rad);
+          const auto target =
+              ur::knife_switch_target(in.q6_rad, cfg_.wrist_min_rad, cfg_.wrist_max_rad);
           if (!target) {
             safety_.rt_latch(Fault::kInternal);  // cannot turn either way inside the range
             break;
@@ -290,7 +295,8 @@ SequencerOutput Sequencer::rt_tick(const SequencerInput& in) noexcept {
           out.cmd.seq = ++seq_;
           issued_ = true;
           ticks_in_phase_ = 1;
-        } else if (motion_finished() && std::abs(in.q6_rad - wrist_target_) < cfg_.wrist_tolerance_rad) {
+        } else if (motion_finished() &&
+                   std::abs(in.q6_rad - wrist_target_) < cfg_.wrist_tolerance_rad) {
           go(Phase::kIdle, Step::kNone);  // confirmed by the joint angle
           issued_ = false;
         }

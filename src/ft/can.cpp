@@ -1,12 +1,12 @@
 #include "robocut/ft/can.hpp"
 
+#include <linux/can.h>
+#include <linux/can/raw.h>
 #include <net/if.h>
 #include <poll.h>
 #include <sys/ioctl.h>
 #include <sys/socket.h>
 #include <unistd.h>
-#include <linux/can.h>
-#include <linux/can/raw.h>
 
 #include <cerrno>
 #include <cstring>
@@ -20,18 +20,23 @@ inline void be16(std::uint8_t* p, std::uint16_t v) noexcept {
   p[0] = static_cast<std::uint8_t>(v >> 8);
   p[1] = static_cast<std::uint8_t>(v);
 }
-inline std::uint16_t rbe16(const std::uint8_t* p) noexcept { return static_cast<std::uint16_t>((p[0] << 8) | p[1]); }
+inline std::uint16_t rbe16(const std::uint8_t* p) noexcept {
+  return static_cast<std::uint16_t>((p[0] << 8) | p[1]);
+}
 inline void be32(std::uint8_t* p, std::uint32_t v) noexcept {
   for (int i = 0; i < 4; ++i) p[i] = static_cast<std::uint8_t>(v >> (24 - 8 * i));
 }
 inline std::uint32_t rbe32(const std::uint8_t* p) noexcept {
-  return (std::uint32_t{p[0]} << 24) | (std::uint32_t{p[1]} << 16) | (std::uint32_t{p[2]} << 8) | p[3];
+  return (std::uint32_t{p[0]} << 24) | (std::uint32_t{p[1]} << 16) | (std::uint32_t{p[2]} << 8) |
+         p[3];
 }
 inline void le16(std::uint8_t* p, std::uint16_t v) noexcept {
   p[0] = static_cast<std::uint8_t>(v);
   p[1] = static_cast<std::uint8_t>(v >> 8);
 }
-inline std::uint16_t rle16(const std::uint8_t* p) noexcept { return static_cast<std::uint16_t>(p[0] | (p[1] << 8)); }
+inline std::uint16_t rle16(const std::uint8_t* p) noexcept {
+  return static_cast<std::uint16_t>(p[0] | (p[1] << 8));
+}
 inline std::uint32_t float_bits(float f) noexcept {
   std::uint32_t u;
   std::memcpy(&u, &f, 4);
@@ -57,13 +62,17 @@ CanFrame read_matrix_request(int base, int row) noexcept {
   f.data[0] = static_cast<std::uint8_t>(row);
   return f;
 }
-CanFrame read_counts_request(int base) noexcept { return {make_id(base, kReadCountsPerUnit), 0, {}}; }
+CanFrame read_counts_request(int base) noexcept {
+  return {make_id(base, kReadCountsPerUnit), 0, {}};
+}
 
 bool decode_gauges(const CanFrame& a0, const CanFrame& b0, int base, Gauges& out) noexcept {
   const CanFrame* a = &a0;
   const CanFrame* b = &b0;
   if (a->id == make_id(base, kReadSg2)) std::swap(a, b);
-  if (a->id != make_id(base, kReadSg) || b->id != make_id(base, kReadSg2) || a->dlc != 8 || b->dlc != 6) return false;
+  if (a->id != make_id(base, kReadSg) || b->id != make_id(base, kReadSg2) || a->dlc != 8 ||
+      b->dlc != 6)
+    return false;
   out.status = rbe16(&a->data[0]);
   // Interleaved gauge order: frame 0 holds sg0, sg2, sg4; frame 1 holds sg1, sg3, sg5.
   out.sg[0] = static_cast<std::int16_t>(rbe16(&a->data[2]));
@@ -89,7 +98,8 @@ void encode_gauges(const Gauges& g, int base, CanFrame& a, CanFrame& b) noexcept
 
 bool decode_matrix_row(const CanFrame f[3], int base, double row[6]) noexcept {
   for (int k = 0; k < 3; ++k) {
-    if (f[k].id != make_id(base, static_cast<std::uint8_t>(kReadMatrix + k)) || f[k].dlc != 8) return false;
+    if (f[k].id != make_id(base, static_cast<std::uint8_t>(kReadMatrix + k)) || f[k].dlc != 8)
+      return false;
     row[2 * k] = bits_float(rbe32(&f[k].data[0]));
     row[2 * k + 1] = bits_float(rbe32(&f[k].data[4]));
   }
@@ -143,11 +153,13 @@ bool decode_short(const CanFrame& a0, const CanFrame& b0, int base, Short& s) no
   const CanFrame* a = &a0;
   const CanFrame* b = &b0;
   if (a->id == static_cast<std::uint32_t>(base + 6)) std::swap(a, b);
-  if (a->id != static_cast<std::uint32_t>(base + 5) || b->id != static_cast<std::uint32_t>(base + 6) ||
-      a->dlc != 8 || b->dlc != 8) {
+  if (a->id != static_cast<std::uint32_t>(base + 5) ||
+      b->id != static_cast<std::uint32_t>(base + 6) || a->dlc != 8 || b->dlc != 8) {
     return false;
   }
-  auto v = [](const CanFrame* f, int i) { return static_cast<std::int16_t>(rle16(&f->data[static_cast<std::size_t>(2 * i)])); };
+  auto v = [](const CanFrame* f, int i) {
+    return static_cast<std::int16_t>(rle16(&f->data[static_cast<std::size_t>(2 * i)]));
+  };
   s = {v(a, 0), v(a, 1), v(a, 2), v(a, 3), v(b, 0), v(b, 1), v(b, 2), v(b, 3)};
   return true;
 }
@@ -169,11 +181,14 @@ SocketCanTransport::SocketCanTransport(const std::string& ifname) : ifname_(ifna
   if (fd_ < 0) {
     const int e = errno;
     if (e == EAFNOSUPPORT || e == EPROTONOSUPPORT) {
-      throw IoError("cannot open CAN interface '" + ifname + "': this kernel has no SocketCAN (" +
-                    errno_text(e) + "). Load the modules with 'modprobe can can_raw' (and "
-                    "'modprobe vcan' for a virtual bus), bring the interface up with 'ip link set " +
-                    ifname + " up type can bitrate 1000000', or use the Net F/T UDP transport "
-                    "(sensor.transport = \"netft_udp\")");
+      throw IoError(
+          "cannot open CAN interface '" + ifname + "': this kernel has no SocketCAN (" +
+          errno_text(e) +
+          "). Load the modules with 'modprobe can can_raw' (and "
+          "'modprobe vcan' for a virtual bus), bring the interface up with 'ip link set " +
+          ifname +
+          " up type can bitrate 1000000', or use the Net F/T UDP transport "
+          "(sensor.transport = \"netft_udp\")");
     }
     throw IoError("cannot open a raw CAN socket: " + errno_text(e));
   }
@@ -184,7 +199,8 @@ SocketCanTransport::SocketCanTransport(const std::string& ifname) : ifname_(ifna
     ::close(fd_);
     fd_ = -1;
     throw IoError("CAN interface '" + ifname + "' not found (" + errno_text(e) +
-                  "): check 'ip link show', or create a virtual one with 'ip link add dev " + ifname + " type vcan'");
+                  "): check 'ip link show', or create a virtual one with 'ip link add dev " +
+                  ifname + " type vcan'");
   }
   sockaddr_can addr{};
   addr.can_family = AF_CAN;
@@ -245,8 +261,9 @@ void AtiCanOemSensor::initialise() {
     CanFrame f[3];
     for (auto& x : f) {
       if (!t_.receive(x, timeout_ms_)) {
-        throw IoError("the ATI CAN board (base id " + std::to_string(base_) + ") did not answer READ_MATRIX row " +
-                      std::to_string(row) + ": check sensor.can.base_id, the bit rate and the wiring");
+        throw IoError("the ATI CAN board (base id " + std::to_string(base_) +
+                      ") did not answer READ_MATRIX row " + std::to_string(row) +
+                      ": check sensor.can.base_id, the bit rate and the wiring");
       }
     }
     double r[6];

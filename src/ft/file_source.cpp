@@ -3,8 +3,8 @@
 #include <algorithm>
 #include <charconv>
 #include <climits>
-#include <cstdint>
 #include <cmath>
+#include <cstdint>
 #include <fstream>
 #include <sstream>
 
@@ -43,10 +43,12 @@ bool stamp_ns(const std::string& s, std::int64_t& ns) {
 }
 
 bool plausible(const common::Wrench& w, double max_f) {
-  return w.all_finite() && w.force_n.cwiseAbs().maxCoeff() <= max_f && w.torque_nm.cwiseAbs().maxCoeff() <= max_f;
+  return w.all_finite() && w.force_n.cwiseAbs().maxCoeff() <= max_f &&
+         w.torque_nm.cwiseAbs().maxCoeff() <= max_f;
 }
 
-RecordedWrenches load_ros(std::ifstream& in, const std::string& path, const std::string& header, double max_f) {
+RecordedWrenches load_ros(std::ifstream& in, const std::string& path, const std::string& header,
+                          double max_f) {
   RecordedWrenches r;
   r.format = "ros-wrenchstamped";
   const auto cols = split_csv(header);
@@ -56,8 +58,9 @@ RecordedWrenches load_ros(std::ifstream& in, const std::string& path, const std:
     }
     return -1;
   };
-  const char* names[6] = {"field.wrench.force.x", "field.wrench.force.y", "field.wrench.force.z",
-                          "field.wrench.torque.x", "field.wrench.torque.y", "field.wrench.torque.z"};
+  const char* names[6] = {"field.wrench.force.x",  "field.wrench.force.y",
+                          "field.wrench.force.z",  "field.wrench.torque.x",
+                          "field.wrench.torque.y", "field.wrench.torque.z"};
   int idx[6];
   for (int i = 0; i < 6; ++i) {
     idx[i] = find(names[i]);
@@ -65,7 +68,8 @@ RecordedWrenches load_ros(std::ifstream& in, const std::string& path, const std:
   }
   const int stamp = find("field.header.stamp");
   const int time = find("%time");
-  if (stamp < 0 && time < 0) throw FormatError(path + ":1: ROS export has neither field.header.stamp nor %time");
+  if (stamp < 0 && time < 0)
+    throw FormatError(path + ":1: ROS export has neither field.header.stamp nor %time");
   std::string line;
   bool have_first = false;
   std::int64_t first = 0, last = INT64_MIN;
@@ -142,7 +146,8 @@ RecordedWrenches RecordedWrenches::load(const std::string& path, double max_f) {
     }
     return r;
   }
-  throw FormatError(path + ":1: neither a robocut session log ('# robocut-session') nor a ROS "
+  throw FormatError(path +
+                    ":1: neither a robocut session log ('# robocut-session') nor a ROS "
                     "rostopic echo -p export ('%time,...')");
 }
 

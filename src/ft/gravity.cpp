@@ -56,7 +56,8 @@ common::Wrench GravityModel::load(const Eigen::Matrix3d& r_bs) const noexcept {
   return {fg + force_bias_n, com_m.cross(fg) + torque_bias_nm};
 }
 
-common::Wrench GravityModel::rt_compensate(const common::Wrench& w, const Eigen::Matrix3d& r_bs) const noexcept {
+common::Wrench GravityModel::rt_compensate(const common::Wrench& w,
+                                           const Eigen::Matrix3d& r_bs) const noexcept {
   const common::Wrench l = load(r_bs);
   return {w.force_n - l.force_n, w.torque_nm - l.torque_nm};
 }
@@ -81,8 +82,8 @@ GravityModel GravityModel::load(const std::string& path) {
   try {
     root = toml::parse(text, std::string_view(path));
   } catch (const toml::parse_error& e) {
-    throw ConfigError(path + ":" + std::to_string(e.source().begin.line) + ": TOML syntax error: " +
-                      std::string(e.description()));
+    throw ConfigError(path + ":" + std::to_string(e.source().begin.line) +
+                      ": TOML syntax error: " + std::string(e.description()));
   }
   std::vector<std::string> errs;
   common::detail::Section top(&root, "", path, errs);
@@ -108,8 +109,10 @@ GravityModel GravityModel::load(const std::string& path) {
 
 CalibrationResult calibrate_gravity(const std::vector<CalibrationPose>& poses) {
   if (poses.size() < 3) {
-    throw UsageError("gravity calibration needs at least 3 static poses (10 or more spread over "
-                     "the workspace are better), got " + std::to_string(poses.size()));
+    throw UsageError(
+        "gravity calibration needs at least 3 static poses (10 or more spread over "
+        "the workspace are better), got " +
+        std::to_string(poses.size()));
   }
   // Observability: the gravity directions must span 3-D.
   Eigen::Matrix3d scatter = Eigen::Matrix3d::Zero();
@@ -122,8 +125,9 @@ CalibrationResult calibrate_gravity(const std::vector<CalibrationPose>& poses) {
   }
   Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(scatter / static_cast<double>(poses.size()));
   if (es.eigenvalues().minCoeff() < 0.05) {
-    throw UsageError("the calibration poses do not turn the sensor enough (gravity directions "
-                     "span less than 3 dimensions): tilt the tool about two different axes");
+    throw UsageError(
+        "the calibration poses do not turn the sensor enough (gravity directions "
+        "span less than 3 dimensions): tilt the tool about two different axes");
   }
   double x[10] = {0};
   // Start from the mean force magnitude (mass) to help the robust loss.

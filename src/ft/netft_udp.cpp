@@ -12,8 +12,8 @@
 #include <cstring>
 
 #include "robocut/common/error.hpp"
-#include "robocut/rt/counter.hpp"
 #include "robocut/ft/rdt.hpp"
+#include "robocut/rt/counter.hpp"
 
 namespace robocut::ft {
 
@@ -78,8 +78,9 @@ void NetFtUdpSource::start() {
   if (!answered) {
     ::close(fd_);
     fd_ = -1;
-    throw IoError("the F/T sensor at " + opt_.host + ":" + std::to_string(opt_.port) + " sent no data after " +
-                  std::to_string(opt_.start_retries) + " start requests: check the address, that RDT is "
+    throw IoError("the F/T sensor at " + opt_.host + ":" + std::to_string(opt_.port) +
+                  " sent no data after " + std::to_string(opt_.start_retries) +
+                  " start requests: check the address, that RDT is "
                   "enabled on the sensor's web page, and that nothing else holds its stream");
   }
   seq_.reset_stream();
@@ -140,7 +141,8 @@ void NetFtUdpSource::run() {
     if (n < 0) continue;
     const common::TimeNs now = clock.now_ns();
     rdt::DatagramError err;
-    const int count = rdt::decode_datagram(buf, static_cast<std::size_t>(n), recs, kMaxRecords, err);
+    const int count =
+        rdt::decode_datagram(buf, static_cast<std::size_t>(n), recs, kMaxRecords, err);
     if (err != rdt::DatagramError::kNone) {
       bump(malformed_);
       continue;
@@ -197,7 +199,8 @@ void NetFtUdpSource::run() {
     stalled_.store(ss.ft_stalled, std::memory_order_relaxed);
     backward_.store(ss.ft_backward, std::memory_order_relaxed);
     if (now - rate_t0 >= common::kNsPerS) {
-      rate_hz_.store(static_cast<double>(rate_n) * 1e9 / static_cast<double>(now - rate_t0), std::memory_order_relaxed);
+      rate_hz_.store(static_cast<double>(rate_n) * 1e9 / static_cast<double>(now - rate_t0),
+                     std::memory_order_relaxed);
       rate_t0 = now;
       rate_n = 0;
     }

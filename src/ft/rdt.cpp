@@ -67,16 +67,21 @@ int decode_datagram(const std::uint8_t* p, std::size_t n, Record* out, int max,
     err = DatagramError::kTooManyRecords;
     return 0;
   }
-  for (int i = 0; i < count; ++i) decode_record(p + static_cast<std::size_t>(i) * kRecordSize, out[i]);
+  for (int i = 0; i < count; ++i)
+    decode_record(p + static_cast<std::size_t>(i) * kRecordSize, out[i]);
   return count;
 }
 
 const char* to_string(DatagramError e) noexcept {
   switch (e) {
-    case DatagramError::kNone: return "none";
-    case DatagramError::kEmpty: return "empty datagram";
-    case DatagramError::kPartialRecord: return "length not a multiple of 36";
-    case DatagramError::kTooManyRecords: return "more records than the receive buffer holds";
+    case DatagramError::kNone:
+      return "none";
+    case DatagramError::kEmpty:
+      return "empty datagram";
+    case DatagramError::kPartialRecord:
+      return "length not a multiple of 36";
+    case DatagramError::kTooManyRecords:
+      return "more records than the receive buffer holds";
   }
   return "?";
 }

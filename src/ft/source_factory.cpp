@@ -1,14 +1,15 @@
 #include "robocut/ft/source_factory.hpp"
 
 #include "robocut/common/error.hpp"
-#include "robocut/rt/counter.hpp"
 #include "robocut/ft/netft_udp.hpp"
 #include "robocut/ft/status.hpp"
+#include "robocut/rt/counter.hpp"
 #include "robocut/rt/periodic_timer.hpp"
 
 namespace robocut::ft {
 
-CanWrenchSource::CanWrenchSource(std::unique_ptr<CanTransport> t, int base, double rate_hz, int timeout_ms)
+CanWrenchSource::CanWrenchSource(std::unique_ptr<CanTransport> t, int base, double rate_hz,
+                                 int timeout_ms)
     : t_(std::move(t)), sensor_(*t_, base, timeout_ms), rate_hz_(rate_hz) {}
 
 CanWrenchSource::~CanWrenchSource() { stop(); }
@@ -78,9 +79,10 @@ std::unique_ptr<WrenchSource> make_wrench_source(const common::SensorConfig& cfg
   }
   if (cfg.transport == "can") {
     if (cfg.can.protocol != "ati_oem") {
-      throw UsageError("sensor.can.protocol = \"" + cfg.can.protocol +
-                       "\": only \"ati_oem\" streams through a WrenchSource in this build (the Net F/T "
-                       "basic-CAN codec exists, its polling source does not yet)");
+      throw UsageError(
+          "sensor.can.protocol = \"" + cfg.can.protocol +
+          "\": only \"ati_oem\" streams through a WrenchSource in this build (the Net F/T "
+          "basic-CAN codec exists, its polling source does not yet)");
     }
     auto t = std::make_unique<SocketCanTransport>(cfg.can.interface);  // clear error without AF_CAN
     return std::make_unique<CanWrenchSource>(std::move(t), cfg.can.base_id, 1000.0,

@@ -10,29 +10,49 @@ struct Bit {
   const char* name;
 };
 
-constexpr Bit kNetFtBits[] = {
-    {31, "error summary"}, {30, "CPU or RAM error"}, {29, "digital board error"},
-    {28, "analog board error"}, {27, "serial link communication error"},
-    {26, "program memory verification error"}, {25, "halted due to configuration errors"},
-    {24, "settings validation error"}, {23, "configuration incompatible with calibration"},
-    {22, "network communication failure"}, {21, "CAN communication error"},
-    {20, "RDT communication error"}, {19, "EtherNet/IP protocol failure"},
-    {18, "DeviceNet protocol failure"}, {17, "transducer saturation or A/D error"},
-    {16, "monitor condition latched"}, {14, "watchdog timeout"}, {13, "stack check"},
-    {12, "serial EEPROM I2C failure"}, {11, "serial flash SPI failure"},
-    {10, "analog board watchdog timeout"}, {9, "excessive strain-gauge excitation current"},
-    {8, "insufficient strain-gauge excitation current"},
-    {7, "artificial analog ground out of range"}, {6, "analog board supply too high"},
-    {5, "analog board supply too low"}, {4, "serial link data unavailable"},
-    {3, "reference voltage / power monitoring error"}, {2, "internal temperature error"},
-    {1, "HTTP protocol failure"}};
+constexpr Bit kNetFtBits[] = {{31, "error summary"},
+                              {30, "CPU or RAM error"},
+                              {29, "digital board error"},
+                              {28, "analog board error"},
+                              {27, "serial link communication error"},
+                              {26, "program memory verification error"},
+                              {25, "halted due to configuration errors"},
+                              {24, "settings validation error"},
+                              {23, "configuration incompatible with calibration"},
+                              {22, "network communication failure"},
+                              {21, "CAN communication error"},
+                              {20, "RDT communication error"},
+                              {19, "EtherNet/IP protocol failure"},
+                              {18, "DeviceNet protocol failure"},
+                              {17, "transducer saturation or A/D error"},
+                              {16, "monitor condition latched"},
+                              {14, "watchdog timeout"},
+                              {13, "stack check"},
+                              {12, "serial EEPROM I2C failure"},
+                              {11, "serial flash SPI failure"},
+                              {10, "analog board watchdog timeout"},
+                              {9, "excessive strain-gauge excitation current"},
+                              {8, "insufficient strain-gauge excitation current"},
+                              {7, "artificial analog ground out of range"},
+                              {6, "analog board supply too high"},
+                              {5, "analog board supply too low"},
+                              {4, "serial link data unavailable"},
+                              {3, "reference voltage / power monitoring error"},
+                              {2, "internal temperature error"},
+                              {1, "HTTP protocol failure"}};
 
-constexpr Bit kAxiaBits[] = {
-    {0, "temperature outside -5..70 C"}, {1, "supply voltage outside 12..32 V"},
-    {2, "broken gauge"}, {3, "busy"}, {5, "other error"}, {7, "calibration not accessible"},
-    {16, "monitor condition latched"}, {27, "gauge out of range"}, {28, "simulated error"},
-    {29, "calibration checksum error"}, {30, "F/T out of range (>105 % of range)"},
-    {31, "any error"}};
+constexpr Bit kAxiaBits[] = {{0, "temperature outside -5..70 C"},
+                             {1, "supply voltage outside 12..32 V"},
+                             {2, "broken gauge"},
+                             {3, "busy"},
+                             {5, "other error"},
+                             {7, "calibration not accessible"},
+                             {16, "monitor condition latched"},
+                             {27, "gauge out of range"},
+                             {28, "simulated error"},
+                             {29, "calibration checksum error"},
+                             {30, "F/T out of range (>105 % of range)"},
+                             {31, "any error"}};
 
 constexpr std::uint32_t kNetFtMonitorOnly = 0x80010000U;
 

@@ -104,7 +104,8 @@ ModelPtr fit(const Problem& pr, double c, double gamma) {
 
 std::vector<svm_node> nodes_for(const std::vector<double>& x, const Scaled& sc) {
   std::vector<svm_node> v;
-  for (std::size_t i = 0; i < x.size(); ++i) v.push_back({static_cast<int>(i + 1), scale1(x[i], sc.lo[i], sc.hi[i])});
+  for (std::size_t i = 0; i < x.size(); ++i)
+    v.push_back({static_cast<int>(i + 1), scale1(x[i], sc.lo[i], sc.hi[i])});
   v.push_back({-1, 0.0});
   return v;
 }
@@ -114,7 +115,9 @@ std::vector<svm_node> nodes_for(const std::vector<double>& x, const Scaled& sc) 
 double KnifeModel::decision(const double* x) const noexcept {
   const int n = features();
   std::array<double, kMaxFeatures> z{};
-  for (int i = 0; i < n; ++i) z[static_cast<std::size_t>(i)] = scale1(x[i], scale_lo[static_cast<std::size_t>(i)], scale_hi[static_cast<std::size_t>(i)]);
+  for (int i = 0; i < n; ++i)
+    z[static_cast<std::size_t>(i)] =
+        scale1(x[i], scale_lo[static_cast<std::size_t>(i)], scale_hi[static_cast<std::size_t>(i)]);
   double sum = -rho;
   const int m = support_vectors();
   for (int k = 0; k < m; ++k) {
@@ -164,7 +167,8 @@ KnifeModel train_model(const std::vector<Sample>& train, const FeatureSpec& spec
       if (train[i].y == cls) idx.push_back(i);
     }
     for (std::size_t i = idx.size(); i > 1; --i) std::swap(idx[i - 1], idx[rng.below(i)]);
-    for (std::size_t k = 0; k < idx.size(); ++k) fold[idx[k]] = static_cast<int>(k % static_cast<std::size_t>(grid.folds));
+    for (std::size_t k = 0; k < idx.size(); ++k)
+      fold[idx[k]] = static_cast<int>(k % static_cast<std::size_t>(grid.folds));
   }
   std::vector<std::unique_ptr<Problem>> fold_train;
   std::vector<std::vector<std::size_t>> fold_test;
@@ -187,12 +191,14 @@ KnifeModel train_model(const std::vector<Sample>& train, const FeatureSpec& spec
         // A fold's training part can lack a class when a class has fewer members than folds.
         std::set<double> classes(pr.y.begin(), pr.y.end());
         if (classes.size() < 2) {
-          for (std::size_t i : fold_test[static_cast<std::size_t>(f)]) correct += (train[i].y == static_cast<int>(*classes.begin())) ? 1 : 0;
+          for (std::size_t i : fold_test[static_cast<std::size_t>(f)])
+            correct += (train[i].y == static_cast<int>(*classes.begin())) ? 1 : 0;
           continue;
         }
         ModelPtr m = fit(pr, std::exp2(lc), std::exp2(lg));
         for (std::size_t i : fold_test[static_cast<std::size_t>(f)]) {
-          correct += static_cast<int>(svm_predict(m.get(), test_nodes[i].data())) == train[i].y ? 1 : 0;
+          correct +=
+              static_cast<int>(svm_predict(m.get(), test_nodes[i].data())) == train[i].y ? 1 : 0;
         }
       }
       const double acc = static_cast<double>(correct) / static_cast<double>(train.size());
@@ -302,8 +308,8 @@ KnifeModel KnifeModel::deserialize(const std::string& text, const std::string& s
   const std::string magic = std::string(kMagic) + " v";
   if (line.rfind(magic, 0) != 0) throw bad("not a robocut knife model (expected '" + magic + "N')");
   if (line != magic + std::to_string(kModelVersion)) {
-    throw bad("model version '" + line.substr(magic.size()) + "' is not supported (this build reads v" +
-              std::to_string(kModelVersion) + ")");
+    throw bad("model version '" + line.substr(magic.size()) +
+              "' is not supported (this build reads v" + std::to_string(kModelVersion) + ")");
   }
   next();
   const std::string ck = "checksum fnv1a64 ";
@@ -319,7 +325,8 @@ KnifeModel KnifeModel::deserialize(const std::string& text, const std::string& s
   auto num = [&](const std::string& s) {
     double v = 0;
     auto r = std::from_chars(s.data(), s.data() + s.size(), v);
-    if (r.ec != std::errc{} || r.ptr != s.data() + s.size() || !std::isfinite(v)) throw bad("'" + s + "' is not a finite number");
+    if (r.ec != std::errc{} || r.ptr != s.data() + s.size() || !std::isfinite(v))
+      throw bad("'" + s + "' is not a finite number");
     return v;
   };
   auto field = [&](const std::string& key) {
@@ -350,17 +357,21 @@ KnifeModel KnifeModel::deserialize(const std::string& text, const std::string& s
   m.scale_hi = vec("scale_hi");
   const int nf = m.spec.feature_count();
   if (static_cast<int>(m.scale_lo.size()) != nf || static_cast<int>(m.scale_hi.size()) != nf) {
-    throw bad("scaling has " + std::to_string(m.scale_lo.size()) + " features, the spec " + std::to_string(nf));
+    throw bad("scaling has " + std::to_string(m.scale_lo.size()) + " features, the spec " +
+              std::to_string(nf));
   }
   const int nsv = static_cast<int>(num(field("support_vectors")));
-  if (nsv < 1 || nsv > 1000000) throw bad("support vector count " + std::to_string(nsv) + " is not plausible");
+  if (nsv < 1 || nsv > 1000000)
+    throw bad("support vector count " + std::to_string(nsv) + " is not plausible");
   for (int k = 0; k < nsv; ++k) {
     next();
     std::istringstream v(line);
     std::string tok;
     std::vector<double> row;
     while (v >> tok) row.push_back(num(tok));
-    if (static_cast<int>(row.size()) != nf + 1) throw bad("support vector has " + std::to_string(row.size()) + " numbers, expected " + std::to_string(nf + 1));
+    if (static_cast<int>(row.size()) != nf + 1)
+      throw bad("support vector has " + std::to_string(row.size()) + " numbers, expected " +
+                std::to_string(nf + 1));
     m.coef.push_back(row[0]);
     m.sv.insert(m.sv.end(), row.begin() + 1, row.end());
   }
@@ -369,7 +380,9 @@ KnifeModel KnifeModel::deserialize(const std::string& text, const std::string& s
   return m;
 }
 
-void KnifeModel::save(const std::string& path) const { common::write_file_atomic(path, serialize()); }
+void KnifeModel::save(const std::string& path) const {
+  common::write_file_atomic(path, serialize());
+}
 
 KnifeModel KnifeModel::load(const std::string& path, const FeatureSpec* expected) {
   KnifeModel m = deserialize(common::read_file(path), path);

@@ -1,12 +1,12 @@
 #include "robocut/knife/dataset.hpp"
 
+#include <sys/stat.h>
 #include <charconv>
 #include <cmath>
 #include <fstream>
 #include <map>
 #include <set>
 #include <sstream>
-#include <sys/stat.h>
 
 #include "robocut/common/error.hpp"
 #include "robocut/common/files.hpp"
@@ -22,7 +22,8 @@ std::string fmt(double v) {
 
 std::string row_text(const TrialRow& r) {
   return r.food + "," + r.label + "," + std::to_string(r.rep) + "," + std::to_string(r.seed) + "," +
-         fmt(r.fz_n) + "," + fmt(r.vs_cm_s) + "," + fmt(r.fx_mean_n) + "," + fmt(r.fz_mean_n) + "\n";
+         fmt(r.fz_n) + "," + fmt(r.vs_cm_s) + "," + fmt(r.fx_mean_n) + "," + fmt(r.fz_mean_n) +
+         "\n";
 }
 
 bool near(double a, double b) { return std::abs(a - b) < 1e-9; }
@@ -43,7 +44,9 @@ Dataset Dataset::load(const std::string& path) {
   Dataset d;
   std::string line;
   int n = 0;
-  if (!std::getline(in, line)) throw FormatError(path + ":1: empty file, expected the header '" + std::string(kDatasetHeader) + "'");
+  if (!std::getline(in, line))
+    throw FormatError(path + ":1: empty file, expected the header '" + std::string(kDatasetHeader) +
+                      "'");
   ++n;
   if (!line.empty() && line.back() == '\r') line.pop_back();
   if (line != kDatasetHeader) {
@@ -72,7 +75,8 @@ Dataset Dataset::load(const std::string& path) {
     }
     auto num = [&](const std::string& s, const char* col, double& out) {
       auto res = std::from_chars(s.data(), s.data() + s.size(), out);
-      if (s.empty() || res.ec != std::errc{} || res.ptr != s.data() + s.size() || !std::isfinite(out)) {
+      if (s.empty() || res.ec != std::errc{} || res.ptr != s.data() + s.size() ||
+          !std::isfinite(out)) {
         throw FormatError(path + ":" + std::to_string(n) + ": column " + col + ": '" + s +
                           "' is not a finite number");
       }
@@ -138,8 +142,8 @@ std::vector<Sample> Dataset::samples(const FeatureSpec& spec) const {
     for (std::size_t t = 0; t < g.size(); ++t) {
       if (g[t] == nullptr) {
         throw UsageError("food '" + key.first + "' rep " + std::to_string(key.second) +
-                         " has no trial cut at Fz~ = " + fmt(spec.trials[t].fz_n) + " N, Vs~ = " +
-                         fmt(spec.trials[t].vs_cm_s) + " cm/s");
+                         " has no trial cut at Fz~ = " + fmt(spec.trials[t].fz_n) +
+                         " N, Vs~ = " + fmt(spec.trials[t].vs_cm_s) + " cm/s");
       }
       s.x.push_back(g[t]->fx_mean_n);
       s.x.push_back(g[t]->fz_mean_n);

@@ -18,8 +18,8 @@ double paper_single_set_accuracy(const TrialCut& t) {
   struct E {
     double fz, vs, acc;
   };
-  static const E kPaper[] = {{-5, 0.0, 0.76}, {-10, 0.0, 0.71}, {-5, 0.5, 0.81},
-                             {-10, 0.5, 0.95}, {-5, 1.0, 0.90}, {-10, 1.0, 0.81}};
+  static const E kPaper[] = {{-5, 0.0, 0.76},  {-10, 0.0, 0.71}, {-5, 0.5, 0.81},
+                             {-10, 0.5, 0.95}, {-5, 1.0, 0.90},  {-10, 1.0, 0.81}};
   for (const auto& e : kPaper) {
     if (std::abs(e.fz - t.fz_n) < 1e-9 && std::abs(e.vs - t.vs_cm_s) < 1e-9) return e.acc;
   }
@@ -55,7 +55,8 @@ TrialFeatures run_trial(sim::Lockstep& ls, const std::string& food, const TrialC
 std::vector<TrialRow> collect(sim::Lockstep& ls, const sim::FoodLibrary& foods,
                               const std::vector<std::string>& food_ids,
                               const std::vector<TrialCut>& sets, int reps, std::uint64_t seed,
-                              const FeatureSpec& spec, const std::function<void(int, int)>& progress) {
+                              const FeatureSpec& spec,
+                              const std::function<void(int, int)>& progress) {
   std::vector<TrialRow> rows;
   const int total = static_cast<int>(food_ids.size() * sets.size()) * reps;
   int done = 0;
@@ -64,10 +65,12 @@ std::vector<TrialRow> collect(sim::Lockstep& ls, const sim::FoodLibrary& foods,
     const auto& label = foods.get(id).label;
     for (int rep = 0; rep < reps; ++rep) {
       // One randomised sample per (food, rep), shared by its trial cuts.
-      const std::uint64_t sample_seed = seed * 1000003ULL + fi * 1009ULL + static_cast<std::uint64_t>(rep);
+      const std::uint64_t sample_seed =
+          seed * 1000003ULL + fi * 1009ULL + static_cast<std::uint64_t>(rep);
       for (std::size_t t = 0; t < sets.size(); ++t) {
         const auto f = run_trial(ls, id, sets[t], sample_seed, static_cast<int>(t) + 1, spec);
-        rows.push_back({id, label, rep, sample_seed, sets[t].fz_n, sets[t].vs_cm_s, f.fx_n, f.fz_n});
+        rows.push_back(
+            {id, label, rep, sample_seed, sets[t].fz_n, sets[t].vs_cm_s, f.fx_n, f.fz_n});
         if (progress) progress(++done, total);
       }
     }
@@ -91,14 +94,16 @@ void stratified_split(const std::vector<Sample>& all, double frac, std::uint64_t
       if (all[i].y == cls) idx.push_back(i);
     }
     for (std::size_t i = idx.size(); i > 1; --i) std::swap(idx[i - 1], idx[rng.below(i)]);
-    const auto n_train = static_cast<std::size_t>(std::lround(frac * static_cast<double>(idx.size())));
+    const auto n_train =
+        static_cast<std::size_t>(std::lround(frac * static_cast<double>(idx.size())));
     for (std::size_t k = 0; k < idx.size(); ++k) (k < n_train ? train : val).push_back(all[idx[k]]);
   }
 }
 
 namespace {
 
-std::vector<Sample> of_foods(const std::vector<Sample>& s, const std::set<std::string>& foods, bool in) {
+std::vector<Sample> of_foods(const std::vector<Sample>& s, const std::set<std::string>& foods,
+                             bool in) {
   std::vector<Sample> out;
   for (const auto& x : s) {
     if ((foods.count(x.food) != 0) == in) out.push_back(x);
@@ -161,7 +166,9 @@ ExperimentResult run_experiment(const std::vector<TrialRow>& rows, const Experim
       label[s.food] = label_name(s.y);
     }
     const int n = static_cast<int>(foods.size());
-    if (n < 5) throw UsageError("holding out 4 foods needs at least 5 foods, the dataset has " + std::to_string(n));
+    if (n < 5)
+      throw UsageError("holding out 4 foods needs at least 5 foods, the dataset has " +
+                       std::to_string(n));
     std::map<std::string, FoodHoldoutStat> st;
     for (const auto& f : foods) st[f] = {f, label[f], 0, 0, 0, 1e300};
     std::map<std::string, int> wrong, count;
@@ -172,8 +179,9 @@ ExperimentResult run_experiment(const std::vector<TrialRow>& rows, const Experim
       for (int b = a + 1; b < n; ++b)
         for (int c = b + 1; c < n; ++c)
           for (int e = c + 1; e < n; ++e) {
-            const std::set<std::string> out{foods[static_cast<std::size_t>(a)], foods[static_cast<std::size_t>(b)],
-                                            foods[static_cast<std::size_t>(c)], foods[static_cast<std::size_t>(e)]};
+            const std::set<std::string> out{
+                foods[static_cast<std::size_t>(a)], foods[static_cast<std::size_t>(b)],
+                foods[static_cast<std::size_t>(c)], foods[static_cast<std::size_t>(e)]};
             const auto tr = of_foods(all, out, false);
             const auto te = of_foods(all, out, true);
             int pos = 0;
@@ -220,7 +228,8 @@ ExperimentResult run_experiment(const std::vector<TrialRow>& rows, const Experim
       res.holdout.foods.push_back(s);
     }
     std::sort(res.holdout.foods.begin(), res.holdout.foods.end(), [](const auto& x, const auto& y) {
-      return x.error_rate != y.error_rate ? x.error_rate > y.error_rate : x.mean_margin < y.mean_margin;
+      return x.error_rate != y.error_rate ? x.error_rate > y.error_rate
+                                          : x.mean_margin < y.mean_margin;
     });
   }
   return res;

@@ -47,9 +47,9 @@ std::vector<std::string> split(const std::string& s, char c) {
 std::string FeatureSpec::to_string() const {
   std::string t;
   for (const auto& tc : trials) t += (t.empty() ? "" : ",") + num(tc.fz_n) + ":" + num(tc.vs_cm_s);
-  return "trials=" + t + ";samples=" + std::to_string(samples) + ";drop=" +
-         std::to_string(drop_first) + "," + std::to_string(drop_last) + ";fx=" +
-         (fx_abs ? "abs" : "signed");
+  return "trials=" + t + ";samples=" + std::to_string(samples) +
+         ";drop=" + std::to_string(drop_first) + "," + std::to_string(drop_last) +
+         ";fx=" + (fx_abs ? "abs" : "signed");
 }
 
 FeatureSpec FeatureSpec::parse(const std::string& s) {
@@ -63,7 +63,8 @@ FeatureSpec FeatureSpec::parse(const std::string& s) {
     if (k == "trials") {
       for (const auto& t : split(v, ',')) {
         const auto colon = t.find(':');
-        if (colon == std::string::npos) throw FormatError("feature spec: trial '" + t + "' is not FZ:VS");
+        if (colon == std::string::npos)
+          throw FormatError("feature spec: trial '" + t + "' is not FZ:VS");
         f.trials.push_back({to_double(t.substr(0, colon), "trial force"),
                             to_double(t.substr(colon + 1), "trial speed")});
       }

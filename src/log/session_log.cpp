@@ -15,11 +15,10 @@ namespace robocut::log {
 
 const std::vector<std::string>& column_names() {
   static const std::vector<std::string> kCols{
-      "t_s",        "fx_n",        "fy_n",         "fz_n",       "tx_nm",      "ty_nm",
-      "tz_nm",      "x_m",         "y_m",          "z_m",        "rx_rad",     "ry_rad",
-      "rz_rad",     "vx_mps",      "vy_mps",       "vz_mps",     "wx_rps",     "wy_rps",
-      "wz_rps",     "target_fz_n", "target_vs_mps", "cmd_vx_mps", "cmd_vz_mps", "phase",
-      "fault",      "limits",      "slice",        "episode"};
+      "t_s",        "fx_n",       "fy_n",   "fz_n",   "tx_nm",  "ty_nm",       "tz_nm",
+      "x_m",        "y_m",        "z_m",    "rx_rad", "ry_rad", "rz_rad",      "vx_mps",
+      "vy_mps",     "vz_mps",     "wx_rps", "wy_rps", "wz_rps", "target_fz_n", "target_vs_mps",
+      "cmd_vx_mps", "cmd_vz_mps", "phase",  "fault",  "limits", "slice",       "episode"};
   return kCols;
 }
 
@@ -191,8 +190,8 @@ SessionLogReader::SessionLogReader(const std::string& path) : path_(path) {
   if (line.rfind(magic, 0) != 0) {
     std::fclose(f_);
     f_ = nullptr;
-    throw FormatError(path + ":1: not a robocut session log (first line must start with '" +
-                      magic + "')");
+    throw FormatError(path + ":1: not a robocut session log (first line must start with '" + magic +
+                      "')");
   }
   int ver = 0;
   if (!parse_int(std::string_view(line).substr(magic.size()), ver) || ver != kFormatVersion) {

@@ -115,7 +115,8 @@ common::Pose KinematicArm::pose() const noexcept {
   // tool about z_t.
   Eigen::Matrix3d r0;
   r0 << 1, 0, 0, 0, 0, 1, 0, -1, 0;
-  const Eigen::Matrix3d r = r0 * Eigen::AngleAxisd(q6_, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  const Eigen::Matrix3d r =
+      r0 * Eigen::AngleAxisd(q6_, Eigen::Vector3d::UnitZ()).toRotationMatrix();
   const Eigen::AngleAxisd aa(r);
   return {pos_, aa.axis() * aa.angle()};
 }

@@ -83,8 +83,9 @@ CuttingModel::CuttingModel(const FoodSample& food, const KnifeParams& knife, dou
   skin_ = make(p.skin_e_pa > 0 ? p.skin_e_pa : p.e_pa,
                p.skin_sigma_y_pa > 0 ? p.skin_sigma_y_pa : p.sigma_y_pa, p.skin_r_j_m2);
   eta_ = knife.slicing_efficiency * p.chi;
-  init_chord_ = p.shape == Shape::kBlock ? p.width_m
-                                         : std::min(2.0 * std::sqrt(p.diameter_m * p.delta_i_m), p.diameter_m);
+  init_chord_ = p.shape == Shape::kBlock
+                    ? p.width_m
+                    : std::min(2.0 * std::sqrt(p.diameter_m * p.delta_i_m), p.diameter_m);
   friction_pw_ = std::min(p.e_pa * knife.thickness_m / (2.0 * kWedgeLength), p.sigma_y_pa);
 }
 
@@ -100,7 +101,8 @@ double CuttingModel::chord(double s) const noexcept {
   const double u = s * table_scale_;
   const int i = static_cast<int>(u);
   const double w = u - i;
-  return chord_[static_cast<std::size_t>(i)] * (1 - w) + chord_[static_cast<std::size_t>(i) + 1] * w;
+  return chord_[static_cast<std::size_t>(i)] * (1 - w) +
+         chord_[static_cast<std::size_t>(i) + 1] * w;
 }
 
 double CuttingModel::chord_exact(double s) const noexcept {
@@ -232,11 +234,12 @@ ContactForces CuttingModel::step(const ContactInput& in) noexcept {
     // depth (it moves by micrometres per step): solve it in closed form, segment by segment.
     const double K = layer(c_).e * chord(std::clamp(d_e_, 0.0, height_));
     const double rhs = k_s_ * target - ffz;
-    d = rhs * inv_k_s_;                                    // edge not touching (d <= c)
+    d = rhs * inv_k_s_;  // edge not touching (d <= c)
     if (d > c_ && d > 0.0) {
       const double c0 = std::max(c_, 0.0);
-      d = (rhs + K * c0) / (k_s_ + K);                     // indenting
-      if (d > height_) d = (rhs + K * c0 + kBoardStiffness * height_) / (k_s_ + K + kBoardStiffness);
+      d = (rhs + K * c0) / (k_s_ + K);  // indenting
+      if (d > height_)
+        d = (rhs + K * c0 + kBoardStiffness * height_) / (k_s_ + K + kBoardStiffness);
     }
     g = k_s_ * (target - d) - ffz;
   } else {

@@ -37,16 +37,26 @@ int listen_on(int port, int& bound) {
 
 const char* mode_name(std::int32_t m) {
   switch (m) {
-    case -1: return "NO_CONTROLLER";
-    case 0: return "DISCONNECTED";
-    case 1: return "CONFIRM_SAFETY";
-    case 2: return "BOOTING";
-    case 3: return "POWER_OFF";
-    case 4: return "POWER_ON";
-    case 5: return "IDLE";
-    case 6: return "BACKDRIVE";
-    case 7: return "RUNNING";
-    default: return "UNKNOWN";
+    case -1:
+      return "NO_CONTROLLER";
+    case 0:
+      return "DISCONNECTED";
+    case 1:
+      return "CONFIRM_SAFETY";
+    case 2:
+      return "BOOTING";
+    case 3:
+      return "POWER_OFF";
+    case 4:
+      return "POWER_ON";
+    case 5:
+      return "IDLE";
+    case 6:
+      return "BACKDRIVE";
+    case 7:
+      return "RUNNING";
+    default:
+      return "UNKNOWN";
   }
 }
 }  // namespace
@@ -106,7 +116,8 @@ std::string DashboardServer::handle(const std::string& raw) {
   if (cmd == "unlock protective stop") {
     if (!pstop) return "Protective stop releasing";
     if (robot_.time_s() - robot_.protective_stop_time() < 5.0) {
-      return "Cannot unlock protective stop until 5s after occurrence. Always inspect cause of protective stop before unlocking";
+      return "Cannot unlock protective stop until 5s after occurrence. Always inspect cause of "
+             "protective stop before unlocking";
     }
     robot_.unlock_protective_stop();
     popup_ = true;
@@ -119,10 +130,13 @@ std::string DashboardServer::handle(const std::string& raw) {
   }
   if (cmd == "robotmode") return std::string("Robotmode: ") + mode_name(robot_.robot_mode());
   if (cmd == "safetystatus" || cmd == "safetymode") {
-    return std::string(cmd == "safetystatus" ? "Safetystatus: " : "Safetymode: ") + (pstop ? "PROTECTIVE_STOP" : "NORMAL");
+    return std::string(cmd == "safetystatus" ? "Safetystatus: " : "Safetymode: ") +
+           (pstop ? "PROTECTIVE_STOP" : "NORMAL");
   }
-  if (cmd == "programState") return std::string(robot_.program_running() ? "PLAYING " : "STOPPED ") + program_;
-  if (cmd == "running") return std::string("Program running: ") + (robot_.program_running() ? "true" : "false");
+  if (cmd == "programState")
+    return std::string(robot_.program_running() ? "PLAYING " : "STOPPED ") + program_;
+  if (cmd == "running")
+    return std::string("Program running: ") + (robot_.program_running() ? "true" : "false");
   if (cmd == "is in remote control") return "true";
   if (cmd == "PolyscopeVersion") return "URSoftware 5.15.0.0 (robocut-sim)";
   if (cmd == "get robot model") return "UR5";

@@ -1,9 +1,9 @@
 #include "robocut/sim/food.hpp"
 
+#include <sys/stat.h>
 #include <cstdlib>
 #include <fstream>
 #include <sstream>
-#include <sys/stat.h>
 
 #include "common/toml_reader.hpp"
 #include "robocut/common/error.hpp"
@@ -36,9 +36,10 @@ bool valid_id(const std::string& id) {
 }
 
 const std::vector<std::string_view> kFoodKeys{
-    "label", "shape", "diameter_m", "height_m", "width_m", "e_pa", "sigma_y_pa", "r_j_m2",
-    "skin_r_j_m2", "skin_t_m", "skin_e_pa", "skin_sigma_y_pa", "delta_i_m", "mu", "chi",
-    "extensibility", "c_v", "tau_a_pa", "foam", "variability"};
+    "label",      "shape",      "diameter_m",  "height_m",      "width_m",   "e_pa",
+    "sigma_y_pa", "r_j_m2",     "skin_r_j_m2", "skin_t_m",      "skin_e_pa", "skin_sigma_y_pa",
+    "delta_i_m",  "mu",         "chi",         "extensibility", "c_v",       "tau_a_pa",
+    "foam",       "variability"};
 
 FoodParams read_food(Section s, const std::string& id, std::vector<std::string>& errs) {
   FoodParams f;
@@ -78,7 +79,8 @@ FoodParams read_food(Section s, const std::string& id, std::vector<std::string>&
     fo.number("eps_d", p.eps_d, 0.3, 0.99);
     fo.number("width_m", p.width_m, 0.001, 0.1);
     fo.finish();
-    if (p.eps_d <= p.eps_y) errs.push_back(s.file() + ": " + s.full("foam.eps_d") + " must exceed eps_y");
+    if (p.eps_d <= p.eps_y)
+      errs.push_back(s.file() + ": " + s.full("foam.eps_d") + " must exceed eps_y");
     f.foam = p;
   }
   if (s.has("variability")) {
@@ -149,7 +151,9 @@ FoodLibrary FoodLibrary::parse(const std::string& text, const std::string& sourc
   return lib;
 }
 
-FoodLibrary FoodLibrary::load(const std::string& path) { return parse(common::read_file(path), path); }
+FoodLibrary FoodLibrary::load(const std::string& path) {
+  return parse(common::read_file(path), path);
+}
 
 const FoodParams& FoodLibrary::get(const std::string& id) const {
   auto it = foods_.find(id);
@@ -179,7 +183,8 @@ KnifeLibrary KnifeLibrary::parse(const std::string& text, const std::string& sou
     Section s = kn.sub(knife_name(id));
     KnifeParams& k = lib.knives_[static_cast<int>(id)];
     k.id = id;
-    if (s.table() == nullptr) errs.push_back(source + ": [knife." + knife_name(id) + "] is missing");
+    if (s.table() == nullptr)
+      errs.push_back(source + ": [knife." + knife_name(id) + "] is missing");
     s.number("push_penalty", k.push_penalty, 0.5, 5.0);
     s.number("slicing_efficiency", k.slicing_efficiency, 0.0, 0.99);
     s.number("edge_friction", k.edge_friction, 0.0, 2.0);
@@ -201,7 +206,9 @@ KnifeLibrary KnifeLibrary::parse(const std::string& text, const std::string& sou
   return lib;
 }
 
-KnifeLibrary KnifeLibrary::load(const std::string& path) { return parse(common::read_file(path), path); }
+KnifeLibrary KnifeLibrary::load(const std::string& path) {
+  return parse(common::read_file(path), path);
+}
 
 std::string firmware_path(const std::string& name) {
   if (const char* env = std::getenv("ROBOCUT_FIRMWARE_DIR"); env != nullptr && *env != '\0') {

@@ -19,7 +19,8 @@ SliceRunner::SliceRunner(const FoodLibrary& foods, const KnifeLibrary& knives,
     : cfg_(cfg),
       spec_(spec),
       opt_(opt),
-      plant_(foods, knives, plant_cfg, spec.seed * 7919 + static_cast<std::uint64_t>(spec.slice_index)),
+      plant_(foods, knives, plant_cfg,
+             spec.seed * 7919 + static_cast<std::uint64_t>(spec.slice_index)),
       ctrl_(control::ControllerParams::from_config(cfg.control)),
       contact_z_(std::nan("")) {
   plant_.load_food(spec.food, spec.seed, spec.randomise);

@@ -21,17 +21,19 @@ control::SequencerConfig sim_sequencer_config(const Plant& plant, const common::
   return sc;
 }
 
-LockstepCell::LockstepCell(const FoodLibrary& foods, const KnifeLibrary& knives, const common::Config& cfg,
-                           const std::string& food, std::uint64_t seed, KnifeId knife)
+LockstepCell::LockstepCell(const FoodLibrary& foods, const KnifeLibrary& knives,
+                           const common::Config& cfg, const std::string& food, std::uint64_t seed,
+                           KnifeId knife)
     : plant_(foods, knives, PlantConfig{}, seed),
-      seq_([&] {
-        plant_.load_food(food, seed, true);
-        plant_.arm().set_wrist(knife == KnifeId::kFruit ? 0.0 : M_PI);
-        plant_.place_edge_above_food(0.03);
-        return sim_sequencer_config(plant_, cfg);
-      }(),
-           control::ControllerParams::from_config(cfg.control), control::SafetyLimits::from_config(cfg.safety),
-           cfg.control.period_ms * 1e-3) {
+      seq_(
+          [&] {
+            plant_.load_food(food, seed, true);
+            plant_.arm().set_wrist(knife == KnifeId::kFruit ? 0.0 : M_PI);
+            plant_.place_edge_above_food(0.03);
+            return sim_sequencer_config(plant_, cfg);
+          }(),
+          control::ControllerParams::from_config(cfg.control),
+          control::SafetyLimits::from_config(cfg.safety), cfg.control.period_ms * 1e-3) {
   dt_ = cfg.control.period_ms * 1e-3;
   decim_ = std::max(1, static_cast<int>(std::lround(dt_ / plant_.dt())));
   fx_filt_.design(cfg.sensor.filter_cutoff_hz, 1.0 / plant_.dt());
@@ -83,7 +85,8 @@ control::SequencerOutput LockstepCell::rt_tick() noexcept {
       applied_seq_ = c.seq;
       break;
     case control::MotionCommand::kMoveL:
-      if (c.seq != applied_seq_) arm.command_move(Vec3(c.target_m[0], c.target_m[1], c.target_m[2]), c.speed, c.accel);
+      if (c.seq != applied_seq_)
+        arm.command_move(Vec3(c.target_m[0], c.target_m[1], c.target_m[2]), c.speed, c.accel);
       applied_seq_ = c.seq;
       break;
     case control::MotionCommand::kMoveWrist:

@@ -41,8 +41,9 @@ void NetFtServer::start() {
     const int e = errno;
     ::close(fd_);
     fd_ = -1;
-    throw IoError("cannot bind the Net F/T server to 127.0.0.1:" + std::to_string(opt_.port) + ": " +
-                  errno_text(e) + (e == EADDRINUSE ? " (another simulator running? use --netft-port 0)" : ""));
+    throw IoError("cannot bind the Net F/T server to 127.0.0.1:" + std::to_string(opt_.port) +
+                  ": " + errno_text(e) +
+                  (e == EADDRINUSE ? " (another simulator running? use --netft-port 0)" : ""));
   }
   socklen_t len = sizeof a;
   ::getsockname(fd_, reinterpret_cast<sockaddr*>(&a), &len);
@@ -59,8 +60,8 @@ void NetFtServer::stop() {
 }
 
 NetFtServerStats NetFtServer::stats() const {
-  return {commands_.load(), datagrams_.load(), records_.load(), dropped_.load(), bad_.load(),
-          biases_.load(), redirects_.load()};
+  return {commands_.load(), datagrams_.load(), records_.load(),  dropped_.load(),
+          bad_.load(),      biases_.load(),    redirects_.load()};
 }
 
 void NetFtServer::run() {
@@ -87,7 +88,9 @@ void NetFtServer::run() {
     sockaddr_in to;
   };
   std::deque<Pending> pending;
-  auto bump = [](std::atomic<std::uint64_t>& c, std::uint64_t by = 1) { c.fetch_add(by, std::memory_order_relaxed); };
+  auto bump = [](std::atomic<std::uint64_t>& c, std::uint64_t by = 1) {
+    c.fetch_add(by, std::memory_order_relaxed);
+  };
 
   while (running_.load(std::memory_order_acquire)) {
     // Commands: drain everything that arrived.
@@ -95,7 +98,8 @@ void NetFtServer::run() {
       std::uint8_t buf[64];
       sockaddr_in from{};
       socklen_t fl = sizeof from;
-      const ssize_t n = ::recvfrom(fd_, buf, sizeof buf, MSG_DONTWAIT, reinterpret_cast<sockaddr*>(&from), &fl);
+      const ssize_t n =
+          ::recvfrom(fd_, buf, sizeof buf, MSG_DONTWAIT, reinterpret_cast<sockaddr*>(&from), &fl);
       if (n < 0) break;
       rdt::Request rq;
       if (rdt::decode_request(buf, static_cast<std::size_t>(n), rq) != rdt::RequestError::kNone) {
@@ -103,7 +107,8 @@ void NetFtServer::run() {
         continue;
       }
       bump(commands_);
-      if (have_client && (from.sin_addr.s_addr != client.sin_addr.s_addr || from.sin_port != client.sin_port)) {
+      if (have_client &&
+          (from.sin_addr.s_addr != client.sin_addr.s_addr || from.sin_port != client.sin_port)) {
         bump(redirects_);  // the one-client rule: the newest commander gets the stream
       }
       client = from;
@@ -139,12 +144,15 @@ void NetFtServer::run() {
     // Delayed datagrams whose time has come.
     while (!pending.empty() && pending.front().due <= now) {
       auto& p = pending.front();
-      ::sendto(fd_, p.bytes.data(), p.bytes.size(), 0, reinterpret_cast<sockaddr*>(&p.to), sizeof p.to);
+      ::sendto(fd_, p.bytes.data(), p.bytes.size(), 0, reinterpret_cast<sockaddr*>(&p.to),
+               sizeof p.to);
       pending.pop_front();
     }
 
-    const bool silenced = silent_.load() ||
-                          (opt_.silence_after_s >= 0 && streaming && now - stream_t0 > static_cast<common::TimeNs>(opt_.silence_after_s * 1e9));
+    const bool silenced =
+        silent_.load() ||
+        (opt_.silence_after_s >= 0 && streaming &&
+         now - stream_t0 > static_cast<common::TimeNs>(opt_.silence_after_s * 1e9));
     if (streaming && have_client && !silenced) {
       rdt::Record r;
       r.rdt_sequence = ++rdt_seq;
@@ -163,19 +171,24 @@ void NetFtServer::run() {
       if (static_cast<int>(batch.size() / rdt::kRecordSize) >= per_datagram || last_one) {
         ++datagram_index;
         bool drop = false;
-        if (opt_.drop_every > 0 && datagram_index % static_cast<std::uint64_t>(opt_.drop_every) == 0) drop = true;
+        if (opt_.drop_every > 0 &&
+            datagram_index % static_cast<std::uint64_t>(opt_.drop_every) == 0)
+          drop = true;
         if (opt_.loss_probability > 0 && rng.uniform() < opt_.loss_probability) drop = true;
         if (opt_.burst_every > 0 && opt_.burst_length > 0 &&
-            (datagram_index % static_cast<std::uint64_t>(opt_.burst_every)) < static_cast<std::uint64_t>(opt_.burst_length)) {
+            (datagram_index % static_cast<std::uint64_t>(opt_.burst_every)) <
+                static_cast<std::uint64_t>(opt_.burst_length)) {
           drop = true;
         }
         if (drop) {
           bump(dropped_);
         } else if (opt_.delay_ms > 0) {
-          pending.push_back({now + static_cast<common::TimeNs>(opt_.delay_ms * 1e6), batch, client});
+          pending.push_back(
+              {now + static_cast<common::TimeNs>(opt_.delay_ms * 1e6), batch, client});
           bump(datagrams_);
         } else {
-          ::sendto(fd_, batch.data(), batch.size(), 0, reinterpret_cast<sockaddr*>(&client), sizeof client);
+          ::sendto(fd_, batch.data(), batch.size(), 0, reinterpret_cast<sockaddr*>(&client),
+                   sizeof client);
           bump(datagrams_);
         }
         batch.clear();

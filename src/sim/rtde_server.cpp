@@ -47,7 +47,8 @@ void set_nonblocking(int fd) { ::fcntl(fd, F_SETFL, ::fcntl(fd, F_GETFL, 0) | O_
 
 }  // namespace
 
-RtdeServer::RtdeServer(RtdeServerOptions opt, RtdeBackend& backend) : opt_(opt), backend_(backend) {}
+RtdeServer::RtdeServer(RtdeServerOptions opt, RtdeBackend& backend)
+    : opt_(opt), backend_(backend) {}
 RtdeServer::~RtdeServer() { stop(); }
 
 void RtdeServer::start() {
@@ -60,11 +61,13 @@ void RtdeServer::start() {
   a.sin_family = AF_INET;
   a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
   a.sin_port = htons(static_cast<std::uint16_t>(opt_.port));
-  if (::bind(listen_fd_, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0 || ::listen(listen_fd_, 16) != 0) {
+  if (::bind(listen_fd_, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0 ||
+      ::listen(listen_fd_, 16) != 0) {
     const int e = errno;
     ::close(listen_fd_);
     listen_fd_ = -1;
-    throw IoError("cannot listen for RTDE on 127.0.0.1:" + std::to_string(opt_.port) + ": " + errno_text(e) +
+    throw IoError("cannot listen for RTDE on 127.0.0.1:" + std::to_string(opt_.port) + ": " +
+                  errno_text(e) +
                   (e == EADDRINUSE ? " (another simulator or URSim? use --rtde-port 0)" : ""));
   }
   socklen_t l = sizeof a;
@@ -83,7 +86,8 @@ void RtdeServer::stop() {
 }
 
 RtdeServerStats RtdeServer::stats() const {
-  return {connections_.load(), closed_.load(), sent_.load(), inputs_.load(), cycles_.load(), malformed_.load()};
+  return {connections_.load(), closed_.load(), sent_.load(),
+          inputs_.load(),      cycles_.load(), malformed_.load()};
 }
 
 void RtdeServer::run() {
@@ -98,7 +102,9 @@ void RtdeServer::run() {
   bool inputs_seen = false;
   std::uint8_t out[rtde::kMaxPackage];
 
-  auto queue = [&](Conn& c, const std::uint8_t* p, std::size_t n) { c.tx.insert(c.tx.end(), p, p + n); };
+  auto queue = [&](Conn& c, const std::uint8_t* p, std::size_t n) {
+    c.tx.insert(c.tx.end(), p, p + n);
+  };
   auto kill = [&](Conn& c) {
     if (c.dead) return;
     c.dead = true;
@@ -147,7 +153,8 @@ void RtdeServer::run() {
         break;
       }
       case rtde::Type::kSetupInputs: {
-        const std::string_view names(reinterpret_cast<const char*>(p.payload.data()), p.payload.size());
+        const std::string_view names(reinterpret_cast<const char*>(p.payload.data()),
+                                     p.payload.size());
         std::vector<Field> fields;
         std::string types;
         bool valid = true;
@@ -257,7 +264,8 @@ void RtdeServer::run() {
     if (skip) skip_.fetch_sub(1);
     for (auto& cp : conns) {
       Conn& c = *cp;
-      if (c.dead || !c.started || skip || cycle % static_cast<std::uint64_t>(c.divisor) != 0) continue;
+      if (c.dead || !c.started || skip || cycle % static_cast<std::uint64_t>(c.divisor) != 0)
+        continue;
       std::uint8_t data[rtde::kMaxPackage];
       std::size_t off = 0;
       for (const auto& f : c.outputs) {
@@ -284,7 +292,8 @@ void RtdeServer::run() {
       }
       if (!c.tx.empty()) {
         if (c.blocked_since == 0) c.blocked_since = now;
-        if (now - c.blocked_since > static_cast<common::TimeNs>(opt_.stall_close_ms) * common::kNsPerMs ||
+        if (now - c.blocked_since >
+                static_cast<common::TimeNs>(opt_.stall_close_ms) * common::kNsPerMs ||
             c.tx.size() > 4 * 1024 * 1024) {
           ++closed_;
           kill(c);

@@ -93,7 +93,8 @@ common::Wrench SimSensor::rt_sample(const Vec3& contact_base, double q6, double 
   return w;
 }
 
-void SimSensor::to_counts(const common::Wrench& w, std::int32_t counts[6], bool& saturated) const noexcept {
+void SimSensor::to_counts(const common::Wrench& w, std::int32_t counts[6],
+                          bool& saturated) const noexcept {
   saturated = false;
   for (int i = 0; i < 3; ++i) {
     if (std::abs(w.force_n[i]) > p_.saturation_n) saturated = true;

@@ -28,10 +28,12 @@ SimRobot::SimRobot(Plant& plant) : plant_(plant) {}
 
 bool SimRobot::output_type(std::string_view n, FieldType& t) const {
   int i;
-  if (n == "timestamp" || n == "speed_scaling" || n == "target_speed_fraction" || n == "actual_execution_time") {
+  if (n == "timestamp" || n == "speed_scaling" || n == "target_speed_fraction" ||
+      n == "actual_execution_time") {
     t = FieldType::kDouble;
-  } else if (n == "actual_TCP_pose" || n == "actual_TCP_speed" || n == "actual_q" || n == "target_q" ||
-             n == "actual_qd" || n == "actual_TCP_force" || n == "ft_raw_wrench" || n == "target_TCP_pose") {
+  } else if (n == "actual_TCP_pose" || n == "actual_TCP_speed" || n == "actual_q" ||
+             n == "target_q" || n == "actual_qd" || n == "actual_TCP_force" ||
+             n == "ft_raw_wrench" || n == "target_TCP_pose") {
     t = FieldType::kVector6d;
   } else if (n == "robot_mode" || n == "safety_mode" || n == "safety_status") {
     t = FieldType::kInt32;
@@ -40,7 +42,8 @@ bool SimRobot::output_type(std::string_view n, FieldType& t) const {
     t = FieldType::kUint32;
   } else if (reg_index(n, "output_int_register_", i) || reg_index(n, "input_int_register_", i)) {
     t = FieldType::kInt32;
-  } else if (reg_index(n, "output_double_register_", i) || reg_index(n, "input_double_register_", i)) {
+  } else if (reg_index(n, "output_double_register_", i) ||
+             reg_index(n, "input_double_register_", i)) {
     t = FieldType::kDouble;
   } else {
     return false;
@@ -58,10 +61,12 @@ void SimRobot::output_value(std::string_view n, std::uint8_t* out) const {
     rtde::put_f64(out, 0.0002);
   } else if (n == "actual_TCP_pose" || n == "target_TCP_pose") {
     const auto p = arm.pose();
-    const double v[6] = {p.position_m.x(), p.position_m.y(), p.position_m.z(), p.rotvec_rad.x(), p.rotvec_rad.y(), p.rotvec_rad.z()};
+    const double v[6] = {p.position_m.x(), p.position_m.y(), p.position_m.z(),
+                         p.rotvec_rad.x(), p.rotvec_rad.y(), p.rotvec_rad.z()};
     put_vec6(out, v);
   } else if (n == "actual_TCP_speed") {
-    const double v[6] = {arm.velocity().x(), arm.velocity().y(), arm.velocity().z(), 0, 0, arm.wrist_speed()};
+    const double v[6] = {arm.velocity().x(), arm.velocity().y(), arm.velocity().z(), 0, 0,
+                         arm.wrist_speed()};
     put_vec6(out, v);
   } else if (n == "actual_q" || n == "target_q") {
     const auto q = arm.joints();
@@ -103,7 +108,8 @@ bool SimRobot::input_type(std::string_view n, FieldType& t) const {
     t = FieldType::kInt32;
   } else if (reg_index(n, "input_double_register_", i) || n == "speed_slider_fraction") {
     t = FieldType::kDouble;
-  } else if (n == "speed_slider_mask" || n == "input_bit_registers0_to_31" || n == "input_bit_registers32_to_63") {
+  } else if (n == "speed_slider_mask" || n == "input_bit_registers0_to_31" ||
+             n == "input_bit_registers32_to_63") {
     t = FieldType::kUint32;
   } else if (n == "standard_digital_output_mask" || n == "standard_digital_output") {
     t = FieldType::kUint8;
@@ -134,7 +140,8 @@ void SimRobot::cycle(double t, bool inputs_seen) {
     arm.command_stop(10.0);
   }
   if (unlock_.exchange(false) && safety_mode_.load() == 3) safety_mode_.store(1);
-  const bool moving_allowed = safety_mode_.load() == 1 && program_running_.load() && robot_mode_.load() == 7;
+  const bool moving_allowed =
+      safety_mode_.load() == 1 && program_running_.load() && robot_mode_.load() == 7;
   if (robot_mode_.load() != 7) arm.command_stop(10.0);
 
   if (program_running_.load()) {
@@ -172,10 +179,12 @@ void SimRobot::cycle(double t, bool inputs_seen) {
     if (seq != last_seq_) {
       last_seq_ = seq;
       out_int_[regs::kAckSeq] = seq;
-      if (out_int_[regs::kState] == regs::kStateWatchdog && inputs_seen) out_int_[regs::kState] = regs::kStateReady;
+      if (out_int_[regs::kState] == regs::kStateWatchdog && inputs_seen)
+        out_int_[regs::kState] = regs::kStateReady;
     }
     out_int_[regs::kMotionDone] = arm.motion_done() ? 1 : 0;
-    if (out_int_[regs::kState] == regs::kStateNotRunning) out_int_[regs::kState] = regs::kStateReady;
+    if (out_int_[regs::kState] == regs::kStateNotRunning)
+      out_int_[regs::kState] = regs::kStateReady;
   } else {
     out_int_[regs::kState] = regs::kStateNotRunning;
     arm.command_stop(10.0);

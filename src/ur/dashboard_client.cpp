@@ -20,13 +20,16 @@ int open_tcp(const std::string& host, int port, const char* what) {
   hints.ai_socktype = SOCK_STREAM;
   addrinfo* res = nullptr;
   const int gai = getaddrinfo(host.c_str(), std::to_string(port).c_str(), &hints, &res);
-  if (gai != 0) throw IoError(std::string("cannot resolve '") + host + "' for the " + what + ": " + gai_strerror(gai));
+  if (gai != 0)
+    throw IoError(std::string("cannot resolve '") + host + "' for the " + what + ": " +
+                  gai_strerror(gai));
   const int fd = ::socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
   if (fd < 0 || ::connect(fd, res->ai_addr, res->ai_addrlen) != 0) {
     const int e = errno;
     freeaddrinfo(res);
     if (fd >= 0) ::close(fd);
-    throw IoError(std::string("cannot connect to the ") + what + " at " + host + ":" + std::to_string(port) + ": " + errno_text(e));
+    throw IoError(std::string("cannot connect to the ") + what + " at " + host + ":" +
+                  std::to_string(port) + ": " + errno_text(e));
   }
   freeaddrinfo(res);
   return fd;
@@ -34,8 +37,16 @@ int open_tcp(const std::string& host, int port, const char* what) {
 
 const char* kModes[] = {"NO_CONTROLLER", "DISCONNECTED", "CONFIRM_SAFETY", "BOOTING", "POWER_OFF",
                         "POWER_ON",      "IDLE",         "BACKDRIVE",      "RUNNING", "UNKNOWN"};
-const char* kSafety[] = {"NORMAL", "REDUCED", "PROTECTIVE_STOP", "RECOVERY", "SAFEGUARD_STOP",
-                         "SYSTEM_EMERGENCY_STOP", "ROBOT_EMERGENCY_STOP", "VIOLATION", "FAULT", "UNKNOWN"};
+const char* kSafety[] = {"NORMAL",
+                         "REDUCED",
+                         "PROTECTIVE_STOP",
+                         "RECOVERY",
+                         "SAFEGUARD_STOP",
+                         "SYSTEM_EMERGENCY_STOP",
+                         "ROBOT_EMERGENCY_STOP",
+                         "VIOLATION",
+                         "FAULT",
+                         "UNKNOWN"};
 }  // namespace
 
 const char* to_string(RobotMode m) { return kModes[static_cast<int>(m)]; }
@@ -60,13 +71,15 @@ void DashboardClient::connect() {
     }
     pollfd p{fd_, POLLIN, 0};
     char b[512];
-    if (::poll(&p, 1, timeout_ms_) != 1) throw IoError("the dashboard server at " + host_ + " sent no banner");
+    if (::poll(&p, 1, timeout_ms_) != 1)
+      throw IoError("the dashboard server at " + host_ + " sent no banner");
     const ssize_t n = ::recv(fd_, b, sizeof b, 0);
     if (n <= 0) throw IoError("the dashboard server at " + host_ + " closed the connection");
     buf_.append(b, static_cast<std::size_t>(n));
   }
   if (banner.rfind("Connected: Universal Robots Dashboard Server", 0) != 0) {
-    throw FormatError("unexpected dashboard banner '" + banner + "' from " + host_ + ":" + std::to_string(port_));
+    throw FormatError("unexpected dashboard banner '" + banner + "' from " + host_ + ":" +
+                      std::to_string(port_));
   }
 }
 
@@ -91,7 +104,9 @@ std::string DashboardClient::command(const std::string& cmd) {
     }
     pollfd p{fd_, POLLIN, 0};
     char b[512];
-    if (::poll(&p, 1, timeout_ms_) != 1) throw IoError("no dashboard reply to '" + cmd + "' within " + std::to_string(timeout_ms_) + " ms");
+    if (::poll(&p, 1, timeout_ms_) != 1)
+      throw IoError("no dashboard reply to '" + cmd + "' within " + std::to_string(timeout_ms_) +
+                    " ms");
     const ssize_t n = ::recv(fd_, b, sizeof b, 0);
     if (n <= 0) {
       disconnect();
@@ -103,7 +118,9 @@ std::string DashboardClient::command(const std::string& cmd) {
 
 std::string DashboardClient::expect(const std::string& cmd, const std::string& prefix) {
   std::string r = command(cmd);
-  if (r.rfind(prefix, 0) != 0) throw FormatError("dashboard '" + cmd + "' answered '" + r + "' (expected '" + prefix + "...')");
+  if (r.rfind(prefix, 0) != 0)
+    throw FormatError("dashboard '" + cmd + "' answered '" + r + "' (expected '" + prefix +
+                      "...')");
   return r;
 }
 
@@ -117,7 +134,8 @@ void DashboardClient::close_safety_popup() { expect("close safety popup", "closi
 UnlockResult DashboardClient::unlock_protective_stop() {
   const std::string r = command("unlock protective stop");
   if (r.rfind("Protective stop releasing", 0) == 0) return UnlockResult::kUnlocked;
-  if (r.rfind("Cannot unlock protective stop until 5s after occurrence", 0) == 0) return UnlockResult::kTooEarly;
+  if (r.rfind("Cannot unlock protective stop until 5s after occurrence", 0) == 0)
+    return UnlockResult::kTooEarly;
   throw FormatError("dashboard 'unlock protective stop' answered '" + r + "'");
 }
 
@@ -158,34 +176,39 @@ void send_script(const std::string& host, int port, const std::string& script) {
     if (n <= 0) {
       const int e = errno;
       ::close(fd);
-      throw IoError("sending the control program to " + host + ":" + std::to_string(port) + " failed: " + errno_text(e));
+      throw IoError("sending the control program to " + host + ":" + std::to_string(port) +
+                    " failed: " + errno_text(e));
     }
     off += static_cast<std::size_t>(n);
   }
   ::close(fd);
 }
 
-void recover_from_protective_stop(DashboardClient& d, common::Clock& clock, const RecoveryOptions& o) {
+void recover_from_protective_stop(DashboardClient& d, common::Clock& clock,
+                                  const RecoveryOptions& o) {
   auto say = [&](const std::string& s) {
     if (o.progress) o.progress(s);
   };
   const auto st = d.safety_status();
   if (st != SafetyStatus::kProtectiveStop) {
-    throw UsageError(std::string("no protective stop to recover from (safety status ") + to_string(st) + ")");
+    throw UsageError(std::string("no protective stop to recover from (safety status ") +
+                     to_string(st) + ")");
   }
   say("protective stop confirmed; waiting out the 5 s rule");
   const common::TimeNs t0 = clock.now_ns();
   for (;;) {
     if (d.unlock_protective_stop() == UnlockResult::kUnlocked) break;
     if (common::ns_to_s(clock.now_ns() - t0) > o.max_wait_s) {
-      throw IoError("the protective stop could not be unlocked within " + std::to_string(o.max_wait_s) + " s");
+      throw IoError("the protective stop could not be unlocked within " +
+                    std::to_string(o.max_wait_s) + " s");
     }
     clock.sleep_until(clock.now_ns() + common::kNsPerS);
   }
   say("protective stop unlocked");
   d.close_safety_popup();
   // Releasing takes a moment: wait for NORMAL and RUNNING before restarting anything.
-  for (int i = 0; d.safety_status() != SafetyStatus::kNormal || d.robot_mode() != RobotMode::kRunning; ++i) {
+  for (int i = 0;
+       d.safety_status() != SafetyStatus::kNormal || d.robot_mode() != RobotMode::kRunning; ++i) {
     if (i > 100) throw IoError("the robot did not return to NORMAL / RUNNING after the unlock");
     clock.sleep_until(clock.now_ns() + 50 * common::kNsPerMs);
   }

@@ -24,13 +24,15 @@ const std::vector<std::string>& command_input_fields() {
   static const std::vector<std::string> kF = [] {
     std::vector<std::string> f{"input_int_register_" + std::to_string(regs::kCommand),
                                "input_int_register_" + std::to_string(regs::kCommandSeq)};
-    for (int i = 0; i < regs::kParamCount; ++i) f.push_back("input_double_register_" + std::to_string(regs::kParam0 + i));
+    for (int i = 0; i < regs::kParamCount; ++i)
+      f.push_back("input_double_register_" + std::to_string(regs::kParam0 + i));
     return f;
   }();
   return kF;
 }
 
-Recipe Recipe::from_reply(const std::vector<std::string>& names, std::string_view types, std::uint8_t id, bool inputs) {
+Recipe Recipe::from_reply(const std::vector<std::string>& names, std::string_view types,
+                          std::uint8_t id, bool inputs) {
   const auto t = rtde::split_names(types);
   if (t.size() != names.size()) {
     throw FormatError("RTDE setup reply lists " + std::to_string(t.size()) + " types for " +
@@ -40,16 +42,19 @@ Recipe Recipe::from_reply(const std::vector<std::string>& names, std::string_vie
   r.id = id;
   for (std::size_t i = 0; i < names.size(); ++i) {
     rtde::FieldType ft;
-    if (!rtde::parse_field_type(t[i], ft)) throw FormatError("RTDE setup reply: unknown type '" + t[i] + "' for " + names[i]);
+    if (!rtde::parse_field_type(t[i], ft))
+      throw FormatError("RTDE setup reply: unknown type '" + t[i] + "' for " + names[i]);
     if (ft == rtde::FieldType::kNotFound) {
-      throw FormatError("RTDE " + std::string(inputs ? "input" : "output") + " field '" + names[i] +
-                        "' is NOT_FOUND: the controller does not know it (misspelt, or newer than its "
-                        "software version)");
+      throw FormatError(
+          "RTDE " + std::string(inputs ? "input" : "output") + " field '" + names[i] +
+          "' is NOT_FOUND: the controller does not know it (misspelt, or newer than its "
+          "software version)");
     }
     if (ft == rtde::FieldType::kInUse) {
-      throw FormatError("RTDE input field '" + names[i] +
-                        "' is IN_USE: another RTDE client or a fieldbus (EtherNet/IP adapter, PROFINET, "
-                        "MODBUS) controls it; disable that or move robocut's registers");
+      throw FormatError(
+          "RTDE input field '" + names[i] +
+          "' is IN_USE: another RTDE client or a fieldbus (EtherNet/IP adapter, PROFINET, "
+          "MODBUS) controls it; disable that or move robocut's registers");
     }
     r.fields.push_back({names[i], ft, r.bytes});
     r.bytes += rtde::field_size(ft);
@@ -71,13 +76,25 @@ void a_speed(RobotState& s, const std::uint8_t* p, int) {
 void a_q(RobotState& s, const std::uint8_t* p, int) {
   for (int i = 0; i < 6; ++i) s.q[i] = rtde::get_f64(p + 8 * i);
 }
-void a_robot_mode(RobotState& s, const std::uint8_t* p, int) { s.robot_mode = static_cast<std::int32_t>(rtde::get_u32(p)); }
-void a_safety_mode(RobotState& s, const std::uint8_t* p, int) { s.safety_mode = static_cast<std::int32_t>(rtde::get_u32(p)); }
-void a_safety_bits(RobotState& s, const std::uint8_t* p, int) { s.safety_status_bits = rtde::get_u32(p); }
-void a_robot_bits(RobotState& s, const std::uint8_t* p, int) { s.robot_status_bits = rtde::get_u32(p); }
+void a_robot_mode(RobotState& s, const std::uint8_t* p, int) {
+  s.robot_mode = static_cast<std::int32_t>(rtde::get_u32(p));
+}
+void a_safety_mode(RobotState& s, const std::uint8_t* p, int) {
+  s.safety_mode = static_cast<std::int32_t>(rtde::get_u32(p));
+}
+void a_safety_bits(RobotState& s, const std::uint8_t* p, int) {
+  s.safety_status_bits = rtde::get_u32(p);
+}
+void a_robot_bits(RobotState& s, const std::uint8_t* p, int) {
+  s.robot_status_bits = rtde::get_u32(p);
+}
 void a_runtime(RobotState& s, const std::uint8_t* p, int) { s.runtime_state = rtde::get_u32(p); }
-void a_out_int(RobotState& s, const std::uint8_t* p, int i) { s.out_int[i] = static_cast<std::int32_t>(rtde::get_u32(p)); }
-void a_out_double(RobotState& s, const std::uint8_t* p, int i) { s.out_double[i] = rtde::get_f64(p); }
+void a_out_int(RobotState& s, const std::uint8_t* p, int i) {
+  s.out_int[i] = static_cast<std::int32_t>(rtde::get_u32(p));
+}
+void a_out_double(RobotState& s, const std::uint8_t* p, int i) {
+  s.out_double[i] = rtde::get_f64(p);
+}
 
 Apply lookup(const std::string& name, int& index) {
   index = 0;
@@ -90,8 +107,9 @@ Apply lookup(const std::string& name, int& index) {
   if (name == "safety_status_bits") return a_safety_bits;
   if (name == "robot_status_bits") return a_robot_bits;
   if (name == "runtime_state") return a_runtime;
-  for (const auto& [prefix, fn] : {std::pair<std::string_view, Apply>{"output_int_register_", a_out_int},
-                                   std::pair<std::string_view, Apply>{"output_double_register_", a_out_double}}) {
+  for (const auto& [prefix, fn] :
+       {std::pair<std::string_view, Apply>{"output_int_register_", a_out_int},
+        std::pair<std::string_view, Apply>{"output_double_register_", a_out_double}}) {
     if (name.rfind(prefix, 0) == 0) {
       const int reg = std::stoi(name.substr(prefix.size()));
       if (reg >= 24 && reg < 32) {
@@ -119,10 +137,12 @@ bool StateDecoder::rt_decode(std::span<const std::uint8_t> data, RobotState& s) 
 }
 
 CommandEncoder::CommandEncoder(const Recipe& r) : id_(r.id), buf_(4 + r.bytes) {
-  if (r.fields.size() != command_input_fields().size()) throw FormatError("command recipe has the wrong fields");
+  if (r.fields.size() != command_input_fields().size())
+    throw FormatError("command recipe has the wrong fields");
 }
 
-std::span<const std::uint8_t> CommandEncoder::rt_encode(std::int32_t cmd, std::int32_t seq, const double params[8]) noexcept {
+std::span<const std::uint8_t> CommandEncoder::rt_encode(std::int32_t cmd, std::int32_t seq,
+                                                        const double params[8]) noexcept {
   std::uint8_t data[4 + 4 + 8 * 8];
   rtde::put_u32(data, static_cast<std::uint32_t>(cmd));
   rtde::put_u32(data + 4, static_cast<std::uint32_t>(seq));

@@ -25,7 +25,8 @@ void RtdeClient::send_all(const std::uint8_t* p, std::size_t n) {
     const ssize_t k = ::send(fd_, p, n, MSG_NOSIGNAL);
     if (k < 0) {
       if (errno == EINTR) continue;
-      throw IoError("RTDE send to " + opt_.host + ":" + std::to_string(opt_.port) + " failed: " + errno_text(errno));
+      throw IoError("RTDE send to " + opt_.host + ":" + std::to_string(opt_.port) +
+                    " failed: " + errno_text(errno));
     }
     p += k;
     n -= static_cast<std::size_t>(k);
@@ -35,7 +36,8 @@ void RtdeClient::send_all(const std::uint8_t* p, std::size_t n) {
 rtde::Package RtdeClient::expect(rtde::Type t) {
   const std::string where = opt_.host + ":" + std::to_string(opt_.port);
   common::MonotonicClock clock;
-  const auto deadline = clock.now_ns() + static_cast<common::TimeNs>(opt_.setup_timeout_ms) * common::kNsPerMs;
+  const auto deadline =
+      clock.now_ns() + static_cast<common::TimeNs>(opt_.setup_timeout_ms) * common::kNsPerMs;
   for (;;) {
     rtde::Package p;
     rtde::Reassembler::Error err;
@@ -50,17 +52,19 @@ rtde::Package RtdeClient::expect(rtde::Type t) {
       }
       // Data packages of an earlier session, other replies: skip.
     }
-    if (err != rtde::Reassembler::Error::kNone) throw FormatError("RTDE stream from " + where + ": " + rtde::to_string(err));
+    if (err != rtde::Reassembler::Error::kNone)
+      throw FormatError("RTDE stream from " + where + ": " + rtde::to_string(err));
     const auto left = deadline - clock.now_ns();
     if (left <= 0) {
-      throw IoError("no RTDE reply '" + std::string(1, static_cast<char>(t)) + "' from " + where + " within " +
-                    std::to_string(opt_.setup_timeout_ms) + " ms");
+      throw IoError("no RTDE reply '" + std::string(1, static_cast<char>(t)) + "' from " + where +
+                    " within " + std::to_string(opt_.setup_timeout_ms) + " ms");
     }
     pollfd pf{fd_, POLLIN, 0};
     if (::poll(&pf, 1, static_cast<int>(left / common::kNsPerMs) + 1) <= 0) continue;
     auto area = rx_.write_area();
     const ssize_t n = ::recv(fd_, area.data(), area.size(), 0);
-    if (n == 0) throw IoError("the controller at " + where + " closed the RTDE connection during set-up");
+    if (n == 0)
+      throw IoError("the controller at " + where + " closed the RTDE connection during set-up");
     if (n < 0) {
       if (errno == EINTR) continue;
       throw IoError("RTDE receive from " + where + " failed: " + errno_text(errno));
@@ -73,22 +77,25 @@ void RtdeClient::connect() {
   disconnect();
   const std::string where = opt_.host + ":" + std::to_string(opt_.port);
   if (!(opt_.frequency_hz > 0 && opt_.frequency_hz <= 500)) {
-    throw UsageError("RTDE output frequency " + std::to_string(opt_.frequency_hz) + " Hz outside (0, 500]");
+    throw UsageError("RTDE output frequency " + std::to_string(opt_.frequency_hz) +
+                     " Hz outside (0, 500]");
   }
   addrinfo hints{};
   hints.ai_family = AF_INET;
   hints.ai_socktype = SOCK_STREAM;
   addrinfo* res = nullptr;
   const int gai = getaddrinfo(opt_.host.c_str(), std::to_string(opt_.port).c_str(), &hints, &res);
-  if (gai != 0) throw IoError("cannot resolve the robot address '" + opt_.host + "': " + gai_strerror(gai));
+  if (gai != 0)
+    throw IoError("cannot resolve the robot address '" + opt_.host + "': " + gai_strerror(gai));
   fd_ = ::socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
   if (fd_ < 0 || ::connect(fd_, res->ai_addr, res->ai_addrlen) != 0) {
     const int e = errno;
     freeaddrinfo(res);
     if (fd_ >= 0) ::close(fd_);
     fd_ = -1;
-    throw IoError("cannot connect to RTDE at " + where + ": " + errno_text(e) +
-                  " (robot on, network cable, robot.host and robot.rtde_port in the configuration?)");
+    throw IoError(
+        "cannot connect to RTDE at " + where + ": " + errno_text(e) +
+        " (robot on, network cable, robot.host and robot.rtde_port in the configuration?)");
   }
   freeaddrinfo(res);
   int one = 1;
@@ -98,9 +105,11 @@ void RtdeClient::connect() {
     std::uint8_t b[rtde::kMaxPackage];
     send_all(b, rtde::encode_request_protocol_version(2, b));
     bool ok = false;
-    if (!rtde::decode_accepted(expect(rtde::Type::kRequestProtocolVersion), ok)) throw FormatError("malformed protocol reply");
+    if (!rtde::decode_accepted(expect(rtde::Type::kRequestProtocolVersion), ok))
+      throw FormatError("malformed protocol reply");
     if (!ok) {
-      throw FormatError("the controller at " + where + " refused RTDE protocol version 2: robocut needs an "
+      throw FormatError("the controller at " + where +
+                        " refused RTDE protocol version 2: robocut needs an "
                         "e-Series / CB3 >= 3.4 controller (update PolyScope)");
     }
     send_all(b, rtde::encode_get_urcontrol_version(b));
@@ -112,13 +121,15 @@ void RtdeClient::connect() {
     send_all(b, rtde::encode_setup_outputs(opt_.frequency_hz, names, b));
     std::uint8_t id = 0;
     std::string_view types;
-    if (!rtde::decode_setup_reply(expect(rtde::Type::kSetupOutputs), id, types)) throw FormatError("malformed output setup reply");
+    if (!rtde::decode_setup_reply(expect(rtde::Type::kSetupOutputs), id, types))
+      throw FormatError("malformed output setup reply");
     out_recipe_ = Recipe::from_reply(opt_.outputs, types, id, false);
     decoder_ = std::make_unique<StateDecoder>(out_recipe_);
     names.clear();
     for (const auto& n : command_input_fields()) names += (names.empty() ? "" : ",") + n;
     send_all(b, rtde::encode_setup_inputs(names, b));
-    if (!rtde::decode_setup_reply(expect(rtde::Type::kSetupInputs), id, types)) throw FormatError("malformed input setup reply");
+    if (!rtde::decode_setup_reply(expect(rtde::Type::kSetupInputs), id, types))
+      throw FormatError("malformed input setup reply");
     in_recipe_ = Recipe::from_reply(command_input_fields(), types, id, true);
     encoder_ = std::make_unique<CommandEncoder>(in_recipe_);
     send_all(b, rtde::encode_start(b));
@@ -157,7 +168,8 @@ void RtdeClient::reconnect() {
   connect();
 }
 
-bool RtdeClient::rt_send_command(std::int32_t cmd, std::int32_t seq, const double params[8]) noexcept {
+bool RtdeClient::rt_send_command(std::int32_t cmd, std::int32_t seq,
+                                 const double params[8]) noexcept {
   if (!connected_.load(std::memory_order_acquire) || !encoder_) return false;
   const auto pkg = encoder_->rt_encode(cmd, seq, params);
   const ssize_t n = ::send(fd_, pkg.data(), pkg.size(), MSG_NOSIGNAL | MSG_DONTWAIT);
@@ -207,7 +219,8 @@ void RtdeClient::run() {
     rtde::Reassembler::Error err;
     while (rx_.next(p, err)) {
       if (p.type == rtde::Type::kDataPackage) {
-        if (p.payload.empty() || p.payload[0] != out_recipe_.id || !decoder_->rt_decode(p.payload.subspan(1), s)) {
+        if (p.payload.empty() || p.payload[0] != out_recipe_.id ||
+            !decoder_->rt_decode(p.payload.subspan(1), s)) {
           bump(malformed_);
           continue;
         }

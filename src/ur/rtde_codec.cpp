@@ -2,7 +2,8 @@
 
 #include <cstring>
 
-static_assert(__BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__, "the RTDE codec assumes a little-endian host");
+static_assert(__BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__,
+              "the RTDE codec assumes a little-endian host");
 
 namespace robocut::ur::rtde {
 
@@ -11,7 +12,9 @@ inline void put_u16(std::uint8_t* p, std::uint16_t v) noexcept {
   p[0] = static_cast<std::uint8_t>(v >> 8);
   p[1] = static_cast<std::uint8_t>(v);
 }
-inline std::uint16_t get_u16(const std::uint8_t* p) noexcept { return static_cast<std::uint16_t>((p[0] << 8) | p[1]); }
+inline std::uint16_t get_u16(const std::uint8_t* p) noexcept {
+  return static_cast<std::uint16_t>((p[0] << 8) | p[1]);
+}
 
 std::size_t header(Type t, std::size_t size, std::span<std::uint8_t> out) noexcept {
   if (size > out.size() || size > 0xFFFF) return 0;
@@ -26,19 +29,34 @@ struct TypeName {
   std::size_t size;
 };
 constexpr TypeName kTypes[] = {
-    {FieldType::kBool, "BOOL", 1},           {FieldType::kUint8, "UINT8", 1},
-    {FieldType::kUint32, "UINT32", 4},       {FieldType::kUint64, "UINT64", 8},
-    {FieldType::kInt32, "INT32", 4},         {FieldType::kDouble, "DOUBLE", 8},
-    {FieldType::kVector3d, "VECTOR3D", 24},  {FieldType::kVector6d, "VECTOR6D", 48},
-    {FieldType::kVector6Int32, "VECTOR6INT32", 24}, {FieldType::kVector6Uint32, "VECTOR6UINT32", 24},
-    {FieldType::kNotFound, "NOT_FOUND", 0},  {FieldType::kInUse, "IN_USE", 0},
+    {FieldType::kBool, "BOOL", 1},
+    {FieldType::kUint8, "UINT8", 1},
+    {FieldType::kUint32, "UINT32", 4},
+    {FieldType::kUint64, "UINT64", 8},
+    {FieldType::kInt32, "INT32", 4},
+    {FieldType::kDouble, "DOUBLE", 8},
+    {FieldType::kVector3d, "VECTOR3D", 24},
+    {FieldType::kVector6d, "VECTOR6D", 48},
+    {FieldType::kVector6Int32, "VECTOR6INT32", 24},
+    {FieldType::kVector6Uint32, "VECTOR6UINT32", 24},
+    {FieldType::kNotFound, "NOT_FOUND", 0},
+    {FieldType::kInUse, "IN_USE", 0},
 };
 }  // namespace
 
 bool known_type(std::uint8_t t) noexcept {
   switch (t) {
-    case 'V': case 'v': case 'M': case 'U': case 'O': case 'I': case 'S': case 'P': return true;
-    default: return false;
+    case 'V':
+    case 'v':
+    case 'M':
+    case 'U':
+    case 'O':
+    case 'I':
+    case 'S':
+    case 'P':
+      return true;
+    default:
+      return false;
   }
 }
 
@@ -88,11 +106,18 @@ std::size_t encode_request_protocol_version(std::uint16_t v, std::span<std::uint
   put_u16(out.data() + 3, v);
   return 5;
 }
-std::size_t encode_get_urcontrol_version(std::span<std::uint8_t> out) noexcept { return header(Type::kGetUrcontrolVersion, 3, out); }
-std::size_t encode_start(std::span<std::uint8_t> out) noexcept { return header(Type::kStart, 3, out); }
-std::size_t encode_pause(std::span<std::uint8_t> out) noexcept { return header(Type::kPause, 3, out); }
+std::size_t encode_get_urcontrol_version(std::span<std::uint8_t> out) noexcept {
+  return header(Type::kGetUrcontrolVersion, 3, out);
+}
+std::size_t encode_start(std::span<std::uint8_t> out) noexcept {
+  return header(Type::kStart, 3, out);
+}
+std::size_t encode_pause(std::span<std::uint8_t> out) noexcept {
+  return header(Type::kPause, 3, out);
+}
 
-std::size_t encode_setup_outputs(double f, std::string_view names, std::span<std::uint8_t> out) noexcept {
+std::size_t encode_setup_outputs(double f, std::string_view names,
+                                 std::span<std::uint8_t> out) noexcept {
   if (names.size() > kMaxNames) return 0;
   const std::size_t n = 3 + 8 + names.size();
   if (header(Type::kSetupOutputs, n, out) == 0) return 0;
@@ -109,7 +134,8 @@ std::size_t encode_setup_inputs(std::string_view names, std::span<std::uint8_t> 
   return n;
 }
 
-std::size_t encode_data_package(std::uint8_t id, std::span<const std::uint8_t> data, std::span<std::uint8_t> out) noexcept {
+std::size_t encode_data_package(std::uint8_t id, std::span<const std::uint8_t> data,
+                                std::span<std::uint8_t> out) noexcept {
   const std::size_t n = 4 + data.size();
   if (header(Type::kDataPackage, n, out) == 0) return 0;
   out[3] = id;
@@ -117,7 +143,8 @@ std::size_t encode_data_package(std::uint8_t id, std::span<const std::uint8_t> d
   return n;
 }
 
-std::size_t encode_text_message(std::string_view msg, std::string_view src, std::uint8_t level, std::span<std::uint8_t> out) noexcept {
+std::size_t encode_text_message(std::string_view msg, std::string_view src, std::uint8_t level,
+                                std::span<std::uint8_t> out) noexcept {
   if (msg.size() > 255 || src.size() > 255) return 0;
   const std::size_t n = 3 + 1 + msg.size() + 1 + src.size() + 1;
   if (header(Type::kTextMessage, n, out) == 0) return 0;
@@ -138,13 +165,15 @@ std::size_t encode_accepted(Type t, bool accepted, std::span<std::uint8_t> out) 
   return 4;
 }
 
-std::size_t encode_urcontrol_version(const std::uint32_t v[4], std::span<std::uint8_t> out) noexcept {
+std::size_t encode_urcontrol_version(const std::uint32_t v[4],
+                                     std::span<std::uint8_t> out) noexcept {
   if (header(Type::kGetUrcontrolVersion, 19, out) == 0) return 0;
   for (int i = 0; i < 4; ++i) put_u32(out.data() + 3 + 4 * i, v[i]);
   return 19;
 }
 
-std::size_t encode_setup_reply(Type t, std::uint8_t id, std::string_view types, std::span<std::uint8_t> out) noexcept {
+std::size_t encode_setup_reply(Type t, std::uint8_t id, std::string_view types,
+                               std::span<std::uint8_t> out) noexcept {
   const std::size_t n = 4 + types.size();
   if (header(t, n, out) == 0) return 0;
   out[3] = id;
@@ -165,10 +194,12 @@ bool decode_urcontrol_version(const Package& p, std::uint32_t v[4]) noexcept {
 bool decode_setup_reply(const Package& p, std::uint8_t& id, std::string_view& types) noexcept {
   if (p.payload.empty()) return false;
   id = p.payload[0];
-  types = std::string_view(reinterpret_cast<const char*>(p.payload.data() + 1), p.payload.size() - 1);
+  types =
+      std::string_view(reinterpret_cast<const char*>(p.payload.data() + 1), p.payload.size() - 1);
   return true;
 }
-bool decode_text_message(const Package& p, std::string_view& msg, std::string_view& src, std::uint8_t& level) noexcept {
+bool decode_text_message(const Package& p, std::string_view& msg, std::string_view& src,
+                         std::uint8_t& level) noexcept {
   const auto& b = p.payload;
   if (b.size() < 3) return false;
   const std::size_t ml = b[0];
@@ -183,7 +214,8 @@ bool decode_text_message(const Package& p, std::string_view& msg, std::string_vi
 bool decode_setup_outputs_request(const Package& p, double& f, std::string_view& names) noexcept {
   if (p.payload.size() < 8) return false;
   f = get_f64(p.payload.data());
-  names = std::string_view(reinterpret_cast<const char*>(p.payload.data() + 8), p.payload.size() - 8);
+  names =
+      std::string_view(reinterpret_cast<const char*>(p.payload.data() + 8), p.payload.size() - 8);
   return true;
 }
 bool decode_request_protocol_version(const Package& p, std::uint16_t& v) noexcept {
@@ -197,9 +229,14 @@ std::vector<std::string> split_names(std::string_view names) {
   std::size_t i = 0;
   while (i <= names.size()) {
     const std::size_t j = names.find(',', i);
-    std::string_view item = names.substr(i, j == std::string_view::npos ? std::string_view::npos : j - i);
-    while (!item.empty() && (item.front() == ' ' || item.front() == '\r' || item.front() == '\n' || item.front() == '\t')) item.remove_prefix(1);
-    while (!item.empty() && (item.back() == ' ' || item.back() == '\r' || item.back() == '\n' || item.back() == '\t')) item.remove_suffix(1);
+    std::string_view item =
+        names.substr(i, j == std::string_view::npos ? std::string_view::npos : j - i);
+    while (!item.empty() && (item.front() == ' ' || item.front() == '\r' || item.front() == '\n' ||
+                             item.front() == '\t'))
+      item.remove_prefix(1);
+    while (!item.empty() && (item.back() == ' ' || item.back() == '\r' || item.back() == '\n' ||
+                             item.back() == '\t'))
+      item.remove_suffix(1);
     if (!item.empty()) out.emplace_back(item);
     if (j == std::string_view::npos) break;
     i = j + 1;
@@ -258,11 +295,16 @@ bool Reassembler::next(Package& out, Error& err) noexcept {
 
 const char* to_string(Reassembler::Error e) noexcept {
   switch (e) {
-    case Reassembler::Error::kNone: return "none";
-    case Reassembler::Error::kTooShort: return "package size below the 3-byte header";
-    case Reassembler::Error::kTooLarge: return "package larger than 4096 bytes";
-    case Reassembler::Error::kUnknownType: return "unknown package type";
-    case Reassembler::Error::kOverflow: return "receive buffer overflow";
+    case Reassembler::Error::kNone:
+      return "none";
+    case Reassembler::Error::kTooShort:
+      return "package size below the 3-byte header";
+    case Reassembler::Error::kTooLarge:
+      return "package larger than 4096 bytes";
+    case Reassembler::Error::kUnknownType:
+      return "unknown package type";
+    case Reassembler::Error::kOverflow:
+      return "receive buffer overflow";
   }
   return "?";
 }

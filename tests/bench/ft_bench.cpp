@@ -85,7 +85,11 @@ static void BM_DatagramToSlotLatency1kHz(benchmark::State& st) {
     src.stop();
     ::close(fd);
     std::sort(lat.begin(), lat.end());
-    auto pct = [&](double q) { return static_cast<double>(lat[static_cast<std::size_t>(q * static_cast<double>(lat.size() - 1))]) / 1000.0; };
+    auto pct = [&](double q) {
+      return static_cast<double>(
+                 lat[static_cast<std::size_t>(q * static_cast<double>(lat.size() - 1))]) /
+             1000.0;
+    };
     st.counters["p50_us"] = pct(0.5);
     st.counters["p99_us"] = pct(0.99);
     st.counters["max_us"] = static_cast<double>(lat.back()) / 1000.0;

@@ -44,11 +44,14 @@ static void BM_FullSlice(benchmark::State& st, const char* food, sim::KnifeId kn
   st.counters["sim_s_per_slice"] = sim_s / static_cast<double>(st.iterations());
 }
 BENCHMARK_CAPTURE(BM_FullSlice, potato_serrated_saw, "potato", sim::KnifeId::kSerrated, -30, 2)
-    ->Unit(benchmark::kMicrosecond)->UseRealTime();
+    ->Unit(benchmark::kMicrosecond)
+    ->UseRealTime();
 BENCHMARK_CAPTURE(BM_FullSlice, cucumber_fruit_chop, "cucumber", sim::KnifeId::kFruit, -30, 0)
-    ->Unit(benchmark::kMicrosecond)->UseRealTime();
+    ->Unit(benchmark::kMicrosecond)
+    ->UseRealTime();
 BENCHMARK_CAPTURE(BM_FullSlice, carrot_fruit_stuck_10s, "carrot", sim::KnifeId::kFruit, -15, 1)
-    ->Unit(benchmark::kMicrosecond)->UseRealTime();
+    ->Unit(benchmark::kMicrosecond)
+    ->UseRealTime();
 
 // Heap and object size of one plant with a food loaded.
 static void BM_PlantMemory(benchmark::State& st) {

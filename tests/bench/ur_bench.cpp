@@ -19,9 +19,11 @@ namespace rtde = ur::rtde;
 namespace {
 ur::Recipe output_recipe() {
   std::string types;
-  const char* kT[] = {"DOUBLE", "VECTOR6D", "VECTOR6D", "VECTOR6D", "INT32", "INT32", "UINT32", "UINT32", "UINT32",
-                      "INT32", "INT32", "INT32", "INT32", "DOUBLE", "DOUBLE", "DOUBLE", "DOUBLE"};
-  for (std::size_t i = 0; i < ur::default_output_fields().size(); ++i) types += (i ? "," : "") + std::string(kT[i]);
+  const char* kT[] = {"DOUBLE", "VECTOR6D", "VECTOR6D", "VECTOR6D", "INT32", "INT32",
+                      "UINT32", "UINT32",   "UINT32",   "INT32",    "INT32", "INT32",
+                      "INT32",  "DOUBLE",   "DOUBLE",   "DOUBLE",   "DOUBLE"};
+  for (std::size_t i = 0; i < ur::default_output_fields().size(); ++i)
+    types += (i ? "," : "") + std::string(kT[i]);
   return ur::Recipe::from_reply(ur::default_output_fields(), types, 1, false);
 }
 }  // namespace
@@ -58,7 +60,9 @@ static void BM_ReassembleAndDecode(benchmark::State& st) {
 BENCHMARK(BM_ReassembleAndDecode);
 
 static void BM_EncodeCommandPackage(benchmark::State& st) {
-  const auto r = ur::Recipe::from_reply(ur::command_input_fields(), "INT32,INT32,DOUBLE,DOUBLE,DOUBLE,DOUBLE,DOUBLE,DOUBLE,DOUBLE,DOUBLE", 1, true);
+  const auto r = ur::Recipe::from_reply(
+      ur::command_input_fields(),
+      "INT32,INT32,DOUBLE,DOUBLE,DOUBLE,DOUBLE,DOUBLE,DOUBLE,DOUBLE,DOUBLE", 1, true);
   ur::CommandEncoder enc(r);
   const double p[8] = {0.01, 0, -0.02, 1, 0, 0, 0, 0};
   std::int32_t seq = 0;
@@ -76,17 +80,21 @@ class Stamper final : public sim::RtdeBackend {
   std::uint64_t n = 0;
   bool output_type(std::string_view name, rtde::FieldType& t) const override {
     t = name == "timestamp" ? rtde::FieldType::kDouble
-        : (name.find("double") != std::string_view::npos || name.find("TCP") != std::string_view::npos || name == "actual_q")
-            ? (name.find("register") != std::string_view::npos ? rtde::FieldType::kDouble : rtde::FieldType::kVector6d)
-        : (name.find("bits") != std::string_view::npos || name == "runtime_state") ? rtde::FieldType::kUint32
-                                                                                   : rtde::FieldType::kInt32;
+        : (name.find("double") != std::string_view::npos ||
+           name.find("TCP") != std::string_view::npos || name == "actual_q")
+            ? (name.find("register") != std::string_view::npos ? rtde::FieldType::kDouble
+                                                               : rtde::FieldType::kVector6d)
+        : (name.find("bits") != std::string_view::npos || name == "runtime_state")
+            ? rtde::FieldType::kUint32
+            : rtde::FieldType::kInt32;
     return true;
   }
   void output_value(std::string_view name, std::uint8_t* out) const override {
     rtde::FieldType t;
     output_type(name, t);
     std::fill(out, out + rtde::field_size(t), 0);
-    if (name == "output_int_register_24") rtde::put_u32(out, static_cast<std::uint32_t>(value.load()));
+    if (name == "output_int_register_24")
+      rtde::put_u32(out, static_cast<std::uint32_t>(value.load()));
   }
   bool input_type(std::string_view, rtde::FieldType& t) const override {
     t = rtde::FieldType::kDouble;
@@ -132,13 +140,20 @@ static void BM_StateChangeToClientSlotLatency(benchmark::State& st) {
     c.disconnect();
     server.stop();
     std::sort(lat.begin(), lat.end());
-    auto pct = [&](double q) { return static_cast<double>(lat[static_cast<std::size_t>(q * static_cast<double>(lat.size() - 1))]) / 1000.0; };
+    auto pct = [&](double q) {
+      return static_cast<double>(
+                 lat[static_cast<std::size_t>(q * static_cast<double>(lat.size() - 1))]) /
+             1000.0;
+    };
     st.counters["p50_us"] = pct(0.5);
     st.counters["p99_us"] = pct(0.99);
     st.counters["max_us"] = static_cast<double>(lat.back()) / 1000.0;
     st.counters["changes"] = static_cast<double>(lat.size());
   }
 }
-BENCHMARK(BM_StateChangeToClientSlotLatency)->Iterations(1)->Unit(benchmark::kSecond)->UseRealTime();
+BENCHMARK(BM_StateChangeToClientSlotLatency)
+    ->Iterations(1)
+    ->Unit(benchmark::kSecond)
+    ->UseRealTime();
 
 BENCHMARK_MAIN();

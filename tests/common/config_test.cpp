@@ -74,8 +74,7 @@ TEST(Config, RejectsUnknownSection) {
 TEST(Config, RejectsWrongTypeShowingTheValue) {
   EXPECT_THAT(error_of("[control]\nperiod_ms = \"ten\"\n"),
               HasSubstr("control.period_ms: expected a number, got \"ten\""));
-  EXPECT_THAT(error_of("[threads.control]\npriority = 80.5\n"),
-              HasSubstr("expected an integer"));
+  EXPECT_THAT(error_of("[threads.control]\npriority = 80.5\n"), HasSubstr("expected an integer"));
 }
 
 TEST(Config, RejectsEnumValueNotInList) {
@@ -114,7 +113,8 @@ TEST(Config, DigestChangesWithAnyValue) {
   const Config a = parse_config("", "a");
   const Config b = parse_config("[control.pid]\nkp = 0.003\n", "b");
   EXPECT_NE(robocut::common::config_digest(a), robocut::common::config_digest(b));
-  EXPECT_EQ(robocut::common::config_digest(a), robocut::common::config_digest(parse_config("", "c")));
+  EXPECT_EQ(robocut::common::config_digest(a),
+            robocut::common::config_digest(parse_config("", "c")));
 }
 
 TEST(Config, EffectiveConfigRoundTrips) {

@@ -15,7 +15,8 @@ TEST(ControlAlloc, ControllerStepAllocatesNothing) {
   double vz = 0;
   {
     test::RtSection rt;
-    for (int i = 0; i < 10000; ++i) vz += c.rt_step({-20, 0.01}, {-5.0 - (i % 7), 0.001 * (i % 5)}, 0.01).vz_mps;
+    for (int i = 0; i < 10000; ++i)
+      vz += c.rt_step({-20, 0.01}, {-5.0 - (i % 7), 0.001 * (i % 5)}, 0.01).vz_mps;
   }
   EXPECT_LT(vz, 0.0);
 }
@@ -59,17 +60,20 @@ TEST(ControlAlloc, KnifeModelDecisionAllocatesNothing) {
   EXPECT_TRUE(std::isfinite(d));
 }
 
-#include "robocut/ur/robot_state.hpp"
 #include "robocut/ur/register_map.hpp"
+#include "robocut/ur/robot_state.hpp"
 
 TEST(ControlAlloc, RtdeStateDecodingAndCommandEncodingAllocateNothing) {
   std::string types;
-  const char* kT[] = {"DOUBLE", "VECTOR6D", "VECTOR6D", "VECTOR6D", "INT32", "INT32", "UINT32", "UINT32", "UINT32",
-                      "INT32", "INT32", "INT32", "INT32", "DOUBLE", "DOUBLE", "DOUBLE", "DOUBLE"};
-  for (std::size_t i = 0; i < ur::default_output_fields().size(); ++i) types += (i ? "," : "") + std::string(kT[i]);
+  const char* kT[] = {"DOUBLE", "VECTOR6D", "VECTOR6D", "VECTOR6D", "INT32", "INT32",
+                      "UINT32", "UINT32",   "UINT32",   "INT32",    "INT32", "INT32",
+                      "INT32",  "DOUBLE",   "DOUBLE",   "DOUBLE",   "DOUBLE"};
+  for (std::size_t i = 0; i < ur::default_output_fields().size(); ++i)
+    types += (i ? "," : "") + std::string(kT[i]);
   const auto out = ur::Recipe::from_reply(ur::default_output_fields(), types, 1, false);
-  const auto in = ur::Recipe::from_reply(ur::command_input_fields(),
-                                         "INT32,INT32,DOUBLE,DOUBLE,DOUBLE,DOUBLE,DOUBLE,DOUBLE,DOUBLE,DOUBLE", 1, true);
+  const auto in = ur::Recipe::from_reply(
+      ur::command_input_fields(),
+      "INT32,INT32,DOUBLE,DOUBLE,DOUBLE,DOUBLE,DOUBLE,DOUBLE,DOUBLE,DOUBLE", 1, true);
   ur::StateDecoder dec(out);
   ur::CommandEncoder enc(in);
   std::vector<std::uint8_t> payload(out.bytes, 0);
@@ -92,7 +96,8 @@ TEST(ControlAlloc, RtdeStateDecodingAndCommandEncodingAllocateNothing) {
 
 TEST(ControlAlloc, WholeSessionOfTheControlStepAllocatesNothing) {
   // Sequencer + safety + controller + plant over approach, three slices, retracts and advances.
-  sim::LockstepCell c(test::foods(), test::knives(), test::config(), "cucumber", 3, sim::KnifeId::kSerrated);
+  sim::LockstepCell c(test::foods(), test::knives(), test::config(), "cucumber", 3,
+                      sim::KnifeId::kSerrated);
   control::SetPointSource src;
   src.fixed = {-30.0, 0.02};
   ASSERT_TRUE(c.sequencer().request_cut(3, src));
@@ -100,7 +105,8 @@ TEST(ControlAlloc, WholeSessionOfTheControlStepAllocatesNothing) {
   int ticks = 0;
   {
     test::RtSection rt;
-    while (out.phase != common::Phase::kDone && out.phase != common::Phase::kFault && ticks < 20000) {
+    while (out.phase != common::Phase::kDone && out.phase != common::Phase::kFault &&
+           ticks < 20000) {
       out = c.rt_tick();
       ++ticks;
     }

@@ -147,8 +147,10 @@ TEST(SocketCan, OpeningFailsWithWhatToDo) {
     FAIL() << "expected IoError";
   } catch (const robocut::IoError& e) {
     const std::string m = e.what();
-    const bool no_af_can = m.find("no SocketCAN") != std::string::npos && m.find("modprobe can can_raw") != std::string::npos;
-    const bool no_if = m.find("not found") != std::string::npos && m.find("ip link") != std::string::npos;
+    const bool no_af_can = m.find("no SocketCAN") != std::string::npos &&
+                           m.find("modprobe can can_raw") != std::string::npos;
+    const bool no_if =
+        m.find("not found") != std::string::npos && m.find("ip link") != std::string::npos;
     EXPECT_TRUE(no_af_can || no_if) << m;
   }
 }
@@ -157,7 +159,8 @@ TEST(SocketCan, OpeningFailsWithWhatToDo) {
 #include "robocut/ft/source_factory.hpp"
 
 TEST(SourceFactory, CanTransportFromConfigurationFailsClearlyWithoutSocketCan) {
-  auto cfg = robocut::common::parse_config("[sensor]\ntransport = \"can\"\n[sensor.can]\ninterface = \"rcnocan1\"\n", "t");
+  auto cfg = robocut::common::parse_config(
+      "[sensor]\ntransport = \"can\"\n[sensor.can]\ninterface = \"rcnocan1\"\n", "t");
   try {
     auto s = make_wrench_source(cfg.sensor);
     FAIL();

@@ -29,8 +29,9 @@ TEST(RecordedWrenches, ReplaysARosExportRetimedFromHeaderStamps) {
        "field.wrench.torque.z\n";
   f << "1589000000120000000,1,1589000000100000000,ft,0.1,0.2,-3.0,0.01,0.02,0.03\n";
   f << "1589000000190000000,2,1589000000104761904,ft,0.1,0.2,-3.5,0.01,0.02,0.03\n";
-  f << "1589000000191000000,3,1589000000109523809,ft,0.1,nan,-4.0,0.01,0.02,0.03\n";  // NaN: dropped
-  f << "1589000000192000000,4,1589000000114285714,ft,0.1,0.2\n";                       // short: dropped
+  f << "1589000000191000000,3,1589000000109523809,ft,0.1,nan,-4.0,0.01,0.02,0.03\n";  // NaN:
+                                                                                      // dropped
+  f << "1589000000192000000,4,1589000000114285714,ft,0.1,0.2\n";  // short: dropped
   f << "1589000000200000000,5,1589000000119047619,ft,0.1,0.2,-4.5,0.01,0.02,0.03\n";
   f.close();
   const auto r = ft::RecordedWrenches::load(path);
@@ -71,14 +72,16 @@ TEST(RecordedWrenches, ReplaysASessionLogAndRejectsOtherFiles) {
   ASSERT_EQ(r.samples.size(), 10U);
   EXPECT_EQ(r.samples[3].t_ns, 30'000'000);
   std::ofstream(tmp("junk.csv")) << "a,b,c\n1,2,3\n";
-  EXPECT_THAT([&] {
-    try {
-      ft::RecordedWrenches::load(tmp("junk.csv"));
-    } catch (const robocut::FormatError& e) {
-      return std::string(e.what());
-    }
-    return std::string();
-  }(), HasSubstr("neither a robocut session log"));
+  EXPECT_THAT(
+      [&] {
+        try {
+          ft::RecordedWrenches::load(tmp("junk.csv"));
+        } catch (const robocut::FormatError& e) {
+          return std::string(e.what());
+        }
+        return std::string();
+      }(),
+      HasSubstr("neither a robocut session log"));
 }
 
 namespace {
@@ -143,7 +146,8 @@ TEST(GravityCalibration, RecoversMassCentreOfMassAndBiasFromNoisySimulatedPoses)
   // centre of mass within 5 mm.
   EXPECT_NEAR(r.model.mass_kg, m, 0.01 * m);
   for (int i = 0; i < 3; ++i) EXPECT_NEAR(r.model.force_bias_n[i], truth.bias()[i], 0.1) << i;
-  for (int i = 0; i < 3; ++i) EXPECT_NEAR(r.model.torque_bias_nm[i], truth.bias()[i + 3], 0.01) << i;
+  for (int i = 0; i < 3; ++i)
+    EXPECT_NEAR(r.model.torque_bias_nm[i], truth.bias()[i + 3], 0.01) << i;
   for (int i = 0; i < 3; ++i) EXPECT_NEAR(r.model.com_m[i], load.c[i], 0.005) << i;
   EXPECT_GT(r.pose_residual[5], 5.0);  // the knocked pose stands out in the report
   EXPECT_LT(r.force_rms_n, 2.5);

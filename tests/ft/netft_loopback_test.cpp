@@ -4,11 +4,11 @@
 #include <arpa/inet.h>
 #include <gtest/gtest.h>
 
-#include "../support/wait.hpp"
 #include <netinet/in.h>
 #include <poll.h>
 #include <sys/socket.h>
 #include <unistd.h>
+#include "../support/wait.hpp"
 
 #include <cmath>
 #include <ctime>
@@ -50,7 +50,9 @@ struct FakeSensor {
     n = r > 0 ? static_cast<std::size_t>(r) : 0;
     return r > 0;
   }
-  void send(const std::uint8_t* b, std::size_t n) { ::sendto(fd, b, n, 0, reinterpret_cast<sockaddr*>(&peer), sizeof peer); }
+  void send(const std::uint8_t* b, std::size_t n) {
+    ::sendto(fd, b, n, 0, reinterpret_cast<sockaddr*>(&peer), sizeof peer);
+  }
   void send_record(std::uint32_t seq, std::uint32_t status, std::int32_t fz_counts) {
     rdt::Record r;
     r.rdt_sequence = seq;
@@ -77,18 +79,19 @@ TEST(NetFtSource, SendsTheRealStartRequestAndRejectsEveryMalformedClass) {
   std::size_t n = 0;
   ASSERT_TRUE(sensor.receive(req, n));
   ASSERT_EQ(n, 8U);
-  EXPECT_EQ(std::vector<std::uint8_t>(req, req + 8), (std::vector<std::uint8_t>{0x12, 0x34, 0, 2, 0, 0, 0, 0}));
+  EXPECT_EQ(std::vector<std::uint8_t>(req, req + 8),
+            (std::vector<std::uint8_t>{0x12, 0x34, 0, 2, 0, 0, 0, 0}));
   sensor.send_record(1, 0, -5'000'000);  // -5 N: answers the start
   starter.join();
 
   std::uint8_t junk[35] = {};
-  sensor.send(junk, 35);                       // partial record -> malformed
-  sensor.send(junk, 0);                        // empty -> malformed
-  sensor.send_record(2, 0x80020000, 0);        // saturation -> status fault
-  sensor.send_record(3, 0, 2'000'000'000);     // 2000 N: impossible -> rejected
-  sensor.send_record(3, 0, -1'000'000);        // duplicate sequence -> dropped
-  sensor.send_record(4, 0, -7'000'000);        // good
-  sensor.send_record(6, 0, -8'000'000);        // good, one lost before it
+  sensor.send(junk, 35);                    // partial record -> malformed
+  sensor.send(junk, 0);                     // empty -> malformed
+  sensor.send_record(2, 0x80020000, 0);     // saturation -> status fault
+  sensor.send_record(3, 0, 2'000'000'000);  // 2000 N: impossible -> rejected
+  sensor.send_record(3, 0, -1'000'000);     // duplicate sequence -> dropped
+  sensor.send_record(4, 0, -7'000'000);     // good
+  sensor.send_record(6, 0, -8'000'000);     // good, one lost before it
   ASSERT_TRUE(wait_until([&] { return src.stats().lost == 1 && src.stats().malformed == 2; }));
   const auto s = src.stats();
   EXPECT_EQ(s.status_faults, 1U);

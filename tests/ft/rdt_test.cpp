@@ -12,15 +12,19 @@ using namespace robocut::ft;
 TEST(RdtCodec, RequestGoldenBytes) {
   std::uint8_t b[8];
   rdt::encode_request({rdt::kStartRealtime, 0}, b);
-  EXPECT_EQ(std::vector<std::uint8_t>(b, b + 8), (std::vector<std::uint8_t>{0x12, 0x34, 0x00, 0x02, 0, 0, 0, 0}));
-  rdt::encode_request({rdt::kStartBuffered, 70000}, b);  // all four count bytes (a public bug wrote two)
-  EXPECT_EQ(std::vector<std::uint8_t>(b, b + 8), (std::vector<std::uint8_t>{0x12, 0x34, 0x00, 0x03, 0x00, 0x01, 0x11, 0x70}));
+  EXPECT_EQ(std::vector<std::uint8_t>(b, b + 8),
+            (std::vector<std::uint8_t>{0x12, 0x34, 0x00, 0x02, 0, 0, 0, 0}));
+  rdt::encode_request({rdt::kStartBuffered, 70000},
+                      b);  // all four count bytes (a public bug wrote two)
+  EXPECT_EQ(std::vector<std::uint8_t>(b, b + 8),
+            (std::vector<std::uint8_t>{0x12, 0x34, 0x00, 0x03, 0x00, 0x01, 0x11, 0x70}));
   rdt::encode_request({rdt::kSetSoftwareBias, 0}, b);
   EXPECT_EQ(b[3], 0x42);  // hexadecimal 0x0042, not decimal 42
 }
 
 TEST(RdtCodec, DecodesNormalAndExtendedRequestsAndRejectsOthers) {
-  const std::uint8_t ext[14] = {0x12, 0x34, 0x80, 0x02, 0, 0, 0, 0, 0xE0, 0x00, 0x05, 0x80, 0x6E, 0x5A};
+  const std::uint8_t ext[14] = {0x12, 0x34, 0x80, 0x02, 0,    0,    0,
+                                0,    0xE0, 0x00, 0x05, 0x80, 0x6E, 0x5A};
   rdt::Request r;
   ASSERT_EQ(rdt::decode_request(ext, 14, r), rdt::RequestError::kNone);
   EXPECT_EQ(r.command, rdt::kStartRealtime);
@@ -39,8 +43,10 @@ TEST(RdtCodec, RecordGoldenBytesRoundTrip) {
   std::uint8_t b[36];
   rdt::encode_record(r, b);
   const std::vector<std::uint8_t> head(b, b + 16);
-  EXPECT_EQ(head, (std::vector<std::uint8_t>{0, 0, 0, 1, 1, 2, 3, 4, 0x80, 0x02, 0, 0, 0xFF, 0xFF, 0xFF, 0xFF}));
-  EXPECT_EQ(std::vector<std::uint8_t>(b + 20, b + 24), (std::vector<std::uint8_t>{0xFF, 0xB3, 0xB4, 0xC0}));
+  EXPECT_EQ(head, (std::vector<std::uint8_t>{0, 0, 0, 1, 1, 2, 3, 4, 0x80, 0x02, 0, 0, 0xFF, 0xFF,
+                                             0xFF, 0xFF}));
+  EXPECT_EQ(std::vector<std::uint8_t>(b + 20, b + 24),
+            (std::vector<std::uint8_t>{0xFF, 0xB3, 0xB4, 0xC0}));
   rdt::Record d;
   rdt::decode_record(b, d);
   EXPECT_EQ(d.ft_sequence, r.ft_sequence);
@@ -81,8 +87,10 @@ TEST(Status, NetFtAndAxiaUseTheirOwnMaps) {
   EXPECT_TRUE(decode_status(0xC0000000, DeviceFamily::kAxia).saturated);
   EXPECT_TRUE(decode_status(0x80000004, DeviceFamily::kAxia).error);  // broken gauge
   EXPECT_TRUE(decode_status(0x8, DeviceFamily::kAxia).healthy);       // busy is not an error
-  EXPECT_NE(describe_status(0x80000004, DeviceFamily::kAxia).find("broken gauge"), std::string::npos);
-  EXPECT_NE(describe_status(0x80020000, DeviceFamily::kNetFt).find("saturation"), std::string::npos);
+  EXPECT_NE(describe_status(0x80000004, DeviceFamily::kAxia).find("broken gauge"),
+            std::string::npos);
+  EXPECT_NE(describe_status(0x80020000, DeviceFamily::kNetFt).find("saturation"),
+            std::string::npos);
 }
 
 TEST(SequenceTracker, CountsLossDuplicatesAndReorderingAcrossTheWrap) {
@@ -92,10 +100,11 @@ TEST(SequenceTracker, CountsLossDuplicatesAndReorderingAcrossTheWrap) {
   EXPECT_EQ(t.rt_update(s, 100), V::kNew);
   for (int i = 1; i <= 20; ++i) {
     if (i == 5 || i == 6) continue;  // two lost across ...
-    EXPECT_EQ(t.rt_update(s + static_cast<std::uint32_t>(i), 100 + static_cast<std::uint32_t>(i)), V::kNew);
+    EXPECT_EQ(t.rt_update(s + static_cast<std::uint32_t>(i), 100 + static_cast<std::uint32_t>(i)),
+              V::kNew);
   }
-  EXPECT_EQ(t.stats().lost, 2U);                    // ... the 0xFFFFFFFF -> 0 wrap
-  EXPECT_EQ(t.rt_update(s + 5, 105), V::kLate);     // one arrives late: not lost after all
+  EXPECT_EQ(t.stats().lost, 2U);                 // ... the 0xFFFFFFFF -> 0 wrap
+  EXPECT_EQ(t.rt_update(s + 5, 105), V::kLate);  // one arrives late: not lost after all
   EXPECT_EQ(t.stats().lost, 1U);
   EXPECT_EQ(t.stats().reordered, 1U);
   EXPECT_EQ(t.rt_update(s + 5, 105), V::kDuplicate);

@@ -12,7 +12,10 @@
 using namespace robocut;
 
 TEST(SimServe, StreamsThePlantsSensorOverNetFt) {
-  FILE* p = popen(ROBOCUT_BIN_DIR "/robocut-sim serve --netft-port 0 --rtde-port 0 --dashboard-port 0 --primary-port 0 --seconds 20", "r");
+  FILE* p = popen(ROBOCUT_BIN_DIR
+                  "/robocut-sim serve --netft-port 0 --rtde-port 0 --dashboard-port 0 "
+                  "--primary-port 0 --seconds 20",
+                  "r");
   ASSERT_NE(p, nullptr);
   char line[512] = {};
   ASSERT_NE(std::fgets(line, sizeof line, p), nullptr);
@@ -36,6 +39,8 @@ TEST(SimServe, StreamsThePlantsSensorOverNetFt) {
   // The robot side answers on its own port in the same process.
   EXPECT_GT(j.at("rtde_port").get<int>(), 0);
   EXPECT_GT(j.at("dashboard_port").get<int>(), 0);
-  std::system("pkill -INT -f 'robocut-sim serve --netft-port 0 --rtde-port 0 --dashboard-port 0 --primary-port 0 --seconds 20' >/dev/null 2>&1");
+  std::system(
+      "pkill -INT -f 'robocut-sim serve --netft-port 0 --rtde-port 0 --dashboard-port 0 "
+      "--primary-port 0 --seconds 20' >/dev/null 2>&1");
   pclose(p);
 }

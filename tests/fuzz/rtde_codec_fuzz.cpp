@@ -12,9 +12,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   static const Recipe kRecipe = [] {
     std::string types;
     for (std::size_t i = 0; i < default_output_fields().size(); ++i) {
-      static const char* kT[] = {"DOUBLE", "VECTOR6D", "VECTOR6D", "VECTOR6D", "INT32", "INT32", "UINT32",
-                                 "UINT32", "UINT32", "INT32", "INT32", "INT32", "INT32",
-                                 "DOUBLE", "DOUBLE", "DOUBLE", "DOUBLE"};
+      static const char* kT[] = {"DOUBLE", "VECTOR6D", "VECTOR6D", "VECTOR6D", "INT32", "INT32",
+                                 "UINT32", "UINT32",   "UINT32",   "INT32",    "INT32", "INT32",
+                                 "INT32",  "DOUBLE",   "DOUBLE",   "DOUBLE",   "DOUBLE"};
       types += (i ? "," : "") + std::string(kT[i]);
     }
     return Recipe::from_reply(default_output_fields(), types, 1, false);
@@ -41,10 +41,13 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       rtde::decode_text_message(p, sv, sv2, lvl);
       rtde::decode_setup_outputs_request(p, f, sv);
       rtde::decode_request_protocol_version(p, ver);
-      if (p.type == rtde::Type::kDataPackage && !p.payload.empty()) kDecoder.rt_decode(p.payload.subspan(1), s);
+      if (p.type == rtde::Type::kDataPackage && !p.payload.empty())
+        kDecoder.rt_decode(p.payload.subspan(1), s);
     }
   };
   drain();
-  if (e == rtde::Reassembler::Error::kNone && r.feed({data + cut, size - cut}) == rtde::Reassembler::Error::kNone) drain();
+  if (e == rtde::Reassembler::Error::kNone &&
+      r.feed({data + cut, size - cut}) == rtde::Reassembler::Error::kNone)
+    drain();
   return 0;
 }

@@ -12,8 +12,8 @@ namespace {
 const std::vector<knife::TrialRow>& data() {
   static const auto kRows = [] {
     auto ls = test::lockstep();
-    return knife::collect(ls, test::foods(), test::foods().ids(), knife::paper_parameter_sets(), 5, 1,
-                          knife::FeatureSpec{});
+    return knife::collect(ls, test::foods(), test::foods().ids(), knife::paper_parameter_sets(), 5,
+                          1, knife::FeatureSpec{});
   }();
   return kRows;
 }
@@ -48,7 +48,7 @@ TEST(KnifeExperiment, ReproducesThePapersAccuraciesWithinMeasuredBands) {
   }
   // (-5 N, 0) is the weakest set in the paper (0.76) and here (measured 0.77).
   EXPECT_LE(r.single_set[0].accuracy, 0.9);
-  EXPECT_GE(r.pair_accuracy, 0.85);  // measured 0.92; paper 1.00
+  EXPECT_GE(r.pair_accuracy, 0.85);         // measured 0.92; paper 1.00
   EXPECT_GE(r.unseen_split_accuracy, 0.7);  // measured 0.85; paper 1.00
   EXPECT_LE(r.unseen_split_accuracy, 1.0);
   EXPECT_EQ(r.holdout.splits, 1001);

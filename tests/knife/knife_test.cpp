@@ -53,10 +53,14 @@ TEST(FeatureSpec, DefaultIsThePapersPairAndRoundTripsThroughText) {
 }
 
 TEST(FeatureSpec, ParseRejectsMalformedTextNamingTheProblem) {
-  EXPECT_THAT(error_of([] { FeatureSpec::parse("trials=-5:x;samples=200;drop=50,50;fx=abs"); }), HasSubstr("'x' is not a number"));
-  EXPECT_THAT(error_of([] { FeatureSpec::parse("trials=-5:0;samples=200;drop=50,50"); }), HasSubstr("lacks one of"));
-  EXPECT_THAT(error_of([] { FeatureSpec::parse("trials=-45:0;samples=200;drop=50,50;fx=abs"); }), HasSubstr("outside [-30, 0]"));
-  EXPECT_THAT(error_of([] { FeatureSpec::parse("trials=-5:0;samples=100;drop=50,50;fx=abs"); }), HasSubstr("leaves nothing"));
+  EXPECT_THAT(error_of([] { FeatureSpec::parse("trials=-5:x;samples=200;drop=50,50;fx=abs"); }),
+              HasSubstr("'x' is not a number"));
+  EXPECT_THAT(error_of([] { FeatureSpec::parse("trials=-5:0;samples=200;drop=50,50"); }),
+              HasSubstr("lacks one of"));
+  EXPECT_THAT(error_of([] { FeatureSpec::parse("trials=-45:0;samples=200;drop=50,50;fx=abs"); }),
+              HasSubstr("outside [-30, 0]"));
+  EXPECT_THAT(error_of([] { FeatureSpec::parse("trials=-5:0;samples=100;drop=50,50;fx=abs"); }),
+              HasSubstr("leaves nothing"));
   EXPECT_THAT(error_of([] { FeatureSpec::parse("colour=red"); }), HasSubstr("unknown key"));
 }
 
@@ -76,7 +80,9 @@ TEST(TrialFeatures, AverageTheMiddleSamplesOnly) {
 
 TEST(TrialFeatures, RejectShortAndNonFiniteTrials) {
   FeatureSpec s;
-  EXPECT_THAT(error_of([&] { trial_features(std::vector<double>(150), std::vector<double>(150), s); }), HasSubstr("150 samples"));
+  EXPECT_THAT(
+      error_of([&] { trial_features(std::vector<double>(150), std::vector<double>(150), s); }),
+      HasSubstr("150 samples"));
   std::vector<double> fx(200, 0.0), fz(200, 0.0);
   fz[100] = std::nan("");
   EXPECT_THAT(error_of([&] { trial_features(fx, fz, s); }), HasSubstr("not finite"));
@@ -108,17 +114,22 @@ TEST(Dataset, RejectsBadFilesNamingTheLine) {
     return tmp("bad.csv");
   };
   const std::string h = std::string(kDatasetHeader) + "\n";
-  EXPECT_THAT(error_of([&] { Dataset::load(write("food,label\n")); }), HasSubstr("bad.csv:1: header"));
-  EXPECT_THAT(error_of([&] { Dataset::load(write(h + "tofu,fruit,0,1,-5,0,nan,-1\n")); }), HasSubstr("bad.csv:2: column fx_mean_n: 'nan'"));
-  EXPECT_THAT(error_of([&] { Dataset::load(write(h + "tofu,fruit,0,1,-5,0,-1\n")); }), HasSubstr("7 columns, expected 8"));
-  EXPECT_THAT(error_of([&] { Dataset::load(write(h + "tofu,spoon,0,1,-5,0,0,-1\n")); }), HasSubstr("unknown knife label 'spoon'"));
+  EXPECT_THAT(error_of([&] { Dataset::load(write("food,label\n")); }),
+              HasSubstr("bad.csv:1: header"));
+  EXPECT_THAT(error_of([&] { Dataset::load(write(h + "tofu,fruit,0,1,-5,0,nan,-1\n")); }),
+              HasSubstr("bad.csv:2: column fx_mean_n: 'nan'"));
+  EXPECT_THAT(error_of([&] { Dataset::load(write(h + "tofu,fruit,0,1,-5,0,-1\n")); }),
+              HasSubstr("7 columns, expected 8"));
+  EXPECT_THAT(error_of([&] { Dataset::load(write(h + "tofu,spoon,0,1,-5,0,0,-1\n")); }),
+              HasSubstr("unknown knife label 'spoon'"));
   EXPECT_THAT(error_of([&] { Dataset::load(tmp("missing.csv")); }), HasSubstr("ENOENT"));
 }
 
 TEST(Dataset, MissingTrialAndUntrainableSetsAreErrors) {
   Dataset d;
   d.rows.push_back({"potato", "serrated", 0, 1, -5, 0, 0.4, -5.0});
-  EXPECT_THAT(error_of([&] { (void)d.samples(FeatureSpec{}); }), HasSubstr("has no trial cut at Fz~ = -10 N"));
+  EXPECT_THAT(error_of([&] { (void)d.samples(FeatureSpec{}); }),
+              HasSubstr("has no trial cut at Fz~ = -10 N"));
   FeatureSpec one;
   one.trials = {{-20, 0}};
   EXPECT_THAT(error_of([&] { (void)d.samples(one); }), HasSubstr("no trial cut matching"));
@@ -165,9 +176,11 @@ TEST(ModelFile, SavesAtomicallyAndLoadsTheSameModel) {
   m.save(path);
   const auto l = KnifeModel::load(path, nullptr);
   EXPECT_EQ(l.serialize(), m.serialize());
-  for (const auto& s : blobs(20, 2.0, 12)) EXPECT_DOUBLE_EQ(l.decision(s.x.data()), m.decision(s.x.data()));
+  for (const auto& s : blobs(20, 2.0, 12))
+    EXPECT_DOUBLE_EQ(l.decision(s.x.data()), m.decision(s.x.data()));
   for (const auto& e : std::filesystem::directory_iterator(::testing::TempDir())) {
-    EXPECT_EQ(e.path().filename().string().find("knife.model.tmp"), std::string::npos) << "temporary file left behind";
+    EXPECT_EQ(e.path().filename().string().find("knife.model.tmp"), std::string::npos)
+        << "temporary file left behind";
   }
 }
 
@@ -176,10 +189,14 @@ TEST(ModelFile, CorruptTruncatedOrForeignFilesAreRefused) {
   const std::string text = m.serialize();
   std::string flipped = text;
   flipped[flipped.size() / 2] = flipped[flipped.size() / 2] == '1' ? '2' : '1';
-  EXPECT_THAT(error_of([&] { KnifeModel::deserialize(flipped, "m"); }), HasSubstr("checksum mismatch"));
-  EXPECT_THAT(error_of([&] { KnifeModel::deserialize(text.substr(0, text.size() / 2), "m"); }), HasSubstr("checksum mismatch"));
-  EXPECT_THAT(error_of([&] { KnifeModel::deserialize("robocut-knife-model v9\n", "m"); }), HasSubstr("version '9'"));
-  EXPECT_THAT(error_of([&] { KnifeModel::deserialize("svm_type c_svc\n", "m"); }), HasSubstr("not a robocut knife model"));
+  EXPECT_THAT(error_of([&] { KnifeModel::deserialize(flipped, "m"); }),
+              HasSubstr("checksum mismatch"));
+  EXPECT_THAT(error_of([&] { KnifeModel::deserialize(text.substr(0, text.size() / 2), "m"); }),
+              HasSubstr("checksum mismatch"));
+  EXPECT_THAT(error_of([&] { KnifeModel::deserialize("robocut-knife-model v9\n", "m"); }),
+              HasSubstr("version '9'"));
+  EXPECT_THAT(error_of([&] { KnifeModel::deserialize("svm_type c_svc\n", "m"); }),
+              HasSubstr("not a robocut knife model"));
   EXPECT_THAT(error_of([&] { KnifeModel::deserialize("", "m"); }), HasSubstr("truncated"));
 }
 
@@ -188,7 +205,8 @@ TEST(ModelFile, AModelTrainedOnOtherFeaturesIsRefused) {
   m.save(tmp("other.model"));
   FeatureSpec other;
   other.trials = {{-5, 0}, {-10, 1.0}};
-  EXPECT_THAT(error_of([&] { KnifeModel::load(tmp("other.model"), &other); }), HasSubstr("retrain"));
+  EXPECT_THAT(error_of([&] { KnifeModel::load(tmp("other.model"), &other); }),
+              HasSubstr("retrain"));
 }
 
 TEST(ModelFile, FailedSaveLeavesTheOldModelUntouched) {

@@ -134,7 +134,8 @@ TEST(SessionLog, RejectsNonNumericAndNonFiniteValues) {
   std::string nan_row = "nan" + good.substr(good.find(','));
   EXPECT_THAT(parse_row(nan_row, out), HasSubstr("column 't_s'"));
   EXPECT_THAT(parse_row(good + ",1", out), HasSubstr("more than"));
-  EXPECT_THAT(parse_row("1,2,3", out), HasSubstr("3 fields, expected " + std::to_string(cols.size())));
+  EXPECT_THAT(parse_row("1,2,3", out),
+              HasSubstr("3 fields, expected " + std::to_string(cols.size())));
 }
 
 TEST(SessionLog, RejectsAFileThatIsNotASessionLog) {

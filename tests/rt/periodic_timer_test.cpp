@@ -27,8 +27,8 @@ TEST(PeriodicTimer, CountsAnOverrunAndSkipsAheadInsteadOfBursting) {
   VirtualClock clock;
   PeriodicTimer t(clock, 10 * kMs);
   t.start();
-  t.rt_wait_next();              // t = 10 ms
-  clock.advance(25 * kMs);       // the work took 25 ms: deadlines 20 and 30 passed
+  t.rt_wait_next();         // t = 10 ms
+  clock.advance(25 * kMs);  // the work took 25 ms: deadlines 20 and 30 passed
   const auto info = t.rt_wait_next();
   EXPECT_EQ(info.missed, 2U);
   EXPECT_EQ(info.deadline_ns, 40 * kMs);

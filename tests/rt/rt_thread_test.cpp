@@ -74,7 +74,8 @@ TEST(RtThread, BestEffortPolicyRunsAnywayAndWarns) {
   spec.policy = RtPolicy::kBestEffort;
   bool ran = false;
   RtSetupReport rep;
-  auto th = start_rt_thread(spec, [&] { ran = true; }, &rep);
+  auto th = start_rt_thread(
+      spec, [&] { ran = true; }, &rep);
   th.join();
   EXPECT_TRUE(ran);
   EXPECT_FALSE(rep.pinned);

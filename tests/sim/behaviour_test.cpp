@@ -13,7 +13,8 @@ using robocut::sim::KnifeId;
 using robocut::test::spec;
 
 namespace {
-const std::vector<std::string> kPaperSerrated{"baguette", "potato", "lemon", "carrot", "sweet_potato"};
+const std::vector<std::string> kPaperSerrated{"baguette", "potato", "lemon", "carrot",
+                                              "sweet_potato"};
 const std::vector<std::string> kPaperFruit{"cucumber", "tofu", "butter", "cheese", "sausage"};
 }  // namespace
 
@@ -88,7 +89,8 @@ TEST(Behaviour3, SerratedKnifeChoppingFailsOnSweetPotatoLemonAndCarrot) {
     EXPECT_FALSE(ls.run_slice(spec(f, KnifeId::kSerrated, -30, 0.0)).cut) << f;
   }
   // ... while it still chops the soft foods.
-  for (const auto& f : kPaperFruit) EXPECT_TRUE(ls.run_slice(spec(f, KnifeId::kSerrated, -30, 0.0)).cut) << f;
+  for (const auto& f : kPaperFruit)
+    EXPECT_TRUE(ls.run_slice(spec(f, KnifeId::kSerrated, -30, 0.0)).cut) << f;
 }
 
 // (4) Sawing lowers the force needed, by an amount that differs between foods.
@@ -106,8 +108,8 @@ TEST(Behaviour4, SawingLowersTheMinimalCuttingForceByDifferentAmounts) {
     if (f2 < f0e) ++lowered;
     reductions.insert(f0e - f2);
   }
-  EXPECT_GE(lowered, 8);               // most foods benefit
-  EXPECT_GE(reductions.size(), 5U);    // and by different amounts
+  EXPECT_GE(lowered, 8);             // most foods benefit
+  EXPECT_GE(reductions.size(), 5U);  // and by different amounts
   // The hard foods cannot be chopped at all but can be sawn (the paper's reason to saw).
   for (const auto& f : kPaperSerrated) {
     if (f == "baguette") continue;  // foam: chopping works, sawing needs far less
@@ -153,7 +155,8 @@ TEST(Behaviour5, IndentationRampsThenDropsAtCrackInitiation) {
   EXPECT_LT(tr.f[i0], 0.5 * tr.f[ipk]);
   // Drop: within 0.5 s after the peak the force falls below 70 % of it.
   double mn = tr.f[ipk];
-  for (std::size_t i = ipk; i < tr.f.size() && tr.t[i] < tr.t[ipk] + 0.5; ++i) mn = std::min(mn, tr.f[i]);
+  for (std::size_t i = ipk; i < tr.f.size() && tr.t[i] < tr.t[ipk] + 0.5; ++i)
+    mn = std::min(mn, tr.f[i]);
   EXPECT_LT(mn, 0.7 * tr.f[ipk]);
 }
 

@@ -9,7 +9,9 @@
 using namespace robocut::sim;
 
 namespace {
-FoodSample nominal(const std::string& id) { return FoodSample::draw(robocut::test::foods().get(id), 1, false); }
+FoodSample nominal(const std::string& id) {
+  return FoodSample::draw(robocut::test::foods().get(id), 1, false);
+}
 }  // namespace
 
 TEST(CuttingModel, NoForceAboveTheFood) {
@@ -76,7 +78,8 @@ TEST(CuttingModel, EnergyBalanceCoversTheFractureWork) {
     work += f.push_z_n * vz * dt + f.push_x_n * vx * dt;
   }
   // Lower bound of the fracture work: flesh toughness times the cross-section area (round food).
-  const double area = M_PI * 0.25 * s.p.diameter_m * s.p.diameter_m * std::min(1.0, m.crack_m() / s.p.diameter_m);
+  const double area =
+      M_PI * 0.25 * s.p.diameter_m * s.p.diameter_m * std::min(1.0, m.crack_m() / s.p.diameter_m);
   EXPECT_GT(work, 0.5 * s.p.r_j_m2 * area * 0.5);
 }
 

@@ -40,15 +40,17 @@ TEST(FoodLibrary, RejectsBadFilesNamingLineAndKey) {
     }
     return std::string();
   };
-  EXPECT_THAT(err("[food.Potato]\nlabel = \"fruit\"\ndiameter_m = 0.05\n"), HasSubstr("lower case"));
+  EXPECT_THAT(err("[food.Potato]\nlabel = \"fruit\"\ndiameter_m = 0.05\n"),
+              HasSubstr("lower case"));
   EXPECT_THAT(err("[food.x]\nlabel = \"spoon\"\ndiameter_m = 0.05\n"),
               HasSubstr("f.toml:2: food.x.label = \"spoon\": must be one of"));
   EXPECT_THAT(err("[food.x]\nlabel = \"fruit\"\ndiameter_m = 0.05\nmuu = 1\n"),
               HasSubstr("f.toml:4: unknown key 'food.x.muu'"));
   EXPECT_THAT(err("[food.x]\nlabel = \"fruit\"\ndiameter_m = -0.05\n"), HasSubstr("must be in"));
   EXPECT_THAT(err("[food.x]\nlabel = \"fruit\"\n"), HasSubstr("diameter_m is required"));
-  EXPECT_THAT(err("[food.x]\nlabel = \"fruit\"\ndiameter_m = 0.05\n[food.x.sources]\nmass = \"x\"\n"),
-              HasSubstr("names no parameter"));
+  EXPECT_THAT(
+      err("[food.x]\nlabel = \"fruit\"\ndiameter_m = 0.05\n[food.x.sources]\nmass = \"x\"\n"),
+      HasSubstr("names no parameter"));
   EXPECT_THAT(err("nothing = 1\n"), HasSubstr("no [food.<id>] tables"));
 }
 

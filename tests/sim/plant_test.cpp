@@ -95,7 +95,8 @@ TEST(SimSensor, GravityDependsOnTheWristAngleAndNoiseHasTheConfiguredSpread) {
   SimSensor s(k, sp, 5);
   const auto g0 = s.gravity_wrench(0.0);
   const auto g1 = s.gravity_wrench(M_PI);
-  const double m = k.mount_mass_kg + k.get(KnifeId::kFruit).mass_kg + k.get(KnifeId::kSerrated).mass_kg;
+  const double m =
+      k.mount_mass_kg + k.get(KnifeId::kFruit).mass_kg + k.get(KnifeId::kSerrated).mass_kg;
   EXPECT_NEAR(g0.force_n.norm(), m * 9.80665, 1e-9);
   EXPECT_GT((g0.torque_nm - g1.torque_nm).norm(), 1e-3);
   double sum = 0, sum2 = 0;

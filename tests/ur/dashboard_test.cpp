@@ -84,7 +84,8 @@ TEST(Recovery, AProtectiveStopIsReportedOverRtdeAndRecoveredThroughTheDashboard)
   c.connect();
   cell.robot.protective_stop_at(0.0);
   ur::RobotState s;
-  ASSERT_TRUE(wait_until([&] { return c.rt_latest(s) && s.safety_mode == ur::kSafetyProtectiveStop; }));
+  ASSERT_TRUE(
+      wait_until([&] { return c.rt_latest(s) && s.safety_mode == ur::kSafetyProtectiveStop; }));
   ur::DashboardClient d("127.0.0.1", cell.dash.dashboard_port());
   // Inside the 5 s rule the unlock is refused, as on the robot.
   EXPECT_EQ(d.unlock_protective_stop(), ur::UnlockResult::kTooEarly);

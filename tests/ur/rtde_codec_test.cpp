@@ -19,11 +19,13 @@ Bytes enc(std::size_t (*f)(std::span<std::uint8_t>)) {
 
 TEST(RtdeCodec, GoldenBytesOfTheHandshake) {
   std::uint8_t b[64];
-  EXPECT_EQ(Bytes(b, b + encode_request_protocol_version(2, b)), (Bytes{0x00, 0x05, 0x56, 0x00, 0x02}));
+  EXPECT_EQ(Bytes(b, b + encode_request_protocol_version(2, b)),
+            (Bytes{0x00, 0x05, 0x56, 0x00, 0x02}));
   EXPECT_EQ(enc(encode_get_urcontrol_version), (Bytes{0x00, 0x03, 0x76}));
   EXPECT_EQ(enc(encode_start), (Bytes{0x00, 0x03, 0x53}));
   EXPECT_EQ(enc(encode_pause), (Bytes{0x00, 0x03, 0x50}));
-  EXPECT_EQ(Bytes(b, b + encode_accepted(Type::kRequestProtocolVersion, true, b)), (Bytes{0x00, 0x04, 0x56, 0x01}));
+  EXPECT_EQ(Bytes(b, b + encode_accepted(Type::kRequestProtocolVersion, true, b)),
+            (Bytes{0x00, 0x04, 0x56, 0x01}));
   EXPECT_EQ(Bytes(b, b + encode_accepted(Type::kStart, true, b)), (Bytes{0x00, 0x04, 0x53, 0x01}));
   const std::uint32_t v[4] = {5, 15, 0, 1234};
   const Bytes ver(b, b + encode_urcontrol_version(v, b));
@@ -43,7 +45,8 @@ TEST(RtdeCodec, SetupOutputsCarriesTheFrequencyAsABigEndianDouble) {
 TEST(RtdeCodec, DataAndTextMessagesRoundTrip) {
   std::uint8_t b[128];
   const std::uint8_t data[4] = {0, 0, 0, 7};
-  EXPECT_EQ(Bytes(b, b + encode_data_package(13, data, b)), (Bytes{0x00, 0x08, 0x55, 0x0D, 0, 0, 0, 7}));
+  EXPECT_EQ(Bytes(b, b + encode_data_package(13, data, b)),
+            (Bytes{0x00, 0x08, 0x55, 0x0D, 0, 0, 0, 7}));
   const auto n = encode_text_message("hello", "robocut", 2, b);
   Reassembler r;
   r.feed({b, n});
@@ -72,7 +75,8 @@ TEST(Reassembler, HandlesPackagesSplitOverReadsAndSeveralInOneRead) {
     while (r.next(p, e)) seen.push_back(p.type);
     ASSERT_EQ(e, Reassembler::Error::kNone);
   }
-  EXPECT_EQ(seen, (std::vector<Type>{Type::kRequestProtocolVersion, Type::kStart, Type::kSetupInputs}));
+  EXPECT_EQ(seen,
+            (std::vector<Type>{Type::kRequestProtocolVersion, Type::kStart, Type::kSetupInputs}));
   r.feed({b, n});  // all three in one read
   int count = 0;
   while (r.next(p, e)) ++count;
@@ -114,7 +118,8 @@ TEST(Reassembler, MalformedTruncatedAndOversizedStreamsAreErrorsNotCrashes) {
 }
 
 TEST(RtdeNames, SplitToleratesTrailingCommasAndCrlf) {
-  EXPECT_EQ(split_names("timestamp,actual_q,\r\n"), (std::vector<std::string>{"timestamp", "actual_q"}));
+  EXPECT_EQ(split_names("timestamp,actual_q,\r\n"),
+            (std::vector<std::string>{"timestamp", "actual_q"}));
   EXPECT_EQ(split_names(" a , b ,,c"), (std::vector<std::string>{"a", "b", "c"}));
   EXPECT_TRUE(split_names("").empty());
 }
@@ -131,7 +136,8 @@ TEST(Recipe, NotFoundAndInUseNameTheFieldAndTheLikelyCause) {
   EXPECT_THAT(err({"timestamp", "actual_TCP_posee"}, "DOUBLE,NOT_FOUND", false),
               ::testing::HasSubstr("'actual_TCP_posee' is NOT_FOUND"));
   EXPECT_THAT(err({"input_int_register_24"}, "IN_USE", true), ::testing::HasSubstr("EtherNet/IP"));
-  const auto r = Recipe::from_reply({"timestamp", "actual_q", "robot_mode"}, "DOUBLE,VECTOR6D,INT32", 1, false);
+  const auto r = Recipe::from_reply({"timestamp", "actual_q", "robot_mode"},
+                                    "DOUBLE,VECTOR6D,INT32", 1, false);
   EXPECT_EQ(r.bytes, 8U + 48 + 4);
   EXPECT_EQ(r.fields[2].offset, 56U);
 }
@@ -147,11 +153,12 @@ TEST(Recipe, NotFoundAndInUseNameTheFieldAndTheLikelyCause) {
 #include "robocut/ur/rtde_client.hpp"
 
 TEST(KnifeSwitch, TurnsByPiInsideTheJointRangeTowardZero) {
-  EXPECT_NEAR(*knife_switch_target(0.0), M_PI, 1e-12);   // either fits: the one nearer zero (tie: up)
+  EXPECT_NEAR(*knife_switch_target(0.0), M_PI,
+              1e-12);  // either fits: the one nearer zero (tie: up)
   EXPECT_NEAR(*knife_switch_target(M_PI), 0.0, 1e-12);
   EXPECT_NEAR(*knife_switch_target(1.5 * M_PI), 0.5 * M_PI, 1e-12);  // +pi would leave +2 pi
   EXPECT_NEAR(*knife_switch_target(-1.5 * M_PI), -0.5 * M_PI, 1e-12);
-  EXPECT_FALSE(knife_switch_target(0.0, -1.0, 1.0).has_value());      // a narrowed range
+  EXPECT_FALSE(knife_switch_target(0.0, -1.0, 1.0).has_value());  // a narrowed range
   // Repeated switches never walk out of the range.
   double q = 0.3;
   for (int i = 0; i < 20; ++i) {

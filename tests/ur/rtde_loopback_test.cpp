@@ -4,10 +4,10 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
-#include "../support/wait.hpp"
 #include <netinet/in.h>
 #include <sys/socket.h>
 #include <unistd.h>
+#include "../support/wait.hpp"
 
 #include <cmath>
 #include <ctime>
@@ -69,7 +69,8 @@ struct Raw {
     const std::size_t n = static_cast<std::size_t>((h[0] << 8) | h[1]);
     std::vector<std::uint8_t> p(h, h + 3);
     p.resize(n);
-    if (n > 3 && ::recv(fd, p.data() + 3, n - 3, MSG_WAITALL) != static_cast<ssize_t>(n - 3)) return {};
+    if (n > 3 && ::recv(fd, p.data() + 3, n - 3, MSG_WAITALL) != static_cast<ssize_t>(n - 3))
+      return {};
     return p;
   }
   bool closed_by_peer() {
@@ -160,14 +161,16 @@ TEST(RtdeLoopback, InputsOwnedByAnotherClientAreInUse) {
   }
   // Once the owner leaves, the registers are free again.
   first.disconnect();
-  ASSERT_TRUE(wait_until([&] {
-    try {
-      second.connect();
-      return true;
-    } catch (const robocut::Error&) {
-      return false;
-    }
-  }, 10));
+  ASSERT_TRUE(wait_until(
+      [&] {
+        try {
+          second.connect();
+          return true;
+        } catch (const robocut::Error&) {
+          return false;
+        }
+      },
+      10));
 }
 
 TEST(RtdeLoopback, StartWithoutAnOutputRecipeIsRefused) {
@@ -185,7 +188,8 @@ TEST(RtdeLoopback, AClientThatStopsReadingIsDisconnected) {
   Cell cell;
   Raw raw(cell.server->port(), 4096);
   std::uint8_t b[256];
-  raw.send(b, ur::rtde::encode_setup_outputs(500, "timestamp,actual_q,actual_TCP_pose,actual_TCP_speed", b));
+  raw.send(b, ur::rtde::encode_setup_outputs(
+                  500, "timestamp,actual_q,actual_TCP_pose,actual_TCP_speed", b));
   ASSERT_FALSE(raw.read_package().empty());
   raw.send(b, ur::rtde::encode_start(b));
   // ... and never read again.
@@ -197,9 +201,9 @@ TEST(RtdeLoopback, MalformedOrOversizedPackagesCloseThatConnectionOnly) {
   Cell cell;
   ur::RtdeClient good(cell.client_options());
   good.connect();
-  for (const std::vector<std::uint8_t>& junk : {std::vector<std::uint8_t>{0x00, 0x01, 0x55},
-                                               std::vector<std::uint8_t>{0x20, 0x00, 0x55},
-                                               std::vector<std::uint8_t>{0x00, 0x04, 'X', 0}}) {
+  for (const std::vector<std::uint8_t>& junk :
+       {std::vector<std::uint8_t>{0x00, 0x01, 0x55}, std::vector<std::uint8_t>{0x20, 0x00, 0x55},
+        std::vector<std::uint8_t>{0x00, 0x04, 'X', 0}}) {
     Raw raw(cell.server->port());
     raw.send(junk.data(), junk.size());
     ASSERT_TRUE(wait_until([&] { return raw.closed_by_peer(); }, 10));
@@ -244,7 +248,8 @@ TEST(RtdeLoopback, CommandsMoveTheArmAndTheWatchdogStopsItWhenTheClientGoesSilen
   c.connect();
   ur::RobotState s0;
   ASSERT_TRUE(wait_until([&] { return c.rt_latest(s0); }));
-  const double z0 = s0.tcp_pose[2];  // observed through RTDE only: the plant runs on the server thread
+  const double z0 =
+      s0.tcp_pose[2];  // observed through RTDE only: the plant runs on the server thread
   double p[8] = {0.0, 0.0, 0.01, 1.0, 0, 0, 0, 0};  // speedl up at 1 cm/s
   ur::RobotState s;
   int sent = 0;

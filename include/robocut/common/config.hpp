@@ -10,23 +10,23 @@
 namespace robocut::common {
 
 struct RobotConfig {
-  std::string host = "127.0.0.1";     ///< controller address
-  int rtde_port = 30004;              ///< RTDE
-  int dashboard_port = 29999;         ///< dashboard server
-  int primary_port = 30001;           ///< primary interface (receives the control program)
-  double rtde_frequency_hz = 500.0;   ///< output recipe frequency (e-Series: 1..500)
-  double read_timeout_ms = 50.0;      ///< no data package for this long is a fault
+  std::string host = "127.0.0.1";    ///< controller address
+  int rtde_port = 30004;             ///< RTDE
+  int dashboard_port = 29999;        ///< dashboard server
+  int primary_port = 30001;          ///< primary interface (receives the control program)
+  double rtde_frequency_hz = 500.0;  ///< output recipe frequency (e-Series: 1..500)
+  double read_timeout_ms = 50.0;     ///< no data package for this long is a fault
   std::string control_script = "robocut_control.script";  ///< relative to the config file
 };
 
 struct NetFtConfig {
   std::string host = "127.0.0.1";
   int port = 49152;
-  double rate_hz = 1000.0;              ///< RDT rate the sensor is set to (for staleness checks)
-  std::string mode = "realtime";        ///< "realtime" (0x0002) or "buffered" (0x0003)
-  double counts_per_force = 1'000'000;  ///< counts per N
-  double counts_per_torque = 1'000'000; ///< counts per N m
-  std::string family = "netft";         ///< status-word map: "netft" or "axia"
+  double rate_hz = 1000.0;               ///< RDT rate the sensor is set to (for staleness checks)
+  std::string mode = "realtime";         ///< "realtime" (0x0002) or "buffered" (0x0003)
+  double counts_per_force = 1'000'000;   ///< counts per N
+  double counts_per_torque = 1'000'000;  ///< counts per N m
+  std::string family = "netft";          ///< status-word map: "netft" or "axia"
 };
 
 struct CanConfig {
@@ -53,34 +53,34 @@ struct ForcePidConfig {
 };
 
 struct SawConfig {
-  double amplitude_m = 0.02;     ///< sawing displacement bound, +-
-  double kp_per_s = 20.0;        ///< x position gain [1/s]
+  double amplitude_m = 0.02;  ///< sawing displacement bound, +-
+  double kp_per_s = 20.0;     ///< x position gain [1/s]
 };
 
 struct ControlConfig {
-  double period_ms = 10.0;             ///< control period (100 Hz default; 2..10 ms)
-  int policy_decimation = 10;          ///< set-points may change every Nth tick (10 Hz)
-  double target_force_min_n = -30.0;   ///< Fz~ lower bound (paper: -30 N)
-  double target_force_max_n = 0.0;     ///< Fz~ upper bound
-  double saw_speed_max_cm_s = 2.0;     ///< Vs~ upper bound (paper: 2 cm/s)
-  double max_speed_z_mps = 0.02;       ///< commanded vertical speed limit
-  double max_accel_z_mps2 = 0.5;       ///< commanded vertical acceleration limit
-  double max_speed_x_mps = 0.05;       ///< commanded sawing speed limit
-  double max_accel_x_mps2 = 1.0;       ///< commanded sawing acceleration limit
-  double contact_force_n = 1.5;        ///< |Fz| that counts as contact during approach
-  double approach_speed_mps = 0.01;    ///< descent speed while looking for contact
+  double period_ms = 10.0;            ///< control period (100 Hz default; 2..10 ms)
+  int policy_decimation = 10;         ///< set-points may change every Nth tick (10 Hz)
+  double target_force_min_n = -30.0;  ///< Fz~ lower bound (paper: -30 N)
+  double target_force_max_n = 0.0;    ///< Fz~ upper bound
+  double saw_speed_max_cm_s = 2.0;    ///< Vs~ upper bound (paper: 2 cm/s)
+  double max_speed_z_mps = 0.02;      ///< commanded vertical speed limit
+  double max_accel_z_mps2 = 0.5;      ///< commanded vertical acceleration limit
+  double max_speed_x_mps = 0.05;      ///< commanded sawing speed limit
+  double max_accel_x_mps2 = 1.0;      ///< commanded sawing acceleration limit
+  double contact_force_n = 1.5;       ///< |Fz| that counts as contact during approach
+  double approach_speed_mps = 0.01;   ///< descent speed while looking for contact
   ForcePidConfig pid;
   SawConfig saw;
 };
 
 struct SafetyConfig {
-  double force_limit_n = 60.0;         ///< any |F| beyond this latches force_limit
-  double sensor_max_age_ms = 20.0;     ///< sensor sample older than this latches sensor_stale
-  double robot_max_age_ms = 20.0;      ///< robot state older than this latches robot_stale
-  double slice_timeout_s = 10.0;       ///< a slice taking longer is a fault (paper: 10 s)
+  double force_limit_n = 60.0;      ///< any |F| beyond this latches force_limit
+  double sensor_max_age_ms = 20.0;  ///< sensor sample older than this latches sensor_stale
+  double robot_max_age_ms = 20.0;   ///< robot state older than this latches robot_stale
+  double slice_timeout_s = 10.0;    ///< a slice taking longer is a fault (paper: 10 s)
   std::array<double, 3> workspace_min_m{-0.8, -0.8, -0.05};
   std::array<double, 3> workspace_max_m{0.8, 0.8, 0.8};
-  double blackbox_seconds = 5.0;       ///< state kept for the fault dump
+  double blackbox_seconds = 5.0;  ///< state kept for the fault dump
 };
 
 struct ThreadConfig {

@@ -38,13 +38,13 @@ std::optional<Fault> fault_from_name(std::string_view name);
 /// Limit flags: a value was clamped at a bound, still running. Bit mask.
 enum LimitFlag : std::uint32_t {
   kLimitNone = 0,
-  kLimitTargetForce = 1U << 0,   ///< target force Fz~ clamped to its range
-  kLimitSawSpeed = 1U << 1,      ///< sawing speed Vs~ clamped to its range
-  kLimitVelocityZ = 1U << 2,     ///< commanded vertical velocity at its limit
-  kLimitAccelZ = 1U << 3,        ///< commanded vertical acceleration at its limit
-  kLimitIntegrator = 1U << 4,    ///< PID integrator at its anti-windup bound
-  kLimitVelocityX = 1U << 5,     ///< commanded sawing velocity at its limit
-  kLimitAccelX = 1U << 6,        ///< commanded sawing acceleration at its limit
+  kLimitTargetForce = 1U << 0,  ///< target force Fz~ clamped to its range
+  kLimitSawSpeed = 1U << 1,     ///< sawing speed Vs~ clamped to its range
+  kLimitVelocityZ = 1U << 2,    ///< commanded vertical velocity at its limit
+  kLimitAccelZ = 1U << 3,       ///< commanded vertical acceleration at its limit
+  kLimitIntegrator = 1U << 4,   ///< PID integrator at its anti-windup bound
+  kLimitVelocityX = 1U << 5,    ///< commanded sawing velocity at its limit
+  kLimitAccelX = 1U << 6,       ///< commanded sawing acceleration at its limit
 };
 
 /// Comma-separated names of the set bits, e.g. "target_force,velocity_z"; "none" when empty.

@@ -91,8 +91,8 @@ class Rng {
   /// at +-3.46 sigma, which is fine for measurement noise.
   double fast_normal() noexcept {
     const std::uint64_t r = next_u64();
-    const double s = static_cast<double>((r & 0xFFFF) + ((r >> 16) & 0xFFFF) + ((r >> 32) & 0xFFFF) +
-                                         (r >> 48));
+    const double s =
+        static_cast<double>((r & 0xFFFF) + ((r >> 16) & 0xFFFF) + ((r >> 32) & 0xFFFF) + (r >> 48));
     // mean 4 * 32767.5, variance 4 * (65536^2 - 1) / 12
     return (s - 131070.0) * (1.0 / 37837.23);
   }

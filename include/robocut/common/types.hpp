@@ -25,8 +25,8 @@ struct Wrench {
 
 /// Linear [m/s] and angular [rad/s] velocity of the TCP in the base frame.
 struct Twist {
-  Vec3 linear_mps = Vec3::Zero();    ///< [m/s]
-  Vec3 angular_rps = Vec3::Zero();   ///< [rad/s]
+  Vec3 linear_mps = Vec3::Zero();   ///< [m/s]
+  Vec3 angular_rps = Vec3::Zero();  ///< [rad/s]
 
   [[nodiscard]] Vec6 as_vector() const {
     Vec6 v;

@@ -37,12 +37,12 @@ struct ControllerInput {
 };
 
 struct ControllerOutput {
-  double vz_mps = 0;        ///< commanded TCP velocity, base z (up positive) [m/s]
-  double vx_mps = 0;        ///< commanded TCP velocity, base x [m/s]
-  double fz_target_n = 0;   ///< set-point actually applied (after clamping)
+  double vz_mps = 0;       ///< commanded TCP velocity, base z (up positive) [m/s]
+  double vx_mps = 0;       ///< commanded TCP velocity, base x [m/s]
+  double fz_target_n = 0;  ///< set-point actually applied (after clamping)
   double vs_mps = 0;
-  double x_ref_m = 0;       ///< sawing reference position
-  std::uint32_t limits = 0; ///< common::LimitFlag bits raised this tick
+  double x_ref_m = 0;           ///< sawing reference position
+  std::uint32_t limits = 0;     ///< common::LimitFlag bits raised this tick
   std::uint32_t reversals = 0;  ///< sawing direction reversals since reset (2 = one stroke)
 };
 

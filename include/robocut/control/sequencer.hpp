@@ -22,18 +22,18 @@
 namespace robocut::control {
 
 struct SequencerConfig {
-  double start_m[3] = {0.0, 0.0, 0.30};   ///< TCP above the first slice position
-  double slice_thickness_m = 0.01;        ///< advance along +y between slices
-  double contact_force_n = 1.5;           ///< |Fz| that counts as touching the food
-  double approach_speed_mps = 0.01;       ///< descent while looking for contact
-  double move_speed_mps = 0.1;            ///< point-to-point moves
+  double start_m[3] = {0.0, 0.0, 0.30};  ///< TCP above the first slice position
+  double slice_thickness_m = 0.01;       ///< advance along +y between slices
+  double contact_force_n = 1.5;          ///< |Fz| that counts as touching the food
+  double approach_speed_mps = 0.01;      ///< descent while looking for contact
+  double move_speed_mps = 0.1;           ///< point-to-point moves
   double move_accel_mps2 = 0.5;
-  double retract_m = 0.03;                ///< lift above the contact height after a slice
-  double board_tcp_z_m = 0.19;            ///< TCP height at which the down knife touches the board
-  double board_margin_m = 0.0005;         ///< the slice is through within this of the board
-  double slice_timeout_s = 10.0;          ///< a slice not through by then ends as "stuck" (paper)
-  double chop_episode_s = 2.0;            ///< episode length when Vs~ = 0 (no strokes to count)
-  int policy_decimation = 10;             ///< set-points may change every Nth tick (10 Hz)
+  double retract_m = 0.03;         ///< lift above the contact height after a slice
+  double board_tcp_z_m = 0.19;     ///< TCP height at which the down knife touches the board
+  double board_margin_m = 0.0005;  ///< the slice is through within this of the board
+  double slice_timeout_s = 10.0;   ///< a slice not through by then ends as "stuck" (paper)
+  double chop_episode_s = 2.0;     ///< episode length when Vs~ = 0 (no strokes to count)
+  int policy_decimation = 10;      ///< set-points may change every Nth tick (10 Hz)
   double wrist_speed_rps = 1.0;
   double wrist_tolerance_rad = 0.01;
   double wrist_min_rad = -6.283185307179586, wrist_max_rad = 6.283185307179586;
@@ -42,7 +42,13 @@ struct SequencerConfig {
 
 /// What the robot should do this tick.
 struct MotionCommand {
-  enum Kind : std::int32_t { kNone = 0, kSpeedL = 1, kStop = 2, kMoveL = 3, kMoveWrist = 4 } kind = kNone;
+  enum Kind : std::int32_t {
+    kNone = 0,
+    kSpeedL = 1,
+    kStop = 2,
+    kMoveL = 3,
+    kMoveWrist = 4
+  } kind = kNone;
   double v_mps[3] = {};     ///< speedl
   double accel = 0;         ///< speedl acceleration / stop deceleration / move acceleration
   double target_m[3] = {};  ///< movel
@@ -53,17 +59,17 @@ struct MotionCommand {
 
 struct SequencerInput {
   common::TimeNs now_ns = 0;
-  double fx_n = 0, fz_n = 0;       ///< measured, task frame (pressing down < 0)
-  double tcp_m[3] = {};            ///< TCP position, base frame
-  double q6_rad = 0;               ///< wrist 3
-  bool motion_done = true;         ///< the last discrete command has finished
-  SafetyInput safety;              ///< everything the supervisor checks (stamps, modes, ...)
+  double fx_n = 0, fz_n = 0;  ///< measured, task frame (pressing down < 0)
+  double tcp_m[3] = {};       ///< TCP position, base frame
+  double q6_rad = 0;          ///< wrist 3
+  bool motion_done = true;    ///< the last discrete command has finished
+  SafetyInput safety;         ///< everything the supervisor checks (stamps, modes, ...)
 };
 
 struct SliceStats {
-  bool cut = false;        ///< reached the board (false: stuck at the time-out)
-  double time_s = 0;       ///< from contact to the end of the slice
-  double energy_j = 0;     ///< |sum Fx dx| + |sum Fz dz|
+  bool cut = false;     ///< reached the board (false: stuck at the time-out)
+  double time_s = 0;    ///< from contact to the end of the slice
+  double energy_j = 0;  ///< |sum Fx dx| + |sum Fz dz|
   double peak_fz_n = 0, peak_fx_n = 0;
   int episodes = 0;
 };
@@ -78,12 +84,12 @@ struct SequencerOutput {
   MotionCommand cmd;
   common::Phase phase = common::Phase::kIdle;
   common::Fault fault = common::Fault::kNone;
-  ControllerOutput ctrl;   ///< when cutting
+  ControllerOutput ctrl;  ///< when cutting
   std::int32_t slice = -1;
   std::int32_t episode = 0;
-  SetPoints sp_applied{};        ///< the set-points in force
-  bool slice_finished = false;   ///< this tick ended a slice (stats in last_slice())
-  bool trial_finished = false;   ///< this tick ended a trial cut (samples in trial())
+  SetPoints sp_applied{};       ///< the set-points in force
+  bool slice_finished = false;  ///< this tick ended a slice (stats in last_slice())
+  bool trial_finished = false;  ///< this tick ended a trial cut (samples in trial())
 };
 
 /// The set-point source while cutting: a fixed policy or the learner, asked at the policy rate.
@@ -96,7 +102,8 @@ struct SetPointSource {
 
 class Sequencer {
  public:
-  Sequencer(const SequencerConfig& cfg, const ControllerParams& ctrl, const SafetyLimits& limits, double dt_s);
+  Sequencer(const SequencerConfig& cfg, const ControllerParams& ctrl, const SafetyLimits& limits,
+            double dt_s);
 
   // Requests (from the command thread through a ring); false if not allowed now.
   bool request_home() noexcept;
@@ -117,7 +124,10 @@ class Sequencer {
 
  private:
   enum class Step : std::uint8_t { kNone, kMoveAbove, kDescend, kWorking, kLift, kAdvance, kTurn };
-  void go(common::Phase p, Step s) noexcept { phase_ = p; step_ = s; }
+  void go(common::Phase p, Step s) noexcept {
+    phase_ = p;
+    step_ = s;
+  }
   MotionCommand move_to(const double t[3]) noexcept;
   MotionCommand stop_cmd() noexcept;
 
@@ -129,7 +139,7 @@ class Sequencer {
   Step step_ = Step::kNone;
   common::Phase after_approach_ = common::Phase::kCutting;
   std::int32_t seq_ = 0;
-  bool issued_ = false;       // the current discrete move was sent
+  bool issued_ = false;  // the current discrete move was sent
   int slices_left_ = 0;
   int slice_ = -1;
   int slices_done_ = 0;

@@ -26,9 +26,9 @@ struct CanFrame {
 
 namespace can_oem {
 enum Opcode : std::uint8_t {
-  kReadSg = 0x0,        ///< reply: op 0x0 (status, sg0, sg2, sg4) and op 0x1 (sg1, sg3, sg5)
+  kReadSg = 0x0,  ///< reply: op 0x0 (status, sg0, sg2, sg4) and op 0x1 (sg1, sg3, sg5)
   kReadSg2 = 0x1,
-  kReadMatrix = 0x2,    ///< 1 byte row; reply ops 0x2, 0x3, 0x4 with 2 float32 each
+  kReadMatrix = 0x2,  ///< 1 byte row; reply ops 0x2, 0x3, 0x4 with 2 float32 each
   kReadSerial = 0x5,
   kSetActiveCal = 0x6,
   kReadCountsPerUnit = 0x7,  ///< reply: u32 CpF, u32 CpT
@@ -57,8 +57,8 @@ void encode_matrix_row(const double row[6], int base, CanFrame f[3]) noexcept;
 CanFrame encode_counts(std::uint32_t cpf, std::uint32_t cpt, int base) noexcept;
 
 /// wrench = C (sg - sg_bias), force rows / CpF, torque rows / CpT.
-common::Wrench convert(const Eigen::Matrix<double, 6, 6>& c, const Gauges& g, const double sg_bias[6],
-                       double cpf, double cpt) noexcept;
+common::Wrench convert(const Eigen::Matrix<double, 6, 6>& c, const Gauges& g,
+                       const double sg_bias[6], double cpf, double cpt) noexcept;
 }  // namespace can_oem
 
 namespace can_basic {

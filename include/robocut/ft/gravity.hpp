@@ -27,7 +27,8 @@ struct GravityModel {
                                              const Eigen::Matrix3d& r_bs) const noexcept;
 
   /// TOML text for robocut.toml's sensor.gravity_file.
-  [[nodiscard]] std::string to_toml(double residual_force_rms, double residual_torque_rms, int poses) const;
+  [[nodiscard]] std::string to_toml(double residual_force_rms, double residual_torque_rms,
+                                    int poses) const;
   /// Load such a file; throws ConfigError / IoError naming the file and key.
   static GravityModel load(const std::string& path);
 };
@@ -39,7 +40,7 @@ struct CalibrationPose {
 
 struct CalibrationResult {
   GravityModel model;
-  double force_rms_n = 0;    ///< residual RMS over all poses and axes
+  double force_rms_n = 0;  ///< residual RMS over all poses and axes
   double torque_rms_nm = 0;
   std::vector<double> pose_residual;  ///< per pose, |force residual| [N]
   int iterations = 0;

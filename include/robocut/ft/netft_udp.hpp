@@ -24,17 +24,17 @@ namespace robocut::ft {
 struct NetFtOptions {
   std::string host = "127.0.0.1";
   int port = 49152;
-  bool buffered = false;                 ///< 0x0003 instead of 0x0002
-  std::uint32_t sample_count = 0;        ///< 0 = stream until stop
+  bool buffered = false;           ///< 0x0003 instead of 0x0002
+  std::uint32_t sample_count = 0;  ///< 0 = stream until stop
   double counts_per_force = 1e6;
   double counts_per_torque = 1e6;
   DeviceFamily family = DeviceFamily::kNetFt;
-  double max_force_n = 10000;            ///< |F| beyond this is impossible: rejected
+  double max_force_n = 10000;  ///< |F| beyond this is impossible: rejected
   double max_torque_nm = 1000;
-  int receive_timeout_ms = 100;          ///< a silent period this long counts as stale
-  int start_retries = 10;                ///< resend the start request (UDP may lose it)
-  std::size_t ring_capacity = 4096;      ///< full-rate samples for contact detection
-  bool realtime_thread = false;          ///< receive on a SCHED_FIFO thread
+  int receive_timeout_ms = 100;      ///< a silent period this long counts as stale
+  int start_retries = 10;            ///< resend the start request (UDP may lose it)
+  std::size_t ring_capacity = 4096;  ///< full-rate samples for contact detection
+  bool realtime_thread = false;      ///< receive on a SCHED_FIFO thread
   rt::RtThreadSpec thread{"rc-ft", 85, -1, false, 64 * 1024, rt::RtPolicy::kBestEffort};
 };
 
@@ -74,8 +74,10 @@ class NetFtUdpSource final : public WrenchSource {
   std::optional<GravityModel> gravity_;
   const rt::LatestSlot<Rotation>* orientation_ = nullptr;
   // Counters written by the receive thread only.
-  std::atomic<std::uint64_t> malformed_{0}, rejected_{0}, status_faults_{0}, saturated_{0}, stale_{0};
-  std::atomic<std::uint64_t> received_{0}, lost_{0}, reordered_{0}, duplicated_{0}, stalled_{0}, backward_{0};
+  std::atomic<std::uint64_t> malformed_{0}, rejected_{0}, status_faults_{0}, saturated_{0},
+      stale_{0};
+  std::atomic<std::uint64_t> received_{0}, lost_{0}, reordered_{0}, duplicated_{0}, stalled_{0},
+      backward_{0};
   std::atomic<double> rate_hz_{0};
 };
 

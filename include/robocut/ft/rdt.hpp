@@ -10,7 +10,8 @@ namespace robocut::ft::rdt {
 
 inline constexpr std::uint16_t kHeader = 0x1234;
 inline constexpr std::size_t kRequestSize = 8;
-inline constexpr std::size_t kExtendedRequestSize = 14;  ///< Net F/T only: stream to another address
+inline constexpr std::size_t kExtendedRequestSize =
+    14;  ///< Net F/T only: stream to another address
 inline constexpr std::size_t kRecordSize = 36;
 inline constexpr std::uint16_t kDefaultPort = 49152;
 

@@ -8,13 +8,13 @@
 namespace robocut::ft {
 
 struct SequenceStats {
-  std::uint64_t received = 0;    ///< records accepted as new
-  std::uint64_t lost = 0;        ///< gaps not (yet) filled
-  std::uint64_t reordered = 0;   ///< arrived late, after a later record (dropped: too old)
-  std::uint64_t duplicated = 0;  ///< seen before
-  std::uint64_t ft_stalled = 0;  ///< new record with the same ft_sequence as the last
-  std::uint64_t ft_backward = 0; ///< ft_sequence went backwards
-  std::uint64_t restarts = 0;    ///< rdt_sequence restarted at 1 (a new stream)
+  std::uint64_t received = 0;     ///< records accepted as new
+  std::uint64_t lost = 0;         ///< gaps not (yet) filled
+  std::uint64_t reordered = 0;    ///< arrived late, after a later record (dropped: too old)
+  std::uint64_t duplicated = 0;   ///< seen before
+  std::uint64_t ft_stalled = 0;   ///< new record with the same ft_sequence as the last
+  std::uint64_t ft_backward = 0;  ///< ft_sequence went backwards
+  std::uint64_t restarts = 0;     ///< rdt_sequence restarted at 1 (a new stream)
 };
 
 class SequenceTracker {

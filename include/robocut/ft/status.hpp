@@ -12,10 +12,10 @@ enum class DeviceFamily { kNetFt, kAxia };
 DeviceFamily parse_family(const std::string& s);
 
 struct StatusInfo {
-  bool healthy = true;     ///< no bit set (or only the Net F/T monitor-latched warning)
+  bool healthy = true;        ///< no bit set (or only the Net F/T monitor-latched warning)
   bool warning_only = false;  ///< only a warning bit (monitor condition latched)
-  bool saturated = false;  ///< transducer saturation / out of range: the values are not usable
-  bool error = false;      ///< any error: the sample must not be used
+  bool saturated = false;     ///< transducer saturation / out of range: the values are not usable
+  bool error = false;         ///< any error: the sample must not be used
 };
 
 /// RT-safe decode.

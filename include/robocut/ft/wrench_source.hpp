@@ -15,11 +15,11 @@ namespace robocut::ft {
 /// One compensated sample, sensor frame, SI units. Plain arrays (trivially copyable: it crosses
 /// threads through rings and slots); Eigen views through the accessors.
 struct FtSample {
-  common::TimeNs t_ns = 0;        ///< host receive time (monotonic), or the recorded stamp
-  std::uint32_t sequence = 0;     ///< transport sequence (rdt_sequence, CAN sample number)
-  std::uint32_t status = 0;       ///< device status word
-  double comp[6] = {};            ///< Fx Fy Fz [N] Tx Ty Tz [N m] after tare and gravity
-  double raw[6] = {};             ///< as converted from counts, before tare and compensation
+  common::TimeNs t_ns = 0;     ///< host receive time (monotonic), or the recorded stamp
+  std::uint32_t sequence = 0;  ///< transport sequence (rdt_sequence, CAN sample number)
+  std::uint32_t status = 0;    ///< device status word
+  double comp[6] = {};         ///< Fx Fy Fz [N] Tx Ty Tz [N m] after tare and gravity
+  double raw[6] = {};          ///< as converted from counts, before tare and compensation
 
   [[nodiscard]] common::Wrench wrench() const noexcept { return from(comp); }
   [[nodiscard]] common::Wrench raw_wrench() const noexcept { return from(raw); }
@@ -55,18 +55,18 @@ struct Rotation {
 };
 
 struct FtStats {
-  std::uint64_t received = 0;     ///< samples accepted
-  std::uint64_t lost = 0;         ///< transport gaps (UDP loss)
-  std::uint64_t reordered = 0;    ///< arrived late, dropped
-  std::uint64_t duplicated = 0;   ///< seen before, dropped
-  std::uint64_t ft_stalled = 0;   ///< the device's own sample counter did not advance
-  std::uint64_t ft_backward = 0;  ///< ... or went backwards (device restart)
-  std::uint64_t malformed = 0;    ///< wrong header, wrong length: dropped
-  std::uint64_t rejected = 0;     ///< NaN or impossible values: dropped
-  std::uint64_t status_faults = 0;///< samples with an error or saturation status: dropped
-  std::uint64_t saturated = 0;    ///< of which saturation
-  std::uint64_t stale = 0;        ///< receive time-outs (no data for the configured time)
-  double rate_hz = 0;             ///< measured sample rate over the last second
+  std::uint64_t received = 0;       ///< samples accepted
+  std::uint64_t lost = 0;           ///< transport gaps (UDP loss)
+  std::uint64_t reordered = 0;      ///< arrived late, dropped
+  std::uint64_t duplicated = 0;     ///< seen before, dropped
+  std::uint64_t ft_stalled = 0;     ///< the device's own sample counter did not advance
+  std::uint64_t ft_backward = 0;    ///< ... or went backwards (device restart)
+  std::uint64_t malformed = 0;      ///< wrong header, wrong length: dropped
+  std::uint64_t rejected = 0;       ///< NaN or impossible values: dropped
+  std::uint64_t status_faults = 0;  ///< samples with an error or saturation status: dropped
+  std::uint64_t saturated = 0;      ///< of which saturation
+  std::uint64_t stale = 0;          ///< receive time-outs (no data for the configured time)
+  double rate_hz = 0;               ///< measured sample rate over the last second
 };
 
 class WrenchSource {

@@ -28,8 +28,8 @@ struct GridOptions {
 };
 
 struct Prediction {
-  int y = 0;             ///< +1 serrated, -1 fruit
-  double decision = 0;   ///< signed distance-like margin: > 0 serrated
+  int y = 0;            ///< +1 serrated, -1 fruit
+  double decision = 0;  ///< signed distance-like margin: > 0 serrated
 };
 
 class KnifeModel {
@@ -37,11 +37,11 @@ class KnifeModel {
   FeatureSpec spec;
   std::vector<double> scale_lo, scale_hi;  ///< per feature, fitted on the training set
   double c = 1, gamma = 0.25, rho = 0;
-  std::vector<double> coef;                ///< y_i alpha_i per support vector (sign: serrated +)
-  std::vector<double> sv;                  ///< support vectors, scaled, row-major (n_sv x n_feat)
-  double cv_accuracy = 0;                  ///< best cross-validation accuracy in the grid
+  std::vector<double> coef;  ///< y_i alpha_i per support vector (sign: serrated +)
+  std::vector<double> sv;    ///< support vectors, scaled, row-major (n_sv x n_feat)
+  double cv_accuracy = 0;    ///< best cross-validation accuracy in the grid
   int n_train = 0;
-  std::string trained_on;                  ///< foods in the training set, comma separated
+  std::string trained_on;  ///< foods in the training set, comma separated
 
   [[nodiscard]] int features() const { return static_cast<int>(scale_lo.size()); }
   [[nodiscard]] int support_vectors() const { return static_cast<int>(coef.size()); }

@@ -11,15 +11,16 @@
 
 namespace robocut::knife {
 
-inline constexpr const char* kDatasetHeader = "food,label,rep,seed,fz_n,vs_cm_s,fx_mean_n,fz_mean_n";
+inline constexpr const char* kDatasetHeader =
+    "food,label,rep,seed,fz_n,vs_cm_s,fx_mean_n,fz_mean_n";
 
 struct TrialRow {
   std::string food;
-  std::string label;     ///< "fruit" or "serrated"
-  int rep = 0;           ///< repetition (sample) index: rows of one rep form one sample
+  std::string label;  ///< "fruit" or "serrated"
+  int rep = 0;        ///< repetition (sample) index: rows of one rep form one sample
   std::uint64_t seed = 0;
-  double fz_n = 0, vs_cm_s = 0;          ///< the trial cut's set-points
-  double fx_mean_n = 0, fz_mean_n = 0;   ///< its features
+  double fz_n = 0, vs_cm_s = 0;         ///< the trial cut's set-points
+  double fx_mean_n = 0, fz_mean_n = 0;  ///< its features
 };
 
 /// Class encoding of the classifier: +1 switch to the serrated knife, -1 keep the fruit knife.
@@ -29,8 +30,8 @@ const char* label_name(int sign);
 struct Sample {
   std::string food;
   int rep = 0;
-  int y = 0;               ///< +1 serrated, -1 fruit
-  std::vector<double> x;   ///< features in FeatureSpec order
+  int y = 0;              ///< +1 serrated, -1 fruit
+  std::vector<double> x;  ///< features in FeatureSpec order
 };
 
 class Dataset {

@@ -37,27 +37,27 @@ struct SingleSetResult {
 struct FoodHoldoutStat {
   std::string food;
   std::string label;
-  int held_out = 0;          ///< splits in which the food was unseen
-  double error_rate = 0;     ///< share of its samples misclassified when unseen
-  double mean_margin = 0;    ///< mean y * decision over those samples (> 0: right side)
+  int held_out = 0;        ///< splits in which the food was unseen
+  double error_rate = 0;   ///< share of its samples misclassified when unseen
+  double mean_margin = 0;  ///< mean y * decision over those samples (> 0: right side)
   double min_margin = 0;
 };
 
 struct HoldoutResult {
   int splits = 0;
   double mean = 0, worst = 1;
-  std::vector<std::string> worst_split;   ///< held-out foods of the worst split
-  std::vector<FoodHoldoutStat> foods;     ///< sorted hardest first
+  std::vector<std::string> worst_split;  ///< held-out foods of the worst split
+  std::vector<FoodHoldoutStat> foods;    ///< sorted hardest first
 };
 
 struct ExperimentOptions {
   int reps = 5;
   std::uint64_t seed = 1;
-  double train_fraction = 0.3;            ///< the paper's 3:7 split
+  double train_fraction = 0.3;  ///< the paper's 3:7 split
   std::vector<std::string> unseen{"bread", "apple", "tomato", "zucchini"};
-  bool holdout = true;                    ///< all C(n, 4) splits
+  bool holdout = true;  ///< all C(n, 4) splits
   GridOptions grid;
-  GridOptions holdout_grid;               ///< grid for the 1001 splits (coarser by default)
+  GridOptions holdout_grid;  ///< grid for the 1001 splits (coarser by default)
   ExperimentOptions();
 };
 

@@ -18,19 +18,19 @@ inline constexpr const char* kMagic = "robocut-session";
 
 /// One control tick. Trivially copyable: it crosses the RT boundary through an SpscRing.
 struct LogRecord {
-  double t_s = 0;                          ///< time since session start [s]
-  double wrench[6] = {};                   ///< measured, compensated Fx Fy Fz [N] Tx Ty Tz [N m]
-  double tcp_pose[6] = {};                 ///< x y z [m], rx ry rz rotation vector [rad]
-  double tcp_speed[6] = {};                ///< vx vy vz [m/s], wx wy wz [rad/s]
-  double target_fz_n = 0;                  ///< commanded target force Fz~ [N]
-  double target_vs_mps = 0;                ///< commanded sawing speed Vs~ [m/s]
-  double cmd_vx_mps = 0;                   ///< commanded TCP velocity x [m/s]
-  double cmd_vz_mps = 0;                   ///< commanded TCP velocity z [m/s]
+  double t_s = 0;            ///< time since session start [s]
+  double wrench[6] = {};     ///< measured, compensated Fx Fy Fz [N] Tx Ty Tz [N m]
+  double tcp_pose[6] = {};   ///< x y z [m], rx ry rz rotation vector [rad]
+  double tcp_speed[6] = {};  ///< vx vy vz [m/s], wx wy wz [rad/s]
+  double target_fz_n = 0;    ///< commanded target force Fz~ [N]
+  double target_vs_mps = 0;  ///< commanded sawing speed Vs~ [m/s]
+  double cmd_vx_mps = 0;     ///< commanded TCP velocity x [m/s]
+  double cmd_vz_mps = 0;     ///< commanded TCP velocity z [m/s]
   common::Phase phase = common::Phase::kIdle;
   common::Fault fault = common::Fault::kNone;
-  std::uint32_t limits = 0;                ///< common::LimitFlag bits
-  std::int32_t slice = 0;                  ///< slice index (0-based), -1 when not cutting
-  std::int32_t episode = 0;                ///< episode index within the slice
+  std::uint32_t limits = 0;  ///< common::LimitFlag bits
+  std::int32_t slice = 0;    ///< slice index (0-based), -1 when not cutting
+  std::int32_t episode = 0;  ///< episode index within the slice
 };
 
 /// Column names, in file order.

@@ -21,13 +21,14 @@ struct RecorderStats {
   std::uint64_t rows_dropped = 0;  ///< ring full: the writer fell behind
   std::uint64_t flushes = 0;
   std::uint64_t bytes = 0;
-  bool failed = false;             ///< a write failed (disk full, ...); see error()
+  bool failed = false;  ///< a write failed (disk full, ...); see error()
 };
 
 class SessionRecorder {
  public:
   /// `capacity` records of buffering between the control thread and the disk.
-  explicit SessionRecorder(std::size_t capacity = 8192, common::TimeNs flush_period_ns = common::kNsPerS,
+  explicit SessionRecorder(std::size_t capacity = 8192,
+                           common::TimeNs flush_period_ns = common::kNsPerS,
                            common::TimeNs poll_period_ns = 20 * common::kNsPerMs);
   ~SessionRecorder();
   SessionRecorder(const SessionRecorder&) = delete;

@@ -10,8 +10,8 @@ namespace robocut::rt {
 
 class LatencyHistogram {
  public:
-  static constexpr int kFineBins = 2000;     // [0, 2000) us, 1 us wide
-  static constexpr int kCoarseBins = 1000;   // [2, 102) ms, 100 us wide
+  static constexpr int kFineBins = 2000;    // [0, 2000) us, 1 us wide
+  static constexpr int kCoarseBins = 1000;  // [2, 102) ms, 100 us wide
   static constexpr int kBins = kFineBins + kCoarseBins + 1;
 
   void add(std::int64_t ns) noexcept {

@@ -2,8 +2,8 @@
 // A seqlock whose payload is copied through atomic words (well defined in C++). No standalone
 // fences (TSan cannot check them): payload stores are release and payload loads acquire, which
 // orders "sequence odd" before every payload word and every payload word before the re-check
-// (free on x86, where these are plain moves). The writer is wait-free; a reader retries while a write is in
-// progress, at most `max_tries` times, so an RT reader is bounded too.
+// (free on x86, where these are plain moves). The writer is wait-free; a reader retries while a
+// write is in progress, at most `max_tries` times, so an RT reader is bounded too.
 //
 // Thread contract: one writer thread calls write(); any thread may call read()/version().
 #pragma once

@@ -13,18 +13,18 @@
 namespace robocut::rt {
 
 struct TickInfo {
-  common::TimeNs deadline_ns = 0;   ///< the deadline this wake-up was for
-  common::TimeNs woke_ns = 0;       ///< when the thread actually woke
-  common::TimeNs latency_ns = 0;    ///< woke - deadline (>= 0 on a real clock)
-  std::uint32_t missed = 0;         ///< periods skipped before this one (0 normally)
-  std::uint64_t tick = 0;           ///< index of this tick, counting skipped ones
+  common::TimeNs deadline_ns = 0;  ///< the deadline this wake-up was for
+  common::TimeNs woke_ns = 0;      ///< when the thread actually woke
+  common::TimeNs latency_ns = 0;   ///< woke - deadline (>= 0 on a real clock)
+  std::uint32_t missed = 0;        ///< periods skipped before this one (0 normally)
+  std::uint64_t tick = 0;          ///< index of this tick, counting skipped ones
 };
 
 struct TimerStats {
-  std::uint64_t ticks = 0;       ///< wake-ups
-  std::uint64_t overruns = 0;    ///< events where at least one deadline had already passed
-  std::uint64_t missed = 0;      ///< periods skipped in total
-  LatencyHistogram latency;      ///< wake-up latency
+  std::uint64_t ticks = 0;     ///< wake-ups
+  std::uint64_t overruns = 0;  ///< events where at least one deadline had already passed
+  std::uint64_t missed = 0;    ///< periods skipped in total
+  LatencyHistogram latency;    ///< wake-up latency
 };
 
 class PeriodicTimer {

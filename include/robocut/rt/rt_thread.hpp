@@ -16,10 +16,10 @@ enum class RtPolicy {
 RtPolicy parse_rt_policy(const std::string& s);
 
 struct RtThreadSpec {
-  std::string name = "rt";            ///< at most 15 characters (pthread limit)
-  int priority = 80;                  ///< SCHED_FIFO 1..99; 0 = stay SCHED_OTHER
-  int cpu = -1;                       ///< pin to this CPU, -1 = no pinning
-  bool lock_memory = true;            ///< mlockall(MCL_CURRENT | MCL_FUTURE)
+  std::string name = "rt";                        ///< at most 15 characters (pthread limit)
+  int priority = 80;                              ///< SCHED_FIFO 1..99; 0 = stay SCHED_OTHER
+  int cpu = -1;                                   ///< pin to this CPU, -1 = no pinning
+  bool lock_memory = true;                        ///< mlockall(MCL_CURRENT | MCL_FUTURE)
   std::size_t stack_prefault_bytes = 256 * 1024;  ///< touch this much stack up front
   RtPolicy policy = RtPolicy::kBestEffort;
 };

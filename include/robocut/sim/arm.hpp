@@ -9,10 +9,10 @@
 namespace robocut::sim {
 
 struct ArmParams {
-  double lag_s = 0.025;          ///< velocity lag tau [s] (UR speedl response)
-  double max_accel_mps2 = 2.5;   ///< hard acceleration cap of the arm
-  double wrist_speed_rps = 1.0;  ///< wrist 3 speed for the knife switch [rad/s]
-  double wrist_min_rad = -6.283; ///< wrist 3 joint range (UR5e: +-360 deg)
+  double lag_s = 0.025;           ///< velocity lag tau [s] (UR speedl response)
+  double max_accel_mps2 = 2.5;    ///< hard acceleration cap of the arm
+  double wrist_speed_rps = 1.0;   ///< wrist 3 speed for the knife switch [rad/s]
+  double wrist_min_rad = -6.283;  ///< wrist 3 joint range (UR5e: +-360 deg)
   double wrist_max_rad = 6.283;
 };
 
@@ -33,7 +33,9 @@ class KinematicArm {
   /// Turn wrist 3 to `q6_rad` (false if outside the joint range: nothing happens).
   bool command_wrist(double q6_rad) noexcept;
   /// Decelerate to rest (stopl).
-  void command_stop(double accel_mps2) noexcept { command_velocity(common::Vec3::Zero(), accel_mps2); }
+  void command_stop(double accel_mps2) noexcept {
+    command_velocity(common::Vec3::Zero(), accel_mps2);
+  }
 
   void step(double dt) noexcept;
 

@@ -14,11 +14,11 @@ namespace robocut::sim {
 /// One food sample: the library's parameters with per-sample variability applied, plus the
 /// toughness heterogeneity field of the current slice.
 struct FoodSample {
-  static constexpr int kFieldN = 1024;       ///< samples of h(c)
-  static constexpr double kFieldStep = 1e-4; ///< [m] between samples (10.24 cm deep in all)
+  static constexpr int kFieldN = 1024;        ///< samples of h(c)
+  static constexpr double kFieldStep = 1e-4;  ///< [m] between samples (10.24 cm deep in all)
 
-  FoodParams p;                     ///< randomised parameters
-  std::array<float, kFieldN> h{};   ///< toughness heterogeneity h(c), clipped to [0.5, 1.6]
+  FoodParams p;                    ///< randomised parameters
+  std::array<float, kFieldN> h{};  ///< toughness heterogeneity h(c), clipped to [0.5, 1.6]
 
   /// Draw a sample of `base` from `seed`; `randomise` = false gives the nominal food.
   static FoodSample draw(const FoodParams& base, std::uint64_t seed, bool randomise = true);
@@ -31,19 +31,19 @@ struct FoodSample {
 
 /// Kinematic input for one step. Depth is measured down from the food's top surface.
 struct ContactInput {
-  double depth_m = 0;     ///< nominal edge depth below the top (TCP-side, before compliance)
-  double vz_down_mps = 0; ///< edge velocity, positive downward
-  double vx_mps = 0;      ///< edge velocity along the blade (sawing)
+  double depth_m = 0;      ///< nominal edge depth below the top (TCP-side, before compliance)
+  double vz_down_mps = 0;  ///< edge velocity, positive downward
+  double vx_mps = 0;       ///< edge velocity along the blade (sawing)
 };
 
 /// Forces the knife applies to the food and board (push positive down, x along +x).
 struct ContactForces {
-  double push_z_n = 0;    ///< vertical force [N], >= 0 when pressing
-  double push_x_n = 0;    ///< horizontal force [N]
-  double edge_n = 0;      ///< edge (indentation/fracture) part of push_z
-  double board_n = 0;     ///< board part of push_z
+  double push_z_n = 0;  ///< vertical force [N], >= 0 when pressing
+  double push_x_n = 0;  ///< horizontal force [N]
+  double edge_n = 0;    ///< edge (indentation/fracture) part of push_z
+  double board_n = 0;   ///< board part of push_z
   double friction_z_n = 0;
-  bool advancing = false; ///< the crack advanced this step
+  bool advancing = false;  ///< the crack advanced this step
 };
 
 class CuttingModel {
@@ -85,16 +85,16 @@ class CuttingModel {
 
   /// Material constants of one layer (flesh or skin), fixed per sample and knife.
   struct Layer {
-    double e = 0;       // modulus in the indentation law
-    double r_eff = 0;   // R * S_k * (1 + X (1 - T_k))
-    double wedge = 0;   // W = p_w t_k / 2
+    double e = 0;      // modulus in the indentation law
+    double r_eff = 0;  // R * S_k * (1 + X (1 - T_k))
+    double wedge = 0;  // W = p_w t_k / 2
   };
   [[nodiscard]] const Layer& layer(double c) const noexcept { return in_skin(c) ? skin_ : flesh_; }
 
   static constexpr int kTableN = 128;
   std::array<double, kTableN + 1> area_{};   // flank area at depth i * height / kTableN
   std::array<double, kTableN + 1> chord_{};  // chord at depth i * height / kTableN
-  double table_scale_ = 1;  // kTableN / height
+  double table_scale_ = 1;                   // kTableN / height
   Layer flesh_, skin_;
   double eta_ = 0;          // slicing efficiency eta_k * chi
   double init_chord_ = 0;   // contact chord before initiation
@@ -104,8 +104,8 @@ class CuttingModel {
   double k_s_;
   double inv_k_s_;
   double height_;
-  double c_ = 0;          // crack depth [m]
-  double d_e_ = -1;       // edge depth after compliance [m]
+  double c_ = 0;     // crack depth [m]
+  double d_e_ = -1;  // edge depth after compliance [m]
   bool initiated_ = false;
 };
 

@@ -17,15 +17,15 @@ namespace robocut::sim {
 struct SliceSpec {
   std::string food;
   KnifeId knife = KnifeId::kFruit;
-  double fz_n = -15.0;        ///< target force Fz~ [N]
-  double vs_cm_s = 1.0;       ///< sawing speed Vs~ [cm/s]
-  std::uint64_t seed = 1;     ///< food sample, heterogeneity and sensor noise
-  int slice_index = 0;        ///< which cross-section of the sample (new toughness field)
-  bool randomise = true;      ///< per-sample variability on
-  double timeout_s = 10.0;    ///< a slice not complete by then is "stuck" (paper: 10 s)
-  double start_gap_m = 0.002; ///< edge this far above the food at the start
-  int max_control_ticks = 0;  ///< > 0: halt after this many ticks (trial cut: 200)
-  double post_cut_s = 0.25;   ///< keep pressing after completion (board contact in the trace)
+  double fz_n = -15.0;         ///< target force Fz~ [N]
+  double vs_cm_s = 1.0;        ///< sawing speed Vs~ [cm/s]
+  std::uint64_t seed = 1;      ///< food sample, heterogeneity and sensor noise
+  int slice_index = 0;         ///< which cross-section of the sample (new toughness field)
+  bool randomise = true;       ///< per-sample variability on
+  double timeout_s = 10.0;     ///< a slice not complete by then is "stuck" (paper: 10 s)
+  double start_gap_m = 0.002;  ///< edge this far above the food at the start
+  int max_control_ticks = 0;   ///< > 0: halt after this many ticks (trial cut: 200)
+  double post_cut_s = 0.25;    ///< keep pressing after completion (board contact in the trace)
 };
 
 /// A measured sample at the control rate (task frame: pressing down reads negative).
@@ -34,17 +34,17 @@ struct ForceSample {
 };
 
 struct SliceResult {
-  bool cut = false;            ///< completed within the time-out
-  bool halted = false;         ///< stopped by max_control_ticks
-  double time_s = 0;           ///< to completion (or to the end)
-  double work_x_j = 0;         ///< E^x = sum Fx dx (measured force, TCP motion)
-  double work_z_j = 0;         ///< E^z = sum Fz dz
-  double energy_j = 0;         ///< |E^x| + |E^z|
-  double peak_fz_n = 0;        ///< max |Fz| measured
-  double peak_fx_n = 0;        ///< max |Fx| measured
-  double crack_m = 0;          ///< crack depth reached
-  double height_m = 0;         ///< food height (cut depth)
-  double descent_m = 0;        ///< TCP descent from first contact to the end
+  bool cut = false;      ///< completed within the time-out
+  bool halted = false;   ///< stopped by max_control_ticks
+  double time_s = 0;     ///< to completion (or to the end)
+  double work_x_j = 0;   ///< E^x = sum Fx dx (measured force, TCP motion)
+  double work_z_j = 0;   ///< E^z = sum Fz dz
+  double energy_j = 0;   ///< |E^x| + |E^z|
+  double peak_fz_n = 0;  ///< max |Fz| measured
+  double peak_fx_n = 0;  ///< max |Fx| measured
+  double crack_m = 0;    ///< crack depth reached
+  double height_m = 0;   ///< food height (cut depth)
+  double descent_m = 0;  ///< TCP descent from first contact to the end
   int control_ticks = 0;
   std::vector<ForceSample> samples;  ///< every control tick (filled when requested)
 };

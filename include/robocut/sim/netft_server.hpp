@@ -14,18 +14,18 @@
 namespace robocut::sim {
 
 struct NetFtServerOptions {
-  int port = 0;                  ///< 0 = kernel-assigned (tests)
-  double rate_hz = 1000;         ///< record rate (1..7000)
-  int buffered_records = 10;     ///< records per datagram in buffered mode
+  int port = 0;               ///< 0 = kernel-assigned (tests)
+  double rate_hz = 1000;      ///< record rate (1..7000)
+  int buffered_records = 10;  ///< records per datagram in buffered mode
   // Fault knobs.
-  int drop_every = 0;            ///< drop every Nth datagram (deterministic loss), 0 = off
-  double loss_probability = 0;   ///< random loss per datagram
-  int burst_every = 0;           ///< every N datagrams drop a burst ...
-  int burst_length = 0;          ///< ... of this many
-  double delay_ms = 0;           ///< hold each datagram this long before sending
-  bool stuck = false;            ///< values frozen and ft_sequence stalled
-  bool saturate = false;         ///< status word reports transducer saturation (bit 17)
-  double silence_after_s = -1;   ///< stop sending this long after the stream starts (-1 = never)
+  int drop_every = 0;           ///< drop every Nth datagram (deterministic loss), 0 = off
+  double loss_probability = 0;  ///< random loss per datagram
+  int burst_every = 0;          ///< every N datagrams drop a burst ...
+  int burst_length = 0;         ///< ... of this many
+  double delay_ms = 0;          ///< hold each datagram this long before sending
+  bool stuck = false;           ///< values frozen and ft_sequence stalled
+  bool saturate = false;        ///< status word reports transducer saturation (bit 17)
+  double silence_after_s = -1;  ///< stop sending this long after the stream starts (-1 = never)
   std::uint64_t seed = 1;
 };
 
@@ -59,7 +59,8 @@ class NetFtServer {
   std::atomic<bool> running_{false};
   std::atomic<bool> saturate_{false};
   std::atomic<bool> silent_{false};
-  std::atomic<std::uint64_t> commands_{0}, datagrams_{0}, records_{0}, dropped_{0}, bad_{0}, biases_{0}, redirects_{0};
+  std::atomic<std::uint64_t> commands_{0}, datagrams_{0}, records_{0}, dropped_{0}, bad_{0},
+      biases_{0}, redirects_{0};
 };
 
 }  // namespace robocut::sim

@@ -78,9 +78,9 @@ class Plant {
   common::Wrench reading_;
   static std::optional<KnifeId> compute_knife_down(double q6) noexcept;
   common::TimeNs dt_ns_;
-  mutable double down_q6_ = std::nan("");   // knife-down cache, per wrist angle
+  mutable double down_q6_ = std::nan("");  // knife-down cache, per wrist angle
   mutable std::optional<KnifeId> down_;
-  mutable double edge_q6_ = std::nan("");   // edge offset cache, per wrist angle
+  mutable double edge_q6_ = std::nan("");  // edge offset cache, per wrist angle
   mutable common::Vec3 edge_offset_ = common::Vec3::Zero();
   common::Vec3 contact_base_ = common::Vec3::Zero();
   ContactForces forces_;

@@ -35,14 +35,15 @@ class RtdeBackend {
 };
 
 struct RtdeServerOptions {
-  int port = 0;               ///< 0 = kernel-assigned
+  int port = 0;                              ///< 0 = kernel-assigned
   std::uint32_t version[4] = {5, 15, 0, 0};  ///< PolyScope 5.15 controller version
-  int stall_close_ms = 1000;  ///< close a client whose socket stayed full this long
+  int stall_close_ms = 1000;                 ///< close a client whose socket stayed full this long
   int send_buffer = 64 * 1024;
 };
 
 struct RtdeServerStats {
-  std::uint64_t connections = 0, closed_not_reading = 0, data_packages_sent = 0, inputs_received = 0;
+  std::uint64_t connections = 0, closed_not_reading = 0, data_packages_sent = 0,
+                inputs_received = 0;
   std::uint64_t cycles = 0, malformed = 0;
 };
 
@@ -68,7 +69,8 @@ class RtdeServer {
   std::atomic<bool> running_{false};
   std::atomic<bool> drop_{false};
   std::atomic<int> skip_{0};
-  std::atomic<std::uint64_t> connections_{0}, closed_{0}, sent_{0}, inputs_{0}, cycles_{0}, malformed_{0};
+  std::atomic<std::uint64_t> connections_{0}, closed_{0}, sent_{0}, inputs_{0}, cycles_{0},
+      malformed_{0};
 };
 
 }  // namespace robocut::sim

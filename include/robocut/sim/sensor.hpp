@@ -18,9 +18,9 @@
 namespace robocut::sim {
 
 struct SensorParams {
-  double noise_force_n = 0.4;        ///< white noise sigma per force axis [N]
-  double noise_torque_nm = 0.01;     ///< [N m]
-  double bias_force_n = 2.0;         ///< initial bias, uniform in +- this [N]
+  double noise_force_n = 0.4;     ///< white noise sigma per force axis [N]
+  double noise_torque_nm = 0.01;  ///< [N m]
+  double bias_force_n = 2.0;      ///< initial bias, uniform in +- this [N]
   double bias_torque_nm = 0.1;
   double drift_force_n_sqrt_s = 0.05;  ///< bias random walk [N / sqrt(s)]
   double drift_torque_nm_sqrt_s = 0.002;

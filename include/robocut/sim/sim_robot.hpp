@@ -36,7 +36,9 @@ class SimRobot final : public RtdeBackend {
   void set_robot_mode(std::int32_t m) noexcept { robot_mode_.store(m); }
   [[nodiscard]] std::int32_t robot_mode() const noexcept { return robot_mode_.load(); }
   /// The sensor reading in counts, for the Net F/T server (written every cycle).
-  [[nodiscard]] const rt::LatestSlot<std::array<std::int32_t, 6>>& sensor_counts() const noexcept { return counts_; }
+  [[nodiscard]] const rt::LatestSlot<std::array<std::int32_t, 6>>& sensor_counts() const noexcept {
+    return counts_;
+  }
 
  private:
   Plant& plant_;

@@ -9,8 +9,30 @@
 
 namespace robocut::ur {
 
-enum class RobotMode { kNoController, kDisconnected, kConfirmSafety, kBooting, kPowerOff, kPowerOn, kIdle, kBackdrive, kRunning, kUnknown };
-enum class SafetyStatus { kNormal, kReduced, kProtectiveStop, kRecovery, kSafeguardStop, kSystemEmergencyStop, kRobotEmergencyStop, kViolation, kFault, kUnknown };
+enum class RobotMode {
+  kNoController,
+  kDisconnected,
+  kConfirmSafety,
+  kBooting,
+  kPowerOff,
+  kPowerOn,
+  kIdle,
+  kBackdrive,
+  kRunning,
+  kUnknown
+};
+enum class SafetyStatus {
+  kNormal,
+  kReduced,
+  kProtectiveStop,
+  kRecovery,
+  kSafeguardStop,
+  kSystemEmergencyStop,
+  kRobotEmergencyStop,
+  kViolation,
+  kFault,
+  kUnknown
+};
 enum class UnlockResult { kUnlocked, kTooEarly };
 
 class DashboardClient {
@@ -55,7 +77,8 @@ struct RecoveryOptions {
   std::function<void(const std::string&)> progress;
   std::function<void()> resend_program;  ///< if set, used instead of `play`
 };
-void recover_from_protective_stop(DashboardClient& d, common::Clock& clock, const RecoveryOptions& o = {});
+void recover_from_protective_stop(DashboardClient& d, common::Clock& clock,
+                                  const RecoveryOptions& o = {});
 
 const char* to_string(RobotMode m);
 const char* to_string(SafetyStatus s);

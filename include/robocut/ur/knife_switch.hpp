@@ -9,7 +9,8 @@
 namespace robocut::ur {
 
 /// Target wrist-3 angle for a knife switch from `q6`, or nullopt if neither direction fits.
-inline std::optional<double> knife_switch_target(double q6, double q_min = -2 * M_PI, double q_max = 2 * M_PI) {
+inline std::optional<double> knife_switch_target(double q6, double q_min = -2 * M_PI,
+                                                 double q_max = 2 * M_PI) {
   const double up = q6 + M_PI, down = q6 - M_PI;
   const bool up_ok = up <= q_max, down_ok = down >= q_min;
   if (up_ok && down_ok) return std::abs(up) <= std::abs(down) ? up : down;

@@ -15,10 +15,10 @@ inline constexpr int kParamCount = 8;
 
 enum Command : std::int32_t {
   kCmdNone = 0,
-  kCmdSpeedL = 1,    ///< params: vx, vy, vz [m/s], acceleration [m/s^2]
-  kCmdStop = 2,      ///< params: deceleration [m/s^2]
-  kCmdMoveL = 3,     ///< params: x, y, z [m], speed [m/s], acceleration [m/s^2]
-  kCmdMoveWrist = 4, ///< params: target wrist 3 angle [rad], speed [rad/s]
+  kCmdSpeedL = 1,     ///< params: vx, vy, vz [m/s], acceleration [m/s^2]
+  kCmdStop = 2,       ///< params: deceleration [m/s^2]
+  kCmdMoveL = 3,      ///< params: x, y, z [m], speed [m/s], acceleration [m/s^2]
+  kCmdMoveWrist = 4,  ///< params: target wrist 3 angle [rad], speed [rad/s]
 };
 
 // ---- outputs (robot -> robocutd) ----

@@ -11,12 +11,12 @@ namespace robocut::ur {
 
 /// Trivially copyable: crosses threads through a LatestSlot.
 struct RobotState {
-  double timestamp = 0;           ///< controller time [s]
-  double tcp_pose[6] = {};        ///< actual_TCP_pose (x y z [m], rotation vector [rad])
-  double tcp_speed[6] = {};       ///< actual_TCP_speed
-  double q[6] = {};               ///< actual_q [rad]
-  std::int32_t robot_mode = -1;   ///< -1 NO_CONTROLLER ... 7 RUNNING
-  std::int32_t safety_mode = 0;   ///< 1 NORMAL, 3 PROTECTIVE_STOP, ...
+  double timestamp = 0;          ///< controller time [s]
+  double tcp_pose[6] = {};       ///< actual_TCP_pose (x y z [m], rotation vector [rad])
+  double tcp_speed[6] = {};      ///< actual_TCP_speed
+  double q[6] = {};              ///< actual_q [rad]
+  std::int32_t robot_mode = -1;  ///< -1 NO_CONTROLLER ... 7 RUNNING
+  std::int32_t safety_mode = 0;  ///< 1 NORMAL, 3 PROTECTIVE_STOP, ...
   std::uint32_t safety_status_bits = 0;
   std::uint32_t robot_status_bits = 0;  ///< bit 1: program running
   std::uint32_t runtime_state = 0;      ///< 2 PLAYING
@@ -49,7 +49,8 @@ class Recipe {
   std::size_t bytes = 0;  ///< payload size after the recipe id
   /// Build from the requested names and the controller's types reply. Throws ProtocolError...
   /// (robocut::FormatError) naming a NOT_FOUND or IN_USE field and the likely cause.
-  static Recipe from_reply(const std::vector<std::string>& names, std::string_view types, std::uint8_t id, bool inputs);
+  static Recipe from_reply(const std::vector<std::string>& names, std::string_view types,
+                           std::uint8_t id, bool inputs);
 };
 
 /// Precomputed decoder of a data package into RobotState for one output recipe.
@@ -75,7 +76,8 @@ class CommandEncoder {
  public:
   explicit CommandEncoder(const Recipe& r);
   /// Fill the package for command `cmd`, sequence `seq`, params; returns its bytes.
-  std::span<const std::uint8_t> rt_encode(std::int32_t cmd, std::int32_t seq, const double params[8]) noexcept;
+  std::span<const std::uint8_t> rt_encode(std::int32_t cmd, std::int32_t seq,
+                                          const double params[8]) noexcept;
 
  private:
   std::uint8_t id_;

@@ -59,12 +59,15 @@ class RtdeClient {
   explicit RtdeClient(RtdeClientOptions opt);
   ~RtdeClient();
   /// Full initialisation. Throws IoError (cannot connect, time-out, connection closed) or
-  /// FormatError (protocol 2 refused, NOT_FOUND / IN_USE fields, malformed reply), naming the cause.
+  /// FormatError (protocol 2 refused, NOT_FOUND / IN_USE fields, malformed reply), naming the
+  /// cause.
   void connect();
   void disconnect();
   /// disconnect() + connect(): recipes, start, everything again.
   void reconnect();
-  [[nodiscard]] bool connected() const noexcept { return connected_.load(std::memory_order_acquire); }
+  [[nodiscard]] bool connected() const noexcept {
+    return connected_.load(std::memory_order_acquire);
+  }
 
   /// Newest state; false if none has arrived on this connection. RT-safe.
   bool rt_latest(RobotState& s) const noexcept { return slot_.read(s) > 0; }
@@ -95,7 +98,8 @@ class RtdeClient {
   std::unique_ptr<CommandEncoder> encoder_;
   rt::LatestSlot<RobotState> slot_;
   rt::SpscRing<TextMessage> messages_{64, rt::OnFull::kOverwriteOldest};
-  std::atomic<std::uint64_t> packages_{0}, gaps_{0}, deadline_{0}, malformed_{0}, texts_{0}, sent_{0}, send_fail_{0}, connects_{0};
+  std::atomic<std::uint64_t> packages_{0}, gaps_{0}, deadline_{0}, malformed_{0}, texts_{0},
+      sent_{0}, send_fail_{0}, connects_{0};
 };
 
 }  // namespace robocut::ur

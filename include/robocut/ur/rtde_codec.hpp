@@ -26,8 +26,9 @@ enum class Type : std::uint8_t {
 bool known_type(std::uint8_t t) noexcept;
 
 inline constexpr std::size_t kHeaderSize = 3;
-inline constexpr std::size_t kMaxPackage = 4096;  ///< larger than any package this client sends or expects
-inline constexpr std::size_t kMaxNames = 2048;    ///< the guide's limit on a names list
+inline constexpr std::size_t kMaxPackage =
+    4096;  ///< larger than any package this client sends or expects
+inline constexpr std::size_t kMaxNames = 2048;  ///< the guide's limit on a names list
 
 /// A decoded package: a view into the reassembly buffer, valid until the next feed/consume.
 struct Package {
@@ -37,8 +38,18 @@ struct Package {
 
 // ---- field types ----
 enum class FieldType : std::uint8_t {
-  kBool, kUint8, kUint32, kUint64, kInt32, kDouble, kVector3d, kVector6d, kVector6Int32,
-  kVector6Uint32, kNotFound, kInUse
+  kBool,
+  kUint8,
+  kUint32,
+  kUint64,
+  kInt32,
+  kDouble,
+  kVector3d,
+  kVector6d,
+  kVector6Int32,
+  kVector6Uint32,
+  kNotFound,
+  kInUse
 };
 /// "DOUBLE" -> kDouble ...; false for an unknown type name.
 bool parse_field_type(std::string_view s, FieldType& out) noexcept;
@@ -46,26 +57,33 @@ const char* field_type_name(FieldType t) noexcept;
 std::size_t field_size(FieldType t) noexcept;  ///< bytes on the wire (0 for markers)
 
 // ---- encoders (return bytes written, 0 if `out` is too small) ----
-std::size_t encode_request_protocol_version(std::uint16_t version, std::span<std::uint8_t> out) noexcept;
+std::size_t encode_request_protocol_version(std::uint16_t version,
+                                            std::span<std::uint8_t> out) noexcept;
 std::size_t encode_get_urcontrol_version(std::span<std::uint8_t> out) noexcept;
-std::size_t encode_setup_outputs(double frequency_hz, std::string_view names, std::span<std::uint8_t> out) noexcept;
+std::size_t encode_setup_outputs(double frequency_hz, std::string_view names,
+                                 std::span<std::uint8_t> out) noexcept;
 std::size_t encode_setup_inputs(std::string_view names, std::span<std::uint8_t> out) noexcept;
 std::size_t encode_start(std::span<std::uint8_t> out) noexcept;
 std::size_t encode_pause(std::span<std::uint8_t> out) noexcept;
 /// U package: recipe id, then `data` (already packed in recipe order).
-std::size_t encode_data_package(std::uint8_t recipe_id, std::span<const std::uint8_t> data, std::span<std::uint8_t> out) noexcept;
-std::size_t encode_text_message(std::string_view msg, std::string_view source, std::uint8_t level, std::span<std::uint8_t> out) noexcept;
+std::size_t encode_data_package(std::uint8_t recipe_id, std::span<const std::uint8_t> data,
+                                std::span<std::uint8_t> out) noexcept;
+std::size_t encode_text_message(std::string_view msg, std::string_view source, std::uint8_t level,
+                                std::span<std::uint8_t> out) noexcept;
 // Replies (the controller's side, used by the simulator).
 std::size_t encode_accepted(Type t, bool accepted, std::span<std::uint8_t> out) noexcept;
-std::size_t encode_urcontrol_version(const std::uint32_t v[4], std::span<std::uint8_t> out) noexcept;
-std::size_t encode_setup_reply(Type t, std::uint8_t recipe_id, std::string_view types, std::span<std::uint8_t> out) noexcept;
+std::size_t encode_urcontrol_version(const std::uint32_t v[4],
+                                     std::span<std::uint8_t> out) noexcept;
+std::size_t encode_setup_reply(Type t, std::uint8_t recipe_id, std::string_view types,
+                               std::span<std::uint8_t> out) noexcept;
 
 // ---- decoders of payloads ----
-bool decode_accepted(const Package& p, bool& accepted) noexcept;           ///< V, S, P replies
+bool decode_accepted(const Package& p, bool& accepted) noexcept;  ///< V, S, P replies
 bool decode_urcontrol_version(const Package& p, std::uint32_t v[4]) noexcept;
 /// O/I reply: recipe id and the type names (comma-separated).
 bool decode_setup_reply(const Package& p, std::uint8_t& id, std::string_view& types) noexcept;
-bool decode_text_message(const Package& p, std::string_view& msg, std::string_view& source, std::uint8_t& level) noexcept;
+bool decode_text_message(const Package& p, std::string_view& msg, std::string_view& source,
+                         std::uint8_t& level) noexcept;
 /// O request (simulator side): frequency and names.
 bool decode_setup_outputs_request(const Package& p, double& freq, std::string_view& names) noexcept;
 bool decode_request_protocol_version(const Package& p, std::uint16_t& v) noexcept;
