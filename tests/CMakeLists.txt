@@ -117,3 +117,8 @@ set_tests_properties(robocut_sim_session_keeps_the_fruit_knife_for_cucumber PROP
   PASS_REGULAR_EXPRESSION "fruit knife \\(library: fruit\\).*\\| 2 \\| cut \\|")
 add_test(NAME robocut_sim_session_rejects_an_unknown_food COMMAND robocut-sim session --food durian)
 set_tests_properties(robocut_sim_session_rejects_an_unknown_food PROPERTIES LABELS unit WILL_FAIL TRUE)
+
+# A log that cannot be written (disk full: /dev/full) fails the command instead of passing silently.
+add_test(NAME robocut_sim_cut_fails_when_the_log_cannot_be_written
+  COMMAND robocut-sim cut --food potato --knife fruit --fz -15 --vs 1 --log /dev/full)
+set_tests_properties(robocut_sim_cut_fails_when_the_log_cannot_be_written PROPERTIES LABELS unit WILL_FAIL TRUE)

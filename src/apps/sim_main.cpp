@@ -214,6 +214,11 @@ int main(int argc, char** argv) {
       opt.log = writer.get();
       const auto r = ls.run_slice(spec, opt);
       if (writer) writer->close();
+      if (!r.log_error.empty()) {
+        std::fprintf(stderr, "robocut-sim: the session log is incomplete: %s\n",
+                     r.log_error.c_str());
+        return kExitError;
+      }
       if (json_out) {
         json j = result_json(r);
         j["food"] = spec.food;

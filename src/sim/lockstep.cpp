@@ -118,8 +118,11 @@ bool SliceRunner::rt_tick() noexcept {
   if (opt_.keep_samples || opt_.log != nullptr) {
     try {
       record(out, t);
-    } catch (...) {
-      // A failing log (disk full) must not stop the simulated cut; the writer keeps its error.
+    } catch (const std::exception& e) {
+      // A failing log (disk full) must not stop the simulated cut, nor be lost: keep the first
+      // error and stop writing.
+      if (res_.log_error.empty()) res_.log_error = e.what();
+      opt_.log = nullptr;
     }
   }
 

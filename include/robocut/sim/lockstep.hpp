@@ -47,6 +47,7 @@ struct SliceResult {
   double descent_m = 0;  ///< TCP descent from first contact to the end
   int control_ticks = 0;
   std::vector<ForceSample> samples;  ///< every control tick (filled when requested)
+  std::string log_error;             ///< non-empty if writing the log failed (the cut went on)
 };
 
 struct SliceOptions {
