@@ -2,10 +2,12 @@
 // compensated sample being visible in the source's slot, at 1 kHz over 10 s.
 #include <arpa/inet.h>
 #include <benchmark/benchmark.h>
+
 #include <netinet/in.h>
 #include <poll.h>
 #include <sys/socket.h>
 #include <unistd.h>
+#include "latency_counters.hpp"
 
 #include <algorithm>
 #include <thread>
@@ -84,16 +86,7 @@ static void BM_DatagramToSlotLatency1kHz(benchmark::State& st) {
     }
     src.stop();
     ::close(fd);
-    std::sort(lat.begin(), lat.end());
-    auto pct = [&](double q) {
-      return static_cast<double>(
-                 lat[static_cast<std::size_t>(q * static_cast<double>(lat.size() - 1))]) /
-             1000.0;
-    };
-    st.counters["p50_us"] = pct(0.5);
-    st.counters["p99_us"] = pct(0.99);
-    st.counters["max_us"] = static_cast<double>(lat.back()) / 1000.0;
-    st.counters["samples"] = static_cast<double>(lat.size());
+    bench::report_latency(st, lat, "samples");
   }
 }
 BENCHMARK(BM_DatagramToSlotLatency1kHz)->Iterations(1)->Unit(benchmark::kSecond)->UseRealTime();

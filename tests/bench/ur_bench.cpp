@@ -2,6 +2,8 @@
 // simulator to the value being visible in the client's slot (500 Hz, 10 s).
 #include <benchmark/benchmark.h>
 
+#include "latency_counters.hpp"
+
 #include <algorithm>
 #include <atomic>
 #include <ctime>
@@ -139,16 +141,7 @@ static void BM_StateChangeToClientSlotLatency(benchmark::State& st) {
     }
     c.disconnect();
     server.stop();
-    std::sort(lat.begin(), lat.end());
-    auto pct = [&](double q) {
-      return static_cast<double>(
-                 lat[static_cast<std::size_t>(q * static_cast<double>(lat.size() - 1))]) /
-             1000.0;
-    };
-    st.counters["p50_us"] = pct(0.5);
-    st.counters["p99_us"] = pct(0.99);
-    st.counters["max_us"] = static_cast<double>(lat.back()) / 1000.0;
-    st.counters["changes"] = static_cast<double>(lat.size());
+    bench::report_latency(st, lat, "changes");
   }
 }
 BENCHMARK(BM_StateChangeToClientSlotLatency)
