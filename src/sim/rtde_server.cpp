@@ -295,8 +295,8 @@ void RtdeServer::run() {
         if (now - c.blocked_since >
                 static_cast<common::TimeNs>(opt_.stall_close_ms) * common::kNsPerMs ||
             c.tx.size() > 4 * 1024 * 1024) {
-          ++closed_;
           kill(c);
+          ++closed_;  // counted once the socket is closed, so a reader of the stat sees the close
         }
       } else {
         c.blocked_since = 0;

@@ -194,7 +194,10 @@ TEST(RtdeLoopback, AClientThatStopsReadingIsDisconnected) {
   raw.send(b, ur::rtde::encode_start(b));
   // ... and never read again.
   ASSERT_TRUE(wait_until([&] { return cell.server->stats().closed_not_reading >= 1; }, 60));
-  EXPECT_TRUE(raw.closed_by_peer());
+  // The server's socket may still be flushing what it had queued before its FIN: drain until the
+  // end of the stream arrives instead of expecting it in the first read.
+  EXPECT_TRUE(wait_until([&] { return raw.closed_by_peer(); }, 10));
+  EXPECT_EQ(cell.server->stats().closed_not_reading, 1U);
 }
 
 TEST(RtdeLoopback, MalformedOrOversizedPackagesCloseThatConnectionOnly) {
