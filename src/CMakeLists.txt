@@ -47,4 +47,9 @@ robocut_module(knife
   SOURCES knife/features.cpp knife/dataset.cpp knife/classifier.cpp knife/experiment.cpp
   DEPS robocut::common robocut::sim robocut_libsvm)
 
+robocut_module(daemon
+  SOURCES daemon/api.cpp daemon/control_loop.cpp daemon/daemon.cpp
+  DEPS robocut::control robocut::ft robocut::ur robocut::log robocut::sim robocut::knife
+       nlohmann_json::nlohmann_json spdlog::spdlog PkgConfig::SYSTEMD)
+
 add_subdirectory(apps)

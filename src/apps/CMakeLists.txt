@@ -6,7 +6,8 @@ function(robocut_app name)
 endfunction()
 
 robocut_app(robocutd SOURCES robocutd_main.cpp
-  DEPS robocut::common robocut::rt CLI11::CLI11 spdlog::spdlog)
+  DEPS robocut::daemon CLI11::CLI11 spdlog::spdlog)
+target_compile_definitions(robocutd PRIVATE ROBOCUT_FIRMWARE_DIR="${ROBOCUT_FIRMWARE_DIR}")
 robocut_app(robocut-jitter SOURCES jitter_main.cpp
   DEPS robocut::common robocut::rt CLI11::CLI11 nlohmann_json::nlohmann_json)
 robocut_app(robocut-sim SOURCES sim_main.cpp

@@ -1,29 +1,65 @@
-// robocutd: the robocut real-time daemon. This build implements configuration checking; the
-// daemon proper arrives with the daemon issue (see docs/architecture.md).
+// robocutd: the robocut real-time daemon (docs/operations.md).
+//   robocutd --config /etc/robocut/robocut.toml      a real UR5e and F/T sensor
+//   robocutd --sim [--food potato]                   the simulated cell, in-process, on loopback
+//   robocutd --check-config FILE                     validate a configuration and print it
 #include <CLI/CLI.hpp>
+#include <spdlog/spdlog.h>
 
+#include <csignal>
 #include <cstdio>
 #include <iostream>
 
 #include "robocut/common/config.hpp"
 #include "robocut/common/error.hpp"
 #include "robocut/common/version.hpp"
+#include "robocut/daemon/daemon.hpp"
 
 namespace {
 constexpr int kExitOk = 0;
+constexpr int kExitFailure = 1;
 constexpr int kExitConfig = 2;
+constexpr int kExitUnreachable = 3;  // robot, sensor or socket could not be set up
+constexpr int kExitRealtime = 4;     // threads.rt_policy = "enforce" and no real time
 constexpr int kExitUsage = 64;
+
+robocut::daemon::Daemon* g_daemon = nullptr;
+void on_signal(int) {
+  if (g_daemon != nullptr) g_daemon->request_shutdown();
+}
 }  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app{"robocutd: real-time food-cutting controller daemon for a UR5e"};
   std::string check_file;
   bool show_version = false;
+  robocut::daemon::DaemonOptions o;
   app.add_option("--check-config", check_file,
                  "Load and validate FILE, print the effective configuration, exit non-zero on "
                  "error")
       ->option_text("FILE");
   app.add_flag("--version", show_version, "Print the version and exit");
+  app.add_option("-c,--config", o.config_path,
+                 "Configuration file (default /etc/robocut/robocut.toml; with --sim the shipped "
+                 "firmware_cfg/robocut.toml)")
+      ->option_text("FILE");
+  app.add_flag("--sim", o.sim,
+               "Run the simulated UR5e, sensor and food in-process on loopback (no hardware)");
+  app.add_option("--food", o.food, "With --sim: the food in the vise (foods.toml id)")
+      ->capture_default_str();
+  app.add_option("--seed", o.seed, "With --sim: sample seed")->capture_default_str();
+  app.add_option("--socket", o.socket, "Command socket (overrides paths.socket)")
+      ->option_text("PATH");
+  app.add_option("--log-dir", o.log_dir, "Session logs (overrides paths.log_dir)")
+      ->option_text("DIR");
+  app.add_option("--foods", o.foods_file, "With --sim: food library (default beside the config)")
+      ->option_text("FILE");
+  app.add_option("--knives", o.knives_file,
+                 "With --sim: knife library (default beside the config)")
+      ->option_text("FILE");
+  app.add_option("--command-group", o.command_group,
+                 "Group allowed to send motion commands (overrides paths.command_group)");
+  app.add_flag("--learner-busy", o.learner_busy,
+               "Benchmark: keep the learner thread CPU-bound when it has no job");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -46,7 +82,33 @@ int main(int argc, char** argv) {
       return kExitConfig;
     }
   }
-  std::cerr << "robocutd: nothing to do; this build supports --check-config FILE and --version "
-               "(see --help)\n";
-  return kExitUsage;
+  if (o.config_path.empty()) {
+    o.config_path = o.sim ? std::string(ROBOCUT_FIRMWARE_DIR) + "/robocut.toml"
+                          : std::string("/etc/robocut/robocut.toml");
+  }
+  std::signal(SIGPIPE, SIG_IGN);
+  robocut::daemon::Daemon d(o);
+  g_daemon = &d;
+  std::signal(SIGINT, on_signal);
+  std::signal(SIGTERM, on_signal);
+  try {
+    d.start();
+  } catch (const robocut::ConfigError& e) {
+    spdlog::critical("{}", e.what());
+    return kExitConfig;
+  } catch (const robocut::RealtimeError& e) {
+    spdlog::critical("{} (set threads.rt_policy = \"best_effort\" to run without real time)",
+                     e.what());
+    return kExitRealtime;
+  } catch (const robocut::IoError& e) {
+    spdlog::critical("{}", e.what());
+    return kExitUnreachable;
+  } catch (const std::exception& e) {
+    spdlog::critical("start-up failed: {}", e.what());
+    return kExitFailure;
+  }
+  const int rc = d.run();
+  g_daemon = nullptr;
+  spdlog::info("robocutd stopped");
+  return rc == 0 ? kExitOk : kExitFailure;
 }

@@ -134,6 +134,22 @@ Config read_all(const toml::table& root, const std::string& file) {
     }
   }
   {
+    Section s = top.sub("cell");
+    auto& k = c.cell;
+    s.vec3("start_m", k.start_m, -2.0, 2.0);
+    s.number("board_tcp_z_m", k.board_tcp_z_m, -1.0, 2.0);
+    s.number("slice_thickness_m", k.slice_thickness_m, 0.001, 0.1);
+    s.number("retract_m", k.retract_m, 0.005, 0.3);
+    s.number("move_speed_mps", k.move_speed_mps, 0.001, 1.0);
+    s.number("move_accel_mps2", k.move_accel_mps2, 0.01, 5.0);
+    s.finish();
+    if (k.board_tcp_z_m >= k.start_m[2]) {
+      errs.push_back(file + ": cell.board_tcp_z_m (" + fmt_num(k.board_tcp_z_m) +
+                     ") must be below the start height cell.start_m[2] (" + fmt_num(k.start_m[2]) +
+                     ")");
+    }
+  }
+  {
     Section s = top.sub("threads");
     auto& t = c.threads;
     s.string("rt_policy", t.rt_policy, {"enforce", "best_effort"});
@@ -151,6 +167,7 @@ Config read_all(const toml::table& root, const std::string& file) {
     s.string("model_dir", p.model_dir);
     s.number("log_cap_mb", p.log_cap_mb, 1.0, 1e7);
     s.string("command_group", p.command_group);
+    s.string("knife_model", p.knife_model);
     s.finish();
     if (p.socket.size() >= 108) {
       errs.push_back(file + ": paths.socket is " + std::to_string(p.socket.size()) +
@@ -238,6 +255,12 @@ std::string to_toml(const Config& c) {
                              {"workspace_min_m", arr3(c.safety.workspace_min_m)},
                              {"workspace_max_m", arr3(c.safety.workspace_max_m)},
                              {"blackbox_seconds", c.safety.blackbox_seconds}}},
+      {"cell", toml::table{{"start_m", arr3(c.cell.start_m)},
+                           {"board_tcp_z_m", c.cell.board_tcp_z_m},
+                           {"slice_thickness_m", c.cell.slice_thickness_m},
+                           {"retract_m", c.cell.retract_m},
+                           {"move_speed_mps", c.cell.move_speed_mps},
+                           {"move_accel_mps2", c.cell.move_accel_mps2}}},
       {"threads", toml::table{{"rt_policy", c.threads.rt_policy},
                               {"control", thread(c.threads.control)},
                               {"sensor", thread(c.threads.sensor)},
@@ -247,7 +270,8 @@ std::string to_toml(const Config& c) {
                             {"log_dir", c.paths.log_dir},
                             {"model_dir", c.paths.model_dir},
                             {"log_cap_mb", c.paths.log_cap_mb},
-                            {"command_group", c.paths.command_group}}},
+                            {"command_group", c.paths.command_group},
+                            {"knife_model", c.paths.knife_model}}},
   };
   std::ostringstream os;
   os << root << '\n';
@@ -265,5 +289,12 @@ void throw_if_errors(const std::vector<std::string>& errs) {
 }  // namespace detail
 
 std::string config_digest(const Config& cfg) { return fnv1a64_hex(to_toml(cfg)); }
+
+std::string config_relative(const Config& cfg, const std::string& path) {
+  if (path.empty() || path.front() == '/' || cfg.source.empty()) return path;
+  const auto slash = cfg.source.rfind('/');
+  if (slash == std::string::npos) return path;
+  return cfg.source.substr(0, slash + 1) + path;
+}
 
 }  // namespace robocut::common

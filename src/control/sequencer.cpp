@@ -92,6 +92,14 @@ bool Sequencer::request_reset() noexcept {
   return true;
 }
 
+bool Sequencer::set_cell(const double start_m[3], double board_tcp_z_m) noexcept {
+  if (!idle_like(phase_)) return false;
+  for (int i = 0; i < 3; ++i) cfg_.start_m[i] = start_m[i];
+  cfg_.board_tcp_z_m = board_tcp_z_m;
+  slice_y_ = start_m[1];
+  return true;
+}
+
 SequencerOutput Sequencer::rt_tick(const SequencerInput& in) noexcept {
   SequencerOutput out;
   ++ticks_in_phase_;

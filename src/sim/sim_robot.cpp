@@ -24,7 +24,14 @@ void put_vec6(std::uint8_t* out, const double* v) {
 }
 }  // namespace
 
-SimRobot::SimRobot(Plant& plant) : plant_(plant) {}
+SimRobot::SimRobot(Plant& plant) : plant_(plant), slice_y_(plant.arm().position().y()) {
+  publish_geometry();
+}
+
+void SimRobot::publish_geometry() noexcept {
+  food_top_.store(plant_.food_top_z_m());
+  board_tcp_.store(plant_.arm().position().z() - plant_.edge_position().z());
+}
 
 bool SimRobot::output_type(std::string_view n, FieldType& t) const {
   int i;
@@ -128,9 +135,27 @@ void SimRobot::input_value(std::string_view n, const std::uint8_t* in) {
   }
 }
 
+void SimRobot::request_food(const std::string& food, std::uint64_t seed, double gap_m) {
+  const std::lock_guard<std::mutex> lock(food_mu_);
+  pending_food_ = food;
+  pending_seed_ = seed;
+  pending_gap_ = gap_m;
+}
+
 void SimRobot::cycle(double t, bool inputs_seen) {
   t_.store(t);
   auto& arm = plant_.arm();
+  if (std::unique_lock<std::mutex> lock(food_mu_, std::try_to_lock);
+      lock.owns_lock() && !pending_food_.empty()) {
+    plant_.load_food(pending_food_, pending_seed_, true);
+    arm.command_stop(10.0);
+    plant_.place_edge_above_food(pending_gap_);
+    pending_food_.clear();
+    slice_y_ = arm.position().y();
+    cross_sections_ = 0;
+    publish_geometry();
+    foods_loaded_.fetch_add(1);
+  }
   // Protective stop: injected, then held until unlocked.
   const double ps = pstop_at_.load();
   if (ps >= 0 && t >= ps && safety_mode_.load() != 3) {
@@ -168,6 +193,11 @@ void SimRobot::cycle(double t, bool inputs_seen) {
           arm.command_stop(p[0] > 0 ? p[0] : 10.0);
           out_int_[regs::kState] = regs::kStateStopped;
         } else if (cmd == regs::kCmdMoveL) {
+          if (std::abs(p[1] - slice_y_) > 5e-4) {
+            // Another position along the food: a fresh cross-section (new heterogeneity, no crack).
+            plant_.start_slice(++cross_sections_);
+            slice_y_ = p[1];
+          }
           arm.command_move(common::Vec3(p[0], p[1], p[2]), p[3], p[4]);
           out_int_[regs::kState] = regs::kStateMoving;
         } else if (cmd == regs::kCmdMoveWrist) {

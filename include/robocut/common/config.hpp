@@ -83,6 +83,17 @@ struct SafetyConfig {
   double blackbox_seconds = 5.0;  ///< state kept for the fault dump
 };
 
+/// Where the food sits in the cell (base frame). robocutd --sim takes these from the simulated
+/// plant instead.
+struct CellConfig {
+  std::array<double, 3> start_m{0.0, -0.40, 0.30};  ///< TCP above the first slice position
+  double board_tcp_z_m = 0.19;      ///< TCP height at which the down knife touches the board
+  double slice_thickness_m = 0.01;  ///< advance along +y between slices
+  double retract_m = 0.03;          ///< lift above the contact height after a slice
+  double move_speed_mps = 0.1;      ///< point-to-point moves
+  double move_accel_mps2 = 0.5;
+};
+
 struct ThreadConfig {
   int priority = 80;  ///< SCHED_FIFO 1..99
   int cpu = -1;       ///< CPU to pin to, -1 = no pinning
@@ -102,6 +113,7 @@ struct PathsConfig {
   std::string model_dir = "/var/lib/robocut/models";
   double log_cap_mb = 2048.0;  ///< total size of session logs before recording is refused
   std::string command_group = "robocut";  ///< group allowed to send motion commands
+  std::string knife_model = "models/knife_default.model";  ///< relative to the config file
 };
 
 struct Config {
@@ -110,6 +122,7 @@ struct Config {
   SensorConfig sensor;
   ControlConfig control;
   SafetyConfig safety;
+  CellConfig cell;
   ThreadsConfig threads;
   PathsConfig paths;
 };
@@ -123,5 +136,8 @@ Config parse_config(std::string_view text, const std::string& source_name);
 std::string to_toml(const Config& cfg);
 /// FNV-1a 64 digest of to_toml(cfg), hex; identifies a configuration in session logs.
 std::string config_digest(const Config& cfg);
+/// `path` as written in the configuration: absolute as is, relative to the directory of the
+/// configuration file otherwise.
+std::string config_relative(const Config& cfg, const std::string& path);
 
 }  // namespace robocut::common

@@ -111,7 +111,13 @@ class Sequencer {
   bool request_cut(int slices, const SetPointSource& src) noexcept;
   bool request_switch_knife() noexcept;
   void request_stop() noexcept;   ///< immediate safe stop: latches operator_stop
+  /// Latch a fault found outside the supervisor's inputs (a connection dropped). RT-safe.
+  void rt_latch_fault(common::Fault f) noexcept { safety_.rt_latch(f); }
   bool request_reset() noexcept;  ///< clears a latched fault; false if the cause persists
+  /// New cell geometry (another food in the vise): start above it and the board height. Only
+  /// when idle; false otherwise.
+  bool set_cell(const double start_m[3], double board_tcp_z_m) noexcept;
+  [[nodiscard]] const SequencerConfig& config() const noexcept { return cfg_; }
 
   /// One control tick. RT-safe.
   SequencerOutput rt_tick(const SequencerInput& in) noexcept;

@@ -6,6 +6,8 @@
 #include <array>
 #include <atomic>
 #include <cstdint>
+#include <mutex>
+#include <string>
 
 #include "robocut/rt/latest_slot.hpp"
 #include "robocut/sim/plant.hpp"
@@ -35,6 +37,16 @@ class SimRobot final : public RtdeBackend {
   /// Robot mode as RTDE reports it (3 POWER_OFF, 5 IDLE, 7 RUNNING); the dashboard changes it.
   void set_robot_mode(std::int32_t m) noexcept { robot_mode_.store(m); }
   [[nodiscard]] std::int32_t robot_mode() const noexcept { return robot_mode_.load(); }
+  /// Put another food in the vise (sample `seed`), applied at the next cycle on the server
+  /// thread; the knife is placed `gap_m` above it.
+  void request_food(const std::string& food, std::uint64_t seed, double gap_m = 0.02);
+  /// Cell geometry for the sequencer, published by the server thread (construction and every
+  /// food change): height of the top of the food and the TCP height at which the down knife's edge
+  /// touches the board.
+  [[nodiscard]] double food_top_z_m() const noexcept { return food_top_.load(); }
+  [[nodiscard]] double board_tcp_z_m() const noexcept { return board_tcp_.load(); }
+  /// Number of foods loaded by request_food() so far.
+  [[nodiscard]] int foods_loaded() const noexcept { return foods_loaded_.load(); }
   /// The sensor reading in counts, for the Net F/T server (written every cycle).
   [[nodiscard]] const rt::LatestSlot<std::array<std::int32_t, 6>>& sensor_counts() const noexcept {
     return counts_;
@@ -57,6 +69,16 @@ class SimRobot final : public RtdeBackend {
   std::atomic<double> t_{0};
   std::atomic<std::int32_t> robot_mode_{7};
   rt::LatestSlot<std::array<std::int32_t, 6>> counts_;
+  // A move to another position along the food (y) meets a fresh cross-section: the plant is 2-D.
+  double slice_y_ = 0;
+  int cross_sections_ = 0;
+  std::mutex food_mu_;  // request_food() vs cycle(); cycle() only try-locks
+  std::string pending_food_;
+  std::uint64_t pending_seed_ = 0;
+  double pending_gap_ = 0.02;
+  std::atomic<int> foods_loaded_{0};
+  std::atomic<double> food_top_{0}, board_tcp_{0};
+  void publish_geometry() noexcept;
 };
 
 }  // namespace robocut::sim

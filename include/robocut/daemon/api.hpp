@@ -1,0 +1,103 @@
+// The command API of robocutd: one JSON object per line over a Unix socket, one reply line per
+// request (plus event lines for `subscribe` and for requests sent with "wait": true).
+//
+//   request: {"cmd": "cut", "slices": 3, "fz_n": -30, "vs_cm_s": 2, "wait": true, "id": 7}
+//   reply:   {"ok": true, "id": 7, "cmd": "cut", "result": {...}}
+//            {"ok": false, "id": 7, "error": {"code": "out_of_range", "message": "..."}}
+//   event:   {"event": "slice", "job": 3, ...}
+//
+// Parsing and validation are pure functions here (unit-tested); the daemon executes requests.
+// docs/operations.md lists every request with its fields.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <string_view>
+
+#include "robocut/common/config.hpp"
+
+namespace robocut::daemon {
+
+inline constexpr std::size_t kMaxRequestBytes = 64 * 1024;  ///< longer lines are refused
+
+enum class Command : std::uint8_t {
+  kStatus,
+  kVersion,
+  kSubscribe,
+  kHome,
+  kTrialCut,
+  kSelectKnife,
+  kSwitchKnife,
+  kCut,
+  kStop,
+  kReset,
+  kRecordStart,
+  kRecordStop,
+  kLoadFood,  ///< --sim only: another food in the vise
+  kSimFault,  ///< --sim only: inject a fault (sensor_silent, rtde_drop, protective_stop)
+  kShutdown,
+};
+
+std::string_view command_name(Command c);
+/// Read-only requests are open to every client that can connect; the rest need the motion
+/// permission (root or the configured group).
+bool is_read_only(Command c);
+/// Requests that move the robot and so need an idle sequencer.
+bool is_motion(Command c);
+
+struct Request {
+  Command cmd = Command::kStatus;
+  std::string id_json;  ///< the client's "id" echoed verbatim (any JSON value), "" if absent
+  bool wait = false;    ///< stream progress events and reply when the motion has finished
+  // cut
+  int slices = 1;
+  std::string policy = "fixed";
+  std::optional<double> fz_n;     ///< fixed policy target force; default by knife
+  std::optional<double> vs_cm_s;  ///< fixed policy sawing speed; default by knife
+  // trial_cut
+  int samples = 200;
+  // cut, trial_cut, select_knife: record the session (default true)
+  bool record = true;
+  // select_knife: append the trial features to this dataset CSV ("" = no)
+  std::string dataset;
+  std::string food;   ///< load_food, and the food name recorded with a dataset row
+  std::string label;  ///< select_knife with a dataset: the true class ("fruit" or "serrated")
+  std::uint64_t seed = 1;
+  std::string fault;  ///< sim_fault
+  std::string path;   ///< record_start: file name inside the log directory ("" = generated)
+};
+
+/// Error codes of the API (stable strings).
+namespace errc {
+inline constexpr const char* kParse = "parse_error";          ///< not JSON, or not an object
+inline constexpr const char* kBadRequest = "bad_request";     ///< unknown command/field, type
+inline constexpr const char* kOutOfRange = "out_of_range";    ///< value outside its bounds
+inline constexpr const char* kTooLong = "line_too_long";      ///< over kMaxRequestBytes
+inline constexpr const char* kPermission = "permission_denied";
+inline constexpr const char* kBusy = "busy";                  ///< a motion is running
+inline constexpr const char* kRefused = "refused";            ///< the sequencer said no
+inline constexpr const char* kFault = "fault";                ///< the motion ended in a fault
+inline constexpr const char* kUnavailable = "not_available";  ///< e.g. sim-only in live mode
+inline constexpr const char* kIo = "io_error";
+inline constexpr const char* kInternal = "internal";
+}  // namespace errc
+
+struct ApiError {
+  std::string code;
+  std::string message;
+  std::string id_json;  ///< the request's id if it could be read
+};
+
+/// Parse and validate one request line against the configured bounds. Returns the request or
+/// the error to send back; never throws.
+struct ParseResult {
+  std::optional<Request> request;
+  ApiError error;
+};
+ParseResult parse_request(std::string_view line, const common::ControlConfig& bounds);
+
+/// {"ok":false,...} line (without the newline).
+std::string error_reply(const ApiError& e);
+
+}  // namespace robocut::daemon

@@ -1,0 +1,203 @@
+// The live driver of the control step: one object owned by the control thread (SCHED_FIFO 80).
+// Each tick it drains the full-rate F/T ring through the same measurement path as lockstep (task
+// frame, Butterworth), reads the newest robot state, runs the sequencer (safety first), sends the
+// command to the robot's input registers, and publishes a status snapshot, a log row, a black-box
+// row and events. Requests arrive through two SPSC rings (command thread, learner thread).
+//
+// Thread contract: rt_tick() on the control thread only; submit()/poll_event()/status() and the
+// black-box functions on the command thread; submit_learner()/poll_trial() on the learner thread.
+// Nothing in rt_tick() allocates, locks, throws or formats.
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <vector>
+
+#include "robocut/common/config.hpp"
+#include "robocut/control/sequencer.hpp"
+#include "robocut/ft/butterworth.hpp"
+#include "robocut/ft/wrench_source.hpp"
+#include "robocut/log/session_log.hpp"
+#include "robocut/log/session_recorder.hpp"
+#include "robocut/rt/latest_slot.hpp"
+#include "robocut/rt/spsc_ring.hpp"
+#include "robocut/ur/robot_state.hpp"
+
+namespace robocut::daemon {
+
+/// What the control thread reads and writes: the RTDE client and the F/T source in the daemon,
+/// fakes in tests. All RT-safe.
+class ControlIo {
+ public:
+  virtual ~ControlIo() = default;
+  /// Newest robot state; false if none on this connection.
+  virtual bool rt_robot(ur::RobotState& s) noexcept = 0;
+  [[nodiscard]] virtual bool rt_robot_connected() const noexcept = 0;
+  /// One command package (register map).
+  virtual bool rt_send(std::int32_t cmd, std::int32_t seq, const double params[8]) noexcept = 0;
+  /// Next full-rate F/T sample, oldest first; false when none is queued.
+  virtual bool rt_next_ft(ft::FtSample& s) noexcept = 0;
+  /// Host-side tare over the next `samples` samples.
+  virtual void rt_tare(int samples) noexcept = 0;
+};
+
+enum class RequestKind : std::uint8_t {
+  kHome,
+  kTrialCut,
+  kCut,
+  kSwitchKnife,
+  kStop,
+  kReset,
+  kSetCell,
+};
+
+struct ControlRequest {
+  RequestKind kind = RequestKind::kHome;
+  std::uint64_t job = 0;
+  double fz_n = 0, vs_mps = 0;  ///< set-points (trial cut, fixed cut policy)
+  int count = 0;                ///< slices, or trial samples
+  double start_m[3] = {};       ///< kSetCell
+  double board_tcp_z_m = 0;     ///< kSetCell
+};
+
+enum class EventKind : std::uint8_t {
+  kAccepted,       ///< the sequencer took the request
+  kRefused,        ///< ... or refused it (not idle, fault latched, cause persists)
+  kPhase,          ///< the phase changed
+  kSliceFinished,  ///< slice stats in `slice_stats`
+  kTrialFinished,  ///< samples went to the trial ring
+  kFault,          ///< a fault latched; the black box is frozen until release_blackbox()
+  kJobDone,        ///< the job's motion ended (idle, done or fault)
+};
+
+struct ControlEvent {
+  EventKind kind = EventKind::kPhase;
+  std::uint64_t job = 0;
+  RequestKind request = RequestKind::kHome;
+  common::Phase phase = common::Phase::kIdle;
+  common::Fault fault = common::Fault::kNone;
+  std::int32_t slice = -1;
+  control::SliceStats slice_stats{};
+  common::TimeNs t_ns = 0;
+};
+
+/// A finished trial cut for the learner thread.
+struct TrialRecord {
+  std::uint64_t job = 0;
+  common::Fault fault = common::Fault::kNone;  ///< kNone: complete
+  control::TrialResult result;
+};
+
+/// Snapshot published every tick (latest-value slot).
+struct Status {
+  std::uint64_t ticks = 0;
+  common::TimeNs now_ns = 0;
+  common::Phase phase = common::Phase::kIdle;
+  common::Fault fault = common::Fault::kNone;
+  std::int32_t slice = -1, slices_done = 0, episode = 0;
+  double fx_n = 0, fz_n = 0;
+  double tcp_m[3] = {};
+  double q6_rad = 0;
+  double sp_fz_n = 0, sp_vs_mps = 0;
+  double cmd_vx_mps = 0, cmd_vz_mps = 0;
+  std::uint32_t limits = 0;
+  bool robot_connected = false;
+  bool robot_seen = false, ft_seen = false;
+  std::int32_t safety_mode = 0, robot_mode = -1, program_state = 0;
+  std::uint64_t job = 0;
+  std::uint64_t ft_samples = 0;
+  std::uint64_t commands_sent = 0, send_failures = 0;
+  double sensor_age_ms = 0, robot_age_ms = 0;
+  double start_z_m = 0, board_z_m = 0;  ///< for progress (depth fraction)
+};
+
+class ControlLoop {
+ public:
+  /// Allocates everything here (rings, black box, filters). `ft_rate_hz` is the F/T sample rate.
+  ControlLoop(const common::Config& cfg, const control::SequencerConfig& sc, ControlIo& io,
+              double ft_rate_hz);
+
+  // ---- command thread
+  bool submit(const ControlRequest& r) noexcept { return from_command_.try_push(r); }
+  bool poll_event(ControlEvent& e) noexcept { return events_.try_pop(e); }
+  [[nodiscard]] Status status() const noexcept {
+    Status s;
+    slot_.read(s);
+    return s;
+  }
+  /// Heartbeat: advances with every tick (systemd watchdog feeds only while it moves).
+  [[nodiscard]] std::uint64_t heartbeat() const noexcept {
+    return ticks_.load(std::memory_order_acquire);
+  }
+  /// The rows of the black box in time order, while it is frozen after a fault; empty otherwise.
+  [[nodiscard]] std::vector<log::LogRecord> blackbox() const;
+  /// Let the control thread write the black box again.
+  void release_blackbox() noexcept { frozen_.store(false, std::memory_order_release); }
+  /// Session recording: rows go to `rec` from the next tick, times relative to `t0_ns`.
+  void attach_recorder(log::SessionRecorder* rec, common::TimeNs t0_ns) noexcept {
+    rec_t0_.store(t0_ns, std::memory_order_relaxed);
+    rec_.store(rec, std::memory_order_release);
+  }
+  void detach_recorder() noexcept { rec_.store(nullptr, std::memory_order_release); }
+  [[nodiscard]] std::uint64_t log_rows_dropped() const noexcept {
+    return rows_dropped_.load(std::memory_order_relaxed);
+  }
+
+  // ---- learner thread
+  bool submit_learner(const ControlRequest& r) noexcept { return from_learner_.try_push(r); }
+  bool poll_trial(TrialRecord& t) noexcept { return trials_.try_pop(t); }
+
+  // ---- control thread
+  void rt_tick(common::TimeNs now_ns) noexcept;
+  /// Zero velocity now: every exit path of the control thread calls this.
+  void rt_safe_stop() noexcept;
+
+  [[nodiscard]] const control::Sequencer& sequencer() const noexcept { return seq_; }
+
+ private:
+  void rt_handle(const ControlRequest& r) noexcept;
+  void rt_emit(EventKind k, common::TimeNs now, common::Fault f = common::Fault::kNone) noexcept;
+
+  ControlIo& io_;
+  control::Sequencer seq_;
+  ft::Butterworth2 fx_filt_, fz_filt_;
+  rt::SpscRing<ControlRequest> from_command_{64};
+  rt::SpscRing<ControlRequest> from_learner_{16};
+  rt::SpscRing<ControlEvent> events_{1024};
+  rt::SpscRing<TrialRecord> trials_{4};
+  rt::LatestSlot<Status> slot_;
+  std::atomic<std::uint64_t> ticks_{0};
+  std::atomic<log::SessionRecorder*> rec_{nullptr};
+  std::atomic<common::TimeNs> rec_t0_{0};
+  std::atomic<std::uint64_t> rows_dropped_{0};
+  // Black box: preallocated, overwritten every tick, frozen when a fault latches.
+  std::vector<log::LogRecord> box_;
+  std::size_t box_next_ = 0;
+  std::atomic<std::size_t> box_count_{0};
+  std::atomic<bool> frozen_{false};
+
+  double fx_ = 0, fz_ = 0;
+  bool filt_primed_ = false;
+  common::TimeNs ft_stamp_ = 0;
+  std::uint64_t ft_samples_ = 0;
+  std::uint32_t ft_status_ = 0;
+  std::int32_t last_discrete_seq_ = 0;
+  std::int32_t last_cmd_ = 0;
+  double last_params_[8] = {};
+  common::Phase last_phase_ = common::Phase::kIdle;
+  std::uint64_t job_ = 0;
+  RequestKind job_kind_ = RequestKind::kHome;
+  bool job_active_ = false;
+  bool job_started_ = false;
+  std::uint64_t sent_ = 0, send_fail_ = 0;
+  std::uint64_t tick_ = 0;
+  double dt_;
+  bool robot_seen_ = false;
+};
+
+/// Task-frame forces (pressing down reads negative Fz) from a sensor-frame force and the TCP
+/// rotation vector as RTDE reports it: f_task = -R f_sensor. RT-safe.
+void task_frame_force(const double f_sensor[3], const double rotvec[3], double& fx,
+                      double& fz) noexcept;
+
+}  // namespace robocut::daemon

@@ -1,0 +1,61 @@
+// robocutd: the thread wiring of the live daemon (docs/architecture.md, thread table).
+//
+//   control  SCHED_FIFO (threads.control)  ControlLoop::rt_tick every control period
+//   rtde     SCHED_FIFO (threads.rtde)     RtdeClient receive thread -> robot-state slot
+//   sensor   SCHED_FIFO (threads.sensor)   NetFtUdpSource receive thread -> slot + full-rate ring
+//   learner  SCHED_OTHER, nice             knife selection (trial cuts + SVM), CPU-bound work
+//   logger   SCHED_OTHER                   SessionRecorder drain thread
+//   command  SCHED_OTHER (the caller of run()) Unix-socket JSON-lines API, systemd notify and
+//            watchdog, black-box dumps, recordings
+//
+// With `sim` the simulator's RTDE, dashboard/primary and Net F/T servers run in-process on
+// loopback (kernel-assigned ports) and the daemon reaches them through the same protocols as a
+// real UR5e and sensor.
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <memory>
+#include <string>
+
+namespace robocut::daemon {
+
+struct DaemonOptions {
+  std::string config_path;     ///< robocut.toml
+  bool sim = false;            ///< run the simulated cell in-process
+  std::string food = "cucumber";  ///< --sim: the food in the vise
+  std::uint64_t seed = 1;         ///< --sim: sample seed
+  std::string socket;          ///< overrides paths.socket
+  std::string log_dir;         ///< overrides paths.log_dir
+  std::string foods_file;      ///< --sim: food library ("" = foods.toml beside the config)
+  std::string knives_file;     ///< --sim: knife library ("" = knives.toml beside the config)
+  bool learner_busy = false;   ///< benchmark: the learner spins a CPU-bound stand-in when idle
+  std::string command_group;   ///< overrides paths.command_group ("" = keep)
+};
+
+class Daemon {
+ public:
+  explicit Daemon(DaemonOptions opt);
+  ~Daemon();
+  Daemon(const Daemon&) = delete;
+  Daemon& operator=(const Daemon&) = delete;
+
+  /// Everything up to READY: configuration, simulator (if any), control program, RTDE, sensor,
+  /// threads, socket. Throws robocut::Error naming what failed and what to do.
+  void start();
+  /// The command loop on the calling thread until shutdown (request, signal). Then a safe stop
+  /// and an orderly tear-down. Returns the process exit code.
+  int run();
+  /// Ask run() to return (async-signal-safe).
+  void request_shutdown() noexcept;
+  /// True once start() finished and the socket accepts clients.
+  [[nodiscard]] bool ready() const noexcept;
+  [[nodiscard]] std::string socket_path() const;
+
+  struct Impl;
+
+ private:
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace robocut::daemon
