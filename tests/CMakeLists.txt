@@ -50,6 +50,8 @@ if(ROBOCUT_RTSAN_TESTS AND NOT ROBOCUT_SANITIZE)
   robocut_rtsan_test(rt_alloc_test SOURCES rt/rt_alloc_test.cpp DEPS robocut::rt robocut::log)
   robocut_rtsan_test(control_alloc_test SOURCES control/control_alloc_test.cpp
     DEPS robocut::sim robocut::knife)
+  robocut_rtsan_test(control_loop_alloc_test SOURCES daemon/control_loop_alloc_test.cpp
+    DEPS robocut::daemon)
 endif()
 
 # Program-level checks of robocutd --check-config.
@@ -122,3 +124,9 @@ set_tests_properties(robocut_sim_session_rejects_an_unknown_food PROPERTIES LABE
 add_test(NAME robocut_sim_cut_fails_when_the_log_cannot_be_written
   COMMAND robocut-sim cut --food potato --knife fruit --fz -15 --vs 1 --log /dev/full)
 set_tests_properties(robocut_sim_cut_fails_when_the_log_cannot_be_written PROPERTIES LABELS unit WILL_FAIL TRUE)
+
+robocut_test(daemon_test SOURCES daemon/control_loop_test.cpp daemon/api_test.cpp
+  DEPS robocut::daemon)
+robocut_test(daemon_integration_test SOURCES daemon/daemon_integration_test.cpp
+  DEPS robocut::daemon LABELS integration)
+add_dependencies(daemon_integration_test robocutd)

@@ -16,3 +16,5 @@ robocut_app(robocut-knife SOURCES knife_main.cpp
   DEPS robocut::knife CLI11::CLI11 nlohmann_json::nlohmann_json)
 robocut_app(robocut-ft-calib SOURCES ft_calib_main.cpp
   DEPS robocut::ft CLI11::CLI11 nlohmann_json::nlohmann_json)
+robocut_app(robocutctl SOURCES robocutctl_main.cpp
+  DEPS CLI11::CLI11 nlohmann_json::nlohmann_json)

@@ -168,7 +168,6 @@ void ControlLoop::rt_tick(common::TimeNs now) noexcept {
       have_robot && rs.out_int[ur::regs::kState - 24] != ur::regs::kStateNotRunning;
   if (!io_.rt_robot_connected()) seq_.rt_latch_fault(Fault::kConnectionLost);
 
-  const Phase before = seq_.phase();
   const control::SequencerOutput out = seq_.rt_tick(in);
 
   // ---- command out: every tick (it feeds the program's input watchdog)
@@ -221,7 +220,7 @@ void ControlLoop::rt_tick(common::TimeNs now) noexcept {
   if (out.phase == Phase::kApproach && last_phase_ != Phase::kApproach) io_.rt_tare(50);
 
   // ---- events
-  if (out.phase != before || out.phase != last_phase_) rt_emit(EventKind::kPhase, now, out.fault);
+  if (out.phase != last_phase_) rt_emit(EventKind::kPhase, now, out.fault);
   if (out.trial_finished) {
     TrialRecord t;
     t.job = job_;
@@ -230,8 +229,8 @@ void ControlLoop::rt_tick(common::TimeNs now) noexcept {
     rt_emit(EventKind::kTrialFinished, now);
   }
   if (out.slice_finished) rt_emit(EventKind::kSliceFinished, now);
-  if (out.phase == Phase::kFault && last_phase_ != Phase::kFault) {
-    frozen_.store(true, std::memory_order_release);
+  const bool fault_now = out.phase == Phase::kFault && last_phase_ != Phase::kFault;
+  if (fault_now) {
     if (job_active_ && job_kind_ == RequestKind::kTrialCut) {
       TrialRecord t;
       t.job = job_;
@@ -239,17 +238,7 @@ void ControlLoop::rt_tick(common::TimeNs now) noexcept {
       t.result.samples = 0;
       (void)trials_.try_push(t);
     }
-    rt_emit(EventKind::kFault, now, out.fault);
   }
-  if (job_active_) {
-    const bool idle = out.phase == Phase::kIdle || out.phase == Phase::kDone;
-    if (!idle) job_started_ = true;
-    if (out.phase == Phase::kFault || (job_started_ && idle)) {
-      rt_emit(EventKind::kJobDone, now, out.fault);
-      job_active_ = false;
-    }
-  }
-  last_phase_ = out.phase;
 
   // ---- log row, black box, status
   log::LogRecord r;
@@ -278,6 +267,8 @@ void ControlLoop::rt_tick(common::TimeNs now) noexcept {
     box_next_ = (box_next_ + 1) % box_.size();
     const std::size_t n = box_count_.load(std::memory_order_relaxed);
     if (n < box_.size()) box_count_.store(n + 1, std::memory_order_release);
+    // The fault's own row is the last one kept: freeze now, before the fault event is queued.
+    if (fault_now) frozen_.store(true, std::memory_order_release);
   }
 
   Status st;
@@ -312,6 +303,17 @@ void ControlLoop::rt_tick(common::TimeNs now) noexcept {
   st.start_z_m = seq_.config().start_m[2];
   st.board_z_m = seq_.config().board_tcp_z_m;
   slot_.write(st);
+  // Fault and job-end events last: whoever handles them sees this tick's status and black box.
+  if (fault_now) rt_emit(EventKind::kFault, now, out.fault);
+  if (job_active_) {
+    const bool idle = out.phase == Phase::kIdle || out.phase == Phase::kDone;
+    if (!idle) job_started_ = true;
+    if (out.phase == Phase::kFault || (job_started_ && idle)) {
+      rt_emit(EventKind::kJobDone, now, out.fault);
+      job_active_ = false;
+    }
+  }
+  last_phase_ = out.phase;
   ticks_.store(tick_, std::memory_order_release);
 }
 

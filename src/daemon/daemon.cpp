@@ -104,12 +104,19 @@ struct SimCell {
           plant.place_edge_above_food(0.02);
           return plant;
         }()),
-        rtde(sim::RtdeServerOptions{}, robot),
+        rtde(
+            [] {
+              sim::RtdeServerOptions o;
+              o.rt_priority = 70;  // the controller's 500 Hz cycle is hard real time
+              return o;
+            }(),
+            robot),
         netft(
             [&] {
               sim::NetFtServerOptions o;
               o.rate_hz = rate_hz;
               o.seed = seed;
+              o.rt_priority = 70;
               return o;
             }(),
             [this](std::int32_t out[6]) {
@@ -784,6 +791,18 @@ struct Daemon::Impl {
       res.code = errc::kRefused;
       res.message = "reset refused: the cause of the fault persists (" +
                     std::string(common::fault_name(loop->status().fault)) + ")";
+      return res;
+    }
+    // The supervisor checks again on the next ticks: a cause that persists latches again.
+    const auto hb = loop->heartbeat();
+    for (int i = 0; i < 2000 && loop->heartbeat() < hb + 3; ++i)
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    const Status after = loop->status();
+    if (after.phase == Phase::kFault) {
+      res.code = errc::kRefused;
+      res.message = "reset refused: the cause persists (" +
+                    std::string(common::fault_name(after.fault)) + ": " +
+                    std::string(common::fault_description(after.fault)) + ")";
       return res;
     }
     res.ok = true;

@@ -1,3 +1,4 @@
+#include "robocut/rt/rt_thread.hpp"
 #include "robocut/sim/netft_server.hpp"
 
 #include <arpa/inet.h>
@@ -66,6 +67,11 @@ NetFtServerStats NetFtServer::stats() const {
 
 void NetFtServer::run() {
   pthread_setname_np(pthread_self(), "sim-netft");
+  if (opt_.rt_priority > 0) {
+    // Stands in for real-time hardware: SCHED_FIFO when it can be had, else as it is.
+    rt::RtThreadSpec spec{"sim-netft", opt_.rt_priority, -1, false, 0, rt::RtPolicy::kBestEffort};
+    (void)rt::configure_current_thread(spec);
+  }
   common::MonotonicClock clock;
   rt::PeriodicTimer timer(clock, static_cast<common::TimeNs>(1e9 / opt_.rate_hz));
   timer.start();

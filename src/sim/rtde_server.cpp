@@ -1,3 +1,4 @@
+#include "robocut/rt/rt_thread.hpp"
 #include "robocut/sim/rtde_server.hpp"
 
 #include <arpa/inet.h>
@@ -92,6 +93,11 @@ RtdeServerStats RtdeServer::stats() const {
 
 void RtdeServer::run() {
   pthread_setname_np(pthread_self(), "sim-rtde");
+  if (opt_.rt_priority > 0) {
+    // Stands in for real-time hardware: SCHED_FIFO when it can be had, else as it is.
+    rt::RtThreadSpec spec{"sim-rtde", opt_.rt_priority, -1, false, 0, rt::RtPolicy::kBestEffort};
+    (void)rt::configure_current_thread(spec);
+  }
   common::MonotonicClock clock;
   rt::PeriodicTimer timer(clock, 2'000'000);  // the e-Series 500 Hz cycle
   timer.start();

@@ -27,6 +27,7 @@ struct NetFtServerOptions {
   bool saturate = false;        ///< status word reports transducer saturation (bit 17)
   double silence_after_s = -1;  ///< stop sending this long after the stream starts (-1 = never)
   std::uint64_t seed = 1;
+  int rt_priority = 0;  ///< SCHED_FIFO priority of the server thread (0 = SCHED_OTHER)
 };
 
 struct NetFtServerStats {

@@ -39,6 +39,7 @@ struct RtdeServerOptions {
   std::uint32_t version[4] = {5, 15, 0, 0};  ///< PolyScope 5.15 controller version
   int stall_close_ms = 1000;                 ///< close a client whose socket stayed full this long
   int send_buffer = 64 * 1024;
+  int rt_priority = 0;  ///< SCHED_FIFO priority of the server thread (0 = SCHED_OTHER)
 };
 
 struct RtdeServerStats {

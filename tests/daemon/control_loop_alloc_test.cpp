@@ -1,0 +1,43 @@
+// ControlLoop::rt_tick allocates nothing over a whole slice with a recording attached: checked by
+// the RTSan runtime (the simulated robot advances outside the real-time section).
+#include <gtest/gtest.h>
+
+#include "../support/rtsan.hpp"
+#include "robocut/daemon/control_loop.hpp"
+#include "sim_io.hpp"
+
+using namespace robocut;
+
+TEST(ControlLoopAlloc, AWholeSliceWithRecordingAllocatesNothingOnTheControlThread) {
+  test::SimIo io("potato");
+  daemon::ControlLoop loop(test::config(), io.sequencer_config(), io, 1000.0);
+  log::SessionRecorder rec(8192);
+  rec.start(::testing::TempDir() + "/control_loop_alloc.csv", {{"food", "potato"}});
+  loop.attach_recorder(&rec, io.now_ns());
+  daemon::ControlRequest r;
+  r.kind = daemon::RequestKind::kCut;
+  r.job = 1;
+  r.count = 1;
+  r.fz_n = -30;
+  r.vs_mps = 0.02;
+  ASSERT_TRUE(loop.submit(r));
+  bool done = false;
+  int slices = 0, ticks = 0;
+  for (; ticks < 4000 && !done; ++ticks) {
+    io.advance(0.01);
+    {
+      test::RtSection rt;
+      loop.rt_tick(io.now_ns());
+    }
+    daemon::ControlEvent e;
+    while (loop.poll_event(e)) {
+      if (e.kind == daemon::EventKind::kSliceFinished) ++slices;
+      if (e.kind == daemon::EventKind::kJobDone) done = true;
+    }
+  }
+  loop.detach_recorder();
+  const auto st = rec.stop();
+  EXPECT_TRUE(done);
+  EXPECT_EQ(slices, 1);
+  EXPECT_EQ(st.rows_written, static_cast<std::uint64_t>(ticks));
+}

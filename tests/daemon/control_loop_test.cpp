@@ -1,0 +1,243 @@
+// The live driver of the control step (ControlLoop) against the simulated robot on a virtual
+// clock: requests, events, recordings, the black box, and the faults the daemon must latch.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <vector>
+
+#include "robocut/daemon/control_loop.hpp"
+#include "robocut/sim/sensor.hpp"
+#include "sim_io.hpp"
+
+using namespace robocut;
+using daemon::ControlEvent;
+using daemon::ControlLoop;
+using daemon::ControlRequest;
+using daemon::EventKind;
+using daemon::RequestKind;
+
+namespace {
+
+struct Rig {
+  test::SimIo io;
+  ControlLoop loop;
+  std::vector<ControlEvent> events;
+  std::size_t ticks = 0;
+  explicit Rig(const std::string& food)
+      : io(food), loop(test::config(), io.sequencer_config(), io, 1000.0) {}
+
+  void tick() {
+    io.advance(0.01);
+    loop.rt_tick(io.now_ns());
+    ++ticks;
+    ControlEvent e;
+    while (loop.poll_event(e)) events.push_back(e);
+  }
+  /// Tick until an event of `kind` for `job` arrives; false after `max_s` simulated seconds.
+  bool run_until(EventKind kind, std::uint64_t job, double max_s = 60) {
+    const std::size_t from = events.size();
+    for (int i = 0; i < static_cast<int>(max_s * 100); ++i) {
+      tick();
+      for (std::size_t k = from; k < events.size(); ++k)
+        if (events[k].kind == kind && events[k].job == job) return true;
+    }
+    return false;
+  }
+  ControlRequest req(RequestKind k, std::uint64_t job, int count = 0, double fz = 0,
+                     double vs = 0) {
+    ControlRequest r;
+    r.kind = k;
+    r.job = job;
+    r.count = count;
+    r.fz_n = fz;
+    r.vs_mps = vs;
+    return r;
+  }
+  int count(EventKind k, std::uint64_t job) const {
+    int n = 0;
+    for (const auto& e : events) n += e.kind == k && e.job == job ? 1 : 0;
+    return n;
+  }
+};
+
+}  // namespace
+
+TEST(TaskFrame, SensorAxesMapToTheTaskFrameThroughTheReportedRotation) {
+  // Sim convention: at wrist 3 = 0 the sensor's y axis is base -z; the food pushing the knife up
+  // reads -F on y_s, which is Fz = -F in the task frame (pressing down reads negative).
+  for (double q6 : {0.0, M_PI}) {
+    const Eigen::Matrix3d r = sim::tool_rotation(q6);
+    const Eigen::AngleAxisd aa(r);
+    const Eigen::Vector3d rv = aa.axis() * aa.angle();
+    const Eigen::Vector3d up_on_knife_base(0, 0, 12.0), saw_base(3.0, 0, 0);
+    const Eigen::Vector3d f_sensor = r.transpose() * (up_on_knife_base + saw_base);
+    const double f[3] = {f_sensor.x(), f_sensor.y(), f_sensor.z()};
+    const double rvv[3] = {rv.x(), rv.y(), rv.z()};
+    double fx = 0, fz = 0;
+    daemon::task_frame_force(f, rvv, fx, fz);
+    EXPECT_NEAR(fz, -12.0, 1e-9) << q6;
+    EXPECT_NEAR(fx, -3.0, 1e-9) << q6;
+  }
+}
+
+TEST(ControlLoop, HomeThenTwoSlicesOfCucumberThroughTheRegisterMap) {
+  Rig rig("cucumber");
+  ASSERT_TRUE(rig.loop.submit(rig.req(RequestKind::kHome, 1)));
+  ASSERT_TRUE(rig.run_until(EventKind::kJobDone, 1));
+  EXPECT_EQ(rig.count(EventKind::kAccepted, 1), 1);
+  ASSERT_TRUE(rig.loop.submit(rig.req(RequestKind::kCut, 2, 2, -30.0, 0.0)));
+  ASSERT_TRUE(rig.run_until(EventKind::kJobDone, 2, 120));
+  std::vector<control::SliceStats> slices;
+  bool saw_cutting = false;
+  for (const auto& e : rig.events) {
+    if (e.job != 2) continue;
+    if (e.kind == EventKind::kSliceFinished) slices.push_back(e.slice_stats);
+    if (e.kind == EventKind::kPhase && e.phase == common::Phase::kCutting) saw_cutting = true;
+    EXPECT_NE(e.kind, EventKind::kFault);
+  }
+  EXPECT_TRUE(saw_cutting);
+  ASSERT_EQ(slices.size(), 2U);
+  for (const auto& s : slices) {
+    EXPECT_TRUE(s.cut);
+    EXPECT_GT(s.time_s, 0.3);
+    EXPECT_LT(s.time_s, 10.0);
+    EXPECT_GT(s.peak_fz_n, 2.0);
+  }
+  const auto st = rig.loop.status();
+  EXPECT_EQ(st.phase, common::Phase::kDone);
+  EXPECT_EQ(st.slices_done, 2);
+  EXPECT_EQ(st.fault, common::Fault::kNone);
+  // Every tick sent one command package (the program's input watchdog is fed).
+  EXPECT_EQ(st.commands_sent, st.ticks);
+}
+
+TEST(ControlLoop, AMotionRequestWhileCuttingIsRefusedAndTheCutGoesOn) {
+  Rig rig("cucumber");
+  ASSERT_TRUE(rig.loop.submit(rig.req(RequestKind::kCut, 1, 1, -30.0, 0.0)));
+  for (int i = 0; i < 300 && rig.loop.status().phase != common::Phase::kCutting; ++i) rig.tick();
+  ASSERT_EQ(rig.loop.status().phase, common::Phase::kCutting);
+  ASSERT_TRUE(rig.loop.submit(rig.req(RequestKind::kHome, 2)));
+  rig.tick();
+  EXPECT_EQ(rig.count(EventKind::kRefused, 2), 1);
+  ASSERT_TRUE(rig.run_until(EventKind::kJobDone, 1, 60));
+  EXPECT_EQ(rig.count(EventKind::kSliceFinished, 1), 1);
+}
+
+TEST(ControlLoop, StopLatchesOperatorStopAndFreezesTheBlackBoxInTimeOrder) {
+  Rig rig("potato");
+  ASSERT_TRUE(rig.loop.submit(rig.req(RequestKind::kCut, 1, 1, -30.0, 0.0)));
+  for (int i = 0; i < 1000 && rig.loop.status().phase != common::Phase::kCutting; ++i) rig.tick();
+  for (int i = 0; i < 100; ++i) rig.tick();  // a second into the slice
+  ASSERT_EQ(rig.loop.status().phase, common::Phase::kCutting);
+  ASSERT_TRUE(rig.loop.submit(rig.req(RequestKind::kStop, 9)));
+  ASSERT_TRUE(rig.run_until(EventKind::kFault, 1, 1));
+  const auto st = rig.loop.status();
+  EXPECT_EQ(st.phase, common::Phase::kFault);
+  EXPECT_EQ(st.fault, common::Fault::kOperatorStop);
+  EXPECT_EQ(rig.io.last_command(), ur::regs::kCmdStop);
+  EXPECT_EQ(rig.count(EventKind::kJobDone, 1), 1);  // the cut's job ended with the fault
+
+  const auto box = rig.loop.blackbox();
+  const auto rows = static_cast<std::size_t>(test::config().safety.blackbox_seconds * 100);
+  ASSERT_EQ(box.size(), std::min(rows, rig.ticks));  // every tick until the fault, up to 5 s
+  for (std::size_t i = 1; i < box.size(); ++i) EXPECT_GT(box[i].t_s, box[i - 1].t_s);
+  EXPECT_EQ(box.back().phase, common::Phase::kFault);
+  EXPECT_EQ(box.back().fault, common::Fault::kOperatorStop);
+  EXPECT_EQ(box[box.size() - 2].phase, common::Phase::kCutting);
+  // Frozen: more ticks do not change it until released.
+  for (int i = 0; i < 10; ++i) rig.tick();
+  EXPECT_EQ(rig.loop.blackbox().back().t_s, box.back().t_s);
+  rig.loop.release_blackbox();
+  EXPECT_TRUE(rig.loop.blackbox().empty());
+
+  // The retract after the stop (the robot is healthy), then reset.
+  for (int i = 0; i < 200; ++i) rig.tick();
+  ASSERT_TRUE(rig.loop.submit(rig.req(RequestKind::kReset, 10)));
+  rig.tick();
+  EXPECT_EQ(rig.count(EventKind::kAccepted, 10), 1);
+  EXPECT_EQ(rig.loop.status().phase, common::Phase::kIdle);
+  EXPECT_EQ(rig.loop.status().fault, common::Fault::kNone);
+}
+
+TEST(ControlLoop, ASilentSensorLatchesSensorStaleWithinTheConfiguredAge) {
+  Rig rig("potato");
+  ASSERT_TRUE(rig.loop.submit(rig.req(RequestKind::kCut, 1, 1, -30.0, 0.0)));
+  for (int i = 0; i < 1000 && rig.loop.status().phase != common::Phase::kCutting; ++i) rig.tick();
+  for (int i = 0; i < 50; ++i) rig.tick();
+  ASSERT_EQ(rig.loop.status().phase, common::Phase::kCutting);
+  const common::TimeNs silent_at = rig.io.now_ns();
+  rig.io.set_silent(true);
+  ASSERT_TRUE(rig.run_until(EventKind::kFault, 1, 1));
+  const auto st = rig.loop.status();
+  EXPECT_EQ(st.fault, common::Fault::kSensorStale);
+  const double after_ms = static_cast<double>(st.now_ns - silent_at) * 1e-6;
+  const double age = test::config().safety.sensor_max_age_ms;
+  EXPECT_GT(after_ms, age - 1);
+  EXPECT_LE(after_ms, age + test::config().control.period_ms + 1);
+  EXPECT_EQ(rig.io.last_command(), ur::regs::kCmdStop);
+  // The knife stops: it goes no further down than the deceleration allows.
+  const double z_fault = st.tcp_m[2];
+  double z_min = z_fault;
+  for (int i = 0; i < 100; ++i) {
+    rig.tick();
+    z_min = std::min(z_min, rig.loop.status().tcp_m[2]);
+  }
+  EXPECT_GT(z_min, z_fault - 0.002);
+}
+
+TEST(ControlLoop, ADroppedRobotConnectionLatchesConnectionLost) {
+  Rig rig("cucumber");
+  ASSERT_TRUE(rig.loop.submit(rig.req(RequestKind::kHome, 1)));
+  for (int i = 0; i < 5; ++i) rig.tick();
+  rig.io.set_connected(false);
+  ASSERT_TRUE(rig.run_until(EventKind::kFault, 1, 1));
+  EXPECT_EQ(rig.loop.status().fault, common::Fault::kConnectionLost);
+  EXPECT_FALSE(rig.loop.status().robot_connected);
+  // While the cause persists, reset is refused.
+  ASSERT_TRUE(rig.loop.submit(rig.req(RequestKind::kReset, 2)));
+  for (int i = 0; i < 3; ++i) rig.tick();
+  EXPECT_EQ(rig.loop.status().phase, common::Phase::kFault);
+  rig.io.set_connected(true);
+  ASSERT_TRUE(rig.loop.submit(rig.req(RequestKind::kReset, 3)));
+  for (int i = 0; i < 3; ++i) rig.tick();
+  EXPECT_EQ(rig.loop.status().phase, common::Phase::kIdle);
+}
+
+TEST(ControlLoop, TrialCutSamplesReachTheLearnerRing) {
+  Rig rig("carrot");
+  ControlRequest r = rig.req(RequestKind::kTrialCut, 4, 200, -5.0, 0.0);
+  ASSERT_TRUE(rig.loop.submit_learner(r));
+  ASSERT_TRUE(rig.run_until(EventKind::kTrialFinished, 4, 60));
+  daemon::TrialRecord t;
+  ASSERT_TRUE(rig.loop.poll_trial(t));
+  EXPECT_EQ(t.job, 4U);
+  EXPECT_EQ(t.fault, common::Fault::kNone);
+  ASSERT_EQ(t.result.samples, 200);
+  // Pressing at -5 N: the middle of the trial reads about -5 N.
+  double mean = 0;
+  for (int i = 50; i < 150; ++i) mean += t.result.fz[static_cast<std::size_t>(i)] / 100;
+  EXPECT_NEAR(mean, -5.0, 1.5);
+}
+
+TEST(ControlLoop, RecordingGetsOneRowPerTick) {
+  Rig rig("cucumber");
+  const std::string path = ::testing::TempDir() + "/control_loop_rec.csv";
+  log::SessionRecorder rec(4096);
+  rec.start(path, {{"food", "cucumber"}});
+  rig.loop.attach_recorder(&rec, rig.io.now_ns());
+  for (int i = 0; i < 150; ++i) rig.tick();
+  rig.loop.detach_recorder();
+  const auto st = rec.stop();
+  EXPECT_EQ(st.rows_written, 150U);
+  EXPECT_EQ(rig.loop.log_rows_dropped(), 0U);
+  log::SessionLogReader rd(path);
+  log::LogRecord r;
+  int n = 0;
+  double last = -1;
+  while (rd.next(r)) {
+    EXPECT_GT(r.t_s, last);
+    last = r.t_s;
+    ++n;
+  }
+  EXPECT_EQ(n, 150);
+}

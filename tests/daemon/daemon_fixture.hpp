@@ -1,0 +1,168 @@
+// robocutd --sim in-process for integration tests: the Daemon object (the same code robocutd's
+// main runs) on a private socket and log directory, its command loop on a thread, and a
+// JSON-lines client. Waits are on replies and events, with generous deadlines.
+#pragma once
+
+#include <poll.h>
+#include <sys/socket.h>
+#include <sys/un.h>
+#include <unistd.h>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <atomic>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <thread>
+
+#include "../support/wait.hpp"
+#include "robocut/daemon/daemon.hpp"
+
+namespace robocut::test {
+
+using nlohmann::json;
+
+inline std::string fresh_dir(const std::string& name) {
+  const std::string d = ::testing::TempDir() + "/robocutd-" + name + "-" + std::to_string(::getpid());
+  std::filesystem::remove_all(d);
+  std::filesystem::create_directories(d);
+  return d;
+}
+
+/// The shipped configuration with absolute paths and data ages relaxed to 250 ms: integration
+/// tests assert protocol facts on a loaded 2-core machine, where a SCHED_OTHER test process can
+/// be descheduled for tens of milliseconds. The exact ages are tested on the virtual clock
+/// (daemon/control_loop_test.cpp).
+inline std::string write_test_config(const std::string& dir) {
+  std::ifstream in(ROBOCUT_SOURCE_DIR "/firmware_cfg/robocut.toml");
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const auto set = [&](const std::string& key, const std::string& value) {
+    const auto at = text.find("\n" + key + " = ");
+    if (at == std::string::npos) throw std::runtime_error("no key " + key + " in robocut.toml");
+    const auto eol = text.find('\n', at + 1);
+    text.replace(at + 1, eol - at - 1, key + " = " + value);
+  };
+  set("sensor_max_age_ms", "250.0");
+  set("robot_max_age_ms", "250.0");
+  set("read_timeout_ms", "1000.0");
+  set("control_script", "\"" ROBOCUT_SOURCE_DIR "/firmware_cfg/robocut_control.script\"");
+  set("knife_model", "\"" ROBOCUT_SOURCE_DIR "/firmware_cfg/models/knife_default.model\"");
+  const std::string path = dir + "/robocut.toml";
+  std::ofstream(path) << text;
+  return path;
+}
+
+class ApiClient {
+ public:
+  explicit ApiClient(const std::string& path) {
+    fd_ = ::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0);
+    sockaddr_un a{};
+    a.sun_family = AF_UNIX;
+    std::strncpy(a.sun_path, path.c_str(), sizeof a.sun_path - 1);
+    if (::connect(fd_, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0)  // NOLINT
+      throw std::runtime_error("connect " + path + ": " + std::strerror(errno));
+  }
+  ~ApiClient() {
+    if (fd_ >= 0) ::close(fd_);
+  }
+  ApiClient(const ApiClient&) = delete;
+  ApiClient& operator=(const ApiClient&) = delete;
+
+  void send_raw(const std::string& s) {
+    std::size_t off = 0;
+    while (off < s.size()) {
+      const ssize_t n = ::send(fd_, s.data() + off, s.size() - off, MSG_NOSIGNAL);
+      if (n <= 0) throw std::runtime_error("send failed");
+      off += static_cast<std::size_t>(n);
+    }
+  }
+  void send(const json& j) { send_raw(j.dump() + "\n"); }
+  /// Next line as JSON; throws after `timeout_s` without one.
+  json read(double timeout_s = 120) {
+    for (;;) {
+      const auto nl = buf_.find('\n');
+      if (nl != std::string::npos) {
+        const std::string line = buf_.substr(0, nl);
+        buf_.erase(0, nl + 1);
+        return json::parse(line);
+      }
+      pollfd p{fd_, POLLIN, 0};
+      if (::poll(&p, 1, static_cast<int>(timeout_s * 1000)) <= 0)
+        throw std::runtime_error("no reply within the deadline");
+      char b[8192];
+      const ssize_t n = ::recv(fd_, b, sizeof b, 0);
+      if (n <= 0) throw std::runtime_error("connection closed");
+      buf_.append(b, static_cast<std::size_t>(n));
+    }
+  }
+  /// The reply to `j` (events before it are collected in `events`).
+  json request(const json& j, std::vector<json>* events = nullptr, double timeout_s = 120) {
+    send(j);
+    for (;;) {
+      json l = read(timeout_s);
+      if (l.contains("event")) {
+        if (events != nullptr) events->push_back(l);
+        continue;
+      }
+      return l;
+    }
+  }
+  /// Read until an event with "event" == `kind` (and a matching field, if given).
+  json wait_event(const std::string& kind, double timeout_s = 120) {
+    for (;;) {
+      json l = read(timeout_s);
+      if (l.value("event", "") == kind) return l;
+    }
+  }
+  [[nodiscard]] int fd() const { return fd_; }
+
+ private:
+  int fd_ = -1;
+  std::string buf_;
+};
+
+class SimDaemon {
+ public:
+  explicit SimDaemon(const std::string& name, const std::string& food = "cucumber",
+                     const std::string& group = "") {
+    dir_ = fresh_dir(name);
+    daemon::DaemonOptions o;
+    o.config_path = write_test_config(dir_);
+    o.foods_file = ROBOCUT_SOURCE_DIR "/firmware_cfg/foods.toml";
+    o.knives_file = ROBOCUT_SOURCE_DIR "/firmware_cfg/knives.toml";
+    o.sim = true;
+    o.food = food;
+    o.socket = dir_ + "/robocutd.sock";
+    o.log_dir = dir_ + "/logs";
+    if (!group.empty()) o.command_group = group;
+    d_ = std::make_unique<daemon::Daemon>(o);
+    d_->start();
+    th_ = std::thread([this] { rc_ = d_->run(); });
+  }
+  ~SimDaemon() { stop(); }
+  int stop() {
+    if (th_.joinable()) {
+      d_->request_shutdown();
+      th_.join();
+    }
+    return rc_;
+  }
+  [[nodiscard]] std::string socket() const { return dir_ + "/robocutd.sock"; }
+  [[nodiscard]] std::string log_dir() const { return dir_ + "/logs"; }
+  [[nodiscard]] const std::string& dir() const { return dir_; }
+  [[nodiscard]] bool running() const { return th_.joinable(); }
+
+ private:
+  std::string dir_;
+  std::unique_ptr<daemon::Daemon> d_;
+  std::thread th_;
+  int rc_ = -1;
+};
+
+}  // namespace robocut::test

@@ -1,0 +1,303 @@
+// robocutd --sim driven through its command socket: the whole system (control thread, learner,
+// recorder, RTDE and Net F/T over loopback against the in-process simulator). Assertions are on
+// replies, events, states and logged forces; waits are on those, never on elapsed time.
+#include <grp.h>
+#include <signal.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+
+#include <gmock/gmock.h>
+
+#include <fstream>
+
+#include "daemon_fixture.hpp"
+#include "robocut/log/session_log.hpp"
+
+using namespace robocut;
+using test::ApiClient;
+using test::json;
+using test::SimDaemon;
+using test::wait_until;
+
+namespace {
+std::uint64_t ticks(ApiClient& c) {
+  return c.request({{"cmd", "status"}})["result"]["loop"]["ticks"].get<std::uint64_t>();
+}
+/// Wait until the control loop has run `n` more ticks (time passes in control periods).
+void let_ticks_pass(ApiClient& c, std::uint64_t n) {
+  const auto t0 = ticks(c);
+  ASSERT_TRUE(wait_until([&] { return ticks(c) >= t0 + n; }, 60));
+}
+}  // namespace
+
+TEST(Daemon, AFullSliceCompletesAndItsLogIsReadable) {
+  SimDaemon d("slice");
+  ApiClient c(d.socket());
+  struct stat st {};
+  ASSERT_EQ(::stat(d.socket().c_str(), &st), 0);
+  EXPECT_EQ(st.st_mode & 0777, 0660U);
+  EXPECT_TRUE(c.request({{"cmd", "home"}, {"wait", true}})["ok"]);
+  std::vector<json> ev;
+  const json r = c.request({{"cmd", "cut"}, {"slices", 1}, {"wait", true}, {"id", 42}}, &ev);
+  ASSERT_TRUE(r["ok"]) << r.dump();
+  EXPECT_EQ(r["id"], 42);
+  ASSERT_EQ(r["result"]["slices"].size(), 1U);
+  EXPECT_EQ(r["result"]["slices"][0]["outcome"], "cut");
+  EXPECT_EQ(r["result"]["phase"], "done");
+  bool saw_cutting = false, saw_progress = false;
+  for (const auto& e : ev) {
+    saw_cutting |= e["event"] == "phase" && e["phase"] == "cutting";
+    saw_progress |= e["event"] == "progress";
+  }
+  EXPECT_TRUE(saw_cutting);
+  EXPECT_TRUE(saw_progress);
+  const std::string path = r["result"]["log"]["path"];
+  log::SessionLogReader rd(path);
+  EXPECT_EQ(rd.metadata().at("food"), "cucumber");
+  EXPECT_EQ(rd.metadata().at("knife"), "fruit");
+  EXPECT_THAT(rd.metadata().at("policy"), ::testing::HasSubstr("fixed"));
+  log::LogRecord row;
+  std::uint64_t rows = 0, cutting_rows = 0;
+  double peak = 0;
+  while (rd.next(row)) {
+    ++rows;
+    if (row.phase == common::Phase::kCutting) {
+      ++cutting_rows;
+      peak = std::max(peak, -row.wrench[2]);
+    }
+  }
+  EXPECT_EQ(rows, r["result"]["log"]["rows"].get<std::uint64_t>());
+  EXPECT_GT(cutting_rows, 20U);
+  EXPECT_NEAR(peak, r["result"]["slices"][0]["peak_fz_n"].get<double>(), 1.0);
+  EXPECT_FALSE(rd.truncated_tail());
+}
+
+TEST(Daemon, SensorStreamStoppedMidCutFaultsWithinTheAgeAndStopsTheKnife) {
+  SimDaemon d("sensor", "potato");
+  ApiClient c(d.socket()), sub(d.socket());
+  ASSERT_TRUE(sub.request({{"cmd", "subscribe"}})["ok"]);
+  ASSERT_TRUE(c.request({{"cmd", "cut"}, {"slices", 1}, {"wait", false}})["ok"]);
+  for (;;) {
+    const json e = sub.wait_event("phase");
+    if (e["phase"] == "cutting") break;
+  }
+  let_ticks_pass(c, 50);  // half a second into the slice
+  ASSERT_TRUE(c.request({{"cmd", "sim_fault"}, {"fault", "sensor_silent"}})["ok"]);
+  const json f = sub.wait_event("fault");
+  EXPECT_EQ(f["fault"], "sensor_stale");
+  const json s = c.request({{"cmd", "status"}})["result"];
+  EXPECT_EQ(s["phase"], "fault");
+  EXPECT_EQ(s["fault"], "sensor_stale");
+  // The black box holds the seconds before the fault: no force beyond the limit, and the last
+  // row is the fault with the sensor older than the configured age.
+  const std::string box = f["blackbox"];
+  log::SessionLogReader rd(box);
+  log::LogRecord row, last;
+  double peak = 0;
+  int n = 0;
+  while (rd.next(row)) {
+    peak = std::max(peak, std::abs(row.wrench[2]));
+    last = row;
+    ++n;
+  }
+  EXPECT_GT(n, 50);
+  EXPECT_LT(peak, 60.0);
+  EXPECT_EQ(last.phase, common::Phase::kFault);
+  EXPECT_EQ(last.fault, common::Fault::kSensorStale);
+  EXPECT_EQ(last.cmd_vz_mps, 0.0);
+  // The knife does not go further down after the fault.
+  const double z_fault = s["tcp_m"][2];
+  double z_min = z_fault;
+  const auto t0 = ticks(c);
+  while (ticks(c) < t0 + 100) {
+    z_min = std::min(z_min, c.request({{"cmd", "status"}})["result"]["tcp_m"][2].get<double>());
+  }
+  EXPECT_GT(z_min, z_fault - 0.002);
+  // Reset is refused while the sensor stays silent, accepted once it streams again.
+  EXPECT_EQ(c.request({{"cmd", "reset"}})["error"]["code"], "refused");
+  ASSERT_TRUE(c.request({{"cmd", "sim_fault"}, {"fault", "sensor_resume"}})["ok"]);
+  ASSERT_TRUE(wait_until([&] { return c.request({{"cmd", "reset"}})["ok"].get<bool>(); }, 30));
+  EXPECT_EQ(c.request({{"cmd", "status"}})["result"]["phase"], "idle");
+}
+
+TEST(Daemon, ARtdeConnectionDropIsASafeStopAndResetReconnects) {
+  SimDaemon d("rtde");
+  ApiClient c(d.socket()), sub(d.socket());
+  ASSERT_TRUE(sub.request({{"cmd", "subscribe"}})["ok"]);
+  ASSERT_TRUE(c.request({{"cmd", "home"}, {"wait", true}})["ok"]);
+  ASSERT_TRUE(c.request({{"cmd", "sim_fault"}, {"fault", "rtde_drop"}})["ok"]);
+  const json f = sub.wait_event("fault");
+  EXPECT_THAT(f["fault"].get<std::string>(),
+              ::testing::AnyOf("connection_lost", "robot_stale"));
+  EXPECT_FALSE(c.request({{"cmd", "home"}})["ok"]);  // motion refused while faulted
+  const json r = c.request({{"cmd", "reset"}});
+  ASSERT_TRUE(r["ok"]) << r.dump();
+  EXPECT_THAT(r["result"]["steps"].dump(), ::testing::HasSubstr("RTDE reconnect"));
+  const json s = c.request({{"cmd", "status"}})["result"];
+  EXPECT_EQ(s["phase"], "idle");
+  EXPECT_TRUE(s["robot"]["connected"]);
+  EXPECT_TRUE(c.request({{"cmd", "home"}, {"wait", true}})["ok"]);
+}
+
+TEST(Daemon, AProtectiveStopFaultsAndResetRecoversThroughTheDashboard) {
+  SimDaemon d("pstop");
+  ApiClient c(d.socket()), sub(d.socket());
+  ASSERT_TRUE(sub.request({{"cmd", "subscribe"}})["ok"]);
+  ASSERT_TRUE(c.request({{"cmd", "sim_fault"}, {"fault", "protective_stop"}})["ok"]);
+  EXPECT_EQ(sub.wait_event("fault")["fault"], "protective_stop");
+  const json r = c.request({{"cmd", "reset"}});
+  ASSERT_TRUE(r["ok"]) << r.dump();
+  EXPECT_THAT(r["result"]["steps"].dump(), ::testing::HasSubstr("5 s rule"));
+  const json s = c.request({{"cmd", "status"}})["result"];
+  EXPECT_EQ(s["phase"], "idle");
+  EXPECT_EQ(s["robot"]["safety_mode"], 1);
+  EXPECT_TRUE(c.request({{"cmd", "home"}, {"wait", true}})["ok"]);
+}
+
+TEST(Daemon, MalformedOversizedAndUnknownRequestsGetErrorsAndTheConnectionStaysUsable) {
+  SimDaemon d("abuse");
+  ApiClient c(d.socket());
+  EXPECT_EQ(c.request({{"cmd", "status"}})["ok"], true);
+  c.send_raw("{this is not json\n");
+  EXPECT_EQ(c.read()["error"]["code"], "parse_error");
+  c.send_raw(std::string(200 * 1024, 'x') + "\n");
+  EXPECT_EQ(c.read()["error"]["code"], "line_too_long");
+  EXPECT_EQ(c.request({{"cmd", "fly"}})["error"]["code"], "bad_request");
+  EXPECT_EQ(c.request({{"cmd", "cut"}, {"fz_n", -31}})["error"]["code"], "out_of_range");
+  c.send_raw("\n\r\n");  // empty lines are ignored
+  // A motion while another one runs is refused as busy.
+  ASSERT_TRUE(c.request({{"cmd", "cut"}, {"slices", 1}, {"wait", false}})["ok"]);
+  EXPECT_EQ(c.request({{"cmd", "home"}})["error"]["code"], "busy");
+  ASSERT_TRUE(c.request({{"cmd", "stop"}})["ok"]);
+  const json s = c.request({{"cmd", "status"}})["result"];
+  EXPECT_GE(s["request_errors"].get<int>(), 5);
+  EXPECT_EQ(c.request({{"cmd", "version"}})["ok"], true);
+}
+
+TEST(Daemon, MotionNeedsRootOrTheGroupReadOnlyIsOpen) {
+  // nobody (65534) connects through a socket opened to everyone for this test: status works,
+  // motion is refused by SO_PEERCRED. With the shipped mode 0660 nobody cannot connect at all.
+  SimDaemon d("perm", "cucumber", "nogroup-robocut-test");
+  ASSERT_EQ(::chmod(d.socket().c_str(), 0666), 0);
+  const std::string sock = d.socket();
+  auto as_nobody = [&](bool expect_connect) -> int {
+    const pid_t pid = ::fork();
+    if (pid == 0) {
+      // Child: only async-signal-safe calls (the parent has threads).
+      if (::setgid(65534) != 0 || ::setuid(65534) != 0) ::_exit(10);
+      const int fd = ::socket(AF_UNIX, SOCK_STREAM, 0);
+      sockaddr_un a{};
+      a.sun_family = AF_UNIX;
+      std::strncpy(a.sun_path, sock.c_str(), sizeof a.sun_path - 1);
+      if (::connect(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0)  // NOLINT
+        ::_exit(expect_connect ? 11 : 0);
+      if (!expect_connect) ::_exit(12);
+      char buf[16384];
+      auto ask = [&](const char* req) -> bool {
+        if (::write(fd, req, std::strlen(req)) < 0) return false;
+        std::size_t got = 0;
+        while (got == 0 || buf[got - 1] != '\n') {
+          const ssize_t n = ::read(fd, buf + got, sizeof buf - 1 - got);
+          if (n <= 0) return false;
+          got += static_cast<std::size_t>(n);
+        }
+        buf[got] = 0;
+        return true;
+      };
+      if (!ask("{\"cmd\":\"status\"}\n") || std::strstr(buf, "\"ok\":true") == nullptr)
+        ::_exit(13);
+      if (!ask("{\"cmd\":\"home\"}\n") || std::strstr(buf, "permission_denied") == nullptr)
+        ::_exit(14);
+      ::_exit(0);
+    }
+    int st = 0;
+    ::waitpid(pid, &st, 0);
+    return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+  };
+  EXPECT_EQ(as_nobody(true), 0);
+  ASSERT_EQ(::chmod(d.socket().c_str(), 0660), 0);
+  EXPECT_EQ(as_nobody(false), 0);
+  // Root may move.
+  ApiClient c(d.socket());
+  const json r = c.request({{"cmd", "home"}, {"wait", true}});
+  EXPECT_TRUE(r["ok"]) << r.dump();
+}
+
+TEST(Daemon, FiftyClientsAtOnceAreAllAnswered) {
+  SimDaemon d("fifty");
+  std::vector<std::unique_ptr<ApiClient>> cs;
+  for (int i = 0; i < 50; ++i) cs.push_back(std::make_unique<ApiClient>(d.socket()));
+  for (int i = 0; i < 50; ++i) cs[static_cast<std::size_t>(i)]->send({{"cmd", "status"}, {"id", i}});
+  int ok = 0;
+  std::size_t max_clients = 0;
+  for (int i = 0; i < 50; ++i) {
+    const json r = cs[static_cast<std::size_t>(i)]->read();
+    ok += r["ok"].get<bool>() && r["id"] == i ? 1 : 0;
+    max_clients = std::max(max_clients, r["result"]["clients"].get<std::size_t>());
+  }
+  EXPECT_EQ(ok, 50);
+  EXPECT_EQ(max_clients, 50U);
+  // One of them holds motion while the others keep reading status.
+  ASSERT_TRUE(cs[0]->request({{"cmd", "cut"}, {"slices", 1}, {"wait", false}})["ok"]);
+  for (int i = 1; i < 50; ++i) {
+    const json r = cs[static_cast<std::size_t>(i)]->request({{"cmd", "status"}});
+    EXPECT_TRUE(r["ok"]);
+  }
+  EXPECT_EQ(cs[7]->request({{"cmd", "home"}})["error"]["code"], "busy");
+}
+
+TEST(Daemon, KillMinus9LeavesTheSessionLogReadableUpToItsLastFlush) {
+  const std::string dir = test::fresh_dir("kill9");
+  const std::string sock = dir + "/robocutd.sock";
+  const std::string cfg = test::write_test_config(dir);
+  const std::string logs = dir + "/logs";
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    ::execl(ROBOCUT_BIN_DIR "/robocutd", "robocutd", "--sim", "--food", "potato", "--config",
+            cfg.c_str(), "--foods", ROBOCUT_SOURCE_DIR "/firmware_cfg/foods.toml", "--knives",
+            ROBOCUT_SOURCE_DIR "/firmware_cfg/knives.toml", "--socket", sock.c_str(),
+            "--log-dir", logs.c_str(), static_cast<char*>(nullptr));
+    ::_exit(127);
+  }
+  std::unique_ptr<ApiClient> c;
+  ASSERT_TRUE(wait_until(
+      [&] {
+        try {
+          c = std::make_unique<ApiClient>(sock);
+          return true;
+        } catch (const std::exception&) {
+          return false;
+        }
+      },
+      60));
+  ASSERT_TRUE(c->request({{"cmd", "cut"}, {"slices", 3}, {"wait", false}})["ok"]);
+  // The recorder flushes every second: wait until two seconds of rows are on disk.
+  std::string path;
+  auto data_lines = [&] {
+    for (const auto& e : std::filesystem::directory_iterator(dir + "/logs")) path = e.path();
+    std::ifstream in(path);
+    std::string l;
+    int n = 0;
+    while (std::getline(in, l))
+      if (!l.empty() && l[0] != '#' && l[0] != 't') ++n;
+    return n;
+  };
+  ASSERT_TRUE(wait_until([&] { return !path.empty() || data_lines() >= 0; }, 10));
+  ASSERT_TRUE(wait_until([&] { return data_lines() >= 200; }, 60));
+  ASSERT_EQ(::kill(pid, SIGKILL), 0);
+  int st = 0;
+  ::waitpid(pid, &st, 0);
+  EXPECT_TRUE(WIFSIGNALED(st));
+  log::SessionLogReader rd(path);
+  log::LogRecord row;
+  int rows = 0;
+  double last_t = -1;
+  while (rd.next(row)) {
+    EXPECT_GT(row.t_s, last_t);
+    last_t = row.t_s;
+    ++rows;
+  }
+  EXPECT_GE(rows, 200);
+  EXPECT_EQ(rd.metadata().at("food"), "potato");
+  ::unlink(sock.c_str());
+}
