@@ -64,6 +64,8 @@ endif()
 configure_file(src/common/version.cpp.in ${PROJECT_BINARY_DIR}/generated/version.cpp @ONLY)
 
 set(ROBOCUT_FIRMWARE_DIR ${PROJECT_SOURCE_DIR}/firmware_cfg)
+include(GNUInstallDirs)
+set(ROBOCUT_SYSCONF_DIR ${CMAKE_INSTALL_FULL_SYSCONFDIR}/robocut)
 
 add_subdirectory(src)
 add_subdirectory(tools)
@@ -73,6 +75,17 @@ if(ROBOCUT_BUILD_TESTS)
   add_subdirectory(tests)
 endif()
 
-include(GNUInstallDirs)
 install(DIRECTORY firmware_cfg/ DESTINATION ${CMAKE_INSTALL_SYSCONFDIR}/robocut
   PATTERN "systemd" EXCLUDE)
+# The unit with this prefix's paths (the shipped file names the default /usr/local prefix).
+file(READ firmware_cfg/systemd/robocutd.service ROBOCUT_UNIT)
+string(REPLACE "/usr/local/bin" "${CMAKE_INSTALL_FULL_BINDIR}" ROBOCUT_UNIT "${ROBOCUT_UNIT}")
+string(REPLACE "/usr/local/etc" "${CMAKE_INSTALL_FULL_SYSCONFDIR}" ROBOCUT_UNIT "${ROBOCUT_UNIT}")
+string(REPLACE "/usr/local/share/doc/robocut" "${CMAKE_INSTALL_FULL_DOCDIR}" ROBOCUT_UNIT
+  "${ROBOCUT_UNIT}")
+file(WRITE ${PROJECT_BINARY_DIR}/systemd/robocutd.service "${ROBOCUT_UNIT}")
+install(FILES ${PROJECT_BINARY_DIR}/systemd/robocutd.service
+  DESTINATION ${CMAKE_INSTALL_PREFIX}/lib/systemd/system)
+install(FILES firmware_cfg/systemd/robocut.sysusers DESTINATION ${CMAKE_INSTALL_PREFIX}/lib/sysusers.d
+  RENAME robocut.conf)
+install(FILES docs/operations.md docs/architecture.md docs/protocols.md DESTINATION ${CMAKE_INSTALL_DOCDIR})

@@ -48,7 +48,7 @@ robocut_module(knife
   DEPS robocut::common robocut::sim robocut_libsvm)
 
 robocut_module(daemon
-  SOURCES daemon/api.cpp daemon/control_loop.cpp daemon/daemon.cpp
+  SOURCES daemon/api.cpp daemon/control_loop.cpp daemon/daemon.cpp daemon/replay.cpp
   DEPS robocut::control robocut::ft robocut::ur robocut::log robocut::sim robocut::knife
        nlohmann_json::nlohmann_json spdlog::spdlog PkgConfig::SYSTEMD)
 

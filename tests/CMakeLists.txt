@@ -117,6 +117,11 @@ add_test(NAME robocut_sim_session_keeps_the_fruit_knife_for_cucumber
   COMMAND robocut-sim session --food cucumber --slices 2)
 set_tests_properties(robocut_sim_session_keeps_the_fruit_knife_for_cucumber PROPERTIES LABELS unit
   PASS_REGULAR_EXPRESSION "fruit knife \\(library: fruit\\).*\\| 2 \\| cut \\|")
+# Soft food: the approach must feel tofu (about 1 N) before the board.
+add_test(NAME robocut_sim_session_finds_and_cuts_soft_tofu
+  COMMAND robocut-sim session --food tofu --slices 2)
+set_tests_properties(robocut_sim_session_finds_and_cuts_soft_tofu PROPERTIES LABELS unit
+  PASS_REGULAR_EXPRESSION "fruit knife \\(library: fruit\\).*\\| 2 \\| cut \\|")
 add_test(NAME robocut_sim_session_rejects_an_unknown_food COMMAND robocut-sim session --food durian)
 set_tests_properties(robocut_sim_session_rejects_an_unknown_food PROPERTIES LABELS unit WILL_FAIL TRUE)
 
@@ -126,7 +131,28 @@ add_test(NAME robocut_sim_cut_fails_when_the_log_cannot_be_written
 set_tests_properties(robocut_sim_cut_fails_when_the_log_cannot_be_written PROPERTIES LABELS unit WILL_FAIL TRUE)
 
 robocut_test(daemon_test SOURCES daemon/control_loop_test.cpp daemon/api_test.cpp
+  daemon/replay_test.cpp
   DEPS robocut::daemon)
 robocut_test(daemon_integration_test SOURCES daemon/daemon_integration_test.cpp
   DEPS robocut::daemon LABELS integration)
 add_dependencies(daemon_integration_test robocutd)
+
+# The systemd unit: systemd-analyze verify, the keys the daemon relies on.
+add_test(NAME systemd_unit_verifies
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/apps/verify_unit.sh
+          ${PROJECT_SOURCE_DIR}/firmware_cfg/systemd/robocutd.service
+          ${CMAKE_RUNTIME_OUTPUT_DIRECTORY} ${CMAKE_CURRENT_BINARY_DIR}/unit_check)
+set_tests_properties(systemd_unit_verifies PROPERTIES LABELS unit)
+
+# cmake --install into a staging prefix: binaries, configuration, control program, unit.
+add_test(NAME cmake_install_stages_everything
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/apps/check_install.sh ${PROJECT_BINARY_DIR}
+          ${CMAKE_CURRENT_BINARY_DIR}/install_check)
+set_tests_properties(cmake_install_stages_everything PROPERTIES LABELS unit)
+add_test(NAME robocut_replay_reproduces_a_recorded_session
+  COMMAND robocut-replay ${PROJECT_SOURCE_DIR}/tests/data/sessions/tofu_fruit_saw.csv --json)
+set_tests_properties(robocut_replay_reproduces_a_recorded_session PROPERTIES LABELS unit
+  PASS_REGULAR_EXPRESSION "\"diverged\": false")
+add_test(NAME robocut_replay_rejects_a_missing_log
+  COMMAND robocut-replay ${PROJECT_SOURCE_DIR}/tests/data/sessions/no_such.csv)
+set_tests_properties(robocut_replay_rejects_a_missing_log PROPERTIES LABELS unit WILL_FAIL TRUE)

@@ -14,7 +14,7 @@ PHASE_COLOURS = {
     "advance": "#f3e6f7", "knife_switch": "#fff7c2", "done": "#f0f0f0", "fault": "#f8c9c9",
     "home": "#e8e8f8", "idle": "#ffffff",
 }
-MAGIC = "# robocut-session v1"
+MAGIC = "# robocut-session v2"
 
 
 def read_log(path):

@@ -7,7 +7,8 @@ endfunction()
 
 robocut_app(robocutd SOURCES robocutd_main.cpp
   DEPS robocut::daemon CLI11::CLI11 spdlog::spdlog)
-target_compile_definitions(robocutd PRIVATE ROBOCUT_FIRMWARE_DIR="${ROBOCUT_FIRMWARE_DIR}")
+target_compile_definitions(robocutd PRIVATE ROBOCUT_FIRMWARE_DIR="${ROBOCUT_FIRMWARE_DIR}"
+  ROBOCUT_SYSCONF_DIR="${ROBOCUT_SYSCONF_DIR}")
 robocut_app(robocut-jitter SOURCES jitter_main.cpp
   DEPS robocut::common robocut::rt CLI11::CLI11 nlohmann_json::nlohmann_json)
 robocut_app(robocut-sim SOURCES sim_main.cpp
@@ -18,3 +19,6 @@ robocut_app(robocut-ft-calib SOURCES ft_calib_main.cpp
   DEPS robocut::ft CLI11::CLI11 nlohmann_json::nlohmann_json)
 robocut_app(robocutctl SOURCES robocutctl_main.cpp
   DEPS CLI11::CLI11 nlohmann_json::nlohmann_json)
+robocut_app(robocut-replay SOURCES replay_main.cpp
+  DEPS robocut::daemon CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_compile_definitions(robocut-replay PRIVATE ROBOCUT_FIRMWARE_DIR="${ROBOCUT_FIRMWARE_DIR}")

@@ -304,6 +304,8 @@ int main(int argc, char** argv) {
     s->add_flag("--no-wait", no_wait, "Return once the daemon accepted the request");
   for (auto* s : {trial, select, cut})
     s->add_flag("--no-record", no_record, "Do not write a session log");
+  for (auto* s : {trial, cut})
+    s->add_option("--food", food, "Food name for the session log's header (live mode)");
   auto* stop = app.add_subcommand("stop", "Immediate safe stop (latches operator_stop)");
   auto* reset = app.add_subcommand(
       "reset", "Clear a latched fault (recovers a protective stop, reconnects RTDE)");
@@ -350,6 +352,7 @@ int main(int argc, char** argv) {
     if (fz) req["fz_n"] = *fz;
     if (vs) req["vs_cm_s"] = *vs;
     req["record"] = !no_record;
+    if (!food.empty()) req["food"] = food;
   } else if (select->parsed()) {
     name = "select-knife";
     motion("select_knife");
@@ -368,6 +371,7 @@ int main(int argc, char** argv) {
     if (fz) req["fz_n"] = *fz;
     if (vs) req["vs_cm_s"] = *vs;
     req["record"] = !no_record;
+    if (!food.empty()) req["food"] = food;
   } else if (stop->parsed()) {
     name = "stop";
     req = {{"cmd", "stop"}};

@@ -5,6 +5,8 @@
 #include <CLI/CLI.hpp>
 #include <spdlog/spdlog.h>
 
+#include <unistd.h>
+
 #include <csignal>
 #include <cstdio>
 #include <iostream>
@@ -39,8 +41,8 @@ int main(int argc, char** argv) {
       ->option_text("FILE");
   app.add_flag("--version", show_version, "Print the version and exit");
   app.add_option("-c,--config", o.config_path,
-                 "Configuration file (default /etc/robocut/robocut.toml; with --sim the shipped "
-                 "firmware_cfg/robocut.toml)")
+                 "Configuration file (default " ROBOCUT_SYSCONF_DIR "/robocut.toml; with --sim "
+                 "the source tree's firmware_cfg/robocut.toml when run from the build tree)")
       ->option_text("FILE");
   app.add_flag("--sim", o.sim,
                "Run the simulated UR5e, sensor and food in-process on loopback (no hardware)");
@@ -83,8 +85,12 @@ int main(int argc, char** argv) {
     }
   }
   if (o.config_path.empty()) {
-    o.config_path = o.sim ? std::string(ROBOCUT_FIRMWARE_DIR) + "/robocut.toml"
-                          : std::string("/etc/robocut/robocut.toml");
+    // --sim: the source tree's firmware_cfg when this binary runs from its build tree, else the
+    // installed configuration.
+    const std::string src = std::string(ROBOCUT_FIRMWARE_DIR) + "/robocut.toml";
+    o.config_path = o.sim && ::access(src.c_str(), R_OK) == 0
+                        ? src
+                        : std::string(ROBOCUT_SYSCONF_DIR) + "/robocut.toml";
   }
   std::signal(SIGPIPE, SIG_IGN);
   robocut::daemon::Daemon d(o);

@@ -307,7 +307,9 @@ int main(int argc, char** argv) {
                                {"netft_port", netft.port()},
                                {"dashboard_port", dashboard.dashboard_port()},
                                {"primary_port", dashboard.primary_port()},
-                               {"food", s_food}}
+                               {"food", s_food},
+                               {"food_top_z_m", robot.food_top_z_m()},
+                               {"board_tcp_z_m", robot.board_tcp_z_m()}}
                               .dump()
                               .c_str());
       std::fflush(stdout);
@@ -389,6 +391,8 @@ int main(int argc, char** argv) {
             r.limits = out.ctrl.limits;
             r.slice = out.slice;
             r.episode = out.episode;
+            r.q6_rad = cell.plant().arm().wrist();
+            r.motion_done = cell.plant().arm().motion_done();
             writer->write(r);
           }
           if (out.slice_finished) slices.push_back(cell.sequencer().last_slice());

@@ -257,6 +257,8 @@ void ControlLoop::rt_tick(common::TimeNs now) noexcept {
   r.limits = out.ctrl.limits;
   r.slice = out.slice;
   r.episode = out.episode;
+  r.q6_rad = rs.q[5];
+  r.motion_done = in.motion_done;
   if (log::SessionRecorder* rec = rec_.load(std::memory_order_acquire)) {
     r.t_s = common::ns_to_s(now - rec_t0_.load(std::memory_order_relaxed));
     if (!rec->rt_push(r)) rows_dropped_.fetch_add(1, std::memory_order_relaxed);

@@ -285,6 +285,8 @@ struct Daemon::Impl {
   std::uint64_t requests = 0, request_errors = 0, clients_total = 0, blackbox_dumps = 0;
   std::string last_blackbox;
   int fault_count = 0;
+  double cell_start[3] = {};  // the cell geometry the sequencer has (command thread's copy)
+  double cell_board_z = 0;
 
   explicit Impl(DaemonOptions o) : opt(std::move(o)) {}
 
@@ -447,7 +449,10 @@ struct Daemon::Impl {
 
   void start_control() {
     io = std::make_unique<LiveIo>(*rtde, *sensor);
-    loop = std::make_unique<ControlLoop>(cfg, sequencer_config(), *io, cfg.sensor.netft.rate_hz);
+    const auto sc = sequencer_config();
+    for (int i = 0; i < 3; ++i) cell_start[i] = sc.start_m[i];
+    cell_board_z = sc.board_tcp_z_m;
+    loop = std::make_unique<ControlLoop>(cfg, sc, *io, cfg.sensor.netft.rate_hz);
     rt::RtThreadSpec spec;
     spec.name = "rc-control";
     spec.priority = cfg.threads.control.priority;
@@ -960,8 +965,8 @@ struct Daemon::Impl {
   }
 
   /// Start recording; "" on success, else the error text.
-  std::string record_begin(const std::string& name, const std::string& what,
-                           const json& policy) {
+  std::string record_begin(const std::string& name, const std::string& what, const json& policy,
+                           const std::string& food_name = "") {
     if (!recording_path.empty()) return "";  // already recording (manual): rows go there
     const double cap = cfg.paths.log_cap_mb * 1e6;
     const auto used = static_cast<double>(log_dir_bytes());
@@ -970,7 +975,8 @@ struct Daemon::Impl {
              " MB, at the cap of " + std::to_string(cfg.paths.log_cap_mb) +
              " MB (paths.log_cap_mb): archive or delete old sessions, or raise the cap";
     }
-    const std::string food = simcell ? simcell->food : std::string("unknown");
+    const std::string food =
+        !food_name.empty() ? food_name : (simcell ? simcell->food : std::string("unknown"));
     const std::string file =
         name.empty() ? now_stamp() + "-" + what + "-" + food + "-j" + std::to_string(next_job - 1) +
                            ".csv"
@@ -980,10 +986,16 @@ struct Daemon::Impl {
                     {"knife", knife_of(loop->status().q6_rad)},
                     {"policy", policy.dump()},
                     {"request", what},
+                    {"cell_start_m", std::to_string(cell_start[0]) + "," +
+                                         std::to_string(cell_start[1]) + "," +
+                                         std::to_string(cell_start[2])},
+                    {"board_tcp_z_m", std::to_string(cell_board_z)},
                     {"control_rate_hz", std::to_string(1000.0 / cfg.control.period_ms)},
                     {"config_digest", common::config_digest(cfg)},
                     {"source", opt.sim ? "robocutd --sim (RTDE + Net F/T over loopback)"
                                        : "robocutd (robot " + robot_host + ")"}};
+    if (policy.is_object() && policy.contains("slices"))
+      m["slices"] = std::to_string(policy["slices"].get<int>());
     log::add_standard_metadata(m);
     try {
       recorder.start(path, m);
@@ -1278,7 +1290,8 @@ struct Daemon::Impl {
         const bool serrated = std::string(knife_of(st.q6_rad)) == "serrated";
         r.fz_n = q.fz_n.value_or(-30.0);
         r.vs_mps = q.vs_cm_s.value_or(serrated ? 2.0 : 0.0) * 0.01;
-        policy = {{"policy", "fixed"}, {"fz_n", r.fz_n}, {"vs_cm_s", r.vs_mps * 100}};
+        policy = {{"policy", "fixed"}, {"fz_n", r.fz_n}, {"vs_cm_s", r.vs_mps * 100},
+                  {"slices", q.slices}};
         break;
       }
       case Command::kTrialCut:
@@ -1297,7 +1310,7 @@ struct Daemon::Impl {
       return;
     }
     if (q.record && (q.cmd == Command::kCut || p.learner)) {
-      const std::string err = record_begin("", std::string(command_name(q.cmd)), policy);
+      const std::string err = record_begin("", std::string(command_name(q.cmd)), policy, q.food);
       if (!err.empty()) {
         reply_err(c, q.id_json, errc::kIo, "cannot record the session: " + err);
         return;
@@ -1461,8 +1474,8 @@ struct Daemon::Impl {
         ControlRequest r;
         r.kind = RequestKind::kSetCell;
         r.job = next_job++;
-        for (int i = 0; i < 3; ++i) r.start_m[i] = sc.start_m[i];
-        r.board_tcp_z_m = sc.board_tcp_z_m;
+        for (int i = 0; i < 3; ++i) r.start_m[i] = cell_start[i] = sc.start_m[i];
+        r.board_tcp_z_m = cell_board_z = sc.board_tcp_z_m;
         (void)loop->submit(r);
         reply_ok(c, q.id_json, q.cmd,
                  {{"food", q.food}, {"seed", q.seed}, {"start_z_m", sc.start_m[2]},

@@ -18,9 +18,12 @@ const std::vector<std::string>& column_names() {
       "t_s",        "fx_n",       "fy_n",   "fz_n",   "tx_nm",  "ty_nm",       "tz_nm",
       "x_m",        "y_m",        "z_m",    "rx_rad", "ry_rad", "rz_rad",      "vx_mps",
       "vy_mps",     "vz_mps",     "wx_rps", "wy_rps", "wz_rps", "target_fz_n", "target_vs_mps",
-      "cmd_vx_mps", "cmd_vz_mps", "phase",  "fault",  "limits", "slice",       "episode"};
+      "cmd_vx_mps", "cmd_vz_mps", "phase",  "fault",  "limits", "slice",       "episode",
+      "q6_rad",     "motion_done"};
   return kCols;
 }
+
+std::size_t column_count(int version) { return version == 1 ? 28 : 30; }
 
 void add_standard_metadata(Metadata& m) {
   m["format"] = std::string(kMagic) + " v" + std::to_string(kFormatVersion);
@@ -77,11 +80,12 @@ void SessionLogWriter::write(const LogRecord& r) {
   const int n = std::snprintf(
       buf, sizeof buf,
       "%.4f,%.4f,%.4f,%.4f,%.5f,%.5f,%.5f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.5f,%.5f,"
-      "%.5f,%.3f,%.6f,%.6f,%.6f,%s,%s,%u,%d,%d\n",
+      "%.5f,%.3f,%.6f,%.6f,%.6f,%s,%s,%u,%d,%d,%.6f,%d\n",
       r.t_s, w[0], w[1], w[2], w[3], w[4], w[5], p[0], p[1], p[2], p[3], p[4], p[5], s[0], s[1],
       s[2], s[3], s[4], s[5], r.target_fz_n, r.target_vs_mps, r.cmd_vx_mps, r.cmd_vz_mps,
       std::string(common::phase_name(r.phase)).c_str(),
-      std::string(common::fault_name(r.fault)).c_str(), r.limits, r.slice, r.episode);
+      std::string(common::fault_name(r.fault)).c_str(), r.limits, r.slice, r.episode, r.q6_rad,
+      r.motion_done ? 1 : 0);
   if (n < 0 || static_cast<std::size_t>(n) >= sizeof buf) {
     throw IoError("session log row too long for '" + path_ + "'");
   }
@@ -132,12 +136,13 @@ bool parse_int(std::string_view s, I& out) {
 
 }  // namespace
 
-std::string parse_row(const std::string& line, LogRecord& r) {
+std::string parse_row(const std::string& line, LogRecord& r, int version) {
   const auto& cols = column_names();
+  const std::size_t n = column_count(version);
   std::string_view rest(line);
   std::size_t i = 0;
-  std::string_view f[28];
-  while (i < cols.size()) {
+  std::string_view f[30];
+  while (i < n) {
     const auto comma = rest.find(',');
     f[i++] = rest.substr(0, comma);
     if (comma == std::string_view::npos) {
@@ -145,10 +150,10 @@ std::string parse_row(const std::string& line, LogRecord& r) {
       break;
     }
     rest.remove_prefix(comma + 1);
-    if (i == cols.size()) return "more than " + std::to_string(cols.size()) + " fields";
+    if (i == n) return "more than " + std::to_string(n) + " fields";
   }
-  if (i != cols.size()) {
-    return std::to_string(i) + " fields, expected " + std::to_string(cols.size());
+  if (i != n) {
+    return std::to_string(i) + " fields, expected " + std::to_string(n);
   }
   double* dbl[23] = {&r.t_s};
   for (int k = 0; k < 6; ++k) dbl[1 + k] = &r.wrench[k];
@@ -172,6 +177,15 @@ std::string parse_row(const std::string& line, LogRecord& r) {
   if (!parse_int(f[25], r.limits)) return "column 'limits': '" + std::string(f[25]) + "'";
   if (!parse_int(f[26], r.slice)) return "column 'slice': '" + std::string(f[26]) + "'";
   if (!parse_int(f[27], r.episode)) return "column 'episode': '" + std::string(f[27]) + "'";
+  r.q6_rad = 0;
+  r.motion_done = false;
+  if (version >= 2) {
+    if (!parse_double(f[28], r.q6_rad))
+      return "column 'q6_rad': '" + std::string(f[28]) + "' is not a finite number";
+    if (f[29] != "0" && f[29] != "1")
+      return "column 'motion_done': '" + std::string(f[29]) + "' (0 or 1)";
+    r.motion_done = f[29] == "1";
+  }
   return {};
 }
 
@@ -194,12 +208,14 @@ SessionLogReader::SessionLogReader(const std::string& path) : path_(path) {
                       "')");
   }
   int ver = 0;
-  if (!parse_int(std::string_view(line).substr(magic.size()), ver) || ver != kFormatVersion) {
+  if (!parse_int(std::string_view(line).substr(magic.size()), ver) || ver < 1 ||
+      ver > kFormatVersion) {
     std::fclose(f_);
     f_ = nullptr;
     throw FormatError(path + ":1: unsupported session log version '" + line.substr(magic.size()) +
-                      "' (this build reads v" + std::to_string(kFormatVersion) + ")");
+                      "' (this build reads v1 to v" + std::to_string(kFormatVersion) + ")");
   }
+  version_ = ver;
   meta_["format"] = line.substr(2);
   for (;;) {
     if (!read_line(line, complete) || !complete) {
@@ -221,12 +237,12 @@ SessionLogReader::SessionLogReader(const std::string& path) : path_(path) {
     }
     std::string expected;
     const auto& cols = column_names();
-    for (std::size_t i = 0; i < cols.size(); ++i) expected += (i ? "," : "") + cols[i];
+    for (std::size_t i = 0; i < column_count(version_); ++i) expected += (i ? "," : "") + cols[i];
     if (line != expected) {
       std::fclose(f_);
       f_ = nullptr;
       throw FormatError(path + ":" + std::to_string(line_) + ": column line differs from v" +
-                        std::to_string(kFormatVersion) + " (expected '" + expected + "')");
+                        std::to_string(version_) + " (expected '" + expected + "')");
     }
     break;
   }
@@ -264,7 +280,7 @@ bool SessionLogReader::next(LogRecord& out) {
     truncated_ = true;  // a crash left half a row: drop it, keep everything before
     return false;
   }
-  const std::string err = parse_row(buf_, out);
+  const std::string err = parse_row(buf_, out, version_);
   if (!err.empty()) throw FormatError(path_ + ":" + std::to_string(line_) + ": " + err);
   return true;
 }

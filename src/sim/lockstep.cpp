@@ -88,6 +88,8 @@ void SliceRunner::record(const control::ControllerOutput& out, double t) {
   r.limits = out.limits;
   r.slice = 0;
   r.episode = static_cast<std::int32_t>(out.reversals / 2);
+  r.q6_rad = plant_.arm().wrist();
+  r.motion_done = plant_.arm().motion_done();
   opt_.log->write(r);
 }
 

@@ -58,7 +58,7 @@ TEST(SessionLog, RoundTripsRowsAndMetadata) {
   }
   SessionLogReader r(path);
   EXPECT_EQ(r.metadata().at("food"), "cucumber");
-  EXPECT_EQ(r.metadata().at("format"), "robocut-session v1");
+  EXPECT_EQ(r.metadata().at("format"), "robocut-session v2");
   EXPECT_EQ(r.metadata().count("git_hash"), 1U);
   LogRecord out;
   int n = 0;
@@ -202,4 +202,42 @@ TEST(SessionLog, WriterReportsAFullDisk) {
   }
   EXPECT_TRUE(threw);
   delete w;
+}
+
+TEST(SessionLog, ReadsVersionOneLogsWithoutTheWristAndMotionColumns) {
+  const auto path = tmp("v1.csv");
+  {
+    std::ofstream out(path);
+    out << "# robocut-session v1\n# food: tofu\n"
+           "t_s,fx_n,fy_n,fz_n,tx_nm,ty_nm,tz_nm,x_m,y_m,z_m,rx_rad,ry_rad,rz_rad,vx_mps,vy_mps,"
+           "vz_mps,wx_rps,wy_rps,wz_rps,target_fz_n,target_vs_mps,cmd_vx_mps,cmd_vz_mps,phase,"
+           "fault,limits,slice,episode\n"
+           "0.0100,0.1,0,-2.5,0,0,0,0,0,0.2,0,0,0,0,0,-0.01,0,0,0,-30,0,0,-0.01,cutting,none,0,0,"
+           "0\n";
+  }
+  SessionLogReader rd(path);
+  EXPECT_EQ(rd.version(), 1);
+  LogRecord r;
+  ASSERT_TRUE(rd.next(r));
+  EXPECT_DOUBLE_EQ(r.wrench[2], -2.5);
+  EXPECT_EQ(r.phase, robocut::common::Phase::kCutting);
+  EXPECT_FALSE(r.motion_done);
+  EXPECT_FALSE(rd.next(r));
+}
+
+TEST(SessionLog, VersionTwoRoundTripsWristAndMotionDone) {
+  const auto path = tmp("v2.csv");
+  {
+    SessionLogWriter w(path, {});
+    LogRecord r = rec(3);
+    r.q6_rad = 3.141593;
+    r.motion_done = true;
+    w.write(r);
+  }
+  SessionLogReader rd(path);
+  EXPECT_EQ(rd.version(), 2);
+  LogRecord r;
+  ASSERT_TRUE(rd.next(r));
+  EXPECT_NEAR(r.q6_rad, 3.141593, 1e-6);
+  EXPECT_TRUE(r.motion_done);
 }

@@ -24,7 +24,7 @@ namespace robocut::control {
 struct SequencerConfig {
   double start_m[3] = {0.0, 0.0, 0.30};  ///< TCP above the first slice position
   double slice_thickness_m = 0.01;       ///< advance along +y between slices
-  double contact_force_n = 1.5;          ///< |Fz| that counts as touching the food
+  double contact_force_n = 0.6;          ///< |Fz| that counts as touching the food
   double approach_speed_mps = 0.01;      ///< descent while looking for contact
   double move_speed_mps = 0.1;           ///< point-to-point moves
   double move_accel_mps2 = 0.5;

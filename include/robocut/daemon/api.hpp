@@ -61,7 +61,7 @@ struct Request {
   bool record = true;
   // select_knife: append the trial features to this dataset CSV ("" = no)
   std::string dataset;
-  std::string food;   ///< load_food, and the food name recorded with a dataset row
+  std::string food;   ///< load_food; the food named in session logs and dataset rows
   std::string label;  ///< select_knife with a dataset: the true class ("fruit" or "serrated")
   std::uint64_t seed = 1;
   std::string fault;  ///< sim_fault

@@ -13,7 +13,7 @@
 
 namespace robocut::log {
 
-inline constexpr int kFormatVersion = 1;
+inline constexpr int kFormatVersion = 2;  ///< written; v1 (without q6_rad, motion_done) is read too
 inline constexpr const char* kMagic = "robocut-session";
 
 /// One control tick. Trivially copyable: it crosses the RT boundary through an SpscRing.
@@ -31,10 +31,15 @@ struct LogRecord {
   std::uint32_t limits = 0;  ///< common::LimitFlag bits
   std::int32_t slice = 0;    ///< slice index (0-based), -1 when not cutting
   std::int32_t episode = 0;  ///< episode index within the slice
+  double q6_rad = 0;         ///< wrist 3 joint angle [rad] (v2)
+  bool motion_done = false;  ///< the robot reported the last discrete move finished (v2)
 };
 
 /// Column names, in file order.
+/// Columns of the current format (v2).
 const std::vector<std::string>& column_names();
+/// Number of columns of format `version` (1 or 2).
+std::size_t column_count(int version);
 
 /// Metadata keys written by every writer: format, robocut_version, git_hash, control_rate_hz,
 /// config_digest, start_time; plus any extra ones (food, knife, policy, seed, ...).
@@ -86,6 +91,7 @@ class SessionLogReader {
   [[nodiscard]] bool truncated_tail() const { return truncated_; }
   [[nodiscard]] std::uint64_t line_number() const { return line_; }
   [[nodiscard]] const std::string& path() const { return path_; }
+  [[nodiscard]] int version() const { return version_; }
 
  private:
   bool read_line(std::string& line, bool& complete);
@@ -94,10 +100,12 @@ class SessionLogReader {
   Metadata meta_;
   std::uint64_t line_ = 0;
   bool truncated_ = false;
+  int version_ = kFormatVersion;
   std::string buf_;
 };
 
 /// Parse one data row; returns an empty string on success, else what is wrong.
-std::string parse_row(const std::string& line, LogRecord& out);
+/// Parse one data row of format `version`; "" or what is wrong with it.
+std::string parse_row(const std::string& line, LogRecord& out, int version = kFormatVersion);
 
 }  // namespace robocut::log

@@ -1,0 +1,61 @@
+// Replay: a recorded session log fed to the same control step (sequencer + safety + controller)
+// on the virtual clock; its outputs are compared with the recorded ones row by row.
+//
+// The log holds every input of the step (measured forces, TCP, wrist 3, motion_done) except the
+// data ages and the robot's mode words: a fault the log shows but the replay cannot produce from
+// its inputs (sensor_stale, protective_stop, ...) is latched at the recorded tick and reported
+// as injected. Requests are recovered from the phase sequence (home, trial cut with the recorded
+// set-points and length, cut with the recorded set-points and slice count, knife switch, reset).
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "robocut/common/config.hpp"
+#include "robocut/control/sequencer.hpp"
+
+namespace robocut::daemon {
+
+struct ReplayOptions {
+  double command_tolerance_mps = 1e-4;  ///< |recorded - replayed| velocity above this diverges
+  double target_tolerance_n = 1e-3;
+  int max_divergences = 20;  ///< first divergences kept in the report
+};
+
+struct ReplayDivergence {
+  std::uint64_t row = 0;  ///< data row (1 = first)
+  double t_s = 0;
+  std::string what;
+};
+
+struct ReplaySlice {
+  int index = 0;
+  double recorded_time_s = 0;  ///< first to last cutting row of the slice in the log
+  control::SliceStats replayed;
+};
+
+struct ReplayReport {
+  std::string path;
+  std::uint64_t rows = 0;
+  std::uint64_t phase_mismatches = 0;
+  std::uint64_t command_mismatches = 0;  ///< rows with a velocity beyond the tolerance
+  std::uint64_t target_mismatches = 0;
+  double max_cmd_diff_mps = 0;
+  double max_target_diff_n = 0;
+  std::vector<std::string> requests;         ///< recovered from the log, in order
+  std::vector<std::string> injected_faults;  ///< recorded faults the inputs cannot reproduce
+  std::vector<ReplaySlice> slices;
+  std::vector<ReplayDivergence> divergences;
+  [[nodiscard]] bool diverged() const {
+    return phase_mismatches + command_mismatches + target_mismatches > 0;
+  }
+};
+
+/// Replay `log_path` with the controller, safety and sequencer settings of `cfg`. The cell
+/// geometry comes from the log's metadata (cell_start_m, board_tcp_z_m), else from cfg.cell.
+/// Throws IoError / FormatError for an unreadable or malformed log.
+ReplayReport replay_session(const std::string& log_path, const common::Config& cfg,
+                            const ReplayOptions& opt = {});
+
+}  // namespace robocut::daemon

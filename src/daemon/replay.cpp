@@ -1,0 +1,198 @@
+#include "robocut/daemon/replay.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <map>
+#include <sstream>
+
+#include "robocut/common/error.hpp"
+#include "robocut/log/session_log.hpp"
+
+namespace robocut::daemon {
+
+using common::Fault;
+using common::Phase;
+
+namespace {
+
+bool idle_like(Phase p) { return p == Phase::kIdle || p == Phase::kDone; }
+
+/// Faults the logged inputs can produce by themselves; the others are injected.
+bool reproducible(Fault f) {
+  return f == Fault::kForceLimit || f == Fault::kWorkspace || f == Fault::kSliceTimeout ||
+         f == Fault::kNonFinite;
+}
+
+std::string num(double v) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.6g", v);
+  return b;
+}
+
+}  // namespace
+
+ReplayReport replay_session(const std::string& path, const common::Config& cfg,
+                            const ReplayOptions& opt) {
+  log::SessionLogReader rd(path);
+  std::vector<log::LogRecord> rows;
+  log::LogRecord r;
+  while (rd.next(r)) rows.push_back(r);
+  const auto& meta = rd.metadata();
+  if (rd.version() < 2) {
+    throw FormatError(path + ": a v" + std::to_string(rd.version()) +
+                      " log lacks q6_rad and motion_done; replay needs v2 (robocut 0.2 or later)");
+  }
+  if (rows.empty()) throw FormatError(path + ": no data rows to replay");
+
+  control::SequencerConfig sc;
+  sc.slice_thickness_m = cfg.cell.slice_thickness_m;
+  sc.retract_m = cfg.cell.retract_m;
+  sc.move_speed_mps = cfg.cell.move_speed_mps;
+  sc.move_accel_mps2 = cfg.cell.move_accel_mps2;
+  sc.contact_force_n = cfg.control.contact_force_n;
+  sc.approach_speed_mps = cfg.control.approach_speed_mps;
+  sc.slice_timeout_s = cfg.safety.slice_timeout_s;
+  sc.policy_decimation = cfg.control.policy_decimation;
+  for (int i = 0; i < 3; ++i) sc.start_m[i] = cfg.cell.start_m[static_cast<std::size_t>(i)];
+  sc.board_tcp_z_m = cfg.cell.board_tcp_z_m;
+  if (auto it = meta.find("cell_start_m"); it != meta.end()) {
+    std::istringstream in(it->second);
+    char comma = 0;
+    if (!(in >> sc.start_m[0] >> comma >> sc.start_m[1] >> comma >> sc.start_m[2]))
+      throw FormatError(path + ": metadata cell_start_m = '" + it->second + "': expected x,y,z");
+  }
+  if (auto it = meta.find("board_tcp_z_m"); it != meta.end()) {
+    try {
+      sc.board_tcp_z_m = std::stod(it->second);
+    } catch (const std::exception&) {
+      throw FormatError(path + ": metadata board_tcp_z_m = '" + it->second + "' is not a number");
+    }
+  }
+  const double dt = cfg.control.period_ms * 1e-3;
+  control::Sequencer seq(sc, control::ControllerParams::from_config(cfg.control),
+                         control::SafetyLimits::from_config(cfg.safety), dt);
+
+  ReplayReport rep;
+  rep.path = path;
+  rep.rows = rows.size();
+  std::map<int, std::pair<double, double>> cut_span;  // slice -> first, last cutting row time
+  auto diverge = [&](std::size_t i, const std::string& what) {
+    if (static_cast<int>(rep.divergences.size()) < opt.max_divergences)
+      rep.divergences.push_back({i + 1, rows[i].t_s, what});
+  };
+
+  Phase prev = Phase::kIdle;
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    const auto& row = rows[i];
+    // ---- requests recovered from the phase sequence
+    if (idle_like(prev) && !idle_like(row.phase) && row.phase != Phase::kFault) {
+      if (row.phase == Phase::kHome) {
+        seq.request_home();
+        rep.requests.push_back("home");
+      } else if (row.phase == Phase::kKnifeSwitch) {
+        seq.request_switch_knife();
+        rep.requests.push_back("switch_knife");
+      } else if (row.phase == Phase::kApproach) {
+        std::size_t j = i;
+        while (j < rows.size() && rows[j].phase == Phase::kApproach) ++j;
+        if (j < rows.size() && rows[j].phase == Phase::kTrialCut) {
+          int n = 0;
+          for (std::size_t k = j; k < rows.size() && rows[k].phase == Phase::kTrialCut; ++k) ++n;
+          seq.request_trial_cut({rows[j].target_fz_n, rows[j].target_vs_mps}, n);
+          rep.requests.push_back("trial_cut fz=" + num(rows[j].target_fz_n) +
+                                 " vs=" + num(rows[j].target_vs_mps) + " samples=" +
+                                 std::to_string(n));
+        } else {
+          int slices = 0;
+          double fz = -30, vs = 0;
+          bool got_sp = false;
+          for (std::size_t k = i; k < rows.size() && !idle_like(rows[k].phase); ++k) {
+            if (rows[k].phase == Phase::kCutting) {
+              slices = std::max(slices, rows[k].slice + 1);
+              if (!got_sp) {
+                fz = rows[k].target_fz_n;
+                vs = rows[k].target_vs_mps;
+                got_sp = true;
+              }
+            }
+            if (rows[k].phase == Phase::kFault) break;
+          }
+          if (auto it = meta.find("slices"); it != meta.end()) slices = std::stoi(it->second);
+          control::SetPointSource src;
+          src.fixed = {fz, vs};
+          seq.request_cut(std::max(1, slices), src);
+          rep.requests.push_back("cut slices=" + std::to_string(std::max(1, slices)) +
+                                 " fz=" + num(fz) + " vs=" + num(vs));
+        }
+      }
+    }
+    if (prev == Phase::kFault && row.phase == Phase::kIdle) {
+      seq.request_reset();
+      rep.requests.push_back("reset");
+    }
+    if (row.phase == Phase::kFault && prev != Phase::kFault && !reproducible(row.fault)) {
+      if (row.fault == Fault::kOperatorStop) {
+        seq.request_stop();
+      } else {
+        seq.rt_latch_fault(row.fault);
+      }
+      rep.injected_faults.push_back(std::string(common::fault_name(row.fault)) + " at t=" +
+                                    num(row.t_s) + " s");
+    }
+
+    // ---- the step, with the logged inputs
+    control::SequencerInput in;
+    in.now_ns = static_cast<common::TimeNs>(std::llround(row.t_s * 1e9));
+    in.fx_n = row.wrench[0];
+    in.fz_n = row.wrench[2];
+    for (int k = 0; k < 3; ++k) in.tcp_m[k] = row.tcp_pose[k];
+    in.q6_rad = row.q6_rad;
+    in.motion_done = row.motion_done;
+    in.safety.sensor_stamp_ns = in.now_ns;
+    in.safety.robot_stamp_ns = in.now_ns;
+    const auto out = seq.rt_tick(in);
+
+    // ---- compare
+    const double vx = out.cmd.kind == control::MotionCommand::kSpeedL ? out.cmd.v_mps[0] : 0.0;
+    const double vz = out.cmd.kind == control::MotionCommand::kSpeedL ? out.cmd.v_mps[2] : 0.0;
+    if (out.phase != row.phase) {
+      ++rep.phase_mismatches;
+      diverge(i, "phase: recorded " + std::string(common::phase_name(row.phase)) + ", replayed " +
+                     std::string(common::phase_name(out.phase)));
+    }
+    const double dc = std::max(std::abs(vx - row.cmd_vx_mps), std::abs(vz - row.cmd_vz_mps));
+    rep.max_cmd_diff_mps = std::max(rep.max_cmd_diff_mps, dc);
+    if (dc > opt.command_tolerance_mps) {
+      ++rep.command_mismatches;
+      diverge(i, "command: recorded (" + num(row.cmd_vx_mps) + ", " + num(row.cmd_vz_mps) +
+                     ") m/s, replayed (" + num(vx) + ", " + num(vz) + ")");
+    }
+    const double dtg = std::max(std::abs(out.sp_applied.fz_target_n - row.target_fz_n),
+                                std::abs(out.sp_applied.vs_mps - row.target_vs_mps) * 100);
+    rep.max_target_diff_n = std::max(rep.max_target_diff_n, dtg);
+    if (dtg > opt.target_tolerance_n && row.phase == Phase::kCutting) {
+      ++rep.target_mismatches;
+      diverge(i, "set-points: recorded (" + num(row.target_fz_n) + " N, " +
+                     num(row.target_vs_mps) + " m/s), replayed (" +
+                     num(out.sp_applied.fz_target_n) + ", " + num(out.sp_applied.vs_mps) + ")");
+    }
+    if (row.phase == Phase::kCutting && row.slice >= 0) {
+      auto [it, fresh] = cut_span.try_emplace(row.slice, row.t_s, row.t_s);
+      if (!fresh) it->second.second = row.t_s;
+    }
+    if (out.slice_finished) {
+      ReplaySlice s;
+      s.index = static_cast<int>(rep.slices.size());
+      s.replayed = seq.last_slice();
+      rep.slices.push_back(s);
+    }
+    prev = row.phase;
+  }
+  for (auto& s : rep.slices) {
+    if (auto it = cut_span.find(s.index); it != cut_span.end())
+      s.recorded_time_s = it->second.second - it->second.first + dt;
+  }
+  return rep;
+}
+
+}  // namespace robocut::daemon

@@ -1,0 +1,20 @@
+#!/bin/bash
+# `cmake --install` into a staging directory installs the programs, the configuration with the
+# control program and the shipped model, the systemd unit (with this prefix's paths) and sysusers.
+set -euo pipefail
+build="$1" stage="$2"
+rm -rf "$stage"
+DESTDIR="$stage" cmake --install "$build" > /dev/null
+prefix=$(sed -n 's/^CMAKE_INSTALL_PREFIX:PATH=//p' "$build/CMakeCache.txt")
+root="$stage$prefix"
+for f in bin/robocutd bin/robocutctl bin/robocut-sim bin/robocut-replay bin/robocut-knife \
+         etc/robocut/robocut.toml etc/robocut/robocut_control.script etc/robocut/foods.toml \
+         etc/robocut/knives.toml etc/robocut/models/knife_default.model \
+         lib/systemd/system/robocutd.service lib/sysusers.d/robocut.conf \
+         share/doc/robocut/operations.md; do
+  [ -e "$root/$f" ] || { echo "not installed: $prefix/$f" >&2; exit 1; }
+done
+grep -q "^ExecStart=$prefix/bin/robocutd --config $prefix/etc/robocut/robocut.toml" \
+  "$root/lib/systemd/system/robocutd.service" || { echo "unit paths not substituted" >&2; exit 1; }
+"$root/bin/robocutd" --check-config "$root/etc/robocut/robocut.toml" > /dev/null
+echo "install staged under $stage$prefix"

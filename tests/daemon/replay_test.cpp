@@ -1,0 +1,131 @@
+// Replay of sessions recorded through the full protocol path (tests/data/sessions/README.md):
+// the control step reproduces the recorded commands and phases; the slices stay inside two-sided
+// bounds (a regression in either direction fails); a changed controller is detected; bad logs are
+// errors that name the problem.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <iterator>
+
+#include "../sim/sim_fixture.hpp"
+#include "robocut/common/error.hpp"
+#include "robocut/daemon/replay.hpp"
+
+using namespace robocut;
+
+namespace {
+std::string session(const std::string& name) {
+  return ROBOCUT_SOURCE_DIR "/tests/data/sessions/" + name + ".csv";
+}
+struct Expect {
+  const char* name;
+  std::size_t slices;
+  double time_lo, time_hi;  // s, per slice
+  double peak_lo, peak_hi;  // |Fz| N
+};
+}  // namespace
+
+TEST(Replay, RecordedSessionsAreReproducedWithinTwoSidedBounds) {
+  for (const Expect& e : {Expect{"cucumber_fruit_chop", 1, 1.2, 2.5, 5.0, 12.0},
+                          Expect{"potato_serrated_saw", 1, 3.0, 6.5, 30.0, 55.0},
+                          Expect{"tofu_fruit_saw", 2, 1.2, 3.0, 0.6, 4.0}}) {
+    const auto rep = daemon::replay_session(session(e.name), test::config());
+    EXPECT_FALSE(rep.diverged()) << e.name << ": "
+                                 << (rep.divergences.empty() ? "" : rep.divergences[0].what);
+    EXPECT_EQ(rep.phase_mismatches, 0U) << e.name;
+    // Inputs and outputs are logged with 4 to 6 decimals: that is the whole difference.
+    EXPECT_LE(rep.max_cmd_diff_mps, 2e-5) << e.name;
+    EXPECT_TRUE(rep.injected_faults.empty()) << e.name;
+    ASSERT_EQ(rep.slices.size(), e.slices) << e.name;
+    for (const auto& s : rep.slices) {
+      EXPECT_TRUE(s.replayed.cut) << e.name;
+      EXPECT_NEAR(s.replayed.time_s, s.recorded_time_s, 0.011) << e.name;
+      EXPECT_GE(s.replayed.time_s, e.time_lo) << e.name;
+      EXPECT_LE(s.replayed.time_s, e.time_hi) << e.name;
+      EXPECT_GE(s.replayed.peak_fz_n, e.peak_lo) << e.name;
+      EXPECT_LE(s.replayed.peak_fz_n, e.peak_hi) << e.name;
+    }
+  }
+}
+
+TEST(Replay, AChangedControllerDiverges) {
+  auto cfg = test::config();
+  cfg.control.pid.kp *= 3;
+  const auto rep = daemon::replay_session(session("potato_serrated_saw"), cfg);
+  EXPECT_TRUE(rep.diverged());
+  EXPECT_GT(rep.command_mismatches, 10U);
+  ASSERT_FALSE(rep.divergences.empty());
+  EXPECT_THAT(rep.divergences[0].what, ::testing::HasSubstr("command"));
+}
+
+TEST(Replay, ARecordedOperatorStopIsInjectedAndTheRestReproduced) {
+  // Cut the potato log at 2 s into the slice and append the rows a stop produces: the replay
+  // must latch operator_stop at that row and then follow the fault phase.
+  std::ifstream in(session("potato_serrated_saw"));
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  std::vector<std::string> lines;
+  for (std::size_t a = 0, b; (b = text.find('\n', a)) != std::string::npos; a = b + 1)
+    lines.push_back(text.substr(a, b - a));
+  std::string out;
+  int cutting = 0;
+  for (const auto& l : lines) {
+    if (l.find(",cutting,") != std::string::npos && ++cutting > 200) {
+      // The same measurements, but the fault row: stop, zero command.
+      std::string f = l;
+      const auto p = f.find(",cutting,none,");
+      f.replace(p, 14, ",fault,operator_stop,");
+      // zero cmd_vx, cmd_vz (columns 22 and 23)
+      std::vector<std::string> c;
+      for (std::size_t a = 0, b;; a = b + 1) {
+        b = f.find(',', a);
+        c.push_back(f.substr(a, b == std::string::npos ? std::string::npos : b - a));
+        if (b == std::string::npos) break;
+      }
+      c[21] = "0.000000";
+      c[22] = "0.000000";
+      std::string row;
+      for (std::size_t i = 0; i < c.size(); ++i) row += (i ? "," : "") + c[i];
+      out += row + "\n";
+      break;
+    }
+    out += l + "\n";
+  }
+  const std::string path = ::testing::TempDir() + "/replay_stop.csv";
+  std::ofstream(path) << out;
+  const auto rep = daemon::replay_session(path, test::config());
+  ASSERT_EQ(rep.injected_faults.size(), 1U);
+  EXPECT_THAT(rep.injected_faults[0], ::testing::HasSubstr("operator_stop"));
+  EXPECT_EQ(rep.phase_mismatches, 0U);
+  EXPECT_FALSE(rep.diverged()) << (rep.divergences.empty() ? "" : rep.divergences[0].what);
+}
+
+TEST(Replay, BadLogsAreErrorsNamingTheProblem) {
+  const std::string dir = ::testing::TempDir();
+  // Truncated by a crash mid-line: replays what is complete.
+  {
+    std::ifstream in(session("cucumber_fruit_chop"));
+    std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    std::ofstream(dir + "/trunc.csv") << text.substr(0, text.size() / 2);
+    const auto rep = daemon::replay_session(dir + "/trunc.csv", test::config());
+    EXPECT_GT(rep.rows, 100U);
+  }
+  // A malformed row: FormatError with the line.
+  {
+    std::ifstream in(session("cucumber_fruit_chop"));
+    std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    const auto p = text.find(",approach,");
+    text.replace(p, 10, ",approachh,");
+    std::ofstream(dir + "/bad.csv") << text;
+    try {
+      (void)daemon::replay_session(dir + "/bad.csv", test::config());
+      FAIL();
+    } catch (const FormatError& e) {
+      EXPECT_THAT(e.what(), ::testing::HasSubstr("unknown phase 'approachh'"));
+    }
+  }
+  // Not a log at all.
+  std::ofstream(dir + "/junk.csv") << "hello\n";
+  EXPECT_THROW((void)daemon::replay_session(dir + "/junk.csv", test::config()), FormatError);
+  EXPECT_THROW((void)daemon::replay_session(dir + "/missing.csv", test::config()), IoError);
+}
