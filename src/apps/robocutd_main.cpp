@@ -3,11 +3,13 @@
 //   robocutd --sim [--food potato]                   the simulated cell, in-process, on loopback
 //   robocutd --check-config FILE                     validate a configuration and print it
 #include <CLI/CLI.hpp>
+#include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
 
 #include <unistd.h>
 
 #include <csignal>
+#include <cstdlib>
 #include <cstdio>
 #include <iostream>
 
@@ -92,6 +94,9 @@ int main(int argc, char** argv) {
                         ? src
                         : std::string(ROBOCUT_SYSCONF_DIR) + "/robocut.toml";
   }
+  // Log to stderr (the journal under systemd, which stamps the time itself).
+  spdlog::set_default_logger(spdlog::stderr_color_mt("robocutd"));
+  if (std::getenv("JOURNAL_STREAM") != nullptr) spdlog::set_pattern("[%l] %v");
   std::signal(SIGPIPE, SIG_IGN);
   robocut::daemon::Daemon d(o);
   g_daemon = &d;

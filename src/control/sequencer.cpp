@@ -67,6 +67,8 @@ bool Sequencer::request_cut(int slices, const SetPointSource& src) noexcept {
   src_ = src;
   sp_ = src.fixed;
   slices_left_ = slices;
+  slice_ = -1;  // slices are numbered per cut request
+  slices_done_ = 0;
   after_approach_ = Phase::kCutting;
   go(Phase::kApproach, Step::kMoveAbove);
   issued_ = false;
@@ -163,12 +165,28 @@ SequencerOutput Sequencer::rt_tick(const SequencerInput& in) noexcept {
         } else if (motion_finished()) {
           step_ = Step::kDescend;
           issued_ = false;
+          contact_run_ = 0;
+          baseline_n_ = 0;
+          baseline_sum_ = 0;
         }
       } else {  // descend slowly until the food pushes back
         out.cmd.kind = MotionCommand::kSpeedL;
         out.cmd.v_mps[2] = -cfg_.approach_speed_mps;
         out.cmd.accel = cfg_.move_accel_mps2;
-        if (std::abs(in.fz_n) >= cfg_.contact_force_n) {
+        // Contact: the food pushes back by contact_force_n against the free-air reading of the
+        // first baseline_ticks of the descent (pressing down reads negative), for contact_ticks
+        // ticks in a row. Relative and debounced, so a tare error or drift in free air and the
+        // sensor noise do not count, and soft tofu (under 1 N) still does.
+        if (baseline_n_ < cfg_.baseline_ticks) {
+          baseline_sum_ += in.fz_n;
+          ++baseline_n_;
+          contact_run_ = 0;
+        } else {
+          const double rel = in.fz_n - baseline_sum_ / baseline_n_;
+          contact_run_ = rel <= -cfg_.contact_force_n ? contact_run_ + 1 : 0;
+        }
+        if (contact_run_ >= cfg_.contact_ticks) {
+          contact_run_ = 0;
           contact_z_ = in.tcp_m[2];
           slice_t0_ = in.now_ns;
           ctrl_.reset(in.tcp_m[0], in.fz_n, -cfg_.approach_speed_mps, 0.0);

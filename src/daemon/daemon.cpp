@@ -683,6 +683,14 @@ struct Daemon::Impl {
     const auto& spec = model->spec;
     std::vector<double> x;
     json trials = json::array();
+    // Trial cuts are made with the fruit knife (paper): turn it down first if needed.
+    bool switched_for_trials = false;
+    if (std::string(knife_of(loop->status().q6_rad)) != "fruit") {
+      ControlRequest r;
+      r.kind = RequestKind::kSwitchKnife;
+      learner_motion(lj.job, r, 60);
+      switched_for_trials = true;
+    }
     for (const auto& t : spec.trials) {
       knife::TrialFeatures f;
       trials.push_back(run_trial(lj.job, t.fz_n, t.vs_cm_s, spec.samples, &f, &spec));
@@ -709,6 +717,7 @@ struct Daemon::Impl {
                   {"margin", std::abs(pred.decision)},
                   {"knife", want},
                   {"switched", switched},
+                  {"fruit_knife_turned_down_for_trials", switched_for_trials},
                   {"model", model->spec.to_string()}};
     if (!lj.req.dataset.empty()) {
       const std::string path = cfg.paths.model_dir + "/" + lj.req.dataset;

@@ -24,7 +24,9 @@ namespace robocut::control {
 struct SequencerConfig {
   double start_m[3] = {0.0, 0.0, 0.30};  ///< TCP above the first slice position
   double slice_thickness_m = 0.01;       ///< advance along +y between slices
-  double contact_force_n = 0.6;          ///< |Fz| that counts as touching the food
+  double contact_force_n = 0.5;  ///< Fz this far below the free-air baseline is contact ...
+  int contact_ticks = 3;         ///< ... for this many ticks in a row
+  int baseline_ticks = 10;       ///< free-air ticks at the start of the descent (the baseline)
   double approach_speed_mps = 0.01;      ///< descent while looking for contact
   double move_speed_mps = 0.1;           ///< point-to-point moves
   double move_accel_mps2 = 0.5;
@@ -162,6 +164,9 @@ class Sequencer {
   double work_x_ = 0, work_z_ = 0;
   double wrist_target_ = 0;
   bool retract_after_fault_ = false;
+  int contact_run_ = 0;
+  int baseline_n_ = 0;
+  double baseline_sum_ = 0;
 };
 
 }  // namespace robocut::control
