@@ -53,6 +53,8 @@ inline std::string write_test_config(const std::string& dir) {
   set("read_timeout_ms", "1000.0");
   set("control_script", "\"" ROBOCUT_SOURCE_DIR "/firmware_cfg/robocut_control.script\"");
   set("knife_model", "\"" ROBOCUT_SOURCE_DIR "/firmware_cfg/models/knife_default.model\"");
+  set("model_dir", "\"" + dir + "/models\"");
+  set("log_dir", "\"" + dir + "/logs\"");
   const std::string path = dir + "/robocut.toml";
   std::ofstream(path) << text;
   return path;

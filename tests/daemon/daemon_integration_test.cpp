@@ -301,3 +301,54 @@ TEST(Daemon, KillMinus9LeavesTheSessionLogReadableUpToItsLastFlush) {
   EXPECT_EQ(rd.metadata().at("food"), "potato");
   ::unlink(sock.c_str());
 }
+
+TEST(Daemon, SelectKnifeRunsTwoTrialCutsClassifiesSwitchesAndAppendsTheDataset) {
+  SimDaemon d("select", "potato");
+  ApiClient c(d.socket());
+  ASSERT_TRUE(c.request({{"cmd", "home"}, {"wait", true}})["ok"]);
+  std::vector<json> ev;
+  const json r = c.request({{"cmd", "select_knife"},
+                            {"wait", true},
+                            {"dataset", "lab.csv"},
+                            {"food", "potato"},
+                            {"label", "serrated"}},
+                           &ev);
+  ASSERT_TRUE(r["ok"]) << r.dump();
+  const json& res = r["result"];
+  EXPECT_EQ(res["knife"], "serrated");
+  EXPECT_TRUE(res["switched"]);
+  EXPECT_GT(res["decision"].get<double>(), 0.0);
+  EXPECT_DOUBLE_EQ(res["margin"].get<double>(), std::abs(res["decision"].get<double>()));
+  ASSERT_EQ(res["features"].size(), 4U);
+  ASSERT_EQ(res["trials"].size(), 2U);
+  EXPECT_EQ(res["trials"][0]["samples"], 200);
+  // Mean Fz of each trial near its target force (-5 N, -10 N).
+  EXPECT_NEAR(res["features"][1].get<double>(), -5.0, 1.5);
+  EXPECT_NEAR(res["features"][3].get<double>(), -10.0, 2.5);
+  int trials = 0;
+  for (const auto& e : ev) trials += e["event"] == "trial" ? 1 : 0;
+  EXPECT_EQ(trials, 2);
+  const json s = c.request({{"cmd", "status"}})["result"];
+  EXPECT_EQ(s["knife"], "serrated");
+  // The dataset: two rows (one per trial cut), the operator's label, rep 0; a second run is rep 1.
+  const std::string ds = res["dataset"];
+  std::ifstream in(ds);
+  std::string header, a, b;
+  std::getline(in, header);
+  std::getline(in, a);
+  std::getline(in, b);
+  EXPECT_EQ(header, "food,label,rep,seed,fz_n,vs_cm_s,fx_mean_n,fz_mean_n");
+  EXPECT_EQ(a.rfind("potato,serrated,0,", 0), 0U) << a;
+  EXPECT_EQ(b.rfind("potato,serrated,0,", 0), 0U) << b;
+  // The serrated knife is down now: the trial cuts turn the fruit knife down first.
+  const json r2 = c.request({{"cmd", "select_knife"},
+                             {"wait", true},
+                             {"dataset", "lab.csv"},
+                             {"food", "potato"},
+                             {"label", "serrated"}});
+  ASSERT_TRUE(r2["ok"]) << r2.dump();
+  EXPECT_TRUE(r2["result"]["fruit_knife_turned_down_for_trials"]);
+  EXPECT_EQ(r2["result"]["dataset_rep"], 1);
+  EXPECT_EQ(c.request({{"cmd", "select_knife"}, {"dataset", "x.csv"}})["error"]["code"],
+            "bad_request");
+}

@@ -1,0 +1,59 @@
+#!/usr/bin/env bash
+# Benchmark of the live daemon (robocutd --sim): control-loop wake-up latency at 100 Hz and 500 Hz,
+# with the learner thread idle and busy (a CPU-bound stand-in: --learner-busy), and the latency
+# from the arrival of the newest F/T datagram a tick uses to that tick's RTDE input package.
+# Each run homes and cuts two cucumber slices while it is measured. Prints a markdown table and
+# writes out/bench-daemon.json.  Usage: tools/bench-daemon.sh [seconds-per-run, default 20]
+set -euo pipefail
+here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+cd "$here"
+secs="${1:-20}"
+build="${BUILD_DIR:-build}"
+cmake --build "$build" --target robocutd robocutctl >/dev/null
+bin="$build/bin"
+work=$(mktemp -d)
+trap 'kill $(jobs -p) 2>/dev/null || true; rm -rf "$work"' EXIT
+mkdir -p out
+results="out/bench-daemon.json"
+echo "[" > "$results"
+first=1
+printf '| rate | learner | ticks | overruns | wake p50 [us] | wake p99 [us] | wake max [us] | F/T->RTDE p50 [us] | p99 [us] | max [us] | SCHED_FIFO |\n'
+printf '|---|---|---|---|---|---|---|---|---|---|---|\n'
+for period in 10 2; do
+  for busy in idle busy; do
+    sed "s/^period_ms = 10.0 /period_ms = $period.0 /" firmware_cfg/robocut.toml > "$work/robocut.toml"
+    sed -i "s|^control_script = \"robocut_control.script\"|control_script = \"$here/firmware_cfg/robocut_control.script\"|; s|^knife_model = \"models/knife_default.model\"|knife_model = \"$here/firmware_cfg/models/knife_default.model\"|" "$work/robocut.toml"
+    extra=()
+    [ "$busy" = busy ] && extra=(--learner-busy)
+    sock="$work/d.sock"
+    "$bin/robocutd" --sim --config "$work/robocut.toml" --foods firmware_cfg/foods.toml \
+      --knives firmware_cfg/knives.toml --socket "$sock" --log-dir "$work/logs" "${extra[@]}" \
+      2> "$work/d.log" &
+    d=$!
+    for _ in $(seq 200); do "$bin/robocutctl" -s "$sock" status >/dev/null 2>&1 && break; sleep 0.05; done
+    start=$(date +%s)
+    "$bin/robocutctl" -s "$sock" home >/dev/null 2>&1
+    "$bin/robocutctl" -s "$sock" cut -n 2 --no-record >/dev/null 2>&1
+    while [ $(( $(date +%s) - start )) -lt "$secs" ]; do sleep 1; done
+    "$bin/robocutctl" -s "$sock" --json status > "$work/status.json"
+    "$bin/robocutctl" -s "$sock" shutdown >/dev/null
+    wait $d
+    /usr/bin/python3 - "$work/status.json" "$period" "$busy" "$results" "$first" <<'PY'
+import json, sys
+s = json.load(open(sys.argv[1]))["result"]["loop"]
+rate = 1000 / float(sys.argv[2])
+w, l = s["wake_latency_us"], s["ft_to_command_us"]
+print(f"| {rate:.0f} Hz | {sys.argv[3]} | {s['ticks']} | {s['overruns']} | {w['p50']:.0f} | "
+      f"{w['p99']:.0f} | {w['max']:.0f} | {l['p50']:.0f} | {l['p99']:.0f} | {l['max']:.0f} | "
+      f"{'yes' if s['realtime'] else 'no'} |")
+with open(sys.argv[4], "a") as f:
+    if sys.argv[5] != "1":
+        f.write(",\n")
+    json.dump({"rate_hz": rate, "learner": sys.argv[3], **s}, f)
+PY
+    first=0
+  done
+done
+echo "]" >> "$results"
+echo
+echo "written to $results (kernel $(uname -r); not PREEMPT_RT here: an upper bound)"
