@@ -20,7 +20,9 @@ int main(int argc, char** argv) {
   std::string log_path, config_path = std::string(ROBOCUT_FIRMWARE_DIR) + "/robocut.toml";
   bool json_out = false;
   robocut::daemon::ReplayOptions opt;
-  app.add_option("log", log_path, "Session log (CSV, format v2)")->required()->check(CLI::ExistingFile);
+  app.add_option("log", log_path, "Session log (CSV, format v2)")
+      ->required()
+      ->check(CLI::ExistingFile);
   app.add_option("-c,--config", config_path,
                  "Configuration whose controller, safety and cell settings replay the log")
       ->capture_default_str();

@@ -8,11 +8,11 @@
 //   4  permission denied (motion commands need root or the configured group)
 //   5  busy (another motion holds the robot)
 //   64 usage error
-#include <CLI/CLI.hpp>
-#include <nlohmann/json.hpp>
 #include <sys/socket.h>
 #include <sys/un.h>
 #include <unistd.h>
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
 
 #include <cerrno>
 #include <cmath>
@@ -115,9 +115,8 @@ struct Ui {
       const double frac = slices > 0 ? std::min(1.0, (done + depth) / slices) : depth;
       const int width = 30;
       const int filled = static_cast<int>(std::lround(frac * width));
-      std::fprintf(stderr, "\r[%.*s%.*s] %3.0f%%  %-12s", filled,
-                   "##############################", width - filled,
-                   "..............................", frac * 100,
+      std::fprintf(stderr, "\r[%.*s%.*s] %3.0f%%  %-12s", filled, "##############################",
+                   width - filled, "..............................", frac * 100,
                    ev.value("phase", std::string()).c_str());
       if (slices > 0) std::fprintf(stderr, " slice %d/%d", std::min(done + 1, slices), slices);
       std::fprintf(stderr, "  Fz %6.1f N ", ev.value("fz_n", 0.0));
@@ -178,8 +177,7 @@ void print_human(const std::string& cmd, const json& r) {
     const auto& rb = res["robot"];
     std::printf("robot      %s, mode %d, safety %d, %llu packages\n",
                 rb.value("connected", false) ? "connected" : "DISCONNECTED",
-                rb.value("robot_mode", -1), rb.value("safety_mode", 0),
-                rb.value("packages", 0ULL));
+                rb.value("robot_mode", -1), rb.value("safety_mode", 0), rb.value("packages", 0ULL));
     const auto& se = res["sensor"];
     std::printf("sensor     %.0f Hz, %llu samples, %llu lost, age %.1f ms\n",
                 se.value("rate_hz", 0.0), se.value("samples", 0ULL), se.value("lost", 0ULL),
@@ -196,8 +194,9 @@ void print_human(const std::string& cmd, const json& r) {
     return;
   }
   if (cmd == "cut" && res.contains("slices")) {
-    std::printf("| slice | outcome | time [s] | energy [J] | peak |Fz| [N] | peak |Fx| [N] |\n"
-                "|---|---|---|---|---|---|\n");
+    std::printf(
+        "| slice | outcome | time [s] | energy [J] | peak |Fz| [N] | peak |Fx| [N] |\n"
+        "|---|---|---|---|---|---|\n");
     for (const auto& s : res["slices"]) {
       std::printf("| %d | %s | %.2f | %.3f | %.1f | %.1f |\n", s.value("slice", 0) + 1,
                   s.value("outcome", "").c_str(), s.value("time_s", 0.0), s.value("energy_j", 0.0),
@@ -225,10 +224,11 @@ void print_human(const std::string& cmd, const json& r) {
     return;
   }
   if (cmd == "trial-cut") {
-    std::printf("trial cut at Fz~ %.1f N, Vs~ %.2f cm/s: %d samples, mean Fx %.3f N, mean Fz "
-                "%.3f N\n",
-                res.value("fz_n", 0.0), res.value("vs_cm_s", 0.0), res.value("samples", 0),
-                res.value("fx_mean_n", 0.0), res.value("fz_mean_n", 0.0));
+    std::printf(
+        "trial cut at Fz~ %.1f N, Vs~ %.2f cm/s: %d samples, mean Fx %.3f N, mean Fz "
+        "%.3f N\n",
+        res.value("fz_n", 0.0), res.value("vs_cm_s", 0.0), res.value("samples", 0),
+        res.value("fx_mean_n", 0.0), res.value("fz_mean_n", 0.0));
     return;
   }
   if (cmd == "version") {
@@ -330,9 +330,7 @@ int main(int argc, char** argv) {
   ui.tty = ::isatty(STDERR_FILENO) == 1;
 
   std::string name;
-  auto motion = [&](const char* c) {
-    req = {{"cmd", c}, {"wait", !no_wait}};
-  };
+  auto motion = [&](const char* c) { req = {{"cmd", c}, {"wait", !no_wait}}; };
   if (status->parsed()) {
     name = "status";
     req = {{"cmd", "status"}};

@@ -2,15 +2,15 @@
 //   robocutd --config /etc/robocut/robocut.toml      a real UR5e and F/T sensor
 //   robocutd --sim [--food potato]                   the simulated cell, in-process, on loopback
 //   robocutd --check-config FILE                     validate a configuration and print it
-#include <CLI/CLI.hpp>
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
+#include <CLI/CLI.hpp>
 
 #include <unistd.h>
 
 #include <csignal>
-#include <cstdlib>
 #include <cstdio>
+#include <cstdlib>
 #include <iostream>
 
 #include "robocut/common/config.hpp"
@@ -43,7 +43,8 @@ int main(int argc, char** argv) {
       ->option_text("FILE");
   app.add_flag("--version", show_version, "Print the version and exit");
   app.add_option("-c,--config", o.config_path,
-                 "Configuration file (default " ROBOCUT_SYSCONF_DIR "/robocut.toml; with --sim "
+                 "Configuration file (default " ROBOCUT_SYSCONF_DIR
+                 "/robocut.toml; with --sim "
                  "the source tree's firmware_cfg/robocut.toml when run from the build tree)")
       ->option_text("FILE");
   app.add_flag("--sim", o.sim,
@@ -57,8 +58,7 @@ int main(int argc, char** argv) {
       ->option_text("DIR");
   app.add_option("--foods", o.foods_file, "With --sim: food library (default beside the config)")
       ->option_text("FILE");
-  app.add_option("--knives", o.knives_file,
-                 "With --sim: knife library (default beside the config)")
+  app.add_option("--knives", o.knives_file, "With --sim: knife library (default beside the config)")
       ->option_text("FILE");
   app.add_option("--command-group", o.command_group,
                  "Group allowed to send motion commands (overrides paths.command_group)");

@@ -63,7 +63,8 @@ double number(const json& j, const char* key, double lo, double hi, const char* 
 
 int integer(const json& j, const char* key, int lo, int hi) {
   const json& v = j.at(key);
-  if (!v.is_number_integer()) throw Bad{errc::kBadRequest, std::string(key) + " must be an integer"};
+  if (!v.is_number_integer())
+    throw Bad{errc::kBadRequest, std::string(key) + " must be an integer"};
   const auto d = v.get<std::int64_t>();
   if (d < lo || d > hi) {
     throw Bad{errc::kOutOfRange, std::string(key) + " = " + v.dump() + ": allowed " +

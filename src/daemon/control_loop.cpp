@@ -158,8 +158,8 @@ void ControlLoop::rt_tick(common::TimeNs now) noexcept {
   for (int i = 0; i < 3; ++i) in.tcp_m[i] = rs.tcp_pose[i];
   in.q6_rad = rs.q[5];
   const std::int32_t ack = rs.out_int[ur::regs::kAckSeq - 24];
-  in.motion_done = have_robot && ack == last_discrete_seq_ &&
-                   rs.out_int[ur::regs::kMotionDone - 24] == 1;
+  in.motion_done =
+      have_robot && ack == last_discrete_seq_ && rs.out_int[ur::regs::kMotionDone - 24] == 1;
   in.safety.sensor_stamp_ns = ft_samples_ > 0 ? ft_stamp_ : 0;
   in.safety.robot_stamp_ns = have_robot ? rs.received_ns : 0;
   in.safety.safety_mode = rs.safety_mode;

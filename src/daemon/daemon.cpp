@@ -13,11 +13,10 @@
 #include <systemd/sd-daemon.h>
 #include <unistd.h>
 
-#include <nlohmann/json.hpp>
 #include <spdlog/spdlog.h>
+#include <nlohmann/json.hpp>
 
 #include <cerrno>
-#include <functional>
 #include <chrono>
 #include <cmath>
 #include <condition_variable>
@@ -26,6 +25,7 @@
 #include <deque>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <map>
 #include <mutex>
 #include <sstream>
@@ -258,6 +258,7 @@ struct Daemon::Impl {
   rt::RtSetupReport control_report;
   std::atomic<bool> shutdown{false};
   std::atomic<bool> is_ready{false};
+  bool stopped = false;
 
   // learner
   std::mutex lmu;
@@ -271,7 +272,7 @@ struct Daemon::Impl {
 
   // command
   int listen_fd = -1;
-  bool socket_bound = false;  // we created the socket file (and so remove it)
+  bool socket_bound = false;      // we created the socket file (and so remove it)
   std::map<int, Client> clients;  // by fd
   std::uint64_t next_client = 1;
   std::uint64_t next_job = 1;
@@ -311,9 +312,10 @@ struct Daemon::Impl {
       group_gid = grp.gr_gid;
       group_found = true;
     } else {
-      spdlog::warn("group '{}' (paths.command_group) does not exist: only root may send motion "
-                   "commands (create it with: groupadd --system {})",
-                   cfg.paths.command_group, cfg.paths.command_group);
+      spdlog::warn(
+          "group '{}' (paths.command_group) does not exist: only root may send motion "
+          "commands (create it with: groupadd --system {})",
+          cfg.paths.command_group, cfg.paths.command_group);
     }
     // Knife model (libsvm-free decision function; loading touches no locale on RT threads: done
     // here, before any real-time thread starts).
@@ -331,7 +333,8 @@ struct Daemon::Impl {
     const std::string foods = opt.foods_file.empty() ? config_dir + "/foods.toml" : opt.foods_file;
     const std::string knives =
         opt.knives_file.empty() ? config_dir + "/knives.toml" : opt.knives_file;
-    simcell = std::make_unique<SimCell>(foods, knives, opt.food, opt.seed, cfg.sensor.netft.rate_hz);
+    simcell =
+        std::make_unique<SimCell>(foods, knives, opt.food, opt.seed, cfg.sensor.netft.rate_hz);
     (void)simcell->foods.get(opt.food);  // unknown food: UsageError naming the known ones
     simcell->rtde.start();
     simcell->netft.start();
@@ -346,9 +349,10 @@ struct Daemon::Impl {
     cfg.sensor.netft.counts_per_force = 1e6;
     cfg.sensor.netft.counts_per_torque = 1e6;
     cfg.sensor.netft.mode = "realtime";
-    spdlog::info("simulated cell: {} in the vise; RTDE :{}, dashboard :{}, primary :{}, "
-                 "Net F/T :{}",
-                 opt.food, rtde_port, dash_port, primary_port, cfg.sensor.netft.port);
+    spdlog::info(
+        "simulated cell: {} in the vise; RTDE :{}, dashboard :{}, primary :{}, "
+        "Net F/T :{}",
+        opt.food, rtde_port, dash_port, primary_port, cfg.sensor.netft.port);
   }
 
   control::SequencerConfig sequencer_config() const {
@@ -396,8 +400,9 @@ struct Daemon::Impl {
         spdlog::info("robot mode: {}; safety status: {}", ur::to_string(mode),
                      ur::to_string(d.safety_status()));
         if (!d.is_in_remote_control()) {
-          throw IoError("the robot is in local control: switch the teach pendant to remote "
-                        "control (Settings > System > Remote Control) and restart robocutd");
+          throw IoError(
+              "the robot is in local control: switch the teach pendant to remote "
+              "control (Settings > System > Remote Control) and restart robocutd");
         }
       } catch (const IoError& e) {
         throw IoError(std::string("dashboard server ") + robot_host + ":" +
@@ -431,8 +436,8 @@ struct Daemon::Impl {
       o.buffered = cfg.sensor.netft.mode == "buffered";
       o.counts_per_force = cfg.sensor.netft.counts_per_force;
       o.counts_per_torque = cfg.sensor.netft.counts_per_torque;
-      o.family = cfg.sensor.netft.family == "axia" ? ft::DeviceFamily::kAxia
-                                                   : ft::DeviceFamily::kNetFt;
+      o.family =
+          cfg.sensor.netft.family == "axia" ? ft::DeviceFamily::kAxia : ft::DeviceFamily::kNetFt;
       o.realtime_thread = true;
       o.thread.priority = cfg.threads.sensor.priority;
       o.thread.cpu = cfg.threads.sensor.cpu;
@@ -500,9 +505,10 @@ struct Daemon::Impl {
         },
         &control_report);
     if (!control_report.warnings.empty()) {
-      spdlog::warn("control thread runs without full real-time set-up (threads.rt_policy = "
-                   "best_effort):\n{}",
-                   control_report.warnings);
+      spdlog::warn(
+          "control thread runs without full real-time set-up (threads.rt_policy = "
+          "best_effort):\n{}",
+          control_report.warnings);
     }
   }
 
@@ -547,7 +553,8 @@ struct Daemon::Impl {
       spdlog::warn("cannot give {} to group {}: {}", socket_path, cfg.paths.command_group,
                    errno_str(errno));
     }
-    if (::listen(listen_fd, 64) != 0) throw IoError("listen " + socket_path + ": " + errno_str(errno));
+    if (::listen(listen_fd, 64) != 0)
+      throw IoError("listen " + socket_path + ": " + errno_str(errno));
   }
 
   void start() {
@@ -592,8 +599,7 @@ struct Daemon::Impl {
   bool learner_wait(std::uint64_t job, std::initializer_list<EventKind> kinds, ControlEvent& out,
                     double timeout_s) {
     std::unique_lock<std::mutex> l(lmu);
-    const auto until =
-        std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+    const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
     for (;;) {
       for (auto it = levents.begin(); it != levents.end(); ++it) {
         if (it->job != job) continue;
@@ -938,10 +944,13 @@ struct Daemon::Impl {
             {{"ticks", s.ticks},
              {"period_ms", cfg.control.period_ms},
              {"overruns", ls.overruns},
-             {"wake_latency_us", {{"p50", ls.wake_p50_us}, {"p99", ls.wake_p99_us},
-                                  {"max", ls.wake_max_us}}},
-             {"ft_to_command_us", {{"p50", ls.ft_to_cmd_p50_us}, {"p99", ls.ft_to_cmd_p99_us},
-                                   {"max", ls.ft_to_cmd_max_us}, {"count", ls.ft_to_cmd_count}}},
+             {"wake_latency_us",
+              {{"p50", ls.wake_p50_us}, {"p99", ls.wake_p99_us}, {"max", ls.wake_max_us}}},
+             {"ft_to_command_us",
+              {{"p50", ls.ft_to_cmd_p50_us},
+               {"p99", ls.ft_to_cmd_p99_us},
+               {"max", ls.ft_to_cmd_max_us},
+               {"count", ls.ft_to_cmd_count}}},
              {"realtime", control_report.fifo},
              {"commands_sent", s.commands_sent},
              {"send_failures", s.send_failures}}},
@@ -986,23 +995,22 @@ struct Daemon::Impl {
     }
     const std::string food =
         !food_name.empty() ? food_name : (simcell ? simcell->food : std::string("unknown"));
-    const std::string file =
-        name.empty() ? now_stamp() + "-" + what + "-" + food + "-j" + std::to_string(next_job - 1) +
-                           ".csv"
-                     : name;
+    const std::string file = name.empty() ? now_stamp() + "-" + what + "-" + food + "-j" +
+                                                std::to_string(next_job - 1) + ".csv"
+                                          : name;
     const std::string path = log_dir + "/" + file;
-    log::Metadata m{{"food", food},
-                    {"knife", knife_of(loop->status().q6_rad)},
-                    {"policy", policy.dump()},
-                    {"request", what},
-                    {"cell_start_m", std::to_string(cell_start[0]) + "," +
-                                         std::to_string(cell_start[1]) + "," +
-                                         std::to_string(cell_start[2])},
-                    {"board_tcp_z_m", std::to_string(cell_board_z)},
-                    {"control_rate_hz", std::to_string(1000.0 / cfg.control.period_ms)},
-                    {"config_digest", common::config_digest(cfg)},
-                    {"source", opt.sim ? "robocutd --sim (RTDE + Net F/T over loopback)"
-                                       : "robocutd (robot " + robot_host + ")"}};
+    log::Metadata m{
+        {"food", food},
+        {"knife", knife_of(loop->status().q6_rad)},
+        {"policy", policy.dump()},
+        {"request", what},
+        {"cell_start_m", std::to_string(cell_start[0]) + "," + std::to_string(cell_start[1]) + "," +
+                             std::to_string(cell_start[2])},
+        {"board_tcp_z_m", std::to_string(cell_board_z)},
+        {"control_rate_hz", std::to_string(1000.0 / cfg.control.period_ms)},
+        {"config_digest", common::config_digest(cfg)},
+        {"source", opt.sim ? "robocutd --sim (RTDE + Net F/T over loopback)"
+                           : "robocutd (robot " + robot_host + ")"}};
     if (policy.is_object() && policy.contains("slices"))
       m["slices"] = std::to_string(policy["slices"].get<int>());
     log::add_standard_metadata(m);
@@ -1023,7 +1031,9 @@ struct Daemon::Impl {
     std::this_thread::sleep_for(
         std::chrono::microseconds(static_cast<int>(cfg.control.period_ms * 2000)));
     const auto st = recorder.stop();
-    json j{{"path", recording_path}, {"rows", st.rows_written}, {"rows_dropped", st.rows_dropped},
+    json j{{"path", recording_path},
+           {"rows", st.rows_written},
+           {"rows_dropped", st.rows_dropped},
            {"bytes", st.bytes}};
     if (st.failed) j["error"] = recorder.error();
     recording_path.clear();
@@ -1035,7 +1045,8 @@ struct Daemon::Impl {
   void broadcast(const json& ev, std::uint64_t job) {
     const std::string line = ev.dump();
     std::uint64_t waiter = 0;
-    if (auto it = pending.find(job); it != pending.end() && it->second.wait) waiter = it->second.client;
+    if (auto it = pending.find(job); it != pending.end() && it->second.wait)
+      waiter = it->second.client;
     for (auto& [fd, c] : clients) {
       if (c.subscribed || (waiter != 0 && c.id == waiter)) send_line(c, line);
     }
@@ -1206,11 +1217,15 @@ struct Daemon::Impl {
         const double span = s.start_z_m - s.board_z_m;
         depth = span > 0 ? std::clamp((s.start_z_m - s.tcp_m[2]) / span, 0.0, 1.0) : 0;
       }
-      json ev{{"event", "progress"},     {"job", job},
+      json ev{{"event", "progress"},
+              {"job", job},
               {"phase", common::phase_name(s.phase)},
-              {"slice", s.slice},        {"slices_done", s.slices_done},
-              {"slices", p.slices_requested}, {"depth", depth},
-              {"fz_n", s.fz_n},          {"fx_n", s.fx_n}};
+              {"slice", s.slice},
+              {"slices_done", s.slices_done},
+              {"slices", p.slices_requested},
+              {"depth", depth},
+              {"fz_n", s.fz_n},
+              {"fx_n", s.fx_n}};
       if (p.wait)
         if (Client* c = client_by_id(p.client)) send_line(*c, ev.dump());
     }
@@ -1251,8 +1266,7 @@ struct Daemon::Impl {
       ++clients_total;
       if (clients.size() >= 256) {
         const std::string e =
-            error_reply({errc::kBusy, "too many clients (256): close some connections", ""}) +
-            "\n";
+            error_reply({errc::kBusy, "too many clients (256): close some connections", ""}) + "\n";
         (void)!::send(fd, e.data(), e.size(), MSG_NOSIGNAL | MSG_DONTWAIT);
         ::close(fd);
         continue;
@@ -1299,17 +1313,19 @@ struct Daemon::Impl {
         const bool serrated = std::string(knife_of(st.q6_rad)) == "serrated";
         r.fz_n = q.fz_n.value_or(-30.0);
         r.vs_mps = q.vs_cm_s.value_or(serrated ? 2.0 : 0.0) * 0.01;
-        policy = {{"policy", "fixed"}, {"fz_n", r.fz_n}, {"vs_cm_s", r.vs_mps * 100},
+        policy = {{"policy", "fixed"},
+                  {"fz_n", r.fz_n},
+                  {"vs_cm_s", r.vs_mps * 100},
                   {"slices", q.slices}};
         break;
       }
       case Command::kTrialCut:
       case Command::kSelectKnife:
         p.learner = true;
-        policy = q.cmd == Command::kTrialCut
-                     ? json{{"policy", "trial"}, {"fz_n", q.fz_n.value_or(-5.0)},
-                            {"vs_cm_s", q.vs_cm_s.value_or(0.0)}}
-                     : json{{"policy", "trial cuts of the knife model"}};
+        policy = q.cmd == Command::kTrialCut ? json{{"policy", "trial"},
+                                                    {"fz_n", q.fz_n.value_or(-5.0)},
+                                                    {"vs_cm_s", q.vs_cm_s.value_or(0.0)}}
+                                             : json{{"policy", "trial cuts of the knife model"}};
         break;
       default:
         break;
@@ -1380,8 +1396,9 @@ struct Daemon::Impl {
         reply_ok(c, q.id_json, q.cmd,
                  {{"robocutd", robocut::version_string()},
                   {"api", 1},
-                  {"controller", {rtde->controller_version()[0], rtde->controller_version()[1],
-                                  rtde->controller_version()[2], rtde->controller_version()[3]}},
+                  {"controller",
+                   {rtde->controller_version()[0], rtde->controller_version()[1],
+                    rtde->controller_version()[2], rtde->controller_version()[3]}},
                   {"config", cfg.source},
                   {"config_digest", common::config_digest(cfg)}});
         return;
@@ -1404,14 +1421,14 @@ struct Daemon::Impl {
       case Command::kReset: {
         const Status st = loop->status();
         if (st.phase != Phase::kFault) {
-          reply_err(c, q.id_json, errc::kRefused, "no fault is latched (phase " +
-                                                      std::string(common::phase_name(st.phase)) +
-                                                      ")");
+          reply_err(
+              c, q.id_json, errc::kRefused,
+              "no fault is latched (phase " + std::string(common::phase_name(st.phase)) + ")");
           return;
         }
         if (motion_job != 0) {
-          reply_err(c, q.id_json, errc::kBusy, "a recovery is already running (job " +
-                                                   std::to_string(motion_job) + ")");
+          reply_err(c, q.id_json, errc::kBusy,
+                    "a recovery is already running (job " + std::to_string(motion_job) + ")");
           return;
         }
         const std::uint64_t job = next_job++;
@@ -1487,7 +1504,9 @@ struct Daemon::Impl {
         r.board_tcp_z_m = cell_board_z = sc.board_tcp_z_m;
         (void)loop->submit(r);
         reply_ok(c, q.id_json, q.cmd,
-                 {{"food", q.food}, {"seed", q.seed}, {"start_z_m", sc.start_m[2]},
+                 {{"food", q.food},
+                  {"seed", q.seed},
+                  {"start_z_m", sc.start_m[2]},
                   {"board_tcp_z_m", sc.board_tcp_z_m}});
         return;
       }
@@ -1639,7 +1658,9 @@ struct Daemon::Impl {
   }
 
   void stop_all() {
-    sd_notify(0, "STOPPING=1");
+    if (stopped) return;  // run() and the destructor both call it
+    stopped = true;
+    if (is_ready.load()) sd_notify(0, "STOPPING=1");
     if (loop && control_run.load()) {
       // Safe stop first: the operator stop latches, the knife stops, then the loop ends (its
       // guard sends one more stop).

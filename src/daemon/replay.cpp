@@ -99,9 +99,8 @@ ReplayReport replay_session(const std::string& path, const common::Config& cfg,
           int n = 0;
           for (std::size_t k = j; k < rows.size() && rows[k].phase == Phase::kTrialCut; ++k) ++n;
           seq.request_trial_cut({rows[j].target_fz_n, rows[j].target_vs_mps}, n);
-          rep.requests.push_back("trial_cut fz=" + num(rows[j].target_fz_n) +
-                                 " vs=" + num(rows[j].target_vs_mps) + " samples=" +
-                                 std::to_string(n));
+          rep.requests.push_back("trial_cut fz=" + num(rows[j].target_fz_n) + " vs=" +
+                                 num(rows[j].target_vs_mps) + " samples=" + std::to_string(n));
         } else {
           int slices = 0;
           double fz = -30, vs = 0;
@@ -136,8 +135,8 @@ ReplayReport replay_session(const std::string& path, const common::Config& cfg,
       } else {
         seq.rt_latch_fault(row.fault);
       }
-      rep.injected_faults.push_back(std::string(common::fault_name(row.fault)) + " at t=" +
-                                    num(row.t_s) + " s");
+      rep.injected_faults.push_back(std::string(common::fault_name(row.fault)) +
+                                    " at t=" + num(row.t_s) + " s");
     }
 
     // ---- the step, with the logged inputs
@@ -172,9 +171,9 @@ ReplayReport replay_session(const std::string& path, const common::Config& cfg,
     rep.max_target_diff_n = std::max(rep.max_target_diff_n, dtg);
     if (dtg > opt.target_tolerance_n && row.phase == Phase::kCutting) {
       ++rep.target_mismatches;
-      diverge(i, "set-points: recorded (" + num(row.target_fz_n) + " N, " +
-                     num(row.target_vs_mps) + " m/s), replayed (" +
-                     num(out.sp_applied.fz_target_n) + ", " + num(out.sp_applied.vs_mps) + ")");
+      diverge(i, "set-points: recorded (" + num(row.target_fz_n) + " N, " + num(row.target_vs_mps) +
+                     " m/s), replayed (" + num(out.sp_applied.fz_target_n) + ", " +
+                     num(out.sp_applied.vs_mps) + ")");
     }
     if (row.phase == Phase::kCutting && row.slice >= 0) {
       auto [it, fresh] = cut_span.try_emplace(row.slice, row.t_s, row.t_s);

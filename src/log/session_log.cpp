@@ -15,11 +15,11 @@ namespace robocut::log {
 
 const std::vector<std::string>& column_names() {
   static const std::vector<std::string> kCols{
-      "t_s",        "fx_n",       "fy_n",   "fz_n",   "tx_nm",  "ty_nm",       "tz_nm",
-      "x_m",        "y_m",        "z_m",    "rx_rad", "ry_rad", "rz_rad",      "vx_mps",
-      "vy_mps",     "vz_mps",     "wx_rps", "wy_rps", "wz_rps", "target_fz_n", "target_vs_mps",
-      "cmd_vx_mps", "cmd_vz_mps", "phase",  "fault",  "limits", "slice",       "episode",
-      "q6_rad",     "motion_done"};
+      "t_s",    "fx_n",        "fy_n",          "fz_n",       "tx_nm",      "ty_nm",
+      "tz_nm",  "x_m",         "y_m",           "z_m",        "rx_rad",     "ry_rad",
+      "rz_rad", "vx_mps",      "vy_mps",        "vz_mps",     "wx_rps",     "wy_rps",
+      "wz_rps", "target_fz_n", "target_vs_mps", "cmd_vx_mps", "cmd_vz_mps", "phase",
+      "fault",  "limits",      "slice",         "episode",    "q6_rad",     "motion_done"};
   return kCols;
 }
 

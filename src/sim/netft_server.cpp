@@ -1,4 +1,3 @@
-#include "robocut/rt/rt_thread.hpp"
 #include "robocut/sim/netft_server.hpp"
 
 #include <arpa/inet.h>
@@ -17,6 +16,7 @@
 #include "robocut/common/random.hpp"
 #include "robocut/ft/rdt.hpp"
 #include "robocut/rt/periodic_timer.hpp"
+#include "robocut/rt/rt_thread.hpp"
 
 namespace robocut::sim {
 

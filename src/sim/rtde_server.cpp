@@ -1,4 +1,3 @@
-#include "robocut/rt/rt_thread.hpp"
 #include "robocut/sim/rtde_server.hpp"
 
 #include <arpa/inet.h>
@@ -18,6 +17,7 @@
 #include "robocut/common/clock.hpp"
 #include "robocut/common/error.hpp"
 #include "robocut/rt/periodic_timer.hpp"
+#include "robocut/rt/rt_thread.hpp"
 
 namespace robocut::sim {
 

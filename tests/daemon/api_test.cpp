@@ -1,7 +1,7 @@
 // Request parsing and validation of the command API: every bad input gets a named error code and
 // a message that says what is allowed.
-#include <gtest/gtest.h>
 #include <gmock/gmock.h>
+#include <gtest/gtest.h>
 
 #include <nlohmann/json.hpp>
 

@@ -29,7 +29,8 @@ namespace robocut::test {
 using nlohmann::json;
 
 inline std::string fresh_dir(const std::string& name) {
-  const std::string d = ::testing::TempDir() + "/robocutd-" + name + "-" + std::to_string(::getpid());
+  const std::string d =
+      ::testing::TempDir() + "/robocutd-" + name + "-" + std::to_string(::getpid());
   std::filesystem::remove_all(d);
   std::filesystem::create_directories(d);
   return d;
@@ -39,7 +40,7 @@ inline std::string fresh_dir(const std::string& name) {
 /// tests assert protocol facts on a loaded 2-core machine, where a SCHED_OTHER test process can
 /// be descheduled for tens of milliseconds. The exact ages are tested on the virtual clock
 /// (daemon/control_loop_test.cpp).
-inline std::string write_test_config(const std::string& dir) {
+inline std::string write_test_config(const std::string& dir, const std::string& log_cap_mb = "") {
   std::ifstream in(ROBOCUT_SOURCE_DIR "/firmware_cfg/robocut.toml");
   std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   const auto set = [&](const std::string& key, const std::string& value) {
@@ -55,6 +56,7 @@ inline std::string write_test_config(const std::string& dir) {
   set("knife_model", "\"" ROBOCUT_SOURCE_DIR "/firmware_cfg/models/knife_default.model\"");
   set("model_dir", "\"" + dir + "/models\"");
   set("log_dir", "\"" + dir + "/logs\"");
+  if (!log_cap_mb.empty()) set("log_cap_mb", log_cap_mb);
   const std::string path = dir + "/robocut.toml";
   std::ofstream(path) << text;
   return path;
@@ -132,10 +134,10 @@ class ApiClient {
 class SimDaemon {
  public:
   explicit SimDaemon(const std::string& name, const std::string& food = "cucumber",
-                     const std::string& group = "") {
+                     const std::string& group = "", const std::string& log_cap_mb = "") {
     dir_ = fresh_dir(name);
     daemon::DaemonOptions o;
-    o.config_path = write_test_config(dir_);
+    o.config_path = write_test_config(dir_, log_cap_mb);
     o.foods_file = ROBOCUT_SOURCE_DIR "/firmware_cfg/foods.toml";
     o.knives_file = ROBOCUT_SOURCE_DIR "/firmware_cfg/knives.toml";
     o.sim = true;

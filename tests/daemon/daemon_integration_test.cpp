@@ -127,8 +127,7 @@ TEST(Daemon, ARtdeConnectionDropIsASafeStopAndResetReconnects) {
   ASSERT_TRUE(c.request({{"cmd", "home"}, {"wait", true}})["ok"]);
   ASSERT_TRUE(c.request({{"cmd", "sim_fault"}, {"fault", "rtde_drop"}})["ok"]);
   const json f = sub.wait_event("fault");
-  EXPECT_THAT(f["fault"].get<std::string>(),
-              ::testing::AnyOf("connection_lost", "robot_stale"));
+  EXPECT_THAT(f["fault"].get<std::string>(), ::testing::AnyOf("connection_lost", "robot_stale"));
   EXPECT_FALSE(c.request({{"cmd", "home"}})["ok"]);  // motion refused while faulted
   const json r = c.request({{"cmd", "reset"}});
   ASSERT_TRUE(r["ok"]) << r.dump();
@@ -204,8 +203,7 @@ TEST(Daemon, MotionNeedsRootOrTheGroupReadOnlyIsOpen) {
         buf[got] = 0;
         return true;
       };
-      if (!ask("{\"cmd\":\"status\"}\n") || std::strstr(buf, "\"ok\":true") == nullptr)
-        ::_exit(13);
+      if (!ask("{\"cmd\":\"status\"}\n") || std::strstr(buf, "\"ok\":true") == nullptr) ::_exit(13);
       if (!ask("{\"cmd\":\"home\"}\n") || std::strstr(buf, "permission_denied") == nullptr)
         ::_exit(14);
       ::_exit(0);
@@ -227,7 +225,8 @@ TEST(Daemon, FiftyClientsAtOnceAreAllAnswered) {
   SimDaemon d("fifty");
   std::vector<std::unique_ptr<ApiClient>> cs;
   for (int i = 0; i < 50; ++i) cs.push_back(std::make_unique<ApiClient>(d.socket()));
-  for (int i = 0; i < 50; ++i) cs[static_cast<std::size_t>(i)]->send({{"cmd", "status"}, {"id", i}});
+  for (int i = 0; i < 50; ++i)
+    cs[static_cast<std::size_t>(i)]->send({{"cmd", "status"}, {"id", i}});
   int ok = 0;
   std::size_t max_clients = 0;
   for (int i = 0; i < 50; ++i) {
@@ -255,8 +254,8 @@ TEST(Daemon, KillMinus9LeavesTheSessionLogReadableUpToItsLastFlush) {
   if (pid == 0) {
     ::execl(ROBOCUT_BIN_DIR "/robocutd", "robocutd", "--sim", "--food", "potato", "--config",
             cfg.c_str(), "--foods", ROBOCUT_SOURCE_DIR "/firmware_cfg/foods.toml", "--knives",
-            ROBOCUT_SOURCE_DIR "/firmware_cfg/knives.toml", "--socket", sock.c_str(),
-            "--log-dir", logs.c_str(), static_cast<char*>(nullptr));
+            ROBOCUT_SOURCE_DIR "/firmware_cfg/knives.toml", "--socket", sock.c_str(), "--log-dir",
+            logs.c_str(), static_cast<char*>(nullptr));
     ::_exit(127);
   }
   std::unique_ptr<ApiClient> c;
@@ -351,4 +350,70 @@ TEST(Daemon, SelectKnifeRunsTwoTrialCutsClassifiesSwitchesAndAppendsTheDataset) 
   EXPECT_EQ(r2["result"]["dataset_rep"], 1);
   EXPECT_EQ(c.request({{"cmd", "select_knife"}, {"dataset", "x.csv"}})["error"]["code"],
             "bad_request");
+}
+
+TEST(Daemon, RecordingBeyondTheLogCapIsRefusedWithAnErrorNamingTheCap) {
+  SimDaemon d("cap", "cucumber", "", "1.0");
+  {
+    std::ofstream big(d.log_dir() + "/old-session.csv");
+    big << std::string(1'100'000, 'x');
+  }
+  ApiClient c(d.socket());
+  const json r = c.request({{"cmd", "cut"}, {"slices", 1}, {"wait", true}});
+  ASSERT_FALSE(r["ok"]);
+  EXPECT_EQ(r["error"]["code"], "io_error");
+  EXPECT_THAT(r["error"]["message"].get<std::string>(), ::testing::HasSubstr("log_cap_mb"));
+  EXPECT_EQ(c.request({{"cmd", "record_start"}})["error"]["code"], "io_error");
+  // Nothing moved, nothing was written; without recording the cut is allowed.
+  EXPECT_EQ(c.request({{"cmd", "status"}})["result"]["phase"], "idle");
+  const json ok = c.request({{"cmd", "cut"}, {"slices", 1}, {"wait", true}, {"record", false}});
+  EXPECT_TRUE(ok["ok"]) << ok.dump();
+  int files = 0;
+  for (const auto& e : std::filesystem::directory_iterator(d.log_dir())) {
+    (void)e;
+    ++files;
+  }
+  EXPECT_EQ(files, 1);
+}
+
+TEST(Daemon, TellsSystemdReadyAndFeedsTheWatchdogWhileTheLoopRuns) {
+  const std::string dir = test::fresh_dir("notify");
+  const std::string path = dir + "/notify.sock";
+  const int fd = ::socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC, 0);
+  sockaddr_un a{};
+  a.sun_family = AF_UNIX;
+  std::strncpy(a.sun_path, path.c_str(), sizeof a.sun_path - 1);
+  ASSERT_EQ(::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a), 0);  // NOLINT
+  ::setenv("NOTIFY_SOCKET", path.c_str(), 1);
+  ::setenv("WATCHDOG_USEC", "300000", 1);
+  ::unsetenv("WATCHDOG_PID");
+  std::vector<std::string> msgs;
+  auto drain = [&] {
+    char b[1024];
+    for (;;) {
+      const ssize_t n = ::recv(fd, b, sizeof b, MSG_DONTWAIT);
+      if (n <= 0) return;
+      msgs.emplace_back(b, static_cast<std::size_t>(n));
+    }
+  };
+  auto count = [&](const std::string& what) {
+    int n = 0;
+    for (const auto& m : msgs) n += m.find(what) != std::string::npos ? 1 : 0;
+    return n;
+  };
+  {
+    SimDaemon d("notify-d");
+    ASSERT_TRUE(wait_until(
+        [&] {
+          drain();
+          return count("WATCHDOG=1") >= 3;
+        },
+        60));
+    EXPECT_EQ(count("READY=1"), 1);
+  }
+  drain();
+  EXPECT_EQ(count("STOPPING=1"), 1);
+  ::unsetenv("NOTIFY_SOCKET");
+  ::unsetenv("WATCHDOG_USEC");
+  ::close(fd);
 }

@@ -82,8 +82,8 @@ class SimIo final : public daemon::ControlIo {
         if (tare_left_ > 0) {
           for (int i = 0; i < 6; ++i) tare_sum_[static_cast<std::size_t>(i)] += s.raw[i];
           if (++tare_n_ == tare_left_) {
-            for (int i = 0; i < 6; ++i) tare_[static_cast<std::size_t>(i)] =
-                tare_sum_[static_cast<std::size_t>(i)] / tare_n_;
+            for (int i = 0; i < 6; ++i)
+              tare_[static_cast<std::size_t>(i)] = tare_sum_[static_cast<std::size_t>(i)] / tare_n_;
             tare_left_ = 0;
           }
         }

@@ -67,7 +67,7 @@ struct ControlConfig {
   double max_accel_z_mps2 = 0.5;      ///< commanded vertical acceleration limit
   double max_speed_x_mps = 0.05;      ///< commanded sawing speed limit
   double max_accel_x_mps2 = 1.0;      ///< commanded sawing acceleration limit
-  double contact_force_n = 0.5;       ///< Fz this far below free air (3 ticks) is contact (tofu ~0.7 N)
+  double contact_force_n = 0.5;       ///< Fz this far below free air (3 ticks) is contact
   double approach_speed_mps = 0.01;   ///< descent speed while looking for contact
   ForcePidConfig pid;
   SawConfig saw;

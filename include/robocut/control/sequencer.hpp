@@ -24,11 +24,11 @@ namespace robocut::control {
 struct SequencerConfig {
   double start_m[3] = {0.0, 0.0, 0.30};  ///< TCP above the first slice position
   double slice_thickness_m = 0.01;       ///< advance along +y between slices
-  double contact_force_n = 0.5;  ///< Fz this far below the free-air baseline is contact ...
-  int contact_ticks = 3;         ///< ... for this many ticks in a row
-  int baseline_ticks = 10;       ///< free-air ticks at the start of the descent (the baseline)
-  double approach_speed_mps = 0.01;      ///< descent while looking for contact
-  double move_speed_mps = 0.1;           ///< point-to-point moves
+  double contact_force_n = 0.5;          ///< Fz this far below the free-air baseline is contact ...
+  int contact_ticks = 3;                 ///< ... for this many ticks in a row
+  int baseline_ticks = 10;           ///< free-air ticks at the start of the descent (the baseline)
+  double approach_speed_mps = 0.01;  ///< descent while looking for contact
+  double move_speed_mps = 0.1;       ///< point-to-point moves
   double move_accel_mps2 = 0.5;
   double retract_m = 0.03;         ///< lift above the contact height after a slice
   double board_tcp_z_m = 0.19;     ///< TCP height at which the down knife touches the board
@@ -112,7 +112,7 @@ class Sequencer {
   bool request_trial_cut(SetPoints sp, int samples) noexcept;
   bool request_cut(int slices, const SetPointSource& src) noexcept;
   bool request_switch_knife() noexcept;
-  void request_stop() noexcept;   ///< immediate safe stop: latches operator_stop
+  void request_stop() noexcept;  ///< immediate safe stop: latches operator_stop
   /// Latch a fault found outside the supervisor's inputs (a connection dropped). RT-safe.
   void rt_latch_fault(common::Fault f) noexcept { safety_.rt_latch(f); }
   bool request_reset() noexcept;  ///< clears a latched fault; false if the cause persists

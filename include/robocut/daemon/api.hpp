@@ -70,10 +70,10 @@ struct Request {
 
 /// Error codes of the API (stable strings).
 namespace errc {
-inline constexpr const char* kParse = "parse_error";          ///< not JSON, or not an object
-inline constexpr const char* kBadRequest = "bad_request";     ///< unknown command/field, type
-inline constexpr const char* kOutOfRange = "out_of_range";    ///< value outside its bounds
-inline constexpr const char* kTooLong = "line_too_long";      ///< over kMaxRequestBytes
+inline constexpr const char* kParse = "parse_error";        ///< not JSON, or not an object
+inline constexpr const char* kBadRequest = "bad_request";   ///< unknown command/field, type
+inline constexpr const char* kOutOfRange = "out_of_range";  ///< value outside its bounds
+inline constexpr const char* kTooLong = "line_too_long";    ///< over kMaxRequestBytes
 inline constexpr const char* kPermission = "permission_denied";
 inline constexpr const char* kBusy = "busy";                  ///< a motion is running
 inline constexpr const char* kRefused = "refused";            ///< the sequencer said no

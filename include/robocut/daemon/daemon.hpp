@@ -21,16 +21,16 @@
 namespace robocut::daemon {
 
 struct DaemonOptions {
-  std::string config_path;     ///< robocut.toml
-  bool sim = false;            ///< run the simulated cell in-process
+  std::string config_path;        ///< robocut.toml
+  bool sim = false;               ///< run the simulated cell in-process
   std::string food = "cucumber";  ///< --sim: the food in the vise
   std::uint64_t seed = 1;         ///< --sim: sample seed
-  std::string socket;          ///< overrides paths.socket
-  std::string log_dir;         ///< overrides paths.log_dir
-  std::string foods_file;      ///< --sim: food library ("" = foods.toml beside the config)
-  std::string knives_file;     ///< --sim: knife library ("" = knives.toml beside the config)
-  bool learner_busy = false;   ///< benchmark: the learner spins a CPU-bound stand-in when idle
-  std::string command_group;   ///< overrides paths.command_group ("" = keep)
+  std::string socket;             ///< overrides paths.socket
+  std::string log_dir;            ///< overrides paths.log_dir
+  std::string foods_file;         ///< --sim: food library ("" = foods.toml beside the config)
+  std::string knives_file;        ///< --sim: knife library ("" = knives.toml beside the config)
+  bool learner_busy = false;      ///< benchmark: the learner spins a CPU-bound stand-in when idle
+  std::string command_group;      ///< overrides paths.command_group ("" = keep)
 };
 
 class Daemon {
