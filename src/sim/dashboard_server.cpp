@@ -156,6 +156,7 @@ void DashboardServer::run() {
     std::vector<pollfd> pf{{dash_fd_, POLLIN, 0}, {prim_fd_, POLLIN, 0}};
     for (const auto& c : clients) pf.push_back({c.fd, POLLIN, 0});
     if (::poll(pf.data(), pf.size(), 20) <= 0) continue;
+    const std::size_t polled = clients.size();  // clients accepted below were not polled yet
     for (int k = 0; k < 2; ++k) {
       if ((pf[static_cast<std::size_t>(k)].revents & POLLIN) == 0) continue;
       const int fd = ::accept4(k == 0 ? dash_fd_ : prim_fd_, nullptr, nullptr, SOCK_CLOEXEC);
@@ -166,7 +167,7 @@ void DashboardServer::run() {
       }
       clients.push_back({fd, k == 1, {}});
     }
-    for (std::size_t i = 0; i < clients.size(); ++i) {
+    for (std::size_t i = 0; i < polled; ++i) {
       if ((pf[i + 2].revents & (POLLIN | POLLHUP)) == 0) continue;
       auto& c = clients[i];
       char buf[4096];
