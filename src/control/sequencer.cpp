@@ -9,6 +9,21 @@ namespace robocut::control {
 using common::Fault;
 using common::Phase;
 
+SequencerConfig SequencerConfig::from_config(const common::Config& cfg) {
+  SequencerConfig sc;
+  for (int i = 0; i < 3; ++i) sc.start_m[i] = cfg.cell.start_m[static_cast<std::size_t>(i)];
+  sc.board_tcp_z_m = cfg.cell.board_tcp_z_m;
+  sc.slice_thickness_m = cfg.cell.slice_thickness_m;
+  sc.retract_m = cfg.cell.retract_m;
+  sc.move_speed_mps = cfg.cell.move_speed_mps;
+  sc.move_accel_mps2 = cfg.cell.move_accel_mps2;
+  sc.contact_force_n = cfg.control.contact_force_n;
+  sc.approach_speed_mps = cfg.control.approach_speed_mps;
+  sc.slice_timeout_s = cfg.safety.slice_timeout_s;
+  sc.policy_decimation = cfg.control.policy_decimation;
+  return sc;
+}
+
 Sequencer::Sequencer(const SequencerConfig& cfg, const ControllerParams& ctrl,
                      const SafetyLimits& limits, double dt)
     : cfg_(cfg), ctrl_(ctrl), safety_(limits), dt_(dt) {

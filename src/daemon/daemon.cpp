@@ -356,23 +356,12 @@ struct Daemon::Impl {
   }
 
   control::SequencerConfig sequencer_config() const {
-    control::SequencerConfig sc;
-    sc.slice_thickness_m = cfg.cell.slice_thickness_m;
-    sc.retract_m = cfg.cell.retract_m;
-    sc.move_speed_mps = cfg.cell.move_speed_mps;
-    sc.move_accel_mps2 = cfg.cell.move_accel_mps2;
-    sc.contact_force_n = cfg.control.contact_force_n;
-    sc.approach_speed_mps = cfg.control.approach_speed_mps;
-    sc.slice_timeout_s = cfg.safety.slice_timeout_s;
-    sc.policy_decimation = cfg.control.policy_decimation;
-    if (simcell) {
+    auto sc = control::SequencerConfig::from_config(cfg);
+    if (simcell) {  // the simulated cell: start 1 cm above the food in the vise
       sc.start_m[0] = 0;
       sc.start_m[1] = 0;
       sc.start_m[2] = simcell->robot.food_top_z_m() + 0.01 + simcell->robot.board_tcp_z_m();
       sc.board_tcp_z_m = simcell->robot.board_tcp_z_m();
-    } else {
-      for (int i = 0; i < 3; ++i) sc.start_m[i] = cfg.cell.start_m[i];
-      sc.board_tcp_z_m = cfg.cell.board_tcp_z_m;
     }
     return sc;
   }
@@ -1027,9 +1016,11 @@ struct Daemon::Impl {
   json record_end() {
     if (recording_path.empty()) return nullptr;
     loop->detach_recorder();
-    // The control thread may be inside rt_push for this tick: one period later it is not.
-    std::this_thread::sleep_for(
-        std::chrono::microseconds(static_cast<int>(cfg.control.period_ms * 2000)));
+    // The control thread may be inside rt_push for the current tick: two ticks later it has
+    // seen the detach. (No control thread running: nothing to wait for.)
+    const auto hb = loop->heartbeat();
+    for (int i = 0; i < 1000 && control_run.load() && loop->heartbeat() < hb + 2; ++i)
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
     const auto st = recorder.stop();
     json j{{"path", recording_path},
            {"rows", st.rows_written},
@@ -1127,10 +1118,6 @@ struct Daemon::Impl {
               reply_ok(*c, it->second.id_json, it->second.cmd,
                        {{"job", e.job}, {"accepted", true}});
             }
-          }
-          if (e.request == RequestKind::kStop || e.request == RequestKind::kReset ||
-              e.request == RequestKind::kSetCell) {
-            // Finished at once (the kJobDone follows); reply now.
           }
         }
         return;

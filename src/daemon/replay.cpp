@@ -44,17 +44,7 @@ ReplayReport replay_session(const std::string& path, const common::Config& cfg,
   }
   if (rows.empty()) throw FormatError(path + ": no data rows to replay");
 
-  control::SequencerConfig sc;
-  sc.slice_thickness_m = cfg.cell.slice_thickness_m;
-  sc.retract_m = cfg.cell.retract_m;
-  sc.move_speed_mps = cfg.cell.move_speed_mps;
-  sc.move_accel_mps2 = cfg.cell.move_accel_mps2;
-  sc.contact_force_n = cfg.control.contact_force_n;
-  sc.approach_speed_mps = cfg.control.approach_speed_mps;
-  sc.slice_timeout_s = cfg.safety.slice_timeout_s;
-  sc.policy_decimation = cfg.control.policy_decimation;
-  for (int i = 0; i < 3; ++i) sc.start_m[i] = cfg.cell.start_m[static_cast<std::size_t>(i)];
-  sc.board_tcp_z_m = cfg.cell.board_tcp_z_m;
+  control::SequencerConfig sc = control::SequencerConfig::from_config(cfg);
   if (auto it = meta.find("cell_start_m"); it != meta.end()) {
     std::istringstream in(it->second);
     char comma = 0;

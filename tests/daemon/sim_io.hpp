@@ -105,7 +105,9 @@ class SimIo final : public daemon::ControlIo {
   [[nodiscard]] const double* last_params() const noexcept { return params_; }
   /// The sequencer configuration for this cell (start above the food, board height).
   [[nodiscard]] control::SequencerConfig sequencer_config() const {
-    control::SequencerConfig sc;
+    auto sc = control::SequencerConfig::from_config(config());
+    sc.start_m[0] = 0;
+    sc.start_m[1] = 0;
     sc.start_m[2] = robot_.food_top_z_m() + 0.01 + robot_.board_tcp_z_m();
     sc.board_tcp_z_m = robot_.board_tcp_z_m();
     return sc;

@@ -40,6 +40,10 @@ struct SequencerConfig {
   double wrist_tolerance_rad = 0.01;
   double wrist_min_rad = -6.283185307179586, wrist_max_rad = 6.283185307179586;
   double stop_decel_mps2 = 2.0;
+
+  /// From the configuration: [cell] geometry and moves, the approach and time-out of [control]
+  /// and [safety]. A simulated cell overrides start_m and board_tcp_z_m from its plant.
+  static SequencerConfig from_config(const common::Config& cfg);
 };
 
 /// What the robot should do this tick.
