@@ -135,7 +135,7 @@ robocut_test(daemon_test SOURCES daemon/control_loop_test.cpp daemon/api_test.cp
   DEPS robocut::daemon)
 robocut_test(daemon_integration_test SOURCES daemon/daemon_integration_test.cpp
   DEPS robocut::daemon LABELS integration)
-add_dependencies(daemon_integration_test robocutd)
+add_dependencies(daemon_integration_test robocutd robocutctl)
 
 # The systemd unit: systemd-analyze verify, the keys the daemon relies on.
 add_test(NAME systemd_unit_verifies

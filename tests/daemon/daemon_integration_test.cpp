@@ -417,3 +417,47 @@ TEST(Daemon, TellsSystemdReadyAndFeedsTheWatchdogWhileTheLoopRuns) {
   ::unsetenv("WATCHDOG_USEC");
   ::close(fd);
 }
+
+namespace {
+/// Run robocutctl against `sock`; its exit code and standard output.
+std::pair<int, std::string> ctl(const std::string& sock, const std::string& args) {
+  const std::string cmd =
+      std::string(ROBOCUT_BIN_DIR "/robocutctl --socket ") + sock + " " + args + " 2>&1";
+  FILE* p = ::popen(cmd.c_str(), "r");
+  std::string out;
+  char b[4096];
+  std::size_t n;
+  while ((n = std::fread(b, 1, sizeof b, p)) > 0) out.append(b, n);
+  const int st = ::pclose(p);
+  return {WIFEXITED(st) ? WEXITSTATUS(st) : -1, out};
+}
+}  // namespace
+
+TEST(Robocutctl, ExitCodesAndOutputThatScriptsCanUse) {
+  SimDaemon d("ctl");
+  const std::string s = d.socket();
+  auto [rc, out] = ctl(s, "--json status");
+  EXPECT_EQ(rc, 0);
+  EXPECT_EQ(json::parse(out)["result"]["phase"], "idle");
+  std::tie(rc, out) = ctl(s, "home");
+  EXPECT_EQ(rc, 0) << out;
+  std::tie(rc, out) = ctl(s, "cut --slices 1");
+  EXPECT_EQ(rc, 0) << out;
+  EXPECT_THAT(out, ::testing::HasSubstr("| 1 | cut |"));
+  std::tie(rc, out) = ctl(s, "cut --fz -40");
+  EXPECT_EQ(rc, 1);
+  EXPECT_THAT(out, ::testing::HasSubstr("allowed [-30, 0] N"));
+  std::tie(rc, out) = ctl(s, "reset");  // nothing latched
+  EXPECT_EQ(rc, 1);
+  std::tie(rc, out) = ctl(s, "cut --slices 1 --no-wait");
+  EXPECT_EQ(rc, 0) << out;
+  std::tie(rc, out) = ctl(s, "home");
+  EXPECT_EQ(rc, 5) << out;  // busy
+  std::tie(rc, out) = ctl(s, "stop");
+  EXPECT_EQ(rc, 0) << out;
+  std::tie(rc, out) = ctl(s, "frobnicate");
+  EXPECT_EQ(rc, 64);
+  std::tie(rc, out) = ctl(d.dir() + "/no-such.sock", "status");
+  EXPECT_EQ(rc, 2);
+  EXPECT_THAT(out, ::testing::HasSubstr("is robocutd running?"));
+}
