@@ -18,7 +18,7 @@ robocut_app(robocut-knife SOURCES knife_main.cpp
 robocut_app(robocut-ft-calib SOURCES ft_calib_main.cpp
   DEPS robocut::ft CLI11::CLI11 nlohmann_json::nlohmann_json)
 robocut_app(robocutctl SOURCES robocutctl_main.cpp
-  DEPS CLI11::CLI11 nlohmann_json::nlohmann_json)
+  DEPS robocut::common CLI11::CLI11 nlohmann_json::nlohmann_json)
 robocut_app(robocut-replay SOURCES replay_main.cpp
   DEPS robocut::daemon CLI11::CLI11 nlohmann_json::nlohmann_json)
 target_compile_definitions(robocut-replay PRIVATE ROBOCUT_FIRMWARE_DIR="${ROBOCUT_FIRMWARE_DIR}")

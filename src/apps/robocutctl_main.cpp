@@ -22,6 +22,9 @@
 #include <optional>
 #include <string>
 
+#include "robocut/common/config.hpp"
+#include "robocut/common/error.hpp"
+
 using nlohmann::json;
 
 namespace {
@@ -265,6 +268,10 @@ int main(int argc, char** argv) {
                  "robocutd's command socket (default /run/robocut/robocutd.sock, or "
                  "$ROBOCUT_SOCKET)")
       ->option_text("PATH");
+  std::string config_path;
+  app.add_option("-c,--config", config_path,
+                 "Take the socket from this robocut.toml (paths.socket) unless --socket is given")
+      ->option_text("FILE");
   app.add_flag("--json", ui.json_out, "Print the daemon's reply as JSON");
   app.footer(
       "Exit codes: 0 done, 1 error reply, 2 daemon unreachable, 3 fault during the motion, "
@@ -328,6 +335,14 @@ int main(int argc, char** argv) {
     return rc == 0 ? kExitOk : kExitUsage;
   }
   ui.tty = ::isatty(STDERR_FILENO) == 1;
+  if (!config_path.empty() && app.count("--socket") == 0) {
+    try {
+      socket_path = robocut::common::load_config(config_path).paths.socket;
+    } catch (const robocut::Error& e) {
+      std::fprintf(stderr, "robocutctl: %s\n", e.what());
+      return kExitUsage;
+    }
+  }
 
   std::string name;
   auto motion = [&](const char* c) { req = {{"cmd", c}, {"wait", !no_wait}}; };

@@ -457,6 +457,12 @@ TEST(Robocutctl, ExitCodesAndOutputThatScriptsCanUse) {
   EXPECT_EQ(rc, 0) << out;
   std::tie(rc, out) = ctl(s, "frobnicate");
   EXPECT_EQ(rc, 64);
+  // The socket from a configuration file (paths.socket).
+  const std::string cfgp = d.dir() + "/ctl.toml";
+  std::ofstream(cfgp) << "[paths]\nsocket = \"" << s << "\"\n";
+  const std::string cmd =
+      std::string(ROBOCUT_BIN_DIR "/robocutctl --config ") + cfgp + " status > /dev/null 2>&1";
+  EXPECT_EQ(std::system(cmd.c_str()), 0);
   std::tie(rc, out) = ctl(d.dir() + "/no-such.sock", "status");
   EXPECT_EQ(rc, 2);
   EXPECT_THAT(out, ::testing::HasSubstr("is robocutd running?"));
