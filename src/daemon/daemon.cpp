@@ -418,24 +418,14 @@ struct Daemon::Impl {
   }
 
   void connect_sensor() {
-    if (cfg.sensor.transport == "netft_udp") {
-      ft::NetFtOptions o;
-      o.host = cfg.sensor.netft.host;
-      o.port = cfg.sensor.netft.port;
-      o.buffered = cfg.sensor.netft.mode == "buffered";
-      o.counts_per_force = cfg.sensor.netft.counts_per_force;
-      o.counts_per_torque = cfg.sensor.netft.counts_per_torque;
-      o.family =
-          cfg.sensor.netft.family == "axia" ? ft::DeviceFamily::kAxia : ft::DeviceFamily::kNetFt;
-      o.realtime_thread = true;
-      o.thread.priority = cfg.threads.sensor.priority;
-      o.thread.cpu = cfg.threads.sensor.cpu;
-      o.thread.policy = rt::parse_rt_policy(cfg.threads.rt_policy);
-      auto s = std::make_unique<ft::NetFtUdpSource>(o);
-      sensor = std::move(s);
-    } else {
-      sensor = ft::make_wrench_source(cfg.sensor);
-    }
+    rt::RtThreadSpec t;
+    t.name = "rc-ft";
+    t.priority = cfg.threads.sensor.priority;
+    t.cpu = cfg.threads.sensor.cpu;
+    t.stack_prefault_bytes = 64 * 1024;
+    t.lock_memory = false;  // the control thread locks the process's memory
+    t.policy = rt::parse_rt_policy(cfg.threads.rt_policy);
+    sensor = ft::make_wrench_source(cfg.sensor, &t);  // Net F/T or CAN, gravity model included
     sensor->start();
     sensor->tare(100);
     spdlog::info("F/T sensor streaming ({})", cfg.sensor.transport);
@@ -1262,6 +1252,15 @@ struct Daemon::Impl {
     }
   }
 
+  static Pending pending_for(const Client& c, const Request& q) {
+    Pending p;
+    p.client = c.id;
+    p.id_json = q.id_json;
+    p.cmd = q.cmd;
+    p.wait = q.wait;
+    return p;
+  }
+
   void submit_motion(Client& c, const Request& q) {
     if (motion_job != 0) {
       reply_err(c, q.id_json, errc::kBusy,
@@ -1277,11 +1276,7 @@ struct Daemon::Impl {
       return;
     }
     const std::uint64_t job = next_job++;
-    Pending p;
-    p.client = c.id;
-    p.id_json = q.id_json;
-    p.cmd = q.cmd;
-    p.wait = q.wait;
+    Pending p = pending_for(c, q);
     p.slices_requested = q.cmd == Command::kCut ? q.slices : 0;
     json policy = nullptr;
     ControlRequest r;
@@ -1419,11 +1414,8 @@ struct Daemon::Impl {
           return;
         }
         const std::uint64_t job = next_job++;
-        Pending p;
-        p.client = c.id;
-        p.id_json = q.id_json;
-        p.cmd = q.cmd;
-        p.wait = true;
+        Pending p = pending_for(c, q);
+        p.wait = true;  // a reset always answers when the recovery is over
         p.learner = true;
         pending.emplace(job, p);
         motion_job = job;

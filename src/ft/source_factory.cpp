@@ -64,7 +64,8 @@ FtStats CanWrenchSource::stats() const {
 
 void CanWrenchSource::tare(int) { tare_ = true; }
 
-std::unique_ptr<WrenchSource> make_wrench_source(const common::SensorConfig& cfg) {
+std::unique_ptr<WrenchSource> make_wrench_source(const common::SensorConfig& cfg,
+                                                 const rt::RtThreadSpec* thread) {
   if (cfg.transport == "netft_udp") {
     NetFtOptions o;
     o.host = cfg.netft.host;
@@ -73,6 +74,10 @@ std::unique_ptr<WrenchSource> make_wrench_source(const common::SensorConfig& cfg
     o.counts_per_force = cfg.netft.counts_per_force;
     o.counts_per_torque = cfg.netft.counts_per_torque;
     o.family = parse_family(cfg.netft.family);
+    if (thread != nullptr) {
+      o.realtime_thread = true;
+      o.thread = *thread;
+    }
     auto src = std::make_unique<NetFtUdpSource>(o);
     if (!cfg.gravity_file.empty()) src->set_gravity(GravityModel::load(cfg.gravity_file), nullptr);
     return src;

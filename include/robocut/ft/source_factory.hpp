@@ -7,6 +7,7 @@
 #include "robocut/ft/can.hpp"
 #include "robocut/ft/wrench_source.hpp"
 #include "robocut/rt/latest_slot.hpp"
+#include "robocut/rt/rt_thread.hpp"
 
 #include <atomic>
 #include <thread>
@@ -36,7 +37,9 @@ class CanWrenchSource final : public WrenchSource {
   std::atomic<std::uint64_t> received_{0}, status_faults_{0}, timeouts_{0};
 };
 
-/// The source named by the configuration. Throws IoError / UsageError with what to fix.
-std::unique_ptr<WrenchSource> make_wrench_source(const common::SensorConfig& cfg);
+/// The source named by the configuration. With `thread`, a Net F/T source receives on a
+/// real-time thread set up by that spec. Throws IoError / UsageError with what to fix.
+std::unique_ptr<WrenchSource> make_wrench_source(const common::SensorConfig& cfg,
+                                                 const rt::RtThreadSpec* thread = nullptr);
 
 }  // namespace robocut::ft
