@@ -172,43 +172,41 @@ void ControlLoop::rt_tick(common::TimeNs now) noexcept {
 
   // ---- command out: every tick (it feeds the program's input watchdog)
   const auto& c = out.cmd;
-  double p[8] = {};
-  switch (c.kind) {
-    case control::MotionCommand::kSpeedL:
-      last_cmd_ = ur::regs::kCmdSpeedL;
-      p[0] = c.v_mps[0];
-      p[1] = c.v_mps[1];
-      p[2] = c.v_mps[2];
-      p[3] = c.accel;
-      std::copy(p, p + 8, last_params_);
-      break;
-    case control::MotionCommand::kStop:
-      last_cmd_ = ur::regs::kCmdStop;
-      p[0] = c.accel;
-      std::copy(p, p + 8, last_params_);
-      last_discrete_seq_ = c.seq;
-      break;
-    case control::MotionCommand::kMoveL:
-      last_cmd_ = ur::regs::kCmdMoveL;
-      p[0] = c.target_m[0];
-      p[1] = c.target_m[1];
-      p[2] = c.target_m[2];
-      p[3] = c.speed;
-      p[4] = c.accel;
-      std::copy(p, p + 8, last_params_);
-      last_discrete_seq_ = c.seq;
-      break;
-    case control::MotionCommand::kMoveWrist:
-      last_cmd_ = ur::regs::kCmdMoveWrist;
-      p[0] = c.q6_rad;
-      p[1] = c.speed;
-      std::copy(p, p + 8, last_params_);
-      last_discrete_seq_ = c.seq;
-      break;
-    case control::MotionCommand::kNone:
-      // Repeat the last command: a discrete one is not re-executed (same sequence number); a
-      // speedl outside cutting has been superseded by a stop or a move already.
-      break;
+  if (c.kind != control::MotionCommand::kNone) {
+    // A new command replaces the registers; kNone repeats the last one (a discrete command is
+    // not re-executed: same sequence number; a speedl outside cutting has been superseded by a
+    // stop or a move already).
+    double* p = last_params_;
+    std::fill(p, p + 8, 0.0);
+    switch (c.kind) {
+      case control::MotionCommand::kSpeedL:
+        last_cmd_ = ur::regs::kCmdSpeedL;
+        p[0] = c.v_mps[0];
+        p[1] = c.v_mps[1];
+        p[2] = c.v_mps[2];
+        p[3] = c.accel;
+        break;
+      case control::MotionCommand::kStop:
+        last_cmd_ = ur::regs::kCmdStop;
+        p[0] = c.accel;
+        break;
+      case control::MotionCommand::kMoveL:
+        last_cmd_ = ur::regs::kCmdMoveL;
+        p[0] = c.target_m[0];
+        p[1] = c.target_m[1];
+        p[2] = c.target_m[2];
+        p[3] = c.speed;
+        p[4] = c.accel;
+        break;
+      case control::MotionCommand::kMoveWrist:
+        last_cmd_ = ur::regs::kCmdMoveWrist;
+        p[0] = c.q6_rad;
+        p[1] = c.speed;
+        break;
+      case control::MotionCommand::kNone:
+        break;
+    }
+    if (c.kind != control::MotionCommand::kSpeedL) last_discrete_seq_ = c.seq;
   }
   if (io_.rt_send(last_cmd_, last_discrete_seq_, last_params_)) {
     ++sent_;
