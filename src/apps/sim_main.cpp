@@ -293,11 +293,11 @@ int main(int argc, char** argv) {
       sim::RtdeServer rtde_server(ro, robot);
       so.port = s_netft_port;
       so.rate_hz = s_rate;
-      sim::NetFtServer netft(so, [&](std::int32_t out[6]) {
-        std::array<std::int32_t, 6> v{};
-        robot.sensor_counts().read(v);
-        std::copy(v.begin(), v.end(), out);
-      });
+      sim::NetFtServer netft(
+          so, [&robot, v = std::array<std::int32_t, 6>{}](std::int32_t out[6]) mutable {
+            (void)robot.sensor_counts().read(v);  // a missed read repeats the last counts
+            std::copy(v.begin(), v.end(), out);
+          });
       sim::DashboardServer dashboard(robot, s_dash_port, s_primary_port);
       rtde_server.start();
       netft.start();

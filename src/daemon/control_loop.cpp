@@ -132,9 +132,20 @@ void ControlLoop::rt_tick(common::TimeNs now) noexcept {
   while (from_learner_.try_pop(req)) rt_handle(req);
 
   // ---- measurements
-  ur::RobotState rs;
-  const bool have_robot = io_.rt_robot(rs);
-  robot_seen_ = robot_seen_ || have_robot;
+  // A missed read keeps the last good state: its stamp keeps ageing, so a receive thread that
+  // really stops still latches robot_stale after the configured age, and one that was only
+  // preempted mid-write costs nothing.
+  {
+    ur::RobotState fresh;
+    if (io_.rt_robot(fresh)) {
+      rs_ = fresh;
+      robot_seen_ = true;
+    } else if (robot_seen_) {
+      ++robot_misses_;
+    }
+  }
+  const ur::RobotState& rs = rs_;
+  const bool have_robot = robot_seen_;
   ft::FtSample s;
   while (io_.rt_next_ft(s)) {
     double fx = 0, fz = 0;
@@ -298,6 +309,7 @@ void ControlLoop::rt_tick(common::TimeNs now) noexcept {
   st.ft_samples = ft_samples_;
   st.commands_sent = sent_;
   st.send_failures = send_fail_;
+  st.robot_read_misses = robot_misses_;
   st.sensor_age_ms = ft_samples_ > 0 ? static_cast<double>(now - ft_stamp_) * 1e-6 : -1;
   st.robot_age_ms = have_robot ? static_cast<double>(now - rs.received_ns) * 1e-6 : -1;
   st.start_z_m = seq_.config().start_m[2];

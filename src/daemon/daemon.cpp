@@ -119,9 +119,8 @@ struct SimCell {
               o.rt_priority = 70;
               return o;
             }(),
-            [this](std::int32_t out[6]) {
-              std::array<std::int32_t, 6> v{};
-              robot.sensor_counts().read(v);
+            [this, v = std::array<std::int32_t, 6>{}](std::int32_t out[6]) mutable {
+              (void)robot.sensor_counts().read(v);  // a missed read repeats the last counts
               std::copy(v.begin(), v.end(), out);
             }),
         dash(robot, 0, 0),
@@ -917,7 +916,8 @@ struct Daemon::Impl {
              {"robot_mode", s.robot_mode},
              {"safety_mode", s.safety_mode},
              {"program_state", s.program_state},
-             {"age_ms", s.robot_age_ms}}},
+             {"age_ms", s.robot_age_ms},
+             {"read_misses", s.robot_read_misses}}},
            {"sensor", {{"samples", s.ft_samples}, {"age_ms", s.sensor_age_ms}}},
            {"loop",
             {{"ticks", s.ticks},

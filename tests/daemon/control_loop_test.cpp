@@ -185,6 +185,37 @@ TEST(ControlLoop, ASilentSensorLatchesSensorStaleWithinTheConfiguredAge) {
   EXPECT_GT(z_min, z_fault - 0.002);
 }
 
+TEST(ControlLoop, AMissedRobotStateReadReusesTheLastGoodStateInsteadOfFaulting) {
+  // The RTDE receive thread preempted mid-write makes the slot's bounded read fail now and then;
+  // that is not stale data (the CI failure of stop 8 was one such miss latching robot_stale).
+  Rig rig("cucumber");
+  rig.io.set_robot_read_miss_every(3);
+  ASSERT_TRUE(rig.loop.submit(rig.req(RequestKind::kCut, 1, 1, -30.0, 0.0)));
+  ASSERT_TRUE(rig.run_until(EventKind::kJobDone, 1, 60));
+  const auto st = rig.loop.status();
+  EXPECT_EQ(st.fault, common::Fault::kNone);
+  EXPECT_EQ(st.slices_done, 1);
+  EXPECT_GE(st.robot_read_misses, rig.ticks / 3 - 1);
+  EXPECT_LE(st.robot_read_misses, rig.ticks / 3 + 1);
+}
+
+TEST(ControlLoop, RobotStateThatStopsUpdatingLatchesRobotStaleAfterTheConfiguredAge) {
+  Rig rig("cucumber");
+  ASSERT_TRUE(rig.loop.submit(rig.req(RequestKind::kHome, 1)));
+  for (int i = 0; i < 5; ++i) rig.tick();
+  const common::TimeNs frozen_at = rig.io.now_ns();
+  rig.io.set_robot_state_frozen(true);
+  ASSERT_TRUE(rig.run_until(EventKind::kFault, 1, 2));
+  const auto st = rig.loop.status();
+  EXPECT_EQ(st.fault, common::Fault::kRobotStale);
+  EXPECT_TRUE(st.robot_connected);
+  const double after_ms = static_cast<double>(st.now_ns - frozen_at) * 1e-6;
+  const double age = test::config().safety.robot_max_age_ms;
+  EXPECT_GT(after_ms, age - 1);
+  EXPECT_LE(after_ms, age + test::config().control.period_ms + 1);
+  EXPECT_EQ(rig.io.last_command(), ur::regs::kCmdStop);
+}
+
 TEST(ControlLoop, ADroppedRobotConnectionLatchesConnectionLost) {
   Rig rig("cucumber");
   ASSERT_TRUE(rig.loop.submit(rig.req(RequestKind::kHome, 1)));

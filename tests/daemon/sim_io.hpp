@@ -31,6 +31,8 @@ class SimIo final : public daemon::ControlIo {
   // ---- ControlIo (control thread side)
   bool rt_robot(ur::RobotState& s) noexcept override {
     if (!connected_ || !have_) return false;
+    // A reader that found the slot mid-write (the RTDE receive thread preempted) gets nothing.
+    if (miss_every_ > 0 && ++reads_ % static_cast<std::uint64_t>(miss_every_) == 0) return false;
     s = state_;
     return true;
   }
@@ -93,11 +95,15 @@ class SimIo final : public daemon::ControlIo {
         if (head_ - tail_ > ring_.size()) tail_ = head_ - ring_.size();
       }
     }
-    read_state();
+    if (!frozen_) read_state();
   }
   [[nodiscard]] common::TimeNs now_ns() const noexcept { return now_ns_; }
   void set_connected(bool on) noexcept { connected_ = on; }
   void set_silent(bool on) noexcept { silent_ = on; }
+  /// Every n-th robot read fails as a torn seqlock read does (0: never).
+  void set_robot_read_miss_every(int n) noexcept { miss_every_ = n; }
+  /// The robot keeps moving but no new state is published (a stalled receive thread).
+  void set_robot_state_frozen(bool on) noexcept { frozen_ = on; }
   sim::SimRobot& robot() noexcept { return robot_; }
   sim::Plant& plant() noexcept { return plant_; }
   [[nodiscard]] std::uint64_t sent() const noexcept { return sent_; }
@@ -144,6 +150,9 @@ class SimIo final : public daemon::ControlIo {
   bool have_ = false;
   bool connected_ = true;
   bool silent_ = false;
+  bool frozen_ = false;
+  int miss_every_ = 0;
+  std::uint64_t reads_ = 0;
   common::TimeNs now_ns_ = 1'000'000'000;
   std::int32_t cmd_ = 0, seq_ = 0;
   double params_[8] = {};

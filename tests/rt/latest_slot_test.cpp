@@ -45,6 +45,29 @@ TEST(LatestSlot, ReturnsTheNewestValueAndItsVersion) {
   EXPECT_EQ(s.version(), 2U);
 }
 
+TEST(LatestSlot, AWriterStoppedHalfWayLeavesReadersTheLastCompleteValue) {
+  // A single-buffer seqlock makes every reader fail while its writer is preempted mid-write; the
+  // control thread then saw no robot state at all and latched robot_stale (CI, stop 8).
+  LatestSlot<Big> s;
+  s.write(make(1));
+  s.write(make(2));
+  Big b{};
+  int reads_during = 0;
+  s.write_observed(make(3), [&] {
+    for (int i = 0; i < 100; ++i) {
+      Big r{};
+      ASSERT_EQ(s.read(r, 1), 2);  // one try: no retry is needed
+      ASSERT_TRUE(intact(r));
+      ASSERT_EQ(r.seq, 2U);
+      ++reads_during;
+    }
+  });
+  EXPECT_EQ(reads_during, 100);
+  ASSERT_EQ(s.read(b, 1), 3);
+  EXPECT_EQ(b.seq, 3U);
+  EXPECT_TRUE(intact(b));
+}
+
 TEST(LatestSlotStress, ReadersNeverSeeATornValueAndVersionsNeverGoBack) {
   LatestSlot<Big> s;
   std::atomic<bool> stop{false};

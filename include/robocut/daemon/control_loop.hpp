@@ -30,7 +30,9 @@ namespace robocut::daemon {
 class ControlIo {
  public:
   virtual ~ControlIo() = default;
-  /// Newest robot state; false if none on this connection.
+  /// Newest robot state; false if no consistent copy was had: none yet on this connection, or
+  /// the receive thread was preempted mid-write (a latest-value slot's bounded read). The loop
+  /// keeps the last good state and its stamp, so only the state's age decides robot_stale.
   virtual bool rt_robot(ur::RobotState& s) noexcept = 0;
   [[nodiscard]] virtual bool rt_robot_connected() const noexcept = 0;
   /// One command package (register map).
@@ -107,6 +109,7 @@ struct Status {
   std::uint64_t job = 0;
   std::uint64_t ft_samples = 0;
   std::uint64_t commands_sent = 0, send_failures = 0;
+  std::uint64_t robot_read_misses = 0;  ///< ticks that reused the last good robot state
   double sensor_age_ms = 0, robot_age_ms = 0;
   double start_z_m = 0, board_z_m = 0;  ///< for progress (depth fraction)
 };
@@ -122,7 +125,9 @@ class ControlLoop {
   bool poll_event(ControlEvent& e) noexcept { return events_.try_pop(e); }
   [[nodiscard]] Status status() const noexcept {
     Status s;
-    slot_.read(s);
+    while (slot_.read(s) < 0) {
+      // lapped by the control thread 64 times in a row: try again (not an RT thread)
+    }
     return s;
   }
   /// Heartbeat: advances with every tick (systemd watchdog feeds only while it moves).
@@ -193,6 +198,8 @@ class ControlLoop {
   std::uint64_t tick_ = 0;
   double dt_;
   bool robot_seen_ = false;
+  ur::RobotState rs_{};  ///< last good robot state (its received_ns is what ages)
+  std::uint64_t robot_misses_ = 0;
 };
 
 /// Task-frame forces (pressing down reads negative Fz) from a sensor-frame force and the TCP
