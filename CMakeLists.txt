@@ -55,13 +55,14 @@ if(ROBOCUT_FUZZ)
   target_link_options(robocut_flags INTERFACE -fsanitize=address,undefined)
 endif()
 
-# Version and git hash, baked into the logs and `version` replies.
-execute_process(COMMAND git rev-parse --short=12 HEAD WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
-  OUTPUT_VARIABLE ROBOCUT_GIT_HASH OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
-if(NOT ROBOCUT_GIT_HASH)
-  set(ROBOCUT_GIT_HASH "unknown")
-endif()
-configure_file(src/common/version.cpp.in ${PROJECT_BINARY_DIR}/generated/version.cpp @ONLY)
+# Version and git hash, baked into the logs and `version` replies: regenerated on every build.
+add_custom_target(robocut_version
+  COMMAND ${CMAKE_COMMAND} -DSRC=${PROJECT_SOURCE_DIR} -DIN=${PROJECT_SOURCE_DIR}/src/common/version.cpp.in
+          -DOUT=${PROJECT_BINARY_DIR}/generated/version.cpp -DVERSION=${PROJECT_VERSION}
+          -P ${PROJECT_SOURCE_DIR}/src/common/git_version.cmake
+  BYPRODUCTS ${PROJECT_BINARY_DIR}/generated/version.cpp
+  COMMENT "git hash for version.cpp"
+  VERBATIM)
 
 set(ROBOCUT_FIRMWARE_DIR ${PROJECT_SOURCE_DIR}/firmware_cfg)
 include(GNUInstallDirs)

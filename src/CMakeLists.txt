@@ -13,6 +13,7 @@ robocut_module(common
   SOURCES common/clock.cpp common/error.cpp common/fault.cpp common/phase.cpp common/config.cpp common/files.cpp
           ${PROJECT_BINARY_DIR}/generated/version.cpp
   DEPS Eigen3::Eigen tomlplusplus::tomlplusplus)
+add_dependencies(robocut_common robocut_version)
 
 robocut_module(rt
   SOURCES rt/rt_thread.cpp
