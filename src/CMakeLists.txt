@@ -41,6 +41,12 @@ robocut_module(sim
           sim/lockstep.cpp sim/experiments.cpp sim/netft_server.cpp sim/rtde_server.cpp sim/sim_robot.cpp sim/dashboard_server.cpp sim/lockstep_cell.cpp
   DEPS robocut::common robocut::control robocut::ft robocut::log robocut::ur)
 target_compile_definitions(robocut_sim PRIVATE ROBOCUT_FIRMWARE_DIR="${ROBOCUT_FIRMWARE_DIR}")
+# The physics hot path (1 kHz step: arm, cutting model, sensor, plant, lockstep runner) is one
+# translation unit, so the per-step calls between them inline as link-time optimisation would
+# make them, without LTO's link cost or its trouble with the sanitizer builds.
+set_target_properties(robocut_sim PROPERTIES UNITY_BUILD ON UNITY_BUILD_MODE GROUP)
+set_source_files_properties(sim/cutting_model.cpp sim/arm.cpp sim/sensor.cpp sim/plant.cpp
+  sim/lockstep.cpp TARGET_DIRECTORY robocut_sim PROPERTIES UNITY_GROUP physics)
 # The plant never relies on errno from libm: let sqrt compile to one instruction.
 target_compile_options(robocut_sim PRIVATE -fno-math-errno)
 

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "robocut/common/random.hpp"
 
@@ -87,6 +88,11 @@ CuttingModel::CuttingModel(const FoodSample& food, const KnifeParams& knife, dou
                     ? p.width_m
                     : std::min(2.0 * std::sqrt(p.diameter_m * p.delta_i_m), p.diameter_m);
   friction_pw_ = std::min(p.e_pa * knife.thickness_m / (2.0 * kWedgeLength), p.sigma_y_pa);
+  // Skin at the top, and on round foods at the bottom too (the far side of the peel).
+  const double inf = std::numeric_limits<double>::infinity();
+  const bool skin = p.skin_r_j_m2 > 0 && p.skin_t_m > 0;
+  skin_top_ = skin ? p.skin_t_m : -inf;
+  skin_bottom_ = skin && p.shape == Shape::kCylinder ? height_ - p.skin_t_m : inf;
 }
 
 void CuttingModel::reset_cut() noexcept {
@@ -134,12 +140,7 @@ double CuttingModel::flank_area_exact(double d) const noexcept {
   return 2.0 * seg;
 }
 
-bool CuttingModel::in_skin(double c) const noexcept {
-  const auto& p = food_.p;
-  if (p.skin_r_j_m2 <= 0 || p.skin_t_m <= 0) return false;
-  // Skin at the top, and on round foods at the bottom too (the far side of the peel).
-  return c < p.skin_t_m || (p.shape == Shape::kCylinder && c > height_ - p.skin_t_m);
-}
+bool CuttingModel::in_skin(double c) const noexcept { return c < skin_top_ || c > skin_bottom_; }
 
 double CuttingModel::foam_strain_for(double f_edge, double L) const noexcept {
   const FoamParams& fo = *food_.p.foam;

@@ -72,26 +72,31 @@ void Plant::place_edge_above_food(double gap_m, double x_m) {
   arm_.set_position(tcp + Vec3(x_m - edge.x(), 0, (food_top_z_m() + gap_m) - edge.z()));
 }
 
-void Plant::step() noexcept {
+// Flattened: the arm, cutting-model and sensor steps are inlined here (they are one translation
+// unit in the build, see src/CMakeLists.txt); about a fifth of the per-step cost is call overhead
+// and the work the compiler cannot share across calls otherwise.
+[[gnu::flatten]] void Plant::step() noexcept {
   const double dt = cfg_.physics_dt_s;
   arm_.step(dt);
   t_ns_ += dt_ns_;
 
-  forces_ = ContactForces{};
-  contact_base_.setZero();
+  ContactForces f{};
   const auto down = knife_down();
   if (sample_ && down) {
     CuttingModel& model = *models_[static_cast<int>(*down)];
-    const Vec3 v = arm_.velocity();
+    const Vec3& v = arm_.velocity();
     ContactInput in;
     in.depth_m = edge_depth_m();
     in.vz_down_mps = -v.z();
     in.vx_mps = v.x();
-    if (in.depth_m > -0.05) forces_ = model.step(in);
-    // The food pushes back on the knife: up, and against the stroke.
-    contact_base_ = Vec3(-forces_.push_x_n, 0, forces_.push_z_n);
+    if (in.depth_m > -0.05) f = model.step(in);
   }
-  reading_ = sensor_.rt_sample(contact_base_, arm_.wrist(), dt);
+  // The food pushes back on the knife: up, and against the stroke. Built in registers and
+  // stored once (a member written piecewise and read back whole stalls store forwarding).
+  const Vec3 contact(-f.push_x_n, 0, f.push_z_n);
+  forces_ = f;
+  contact_base_ = contact;
+  reading_ = sensor_.rt_sample(contact, arm_.wrist(), dt);
 }
 
 }  // namespace robocut::sim

@@ -99,6 +99,9 @@ class CuttingModel {
   double eta_ = 0;          // slicing efficiency eta_k * chi
   double init_chord_ = 0;   // contact chord before initiation
   double friction_pw_ = 0;  // wedge pressure of the flesh (flank clamping)
+  // Skin where c < skin_top_ or c > skin_bottom_ (+-infinity when there is none): in_skin() is
+  // two compares on the per-step path.
+  double skin_top_ = 0, skin_bottom_ = 0;
   const FoodSample& food_;
   const KnifeParams& knife_;
   double k_s_;
