@@ -72,6 +72,16 @@ class Section {
     out = static_cast<int>(v);
   }
 
+  void boolean(std::string_view key, bool& out) {
+    const toml::node* n = find(key);
+    if (n == nullptr) return;
+    if (!n->is_boolean()) {
+      type_error(*n, key, "true or false");
+      return;
+    }
+    out = *n->value<bool>();
+  }
+
   void string(std::string_view key, std::string& out, std::vector<std::string_view> choices = {}) {
     const toml::node* n = find(key);
     if (n == nullptr) return;

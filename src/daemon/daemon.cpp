@@ -16,6 +16,7 @@
 #include <spdlog/spdlog.h>
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <cerrno>
 #include <chrono>
 #include <cmath>
@@ -961,16 +962,66 @@ struct Daemon::Impl {
     return total;
   }
 
+  /// Log rotation: delete the oldest session logs (by modification time; never black boxes, never
+  /// `keep`) until the directory holds at most 90 % of the cap. Every deletion is logged and told
+  /// to subscribers. Returns the names deleted.
+  std::vector<std::string> rotate_logs(const std::string& keep) {
+    std::vector<std::string> removed;
+    if (!cfg.paths.log_rotate) return removed;
+    const double target = 0.9 * cfg.paths.log_cap_mb * 1e6;
+    auto used = static_cast<double>(log_dir_bytes());
+    if (used <= target) return removed;
+    struct Entry {
+      fs::file_time_type t;
+      std::string path;
+      std::uint64_t bytes;
+    };
+    std::vector<Entry> logs;
+    const std::string keep_name = keep.empty() ? "" : fs::path(keep).filename().string();
+    std::error_code ec;
+    for (const auto& e : fs::directory_iterator(log_dir, ec)) {
+      const std::string fname = e.path().filename().string();
+      if (!e.is_regular_file(ec) || e.path().extension() != ".csv") continue;
+      if (fname.rfind("blackbox-", 0) == 0 || fname == keep_name) continue;
+      logs.push_back({e.last_write_time(ec), e.path().string(), e.file_size(ec)});
+    }
+    std::sort(logs.begin(), logs.end(), [](const Entry& a, const Entry& b) {
+      return a.t != b.t ? a.t < b.t : a.path < b.path;
+    });
+    for (const auto& l : logs) {
+      if (used <= target) break;
+      if (!fs::remove(l.path, ec) || ec) {
+        spdlog::error("log rotation: cannot delete {}: {}", l.path, ec.message());
+        continue;
+      }
+      used -= static_cast<double>(l.bytes);
+      removed.push_back(fs::path(l.path).filename().string());
+      spdlog::warn("log rotation: deleted {} ({} kB) to stay under paths.log_cap_mb = {}", l.path,
+                   l.bytes / 1000, cfg.paths.log_cap_mb);
+    }
+    if (!removed.empty()) {
+      for (auto& [fd, c] : clients)
+        if (c.subscribed)
+          send_line(c, json{{"event", "logs_rotated"}, {"deleted", removed}}.dump());
+    }
+    return removed;
+  }
+
   /// Start recording; "" on success, else the error text.
   std::string record_begin(const std::string& name, const std::string& what, const json& policy,
                            const std::string& food_name = "") {
     if (!recording_path.empty()) return "";  // already recording (manual): rows go there
     const double cap = cfg.paths.log_cap_mb * 1e6;
+    if (static_cast<double>(log_dir_bytes()) >= cap) (void)rotate_logs("");
     const auto used = static_cast<double>(log_dir_bytes());
     if (used >= cap) {
       return "the log directory " + log_dir + " holds " + std::to_string(used / 1e6).substr(0, 8) +
              " MB, at the cap of " + std::to_string(cfg.paths.log_cap_mb) +
-             " MB (paths.log_cap_mb): archive or delete old sessions, or raise the cap";
+             " MB (paths.log_cap_mb)" +
+             (cfg.paths.log_rotate ? std::string(" even after rotation (black boxes are never "
+                                                 "deleted automatically)")
+                                   : std::string(", log_rotate is off")) +
+             ": archive or delete old logs, or raise the cap";
     }
     const std::string food =
         !food_name.empty() ? food_name : (simcell ? simcell->food : std::string("unknown"));
@@ -1611,7 +1662,10 @@ struct Daemon::Impl {
       // Recording over the cap: stop it, say so.
       if (!recording_path.empty()) {
         const auto st = recorder.stats();
-        if (st.failed || static_cast<double>(log_dir_bytes()) > cfg.paths.log_cap_mb * 1e6) {
+        const double cap = cfg.paths.log_cap_mb * 1e6;
+        if (!st.failed && static_cast<double>(log_dir_bytes()) > cap)
+          (void)rotate_logs(recording_path);
+        if (st.failed || static_cast<double>(log_dir_bytes()) > cap) {
           const json info = record_end();
           spdlog::error("recording stopped: {}", info.dump());
           for (auto& [fd, c] : clients)

@@ -77,6 +77,14 @@ TEST(Config, RejectsWrongTypeShowingTheValue) {
   EXPECT_THAT(error_of("[threads.control]\npriority = 80.5\n"), HasSubstr("expected an integer"));
 }
 
+TEST(Config, ReadsBooleansAndRejectsAnythingElse) {
+  EXPECT_FALSE(parse_config("[paths]\nlog_rotate = false\n", "t.toml").paths.log_rotate);
+  EXPECT_TRUE(parse_config("", "t.toml").paths.log_rotate);
+  EXPECT_THAT(error_of("[paths]\nlog_rotate = \"yes\"\n"),
+              HasSubstr("paths.log_rotate: expected true or false, got \"yes\""));
+  EXPECT_THAT(error_of("[paths]\nlog_rotate = 1\n"), HasSubstr("expected true or false"));
+}
+
 TEST(Config, RejectsEnumValueNotInList) {
   EXPECT_THAT(error_of("[sensor]\ntransport = \"serial\"\n"),
               HasSubstr("must be one of \"netft_udp\", \"can\""));

@@ -40,7 +40,8 @@ inline std::string fresh_dir(const std::string& name) {
 /// tests assert protocol facts on a loaded 2-core machine, where a SCHED_OTHER test process can
 /// be descheduled for tens of milliseconds. The exact ages are tested on the virtual clock
 /// (daemon/control_loop_test.cpp).
-inline std::string write_test_config(const std::string& dir, const std::string& log_cap_mb = "") {
+inline std::string write_test_config(const std::string& dir, const std::string& log_cap_mb = "",
+                                     const std::string& log_rotate = "") {
   std::ifstream in(ROBOCUT_SOURCE_DIR "/firmware_cfg/robocut.toml");
   std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   const auto set = [&](const std::string& key, const std::string& value) {
@@ -57,6 +58,7 @@ inline std::string write_test_config(const std::string& dir, const std::string& 
   set("model_dir", "\"" + dir + "/models\"");
   set("log_dir", "\"" + dir + "/logs\"");
   if (!log_cap_mb.empty()) set("log_cap_mb", log_cap_mb);
+  if (!log_rotate.empty()) set("log_rotate", log_rotate);
   const std::string path = dir + "/robocut.toml";
   std::ofstream(path) << text;
   return path;
@@ -134,10 +136,11 @@ class ApiClient {
 class SimDaemon {
  public:
   explicit SimDaemon(const std::string& name, const std::string& food = "cucumber",
-                     const std::string& group = "", const std::string& log_cap_mb = "") {
+                     const std::string& group = "", const std::string& log_cap_mb = "",
+                     const std::string& log_rotate = "") {
     dir_ = fresh_dir(name);
     daemon::DaemonOptions o;
-    o.config_path = write_test_config(dir_, log_cap_mb);
+    o.config_path = write_test_config(dir_, log_cap_mb, log_rotate);
     o.foods_file = ROBOCUT_SOURCE_DIR "/firmware_cfg/foods.toml";
     o.knives_file = ROBOCUT_SOURCE_DIR "/firmware_cfg/knives.toml";
     o.sim = true;

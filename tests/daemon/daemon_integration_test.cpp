@@ -353,7 +353,7 @@ TEST(Daemon, SelectKnifeRunsTwoTrialCutsClassifiesSwitchesAndAppendsTheDataset) 
 }
 
 TEST(Daemon, RecordingBeyondTheLogCapIsRefusedWithAnErrorNamingTheCap) {
-  SimDaemon d("cap", "cucumber", "", "1.0");
+  SimDaemon d("cap", "cucumber", "", "1.0", "false");
   {
     std::ofstream big(d.log_dir() + "/old-session.csv");
     big << std::string(1'100'000, 'x');
@@ -374,6 +374,40 @@ TEST(Daemon, RecordingBeyondTheLogCapIsRefusedWithAnErrorNamingTheCap) {
     ++files;
   }
   EXPECT_EQ(files, 1);
+}
+
+TEST(Daemon, AtTheLogCapTheOldestSessionLogsRotateOutAndBlackBoxesStay) {
+  SimDaemon d("rotate", "cucumber", "", "1.0", "true");
+  namespace fs = std::filesystem;
+  const auto put = [&](const std::string& name, std::size_t bytes, int age_s) {
+    const std::string path = d.log_dir() + "/" + name;
+    std::ofstream(path) << std::string(bytes, 'x');
+    fs::last_write_time(path, fs::file_time_type::clock::now() - std::chrono::seconds(age_s));
+  };
+  put("oldest-session.csv", 400'000, 300);
+  put("blackbox-old-force_limit.csv", 300'000, 400);  // older still, but fault evidence
+  put("middle-session.csv", 600'000, 200);
+  put("newest-session.csv", 50'000, 100);
+  put("notes.txt", 500'000, 500);  // not a log: neither counted nor touched
+  ApiClient c(d.socket());
+  ASSERT_TRUE(c.request({{"cmd", "subscribe"}})["ok"]);
+  std::vector<json> ev;
+  const json r = c.request({{"cmd", "cut"}, {"slices", 1}, {"wait", true}}, &ev);
+  ASSERT_TRUE(r["ok"]) << r.dump();
+  // 1.35 MB of logs against a 1.0 MB cap: down to 0.9 MB by deleting the two oldest session
+  // logs (the black box is skipped), which leaves 0.35 MB plus the new session.
+  EXPECT_FALSE(fs::exists(d.log_dir() + "/oldest-session.csv"));
+  EXPECT_FALSE(fs::exists(d.log_dir() + "/middle-session.csv"));
+  EXPECT_TRUE(fs::exists(d.log_dir() + "/newest-session.csv"));
+  EXPECT_TRUE(fs::exists(d.log_dir() + "/blackbox-old-force_limit.csv"));
+  EXPECT_TRUE(fs::exists(d.log_dir() + "/notes.txt"));
+  std::vector<std::string> deleted;
+  for (const auto& e : ev)
+    if (e.value("event", "") == "logs_rotated")
+      for (const auto& n : e["deleted"]) deleted.push_back(n);
+  EXPECT_EQ(deleted, (std::vector<std::string>{"oldest-session.csv", "middle-session.csv"}));
+  ASSERT_TRUE(r["result"].contains("log")) << r.dump();
+  EXPECT_TRUE(fs::exists(r["result"]["log"]["path"].get<std::string>()));
 }
 
 TEST(Daemon, TellsSystemdReadyAndFeedsTheWatchdogWhileTheLoopRuns) {

@@ -111,7 +111,10 @@ struct PathsConfig {
   std::string socket = "/run/robocut/robocutd.sock";
   std::string log_dir = "/var/lib/robocut/logs";
   std::string model_dir = "/var/lib/robocut/models";
-  double log_cap_mb = 2048.0;  ///< total size of session logs before recording is refused
+  double log_cap_mb = 2048.0;  ///< total size of the logs (*.csv) in log_dir
+  /// At the cap, delete the oldest session logs (never black boxes, never the one being
+  /// written) down to 90 % of it; false: refuse new recordings and stop a running one instead.
+  bool log_rotate = true;
   std::string command_group = "robocut";  ///< group allowed to send motion commands
   std::string knife_model = "models/knife_default.model";  ///< relative to the config file
 };
