@@ -323,9 +323,14 @@ int main(int argc, char** argv) {
   load->add_option("food", food, "Food id (foods.toml)")->required();
   load->add_option("--seed", seed, "Sample seed")->capture_default_str();
   auto* sfault = app.add_subcommand("sim-fault", "robocutd --sim only: inject a fault");
-  sfault->add_option("fault", fault, "sensor_silent, sensor_resume, rtde_drop, protective_stop")
+  sfault
+      ->add_option(
+          "fault", fault,
+          "sensor_silent, sensor_resume, rtde_drop, protective_stop, control_stall (the control "
+          "thread stops ticking: the systemd watchdog is no longer fed), control_resume")
       ->required()
-      ->check(CLI::IsMember({"sensor_silent", "sensor_resume", "rtde_drop", "protective_stop"}));
+      ->check(CLI::IsMember({"sensor_silent", "sensor_resume", "rtde_drop", "protective_stop",
+                             "control_stall", "control_resume"}));
   auto* shut = app.add_subcommand("shutdown", "Stop the daemon (safe stop first)");
 
   try {

@@ -205,10 +205,11 @@ ParseResult parse_request(std::string_view line, const common::ControlConfig& bo
     if (j.contains("fault")) {
       q.fault = text(j, "fault", 64);
       if (q.fault != "sensor_silent" && q.fault != "sensor_resume" && q.fault != "rtde_drop" &&
-          q.fault != "protective_stop") {
+          q.fault != "protective_stop" && q.fault != "control_stall" &&
+          q.fault != "control_resume") {
         throw Bad{errc::kBadRequest, "fault = \"" + q.fault +
                                          "\": one of sensor_silent, sensor_resume, rtde_drop, "
-                                         "protective_stop"};
+                                         "protective_stop, control_stall, control_resume"};
       }
     }
     if (q.cmd == Command::kSimFault && q.fault.empty())

@@ -175,8 +175,11 @@ void ControlLoop::rt_tick(common::TimeNs now) noexcept {
   in.safety.robot_stamp_ns = have_robot ? rs.received_ns : 0;
   in.safety.safety_mode = rs.safety_mode;
   in.safety.robot_mode = rs.robot_mode;
-  in.safety.program_running =
-      have_robot && rs.out_int[ur::regs::kState - 24] != ur::regs::kStateNotRunning;
+  // Running = the controller says a program runs (robot_status_bits bit 1; a program stopped by
+  // its input watchdog or from the pendant cannot clear its own state register) and ours has
+  // reported in.
+  in.safety.program_running = have_robot && (rs.robot_status_bits & 2U) != 0U &&
+                              rs.out_int[ur::regs::kState - 24] != ur::regs::kStateNotRunning;
   if (!io_.rt_robot_connected()) seq_.rt_latch_fault(Fault::kConnectionLost);
 
   const control::SequencerOutput out = seq_.rt_tick(in);
@@ -305,6 +308,7 @@ void ControlLoop::rt_tick(common::TimeNs now) noexcept {
   st.safety_mode = rs.safety_mode;
   st.robot_mode = rs.robot_mode;
   st.program_state = rs.out_int[ur::regs::kState - 24];
+  st.program_running = in.safety.program_running;
   st.job = job_;
   st.ft_samples = ft_samples_;
   st.commands_sent = sent_;

@@ -280,6 +280,9 @@ struct Daemon::Impl {
   std::uint64_t motion_job = 0;              // the job holding motion, 0 = none
   std::uint64_t motion_client = 0;
   std::uint64_t watchdog_usec = 0;
+  std::uint64_t watchdog_feeds = 0;        ///< WATCHDOG=1 sent
+  std::uint64_t watchdog_withheld = 0;     ///< feeds skipped because the heartbeat stood still
+  std::atomic<bool> control_stall{false};  ///< sim_fault control_stall
   std::uint64_t last_heartbeat = 0;
   common::TimeNs last_watchdog = 0;
   common::MonotonicClock clock;
@@ -458,6 +461,13 @@ struct Daemon::Impl {
           } guard{*loop};
           std::uint64_t n = 0;
           while (control_run.load(std::memory_order_acquire)) {
+            if (control_stall.load(std::memory_order_relaxed)) {
+              // Fault injection (--sim only): a control thread that stops ticking. Not an RT
+              // path any more: the heartbeat stops, the watchdog is withheld, the robot
+              // program's input watchdog stops the arm.
+              while (control_stall.load() && control_run.load())
+                std::this_thread::sleep_for(std::chrono::milliseconds(1));
+            }
             timer.rt_wait_next();
             const common::TimeNs now = c.now_ns();
             loop->rt_tick(now);
@@ -775,6 +785,15 @@ struct Daemon::Impl {
       for (int i = 0; i < 400 && loop->status().safety_mode == ur::kSafetyProtectiveStop; ++i)
         std::this_thread::sleep_for(std::chrono::milliseconds(5));
     }
+    if (!loop->status().program_running && loop->status().safety_mode != 3) {
+      // Stopped by its input watchdog (the control loop stalled or the link dropped), from the
+      // pendant, or by an error: send it again and wait for it to report in.
+      steps.push_back("control program sent again (it was not running)");
+      spdlog::info("recovery: the control program is not running: sending it again");
+      ur::send_script(robot_host, primary_port, script);
+      for (int i = 0; i < 400 && !loop->status().program_running; ++i)
+        std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
     ControlRequest r;
     r.kind = RequestKind::kReset;
     r.job = lj.job;
@@ -917,6 +936,7 @@ struct Daemon::Impl {
              {"robot_mode", s.robot_mode},
              {"safety_mode", s.safety_mode},
              {"program_state", s.program_state},
+             {"program_running", s.program_running},
              {"age_ms", s.robot_age_ms},
              {"read_misses", s.robot_read_misses}}},
            {"sensor", {{"samples", s.ft_samples}, {"age_ms", s.sensor_age_ms}}},
@@ -936,6 +956,8 @@ struct Daemon::Impl {
              {"send_failures", s.send_failures}}},
            {"job", motion_job},
            {"recording", recording_path.empty() ? json(nullptr) : json(recording_path)},
+           {"watchdog",
+            {{"usec", watchdog_usec}, {"feeds", watchdog_feeds}, {"withheld", watchdog_withheld}}},
            {"clients", clients.size()},
            {"requests", requests},
            {"request_errors", request_errors},
@@ -1548,6 +1570,8 @@ struct Daemon::Impl {
         if (q.fault == "sensor_silent") simcell->netft.set_silent(true);
         if (q.fault == "sensor_resume") simcell->netft.set_silent(false);
         if (q.fault == "rtde_drop") simcell->rtde.drop_connections();
+        if (q.fault == "control_stall") control_stall = true;
+        if (q.fault == "control_resume") control_stall = false;
         if (q.fault == "protective_stop")
           simcell->robot.protective_stop_at(simcell->robot.time_s());
         reply_ok(c, q.id_json, q.cmd, {{"injected", q.fault}});
@@ -1625,9 +1649,17 @@ struct Daemon::Impl {
     const common::TimeNs now = clock.now_ns();
     if (now - last_watchdog < static_cast<common::TimeNs>(watchdog_usec) * 1000 / 3) return;
     const std::uint64_t hb = loop->heartbeat();
-    if (hb == last_heartbeat) return;  // the control loop is stuck: let systemd notice
-    last_heartbeat = hb;
     last_watchdog = now;
+    if (hb == last_heartbeat) {
+      // The control loop is stuck: let systemd notice (WatchdogSec, then it kills and restarts
+      // the daemon; the robot program's input watchdog has stopped the arm by then).
+      if (watchdog_withheld++ == 0 || watchdog_withheld % 10 == 0)
+        spdlog::error("control loop heartbeat stands still at tick {}: systemd watchdog not fed",
+                      hb);
+      return;
+    }
+    last_heartbeat = hb;
+    ++watchdog_feeds;
     sd_notify(0, "WATCHDOG=1");
   }
 

@@ -174,16 +174,21 @@ void SimRobot::cycle(double t, bool inputs_seen) {
       last_input_t_ = t;
       watchdog_armed_ = true;
     }
-    // The program's RTDE input watchdog: a silent client stops the arm.
+    // The program's RTDE input watchdog (action "stop"): a silent client stops the program,
+    // and with it the arm. The program must be sent again (robocutd's reset does).
     if (watchdog_armed_ && t - last_input_t_ > regs::kWatchdogS) {
-      arm.command_stop(10.0);
-      out_int_[regs::kState] = regs::kStateWatchdog;
       watchdog_armed_ = false;
+      program_running_.store(false);
+      out_int_[regs::kState] = regs::kStateNotRunning;
+      arm.command_stop(10.0);
+      watchdog_stops_.fetch_add(1);
     }
+  }
+  if (program_running_.load()) {
     const std::int32_t seq = in_int_[regs::kCommandSeq];
     const std::int32_t cmd = in_int_[regs::kCommand];
     const double* p = &in_double_[regs::kParam0];
-    if (moving_allowed && out_int_[regs::kState] != regs::kStateWatchdog) {
+    if (moving_allowed) {
       if (cmd == regs::kCmdSpeedL) {
         // speedl is re-sent every tick: always follow the newest value.
         arm.command_velocity(common::Vec3(p[0], p[1], p[2]), p[3]);
@@ -209,8 +214,6 @@ void SimRobot::cycle(double t, bool inputs_seen) {
     if (seq != last_seq_) {
       last_seq_ = seq;
       out_int_[regs::kAckSeq] = seq;
-      if (out_int_[regs::kState] == regs::kStateWatchdog && inputs_seen)
-        out_int_[regs::kState] = regs::kStateReady;
     }
     out_int_[regs::kMotionDone] = arm.motion_done() ? 1 : 0;
     if (out_int_[regs::kState] == regs::kStateNotRunning)

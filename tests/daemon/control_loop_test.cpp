@@ -216,6 +216,34 @@ TEST(ControlLoop, RobotStateThatStopsUpdatingLatchesRobotStaleAfterTheConfigured
   EXPECT_EQ(rig.io.last_command(), ur::regs::kCmdStop);
 }
 
+TEST(ControlLoop, AProgramStoppedByItsInputWatchdogLatchesProgramNotRunning) {
+  // A control loop that stalls for more than 0.1 s: the controller's input watchdog (action
+  // "stop") ends the program; the state register cannot say so, the status bits do.
+  Rig rig("potato");
+  ASSERT_TRUE(rig.loop.submit(rig.req(RequestKind::kCut, 1, 1, -30.0, 0.0)));
+  for (int i = 0; i < 1000 && rig.loop.status().phase != common::Phase::kCutting; ++i) rig.tick();
+  ASSERT_EQ(rig.loop.status().phase, common::Phase::kCutting);
+  EXPECT_TRUE(rig.loop.status().program_running);
+  rig.io.set_inputs_silent(true);
+  rig.io.advance(0.2);  // the loop does not tick: 200 ms without an input package
+  rig.io.set_inputs_silent(false);
+  EXPECT_EQ(rig.io.robot().watchdog_stops(), 1U);
+  ASSERT_TRUE(rig.run_until(EventKind::kFault, 1, 1));
+  const auto st = rig.loop.status();
+  EXPECT_EQ(st.fault, common::Fault::kProgramNotRunning);
+  EXPECT_FALSE(st.program_running);
+  // The arm is stopped by the controller; reset is refused until the program runs again.
+  ASSERT_TRUE(rig.loop.submit(rig.req(RequestKind::kReset, 2)));
+  for (int i = 0; i < 3; ++i) rig.tick();
+  EXPECT_EQ(rig.loop.status().phase, common::Phase::kFault);
+  rig.io.robot().set_program_running(true);  // the daemon's recovery sends the program again
+  for (int i = 0; i < 3; ++i) rig.tick();
+  ASSERT_TRUE(rig.loop.submit(rig.req(RequestKind::kReset, 3)));
+  for (int i = 0; i < 3; ++i) rig.tick();
+  EXPECT_EQ(rig.loop.status().phase, common::Phase::kIdle);
+  EXPECT_TRUE(rig.loop.status().program_running);
+}
+
 TEST(ControlLoop, ADroppedRobotConnectionLatchesConnectionLost) {
   Rig rig("cucumber");
   ASSERT_TRUE(rig.loop.submit(rig.req(RequestKind::kHome, 1)));

@@ -410,46 +410,101 @@ TEST(Daemon, AtTheLogCapTheOldestSessionLogsRotateOutAndBlackBoxesStay) {
   EXPECT_TRUE(fs::exists(r["result"]["log"]["path"].get<std::string>()));
 }
 
-TEST(Daemon, TellsSystemdReadyAndFeedsTheWatchdogWhileTheLoopRuns) {
-  const std::string dir = test::fresh_dir("notify");
-  const std::string path = dir + "/notify.sock";
-  const int fd = ::socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC, 0);
-  sockaddr_un a{};
-  a.sun_family = AF_UNIX;
-  std::strncpy(a.sun_path, path.c_str(), sizeof a.sun_path - 1);
-  ASSERT_EQ(::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a), 0);  // NOLINT
-  ::setenv("NOTIFY_SOCKET", path.c_str(), 1);
-  ::setenv("WATCHDOG_USEC", "300000", 1);
-  ::unsetenv("WATCHDOG_PID");
+namespace {
+/// A stand-in for systemd's notification socket: NOTIFY_SOCKET and WATCHDOG_USEC point the
+/// in-process daemon at it; datagrams are collected by drain().
+struct NotifySocket {
+  int fd = -1;
   std::vector<std::string> msgs;
-  auto drain = [&] {
+  explicit NotifySocket(const std::string& name) {
+    const std::string dir = test::fresh_dir(name);
+    const std::string path = dir + "/notify.sock";
+    fd = ::socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC, 0);
+    sockaddr_un a{};
+    a.sun_family = AF_UNIX;
+    std::strncpy(a.sun_path, path.c_str(), sizeof a.sun_path - 1);
+    if (::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0)  // NOLINT
+      throw std::runtime_error("bind " + path);
+    ::setenv("NOTIFY_SOCKET", path.c_str(), 1);
+    ::setenv("WATCHDOG_USEC", "300000", 1);
+    ::unsetenv("WATCHDOG_PID");
+  }
+  ~NotifySocket() {
+    ::unsetenv("NOTIFY_SOCKET");
+    ::unsetenv("WATCHDOG_USEC");
+    ::close(fd);
+  }
+  NotifySocket(const NotifySocket&) = delete;
+  NotifySocket& operator=(const NotifySocket&) = delete;
+  void drain() {
     char b[1024];
     for (;;) {
       const ssize_t n = ::recv(fd, b, sizeof b, MSG_DONTWAIT);
       if (n <= 0) return;
       msgs.emplace_back(b, static_cast<std::size_t>(n));
     }
-  };
-  auto count = [&](const std::string& what) {
+  }
+  int count(const std::string& what) const {
     int n = 0;
     for (const auto& m : msgs) n += m.find(what) != std::string::npos ? 1 : 0;
     return n;
-  };
+  }
+};
+}  // namespace
+
+TEST(Daemon, TellsSystemdReadyAndFeedsTheWatchdogWhileTheLoopRuns) {
+  NotifySocket ns("notify");
   {
     SimDaemon d("notify-d");
     ASSERT_TRUE(wait_until(
         [&] {
-          drain();
-          return count("WATCHDOG=1") >= 3;
+          ns.drain();
+          return ns.count("WATCHDOG=1") >= 3;
         },
         60));
-    EXPECT_EQ(count("READY=1"), 1);
+    EXPECT_EQ(ns.count("READY=1"), 1);
   }
-  drain();
-  EXPECT_EQ(count("STOPPING=1"), 1);
-  ::unsetenv("NOTIFY_SOCKET");
-  ::unsetenv("WATCHDOG_USEC");
-  ::close(fd);
+  ns.drain();
+  EXPECT_EQ(ns.count("STOPPING=1"), 1);
+}
+
+TEST(Daemon, AStalledControlLoopStopsFeedingTheWatchdogAndFeedsResumeAfterIt) {
+  NotifySocket ns("stall");
+  SimDaemon d("stall-d");
+  ApiClient c(d.socket());
+  const auto watchdog = [&] { return c.request({{"cmd", "status"}})["result"]["watchdog"]; };
+  ASSERT_TRUE(wait_until([&] { return watchdog()["feeds"].get<int>() >= 2; }, 60));
+  ASSERT_TRUE(c.request({{"cmd", "sim_fault"}, {"fault", "control_stall"}})["ok"]);
+  // Three withheld feeds: the heartbeat stood still for at least two watchdog thirds.
+  ASSERT_TRUE(wait_until([&] { return watchdog()["withheld"].get<int>() >= 3; }, 60));
+  const json w1 = watchdog();
+  const auto ticks1 =
+      c.request({{"cmd", "status"}})["result"]["loop"]["ticks"].get<std::uint64_t>();
+  ns.drain();
+  const int sent1 = ns.count("WATCHDOG=1");
+  EXPECT_EQ(sent1, w1["feeds"].get<int>());  // every feed is one datagram
+  // Three more withheld periods: not one more datagram, not one more tick.
+  const int withheld1 = w1["withheld"].get<int>();
+  ASSERT_TRUE(wait_until([&] { return watchdog()["withheld"].get<int>() >= withheld1 + 3; }, 60));
+  ns.drain();
+  EXPECT_EQ(ns.count("WATCHDOG=1"), sent1);
+  EXPECT_EQ(watchdog()["feeds"], w1["feeds"]);
+  EXPECT_EQ(c.request({{"cmd", "status"}})["result"]["loop"]["ticks"].get<std::uint64_t>(), ticks1);
+  // Resumed: the loop ticks again and the watchdog is fed again. Meanwhile the robot program's
+  // own input watchdog (0.1 s, action "stop") ended the program: program_not_running, and reset
+  // sends the program again.
+  ASSERT_TRUE(c.request({{"cmd", "sim_fault"}, {"fault", "control_resume"}})["ok"]);
+  ASSERT_TRUE(wait_until([&] { return watchdog()["feeds"] > w1["feeds"]; }, 60));
+  const json s = c.request({{"cmd", "status"}})["result"];
+  EXPECT_GT(s["loop"]["ticks"].get<std::uint64_t>(), ticks1);
+  EXPECT_EQ(s["fault"], "program_not_running");
+  EXPECT_FALSE(s["robot"]["program_running"]);
+  const json r = c.request({{"cmd", "reset"}});
+  ASSERT_TRUE(r["ok"]) << r.dump();
+  EXPECT_THAT(r["result"]["steps"].dump(), ::testing::HasSubstr("control program sent again"));
+  const json s2 = c.request({{"cmd", "status"}})["result"];
+  EXPECT_EQ(s2["phase"], "idle");
+  EXPECT_TRUE(s2["robot"]["program_running"]);
 }
 
 namespace {

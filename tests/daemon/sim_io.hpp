@@ -73,7 +73,7 @@ class SimIo final : public daemon::ControlIo {
         ur::rtde::put_f64(b, params_[i]);
         robot_.input_value("input_double_register_" + std::to_string(24 + i), b);
       }
-      robot_.cycle(static_cast<double>(now_ns_) * 1e-9, connected_);
+      robot_.cycle(static_cast<double>(now_ns_) * 1e-9, connected_ && !inputs_silent_);
       now_ns_ += 2'000'000;
       std::array<std::int32_t, 6> c{};
       robot_.sensor_counts().read(c);
@@ -100,6 +100,8 @@ class SimIo final : public daemon::ControlIo {
   [[nodiscard]] common::TimeNs now_ns() const noexcept { return now_ns_; }
   void set_connected(bool on) noexcept { connected_ = on; }
   void set_silent(bool on) noexcept { silent_ = on; }
+  /// The robot gets no input packages (a stalled control loop, as the controller sees it).
+  void set_inputs_silent(bool on) noexcept { inputs_silent_ = on; }
   /// Every n-th robot read fails as a torn seqlock read does (0: never).
   void set_robot_read_miss_every(int n) noexcept { miss_every_ = n; }
   /// The robot keeps moving but no new state is published (a stalled receive thread).
@@ -135,6 +137,10 @@ class SimIo final : public daemon::ControlIo {
     state_.robot_mode = static_cast<std::int32_t>(ur::rtde::get_u32(b));
     robot_.output_value("safety_mode", b);
     state_.safety_mode = static_cast<std::int32_t>(ur::rtde::get_u32(b));
+    robot_.output_value("robot_status_bits", b);
+    state_.robot_status_bits = ur::rtde::get_u32(b);
+    robot_.output_value("runtime_state", b);
+    state_.runtime_state = ur::rtde::get_u32(b);
     for (int i = 0; i < 3; ++i) {
       robot_.output_value(("output_int_register_" + std::to_string(24 + i)).c_str(), b);
       state_.out_int[i] = static_cast<std::int32_t>(ur::rtde::get_u32(b));
@@ -151,6 +157,7 @@ class SimIo final : public daemon::ControlIo {
   bool connected_ = true;
   bool silent_ = false;
   bool frozen_ = false;
+  bool inputs_silent_ = false;
   int miss_every_ = 0;
   std::uint64_t reads_ = 0;
   common::TimeNs now_ns_ = 1'000'000'000;

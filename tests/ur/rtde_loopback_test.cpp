@@ -264,11 +264,17 @@ TEST(RtdeLoopback, CommandsMoveTheArmAndTheWatchdogStopsItWhenTheClientGoesSilen
   }));
   EXPECT_EQ(s.out_int[regs::kState - 24], regs::kStateMoving);
   EXPECT_EQ(s.out_int[regs::kAckSeq - 24], 1);
-  // Silence: no more input packages. The program's watchdog stops the arm.
+  // Silence: no more input packages. The program's watchdog (action "stop") ends the program,
+  // which stops the arm; the program-running bit of robot_status_bits clears.
   ASSERT_TRUE(wait_until([&] {
     c.rt_latest(s);
-    return s.out_int[regs::kState - 24] == regs::kStateWatchdog && std::abs(s.tcp_speed[2]) < 1e-6;
+    return s.out_int[regs::kState - 24] == regs::kStateNotRunning &&
+           std::abs(s.tcp_speed[2]) < 1e-6;
   }));
+  EXPECT_EQ(s.robot_status_bits & 2U, 0U);
+  EXPECT_EQ(s.runtime_state, 1U);  // STOPPED
+  EXPECT_EQ(cell.robot.watchdog_stops(), 1U);
+  EXPECT_FALSE(cell.robot.program_running());
   EXPECT_GT(s.tcp_pose[2], z0);
   EXPECT_GT(sent, 0);
 }

@@ -106,6 +106,7 @@ struct Status {
   bool robot_connected = false;
   bool robot_seen = false, ft_seen = false;
   std::int32_t safety_mode = 0, robot_mode = -1, program_state = 0;
+  bool program_running = false;  ///< controller's program-running bit and our program's state
   std::uint64_t job = 0;
   std::uint64_t ft_samples = 0;
   std::uint64_t commands_sent = 0, send_failures = 0;

@@ -31,6 +31,8 @@ class SimRobot final : public RtdeBackend {
   void unlock_protective_stop() noexcept { unlock_.store(true); }
   void set_program_running(bool on) noexcept { program_running_.store(on); }
   [[nodiscard]] bool program_running() const noexcept { return program_running_.load(); }
+  /// Times the program's input watchdog stopped the program.
+  [[nodiscard]] std::uint64_t watchdog_stops() const noexcept { return watchdog_stops_.load(); }
   [[nodiscard]] std::int32_t safety_mode() const noexcept { return safety_mode_.load(); }
   [[nodiscard]] double protective_stop_time() const noexcept { return pstop_time_.load(); }
   [[nodiscard]] double time_s() const noexcept { return t_.load(); }
@@ -65,6 +67,7 @@ class SimRobot final : public RtdeBackend {
   std::atomic<double> pstop_time_{-1};
   std::atomic<bool> unlock_{false};
   std::atomic<bool> program_running_{true};
+  std::atomic<std::uint64_t> watchdog_stops_{0};
   std::atomic<std::int32_t> safety_mode_{1};
   std::atomic<double> t_{0};
   std::atomic<std::int32_t> robot_mode_{7};

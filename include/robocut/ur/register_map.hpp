@@ -31,10 +31,11 @@ enum ProgramState : std::int32_t {
   kStateReady = 1,
   kStateMoving = 2,
   kStateStopped = 3,
-  kStateWatchdog = 4,  ///< input watchdog expired: the arm was stopped
 };
 
-/// The program stops the arm if no RTDE input package arrives for this long.
+/// The program's RTDE input watchdog: no input package for this long and the controller stops the
+/// program (action "stop"), which stops the arm. robocutd sees the program-running bit of
+/// robot_status_bits clear (program_not_running); `reset` sends the program again.
 inline constexpr double kWatchdogS = 0.1;
 
 }  // namespace robocut::ur::regs
