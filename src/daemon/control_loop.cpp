@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "robocut/ft/gravity.hpp"
 #include "robocut/ur/register_map.hpp"
 
 namespace robocut::daemon {
@@ -146,6 +147,10 @@ void ControlLoop::rt_tick(common::TimeNs now) noexcept {
   }
   const ur::RobotState& rs = rs_;
   const bool have_robot = robot_seen_;
+  if (orient_ != nullptr && have_robot) {
+    orient_->write(ft::Rotation::of(
+        ft::rotvec_to_matrix(common::Vec3(rs.tcp_pose[3], rs.tcp_pose[4], rs.tcp_pose[5]))));
+  }
   ft::FtSample s;
   while (io_.rt_next_ft(s)) {
     double fx = 0, fz = 0;

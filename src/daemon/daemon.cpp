@@ -241,6 +241,8 @@ struct Daemon::Impl {
   int rtde_port = 0, dash_port = 0, primary_port = 0;
   std::string script;
   std::unique_ptr<ur::RtdeClient> rtde;
+  // Declared before the sensor: its receive thread reads it until the sensor is destroyed.
+  rt::LatestSlot<ft::Rotation> sensor_orientation;  ///< control thread -> F/T gravity compensation
   std::unique_ptr<ft::WrenchSource> sensor;
   std::unique_ptr<LiveIo> io;
   std::unique_ptr<ControlLoop> loop;
@@ -428,7 +430,8 @@ struct Daemon::Impl {
     t.stack_prefault_bytes = 64 * 1024;
     t.lock_memory = false;  // the control thread locks the process's memory
     t.policy = rt::parse_rt_policy(cfg.threads.rt_policy);
-    sensor = ft::make_wrench_source(cfg.sensor, &t);  // Net F/T or CAN, gravity model included
+    // Net F/T or CAN; a gravity model compensates at the orientation the control loop publishes.
+    sensor = ft::make_wrench_source(cfg.sensor, &t, &sensor_orientation);
     sensor->start();
     sensor->tare(100);
     spdlog::info("F/T sensor streaming ({})", cfg.sensor.transport);
@@ -440,6 +443,7 @@ struct Daemon::Impl {
     for (int i = 0; i < 3; ++i) cell_start[i] = sc.start_m[i];
     cell_board_z = sc.board_tcp_z_m;
     loop = std::make_unique<ControlLoop>(cfg, sc, *io, cfg.sensor.netft.rate_hz);
+    loop->publish_orientation(&sensor_orientation);
     rt::RtThreadSpec spec;
     spec.name = "rc-control";
     spec.priority = cfg.threads.control.priority;

@@ -65,7 +65,8 @@ FtStats CanWrenchSource::stats() const {
 void CanWrenchSource::tare(int) { tare_ = true; }
 
 std::unique_ptr<WrenchSource> make_wrench_source(const common::SensorConfig& cfg,
-                                                 const rt::RtThreadSpec* thread) {
+                                                 const rt::RtThreadSpec* thread,
+                                                 const rt::LatestSlot<Rotation>* orientation) {
   if (cfg.transport == "netft_udp") {
     NetFtOptions o;
     o.host = cfg.netft.host;
@@ -79,7 +80,8 @@ std::unique_ptr<WrenchSource> make_wrench_source(const common::SensorConfig& cfg
       o.thread = *thread;
     }
     auto src = std::make_unique<NetFtUdpSource>(o);
-    if (!cfg.gravity_file.empty()) src->set_gravity(GravityModel::load(cfg.gravity_file), nullptr);
+    if (!cfg.gravity_file.empty())
+      src->set_gravity(GravityModel::load(cfg.gravity_file), orientation);
     return src;
   }
   if (cfg.transport == "can") {

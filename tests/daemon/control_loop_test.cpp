@@ -244,6 +244,27 @@ TEST(ControlLoop, AProgramStoppedByItsInputWatchdogLatchesProgramNotRunning) {
   EXPECT_TRUE(rig.loop.status().program_running);
 }
 
+TEST(ControlLoop, PublishesTheSensorOrientationForGravityCompensationEveryTick) {
+  Rig rig("cucumber");
+  rt::LatestSlot<ft::Rotation> slot;
+  rig.loop.publish_orientation(&slot);
+  ft::Rotation r;
+  EXPECT_EQ(slot.read(r), 0);  // nothing before the first tick
+  rig.tick();
+  ASSERT_EQ(slot.read(r), 1);
+  // The tool frame at wrist 3 = 0 (fruit knife down): x_t = base x, y_t = base -z, z_t = base y.
+  const Eigen::Matrix3d m = r.matrix();
+  const Eigen::Matrix3d want = sim::tool_rotation(0.0);
+  EXPECT_LT((m - want).cwiseAbs().maxCoeff(), 1e-9) << m;
+  // Turned to the serrated knife: the published rotation follows wrist 3.
+  ASSERT_TRUE(rig.loop.submit(rig.req(RequestKind::kSwitchKnife, 1)));
+  ASSERT_TRUE(rig.run_until(EventKind::kJobDone, 1, 30));
+  ASSERT_GT(slot.read(r), 1);
+  EXPECT_LT((r.matrix() - sim::tool_rotation(rig.io.plant().arm().wrist())).cwiseAbs().maxCoeff(),
+            1e-6);
+  EXPECT_LT(std::cos(rig.io.plant().arm().wrist()), -0.99);
+}
+
 TEST(ControlLoop, ADroppedRobotConnectionLatchesConnectionLost) {
   Rig rig("cucumber");
   ASSERT_TRUE(rig.loop.submit(rig.req(RequestKind::kHome, 1)));

@@ -145,6 +145,10 @@ class ControlLoop {
     rec_.store(rec, std::memory_order_release);
   }
   void detach_recorder() noexcept { rec_.store(nullptr, std::memory_order_release); }
+  /// Publish the sensor orientation (sensor-to-base, from the TCP rotation: the sensor frame is
+  /// the tool frame) into `slot` every tick, for the F/T source's gravity compensation. Call
+  /// before the control thread starts.
+  void publish_orientation(rt::LatestSlot<ft::Rotation>* slot) noexcept { orient_ = slot; }
   [[nodiscard]] std::uint64_t log_rows_dropped() const noexcept {
     return rows_dropped_.load(std::memory_order_relaxed);
   }
@@ -200,6 +204,7 @@ class ControlLoop {
   double dt_;
   bool robot_seen_ = false;
   ur::RobotState rs_{};  ///< last good robot state (its received_ns is what ages)
+  rt::LatestSlot<ft::Rotation>* orient_ = nullptr;
   std::uint64_t robot_misses_ = 0;
 };
 

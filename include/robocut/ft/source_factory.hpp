@@ -38,8 +38,12 @@ class CanWrenchSource final : public WrenchSource {
 };
 
 /// The source named by the configuration. With `thread`, a Net F/T source receives on a
-/// real-time thread set up by that spec. Throws IoError / UsageError with what to fix.
-std::unique_ptr<WrenchSource> make_wrench_source(const common::SensorConfig& cfg,
-                                                 const rt::RtThreadSpec* thread = nullptr);
+/// real-time thread set up by that spec. A configured gravity model compensates at the sensor
+/// orientation read from `orientation` for every sample (sensor-to-base; the daemon's control
+/// loop publishes it from the robot state), or at identity without one. Throws IoError /
+/// UsageError with what to fix.
+std::unique_ptr<WrenchSource> make_wrench_source(
+    const common::SensorConfig& cfg, const rt::RtThreadSpec* thread = nullptr,
+    const rt::LatestSlot<Rotation>* orientation = nullptr);
 
 }  // namespace robocut::ft
