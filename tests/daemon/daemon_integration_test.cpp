@@ -28,6 +28,15 @@ void let_ticks_pass(ApiClient& c, std::uint64_t n) {
   const auto t0 = ticks(c);
   ASSERT_TRUE(wait_until([&] { return ticks(c) >= t0 + n; }, 60));
 }
+/// `reset` succeeds with a recovery step naming `step`, and leaves the daemon idle: the status.
+json reset_recovers(ApiClient& c, const std::string& step) {
+  const json r = c.request({{"cmd", "reset"}});
+  EXPECT_TRUE(r["ok"]) << r.dump();
+  EXPECT_THAT(r["result"]["steps"].dump(), ::testing::HasSubstr(step));
+  const json s = c.request({{"cmd", "status"}})["result"];
+  EXPECT_EQ(s["phase"], "idle");
+  return s;
+}
 }  // namespace
 
 TEST(Daemon, AFullSliceCompletesAndItsLogIsReadable) {
@@ -129,11 +138,7 @@ TEST(Daemon, ARtdeConnectionDropIsASafeStopAndResetReconnects) {
   const json f = sub.wait_event("fault");
   EXPECT_THAT(f["fault"].get<std::string>(), ::testing::AnyOf("connection_lost", "robot_stale"));
   EXPECT_FALSE(c.request({{"cmd", "home"}})["ok"]);  // motion refused while faulted
-  const json r = c.request({{"cmd", "reset"}});
-  ASSERT_TRUE(r["ok"]) << r.dump();
-  EXPECT_THAT(r["result"]["steps"].dump(), ::testing::HasSubstr("RTDE reconnect"));
-  const json s = c.request({{"cmd", "status"}})["result"];
-  EXPECT_EQ(s["phase"], "idle");
+  const json s = reset_recovers(c, "RTDE reconnect");
   EXPECT_TRUE(s["robot"]["connected"]);
   EXPECT_TRUE(c.request({{"cmd", "home"}, {"wait", true}})["ok"]);
 }
@@ -144,11 +149,7 @@ TEST(Daemon, AProtectiveStopFaultsAndResetRecoversThroughTheDashboard) {
   ASSERT_TRUE(sub.request({{"cmd", "subscribe"}})["ok"]);
   ASSERT_TRUE(c.request({{"cmd", "sim_fault"}, {"fault", "protective_stop"}})["ok"]);
   EXPECT_EQ(sub.wait_event("fault")["fault"], "protective_stop");
-  const json r = c.request({{"cmd", "reset"}});
-  ASSERT_TRUE(r["ok"]) << r.dump();
-  EXPECT_THAT(r["result"]["steps"].dump(), ::testing::HasSubstr("5 s rule"));
-  const json s = c.request({{"cmd", "status"}})["result"];
-  EXPECT_EQ(s["phase"], "idle");
+  const json s = reset_recovers(c, "5 s rule");
   EXPECT_EQ(s["robot"]["safety_mode"], 1);
   EXPECT_TRUE(c.request({{"cmd", "home"}, {"wait", true}})["ok"]);
 }
@@ -499,12 +500,7 @@ TEST(Daemon, AStalledControlLoopStopsFeedingTheWatchdogAndFeedsResumeAfterIt) {
   EXPECT_GT(s["loop"]["ticks"].get<std::uint64_t>(), ticks1);
   EXPECT_EQ(s["fault"], "program_not_running");
   EXPECT_FALSE(s["robot"]["program_running"]);
-  const json r = c.request({{"cmd", "reset"}});
-  ASSERT_TRUE(r["ok"]) << r.dump();
-  EXPECT_THAT(r["result"]["steps"].dump(), ::testing::HasSubstr("control program sent again"));
-  const json s2 = c.request({{"cmd", "status"}})["result"];
-  EXPECT_EQ(s2["phase"], "idle");
-  EXPECT_TRUE(s2["robot"]["program_running"]);
+  EXPECT_TRUE(reset_recovers(c, "control program sent again")["robot"]["program_running"]);
 }
 
 namespace {
