@@ -21,9 +21,11 @@
 #include <iostream>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "robocut/common/config.hpp"
 #include "robocut/common/error.hpp"
+#include "robocut/daemon/api.hpp"
 
 using nlohmann::json;
 
@@ -324,13 +326,13 @@ int main(int argc, char** argv) {
   load->add_option("--seed", seed, "Sample seed")->capture_default_str();
   auto* sfault = app.add_subcommand("sim-fault", "robocutd --sim only: inject a fault");
   sfault
-      ->add_option(
-          "fault", fault,
-          "sensor_silent, sensor_resume, rtde_drop, protective_stop, control_stall (the control "
-          "thread stops ticking: the systemd watchdog is no longer fed), control_resume")
+      ->add_option("fault", fault,
+                   "what to inject: the sensor stream stops/resumes, RTDE drops, a protective "
+                   "stop, the control thread stops/resumes ticking (the systemd watchdog is then "
+                   "no longer fed)")
       ->required()
-      ->check(CLI::IsMember({"sensor_silent", "sensor_resume", "rtde_drop", "protective_stop",
-                             "control_stall", "control_resume"}));
+      ->check(CLI::IsMember(std::vector<std::string>(robocut::daemon::kSimFaults.begin(),
+                                                     robocut::daemon::kSimFaults.end())));
   auto* shut = app.add_subcommand("shutdown", "Stop the daemon (safe stop first)");
 
   try {

@@ -1,5 +1,7 @@
 #include "robocut/daemon/api.hpp"
 
+#include <algorithm>
+
 #include <nlohmann/json.hpp>
 
 #include <array>
@@ -204,12 +206,10 @@ ParseResult parse_request(std::string_view line, const common::ControlConfig& bo
     if (j.contains("seed")) q.seed = static_cast<std::uint64_t>(integer(j, "seed", 0, 1 << 30));
     if (j.contains("fault")) {
       q.fault = text(j, "fault", 64);
-      if (q.fault != "sensor_silent" && q.fault != "sensor_resume" && q.fault != "rtde_drop" &&
-          q.fault != "protective_stop" && q.fault != "control_stall" &&
-          q.fault != "control_resume") {
-        throw Bad{errc::kBadRequest, "fault = \"" + q.fault +
-                                         "\": one of sensor_silent, sensor_resume, rtde_drop, "
-                                         "protective_stop, control_stall, control_resume"};
+      if (std::find(kSimFaults.begin(), kSimFaults.end(), q.fault) == kSimFaults.end()) {
+        std::string list;
+        for (auto f : kSimFaults) list += (list.empty() ? "" : ", ") + std::string(f);
+        throw Bad{errc::kBadRequest, "fault = \"" + q.fault + "\": one of " + list};
       }
     }
     if (q.cmd == Command::kSimFault && q.fault.empty())

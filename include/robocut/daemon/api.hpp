@@ -10,6 +10,7 @@
 // docs/operations.md lists every request with its fields.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -35,9 +36,15 @@ enum class Command : std::uint8_t {
   kRecordStart,
   kRecordStop,
   kLoadFood,  ///< --sim only: another food in the vise
-  kSimFault,  ///< --sim only: inject a fault (sensor_silent, rtde_drop, protective_stop)
+  kSimFault,  ///< --sim only: inject one of kSimFaults
   kShutdown,
 };
+
+/// What `sim_fault` can inject (robocutd --sim): the sensor stream stops or resumes, the RTDE
+/// connections drop, a protective stop, the control thread stops or resumes ticking.
+inline constexpr std::array<std::string_view, 6> kSimFaults{"sensor_silent", "sensor_resume",
+                                                            "rtde_drop",     "protective_stop",
+                                                            "control_stall", "control_resume"};
 
 std::string_view command_name(Command c);
 /// Read-only requests are open to every client that can connect; the rest need the motion
