@@ -789,7 +789,8 @@ struct Daemon::Impl {
       for (int i = 0; i < 400 && loop->status().safety_mode == ur::kSafetyProtectiveStop; ++i)
         std::this_thread::sleep_for(std::chrono::milliseconds(5));
     }
-    if (!loop->status().program_running && loop->status().safety_mode != 3) {
+    if (!loop->status().program_running &&
+        loop->status().safety_mode != ur::kSafetyProtectiveStop) {
       // Stopped by its input watchdog (the control loop stalled or the link dropped), from the
       // pendant, or by an error: send it again and wait for it to report in.
       steps.push_back("control program sent again (it was not running)");
@@ -990,13 +991,13 @@ struct Daemon::Impl {
 
   /// Log rotation: delete the oldest session logs (by modification time; never black boxes, never
   /// `keep`) until the directory holds at most 90 % of the cap. Every deletion is logged and told
-  /// to subscribers. Returns the names deleted.
-  std::vector<std::string> rotate_logs(const std::string& keep) {
-    std::vector<std::string> removed;
-    if (!cfg.paths.log_rotate) return removed;
+  /// to subscribers.
+  void rotate_logs(const std::string& keep) {
+    if (!cfg.paths.log_rotate) return;
     const double target = 0.9 * cfg.paths.log_cap_mb * 1e6;
     auto used = static_cast<double>(log_dir_bytes());
-    if (used <= target) return removed;
+    if (used <= target) return;
+    std::vector<std::string> removed;
     struct Entry {
       fs::file_time_type t;
       std::string path;
@@ -1025,12 +1026,7 @@ struct Daemon::Impl {
       spdlog::warn("log rotation: deleted {} ({} kB) to stay under paths.log_cap_mb = {}", l.path,
                    l.bytes / 1000, cfg.paths.log_cap_mb);
     }
-    if (!removed.empty()) {
-      for (auto& [fd, c] : clients)
-        if (c.subscribed)
-          send_line(c, json{{"event", "logs_rotated"}, {"deleted", removed}}.dump());
-    }
-    return removed;
+    if (!removed.empty()) broadcast({{"event", "logs_rotated"}, {"deleted", removed}}, 0);
   }
 
   /// Start recording; "" on success, else the error text.
@@ -1038,7 +1034,7 @@ struct Daemon::Impl {
                            const std::string& food_name = "") {
     if (!recording_path.empty()) return "";  // already recording (manual): rows go there
     const double cap = cfg.paths.log_cap_mb * 1e6;
-    if (static_cast<double>(log_dir_bytes()) >= cap) (void)rotate_logs("");
+    if (static_cast<double>(log_dir_bytes()) >= cap) rotate_logs("");
     const auto used = static_cast<double>(log_dir_bytes());
     if (used >= cap) {
       return "the log directory " + log_dir + " holds " + std::to_string(used / 1e6).substr(0, 8) +
@@ -1699,17 +1695,18 @@ struct Daemon::Impl {
       if (!recording_path.empty()) {
         const auto st = recorder.stats();
         const double cap = cfg.paths.log_cap_mb * 1e6;
-        if (!st.failed && static_cast<double>(log_dir_bytes()) > cap)
-          (void)rotate_logs(recording_path);
-        if (st.failed || static_cast<double>(log_dir_bytes()) > cap) {
+        bool over = static_cast<double>(log_dir_bytes()) > cap;
+        if (over && !st.failed) {
+          rotate_logs(recording_path);
+          over = static_cast<double>(log_dir_bytes()) > cap;
+        }
+        if (st.failed || over) {
           const json info = record_end();
           spdlog::error("recording stopped: {}", info.dump());
-          for (auto& [fd, c] : clients)
-            if (c.subscribed)
-              send_line(c, json{{"event", "recording_stopped"},
-                                {"reason", st.failed ? "write failed" : "log cap reached"},
-                                {"log", info}}
-                               .dump());
+          broadcast({{"event", "recording_stopped"},
+                     {"reason", st.failed ? "write failed" : "log cap reached"},
+                     {"log", info}},
+                    0);  // job 0: subscribers only
         }
       }
       for (auto& [fd, c] : clients) flush_client(c);
