@@ -34,11 +34,13 @@ robocut_module(control
 
 robocut_module(ur
   SOURCES ur/rtde_codec.cpp ur/robot_state.cpp ur/rtde_client.cpp ur/dashboard_client.cpp
+          ur/primary.cpp ur/primary_client.cpp ur/command_map.cpp
   DEPS robocut::common robocut::rt)
 
 robocut_module(sim
   SOURCES sim/food.cpp sim/cutting_model.cpp sim/arm.cpp sim/sensor.cpp sim/plant.cpp
           sim/lockstep.cpp sim/experiments.cpp sim/netft_server.cpp sim/rtde_server.cpp sim/sim_robot.cpp sim/dashboard_server.cpp sim/lockstep_cell.cpp
+          sim/program_model.cpp sim/cell_geometry.cpp
   DEPS robocut::common robocut::control robocut::ft robocut::log robocut::ur)
 target_compile_definitions(robocut_sim PRIVATE ROBOCUT_FIRMWARE_DIR="${ROBOCUT_FIRMWARE_DIR}")
 # The physics hot path (1 kHz step: arm, cutting model, sensor, plant, lockstep runner) is one

@@ -71,10 +71,12 @@ if(ROBOCUT_BUILD_BENCHMARKS)
   add_subdirectory(bench)
 endif()
 
-robocut_test(control_test SOURCES control/cutting_controller_test.cpp DEPS robocut::control)
+robocut_test(control_test SOURCES control/cutting_controller_test.cpp control/safety_test.cpp
+  DEPS robocut::control)
 robocut_test(ft_test SOURCES ft/butterworth_test.cpp DEPS robocut::ft)
 robocut_test(sim_test
   SOURCES sim/cutting_model_test.cpp sim/library_test.cpp sim/plant_test.cpp
+          sim/program_model_test.cpp sim/sim_robot_test.cpp
   DEPS robocut::sim)
 robocut_test(sim_behaviour_test SOURCES sim/behaviour_test.cpp DEPS robocut::sim)
 robocut_test(knife_test SOURCES knife/knife_test.cpp DEPS robocut::knife)
@@ -90,7 +92,8 @@ if(ROBOCUT_HARDWARE_TESTS)
   # Needs a kernel with SocketCAN and a vcan0 interface: modprobe vcan; ip link add dev vcan0 type vcan; ip link set vcan0 up
   robocut_test(ft_vcan_test SOURCES ft/vcan_test.cpp DEPS robocut::ft LABELS hardware)
 endif()
-robocut_test(ur_codec_test SOURCES ur/rtde_codec_test.cpp DEPS robocut::ur)
+robocut_test(ur_codec_test SOURCES ur/rtde_codec_test.cpp ur/primary_test.cpp
+  ur/command_map_test.cpp DEPS robocut::ur)
 robocut_test(ur_loopback_test SOURCES ur/rtde_loopback_test.cpp DEPS robocut::ur robocut::sim
   LABELS integration)
 
@@ -134,8 +137,9 @@ robocut_test(daemon_test SOURCES daemon/control_loop_test.cpp daemon/api_test.cp
   daemon/replay_test.cpp
   DEPS robocut::daemon)
 robocut_test(daemon_integration_test SOURCES daemon/daemon_integration_test.cpp
+  daemon/restart_test.cpp daemon/robot_side_test.cpp
   DEPS robocut::daemon LABELS integration)
-add_dependencies(daemon_integration_test robocutd robocutctl)
+add_dependencies(daemon_integration_test robocutd robocutctl robocut-sim)
 
 # The systemd unit: systemd-analyze verify, the keys the daemon relies on.
 add_test(NAME systemd_unit_verifies

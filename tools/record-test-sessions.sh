@@ -14,30 +14,12 @@ mkdir -p "$out"
 record() {  # name food knife robocutctl-args...
   local name=$1 food=$2 knife=$3
   shift 3
-  "$bin/robocut-sim" serve --food "$food" --knife "$knife" > "$work/serve.json" &
+  "$bin/robocut-sim" serve --food "$food" --knife "$knife" --rtde-port 0 --netft-port 0 \
+    --dashboard-port 0 --primary-port 0 --write-config "$work/robocut.toml" > "$work/serve.json" &
   local sim=$!
   for _ in $(seq 100); do [ -s "$work/serve.json" ] && break; sleep 0.05; done
-  eval "$(python3 -c '
-import json,sys; j=json.load(open(sys.argv[1]))
-print("rtde=%d dash=%d prim=%d netft=%d top=%.6f board=%.6f" % (j["rtde_port"], j["dashboard_port"],
-      j["primary_port"], j["netft_port"], j["food_top_z_m"], j["board_tcp_z_m"]))' "$work/serve.json")"
-  local start_z
-  start_z=$(python3 -c "print('%.6f' % ($top + 0.01 + $board))")
-  python3 - "$work/robocut.toml" <<PY
-import re, sys
-t = open("firmware_cfg/robocut.toml").read()
-def put(key, val):
-    global t
-    t, n = re.subn(r"(?m)^%s = .*$" % key, "%s = %s" % (key, val), t, count=1)
-    assert n == 1, key
-put("rtde_port", "$rtde"); put("dashboard_port", "$dash"); put("primary_port", "$prim")
-t = t.replace("[sensor.netft]\nhost = \"127.0.0.1\"          # sensor address\nport = 49152",
-              "[sensor.netft]\nhost = \"127.0.0.1\"          # sensor address\nport = $netft")
-put("start_m", "[0.0, 0.0, $start_z]"); put("board_tcp_z_m", "$board")
-put("control_script", '"$PWD/firmware_cfg/robocut_control.script"')
-put("knife_model", '"$PWD/firmware_cfg/models/knife_default.model"')
-open(sys.argv[1], "w").write(t)
-PY
+  local netft
+  netft=$(python3 -c 'import json,sys; print(json.load(open(sys.argv[1]))["netft_port"])' "$work/serve.json")
   grep -q "^port = $netft" "$work/robocut.toml"
   rm -rf "$work/logs"
   "$bin/robocutd" --config "$work/robocut.toml" --socket "$work/d.sock" --log-dir "$work/logs" \

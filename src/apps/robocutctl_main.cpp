@@ -317,7 +317,13 @@ int main(int argc, char** argv) {
     s->add_option("--food", food, "Food name for the session log's header (live mode)");
   auto* stop = app.add_subcommand("stop", "Immediate safe stop (latches operator_stop)");
   auto* reset = app.add_subcommand(
-      "reset", "Clear a latched fault (recovers a protective stop, reconnects RTDE)");
+      "reset",
+      "Clear a latched fault once its cause is gone (reconnects RTDE, sends the control program "
+      "again; each safety state has its own rule, see docs/operations.md)");
+  bool pstop_ack = false;
+  reset->add_flag("--protective-stop", pstop_ack,
+                  "Also unlock a protective stop: only as root, after a person has inspected the "
+                  "cell (or configure safety.protective_stop_ack = \"digital_input\")");
   auto* rstart = app.add_subcommand("record-start", "Record every control tick to a session log");
   rstart->add_option("--name", path, "File name inside the log directory (default generated)");
   auto* rstop = app.add_subcommand("record-stop", "Stop the manual recording");
@@ -327,12 +333,17 @@ int main(int argc, char** argv) {
   auto* sfault = app.add_subcommand("sim-fault", "robocutd --sim only: inject a fault");
   sfault
       ->add_option("fault", fault,
-                   "what to inject: the sensor stream stops/resumes, RTDE drops, a protective "
-                   "stop, the control thread stops/resumes ticking (the systemd watchdog is then "
-                   "no longer fed)")
+                   "what to inject: the sensor stream stops/resumes, RTDE drops, the control "
+                   "thread stops/resumes ticking (the systemd watchdog is then no longer fed), "
+                   "the controller's safety states and their clearing at the cell (protective, "
+                   "safeguard, reduced, emergency stop, safety fault), the acknowledge button, "
+                   "local/remote control")
       ->required()
-      ->check(CLI::IsMember(std::vector<std::string>(robocut::daemon::kSimFaults.begin(),
-                                                     robocut::daemon::kSimFaults.end())));
+      ->check(CLI::IsMember([] {
+        std::vector<std::string> v;
+        for (const auto& e : robocut::daemon::kSimFaults) v.emplace_back(e.name);
+        return v;
+      }()));
   auto* shut = app.add_subcommand("shutdown", "Stop the daemon (safe stop first)");
 
   try {
@@ -398,6 +409,7 @@ int main(int argc, char** argv) {
   } else if (reset->parsed()) {
     name = "reset";
     req = {{"cmd", "reset"}};
+    if (pstop_ack) req["protective_stop"] = true;
   } else if (rstart->parsed()) {
     name = "record-start";
     req = {{"cmd", "record_start"}};

@@ -8,11 +8,13 @@
 #include <cmath>
 #include <csignal>
 #include <cstdio>
+#include <filesystem>
 #include <iostream>
 #include <memory>
 
 #include "robocut/common/config.hpp"
 #include "robocut/common/error.hpp"
+#include "robocut/common/files.hpp"
 #include "robocut/common/version.hpp"
 #include "robocut/knife/classifier.hpp"
 #include "robocut/rt/latest_slot.hpp"
@@ -136,6 +138,10 @@ int main(int argc, char** argv) {
   serve->add_option("--netft-silence-after", so.silence_after_s,
                     "Fault: stop sending N s after the start");
   serve->add_option("--seconds", s_seconds, "Exit after N s (0 = until SIGINT/SIGTERM)");
+  std::string s_write_config;
+  serve->add_option("--write-config", s_write_config,
+                    "Write a robocut.toml for robocutd (live mode) that reaches this cell: the "
+                    "--config file with the ports, the cell geometry and absolute paths");
   int s_rtde_port = 30004, s_dash_port = 29999, s_primary_port = 30001;
   serve->add_option("--dashboard-port", s_dash_port, "Dashboard port (0 = kernel-assigned)")
       ->check(CLI::Range(0, 65535))
@@ -302,14 +308,52 @@ int main(int argc, char** argv) {
       rtde_server.start();
       netft.start();
       dashboard.start();
+      if (!s_write_config.empty()) {
+        // The configuration robocutd needs for this cell, from the --config file.
+        auto live = cfg;
+        live.robot.host = "127.0.0.1";
+        live.robot.rtde_port = rtde_server.port();
+        live.robot.dashboard_port = dashboard.dashboard_port();
+        live.robot.primary_port = dashboard.primary_port();
+        live.sensor.transport = "netft_udp";
+        live.sensor.netft.host = "127.0.0.1";
+        live.sensor.netft.port = netft.port();
+        live.sensor.netft.rate_hz = s_rate;
+        live.sensor.netft.counts_per_force = 1e6;
+        live.sensor.netft.counts_per_torque = 1e6;
+        live.cell.start_edge_m = {0.0, 0.0, robot.food_top_z_m() + 0.01};
+        live.cell.board_z_m = 0.0;
+        for (sim::KnifeId k : {sim::KnifeId::kFruit, sim::KnifeId::kSerrated}) {
+          const auto e = robot.edge_offset(k);
+          live.cell.edge_offset_m[static_cast<std::size_t>(k)] = {e.x(), e.y(), e.z()};
+        }
+        live.robot.control_script =
+            std::filesystem::absolute(common::config_relative(cfg, cfg.robot.control_script))
+                .string();
+        live.paths.knife_model =
+            std::filesystem::absolute(common::config_relative(cfg, cfg.paths.knife_model)).string();
+        common::write_file_atomic(s_write_config,
+                                  "# robocut.toml for robocut-sim serve (" + s_food +
+                                      "), written by robocut-sim serve --write-config\n" +
+                                      common::to_toml(live));
+      }
       // Ports as one JSON line, so a test or the daemon can find kernel-assigned ports.
       std::printf("%s\n", json{{"rtde_port", rtde_server.port()},
                                {"netft_port", netft.port()},
                                {"dashboard_port", dashboard.dashboard_port()},
                                {"primary_port", dashboard.primary_port()},
                                {"food", s_food},
+                               {"config", s_write_config},
                                {"food_top_z_m", robot.food_top_z_m()},
-                               {"board_tcp_z_m", robot.board_tcp_z_m()}}
+                               {"board_z_m", 0.0},
+                               {"edge_offset_fruit_m",
+                                {robot.edge_offset(sim::KnifeId::kFruit).x(),
+                                 robot.edge_offset(sim::KnifeId::kFruit).y(),
+                                 robot.edge_offset(sim::KnifeId::kFruit).z()}},
+                               {"edge_offset_serrated_m",
+                                {robot.edge_offset(sim::KnifeId::kSerrated).x(),
+                                 robot.edge_offset(sim::KnifeId::kSerrated).y(),
+                                 robot.edge_offset(sim::KnifeId::kSerrated).z()}}}
                               .dump()
                               .c_str());
       std::fflush(stdout);

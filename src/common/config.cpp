@@ -84,6 +84,7 @@ Config read_all(const toml::table& root, const std::string& file) {
     s.number("max_accel_x_mps2", k.max_accel_x_mps2, 1e-3, 5.0);
     s.number("contact_force_n", k.contact_force_n, 0.1, 20.0);
     s.number("approach_speed_mps", k.approach_speed_mps, 1e-4, 0.05);
+    s.number("stop_decel_mps2", k.stop_decel_mps2, 0.1, 10.0);
     {
       Section p = s.sub("pid");
       p.number("kp", k.pid.kp, 0.0, 1.0);
@@ -120,6 +121,9 @@ Config read_all(const toml::table& root, const std::string& file) {
     s.vec3("workspace_min_m", z.workspace_min_m, -2.0, 2.0);
     s.vec3("workspace_max_m", z.workspace_max_m, -2.0, 2.0);
     s.number("blackbox_seconds", z.blackbox_seconds, 0.1, 60.0);
+    s.boolean("allow_reduced_mode", z.allow_reduced_mode);
+    s.string("protective_stop_ack", z.protective_stop_ack, {"root", "digital_input"});
+    s.integer("protective_stop_ack_input", z.protective_stop_ack_input, 0, 7);
     s.finish();
     for (int i = 0; i < 3; ++i) {
       if (z.workspace_min_m[i] >= z.workspace_max_m[i]) {
@@ -136,17 +140,31 @@ Config read_all(const toml::table& root, const std::string& file) {
   {
     Section s = top.sub("cell");
     auto& k = c.cell;
-    s.vec3("start_m", k.start_m, -2.0, 2.0);
-    s.number("board_tcp_z_m", k.board_tcp_z_m, -1.0, 2.0);
+    s.renamed("start_m",
+              "cell.start_edge_m is the position of the down knife's edge (TCP position + "
+              "that knife's cell.<knife>_knife.edge_offset_m)");
+    s.renamed("board_tcp_z_m",
+              "cell.board_z_m is the height of the board's top; each knife's "
+              "cell.<knife>_knife.edge_offset_m gives the TCP height at which it touches it");
+    s.vec3("start_edge_m", k.start_edge_m, -2.0, 2.0);
+    s.number("board_z_m", k.board_z_m, -1.0, 2.0);
     s.number("slice_thickness_m", k.slice_thickness_m, 0.001, 0.1);
     s.number("retract_m", k.retract_m, 0.005, 0.3);
     s.number("move_speed_mps", k.move_speed_mps, 0.001, 1.0);
     s.number("move_accel_mps2", k.move_accel_mps2, 0.01, 5.0);
+    {
+      Section f = s.sub("fruit_knife");
+      f.vec3("edge_offset_m", k.edge_offset_m[0], -0.5, 0.5);
+      f.finish();
+      Section g = s.sub("serrated_knife");
+      g.vec3("edge_offset_m", k.edge_offset_m[1], -0.5, 0.5);
+      g.finish();
+    }
     s.finish();
-    if (k.board_tcp_z_m >= k.start_m[2]) {
-      errs.push_back(file + ": cell.board_tcp_z_m (" + fmt_num(k.board_tcp_z_m) +
-                     ") must be below the start height cell.start_m[2] (" + fmt_num(k.start_m[2]) +
-                     ")");
+    if (k.board_z_m >= k.start_edge_m[2]) {
+      errs.push_back(file + ": cell.board_z_m (" + fmt_num(k.board_z_m) +
+                     ") must be below the start height of the edge cell.start_edge_m[2] (" +
+                     fmt_num(k.start_edge_m[2]) + ")");
     }
   }
   {
@@ -242,6 +260,7 @@ std::string to_toml(const Config& c) {
                    {"max_accel_x_mps2", c.control.max_accel_x_mps2},
                    {"contact_force_n", c.control.contact_force_n},
                    {"approach_speed_mps", c.control.approach_speed_mps},
+                   {"stop_decel_mps2", c.control.stop_decel_mps2},
                    {"pid", toml::table{{"kp", c.control.pid.kp},
                                        {"ki", c.control.pid.ki},
                                        {"kd", c.control.pid.kd},
@@ -255,13 +274,20 @@ std::string to_toml(const Config& c) {
                              {"slice_timeout_s", c.safety.slice_timeout_s},
                              {"workspace_min_m", arr3(c.safety.workspace_min_m)},
                              {"workspace_max_m", arr3(c.safety.workspace_max_m)},
-                             {"blackbox_seconds", c.safety.blackbox_seconds}}},
-      {"cell", toml::table{{"start_m", arr3(c.cell.start_m)},
-                           {"board_tcp_z_m", c.cell.board_tcp_z_m},
-                           {"slice_thickness_m", c.cell.slice_thickness_m},
-                           {"retract_m", c.cell.retract_m},
-                           {"move_speed_mps", c.cell.move_speed_mps},
-                           {"move_accel_mps2", c.cell.move_accel_mps2}}},
+                             {"blackbox_seconds", c.safety.blackbox_seconds},
+                             {"allow_reduced_mode", c.safety.allow_reduced_mode},
+                             {"protective_stop_ack", c.safety.protective_stop_ack},
+                             {"protective_stop_ack_input", c.safety.protective_stop_ack_input}}},
+      {"cell",
+       toml::table{
+           {"start_edge_m", arr3(c.cell.start_edge_m)},
+           {"board_z_m", c.cell.board_z_m},
+           {"fruit_knife", toml::table{{"edge_offset_m", arr3(c.cell.edge_offset_m[0])}}},
+           {"serrated_knife", toml::table{{"edge_offset_m", arr3(c.cell.edge_offset_m[1])}}},
+           {"slice_thickness_m", c.cell.slice_thickness_m},
+           {"retract_m", c.cell.retract_m},
+           {"move_speed_mps", c.cell.move_speed_mps},
+           {"move_accel_mps2", c.cell.move_accel_mps2}}},
       {"threads", toml::table{{"rt_policy", c.threads.rt_policy},
                               {"control", thread(c.threads.control)},
                               {"sensor", thread(c.threads.sensor)},

@@ -19,7 +19,7 @@ constexpr std::array<FaultInfo, kFaultCount> kFaults{{
     {Fault::kRobotStale, "robot_stale", "no fresh robot state within the allowed age"},
     {Fault::kWorkspace, "workspace", "knife left the configured workspace box"},
     {Fault::kSliceTimeout, "slice_timeout", "slice did not finish within the time-out"},
-    {Fault::kProtectiveStop, "protective_stop", "robot reports a protective or safeguard stop"},
+    {Fault::kProtectiveStop, "protective_stop", "robot reports a protective stop"},
     {Fault::kRobotMode, "robot_mode", "robot left RUNNING mode"},
     {Fault::kProgramNotRunning, "program_not_running",
      "control program on the robot is not running"},
@@ -28,6 +28,13 @@ constexpr std::array<FaultInfo, kFaultCount> kFaults{{
     {Fault::kConnectionLost, "connection_lost", "connection to the robot or sensor dropped"},
     {Fault::kOperatorStop, "operator_stop", "stop requested by an operator"},
     {Fault::kInternal, "internal", "unexpected internal condition"},
+    {Fault::kSafeguardStop, "safeguard_stop",
+     "robot reports a safeguard stop (a safeguard input such as a light curtain or door opened)"},
+    {Fault::kReducedMode, "reduced_mode",
+     "robot entered reduced mode, which the configuration does not allow for cutting"},
+    {Fault::kEmergencyStop, "emergency_stop", "an emergency stop was pressed"},
+    {Fault::kSafetyFault, "safety_fault",
+     "robot reports a safety violation, fault or recovery mode"},
 }};
 
 struct LimitInfo {

@@ -140,6 +140,12 @@ class Section {
     return Section(t, full(key), file_, errs_);
   }
 
+  /// A key that was renamed: its presence is an error that names the new key and why.
+  void renamed(std::string_view old_key, const std::string& now) {
+    const toml::node* n = find(old_key);
+    if (n != nullptr) error(*n, full(old_key) + " was replaced: " + now);
+  }
+
   /// Report every key of the table that no reader asked for.
   void finish() const {
     if (table_ == nullptr) return;

@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "robocut/common/knife.hpp"
 #include "robocut/ur/knife_switch.hpp"
 
 namespace robocut::control {
@@ -11,8 +12,12 @@ using common::Phase;
 
 SequencerConfig SequencerConfig::from_config(const common::Config& cfg) {
   SequencerConfig sc;
-  for (int i = 0; i < 3; ++i) sc.start_m[i] = cfg.cell.start_m[static_cast<std::size_t>(i)];
-  sc.board_tcp_z_m = cfg.cell.board_tcp_z_m;
+  for (std::size_t i = 0; i < 3; ++i) {
+    sc.start_edge_m[i] = cfg.cell.start_edge_m[i];
+    for (std::size_t k = 0; k < 2; ++k) sc.edge_offset_m[k][i] = cfg.cell.edge_offset_m[k][i];
+  }
+  sc.board_z_m = cfg.cell.board_z_m;
+  sc.stop_decel_mps2 = cfg.control.stop_decel_mps2;
   sc.slice_thickness_m = cfg.cell.slice_thickness_m;
   sc.retract_m = cfg.cell.retract_m;
   sc.move_speed_mps = cfg.cell.move_speed_mps;
@@ -27,10 +32,16 @@ SequencerConfig SequencerConfig::from_config(const common::Config& cfg) {
 Sequencer::Sequencer(const SequencerConfig& cfg, const ControllerParams& ctrl,
                      const SafetyLimits& limits, double dt)
     : cfg_(cfg), ctrl_(ctrl), safety_(limits), dt_(dt) {
-  slice_y_ = cfg.start_m[1];
+  slice_y_ = cfg.start_edge_m[1];
 }
 
-MotionCommand Sequencer::move_to(const double t[3]) noexcept {
+MotionCommand Sequencer::move_edge_to(const double edge[3]) noexcept {
+  double tcp[3];
+  for (int i = 0; i < 3; ++i) tcp[i] = edge[i] - cfg_.edge_offset_m[knife_][i];
+  return move_tcp_to(tcp);
+}
+
+MotionCommand Sequencer::move_tcp_to(const double t[3]) noexcept {
   MotionCommand c;
   c.kind = MotionCommand::kMoveL;
   for (int i = 0; i < 3; ++i) c.target_m[i] = t[i];
@@ -52,7 +63,8 @@ namespace {
 bool idle_like(Phase p) { return p == Phase::kIdle || p == Phase::kDone; }
 /// Faults after which the robot itself is not in a state to move: no retract.
 bool robot_side(Fault f) {
-  return f == Fault::kProtectiveStop || f == Fault::kRobotMode || f == Fault::kProgramNotRunning ||
+  return f == Fault::kProtectiveStop || f == Fault::kSafeguardStop || f == Fault::kEmergencyStop ||
+         f == Fault::kSafetyFault || f == Fault::kRobotMode || f == Fault::kProgramNotRunning ||
          f == Fault::kRobotStale || f == Fault::kConnectionLost;
 }
 }  // namespace
@@ -109,11 +121,11 @@ bool Sequencer::request_reset() noexcept {
   return true;
 }
 
-bool Sequencer::set_cell(const double start_m[3], double board_tcp_z_m) noexcept {
+bool Sequencer::set_cell(const double start_edge_m[3], double board_z_m) noexcept {
   if (!idle_like(phase_)) return false;
-  for (int i = 0; i < 3; ++i) cfg_.start_m[i] = start_m[i];
-  cfg_.board_tcp_z_m = board_tcp_z_m;
-  slice_y_ = start_m[1];
+  for (int i = 0; i < 3; ++i) cfg_.start_edge_m[i] = start_edge_m[i];
+  cfg_.board_z_m = board_z_m;
+  slice_y_ = start_edge_m[1];
   return true;
 }
 
@@ -121,13 +133,18 @@ SequencerOutput Sequencer::rt_tick(const SequencerInput& in) noexcept {
   SequencerOutput out;
   ++ticks_in_phase_;
   const double t_slice = common::ns_to_s(in.now_ns - slice_t0_);
+  // The knife that is down decides where the edge is (the last one seen down while turning).
+  if (const auto k = common::knife_down(in.q6_rad)) knife_ = static_cast<int>(*k);
+  const double* off = cfg_.edge_offset_m[knife_];
+  const double edge_z = in.tcp_m[2] + off[2];
+  const bool at_board = edge_z <= cfg_.board_z_m + cfg_.board_margin_m;
 
   // ---- Safety, every tick, before any command goes out.
   SafetyInput si = in.safety;
   si.now_ns = in.now_ns;
   si.wrench[0] = in.fx_n;
   si.wrench[2] = in.fz_n;
-  for (int i = 0; i < 3; ++i) si.tcp_m[i] = in.tcp_m[i];
+  for (int i = 0; i < 3; ++i) si.edge_m[i] = in.tcp_m[i] + off[i];
   si.slice_active = phase_ == Phase::kCutting;
   si.slice_elapsed_s = t_slice;
   const Fault f = safety_.rt_check(si);
@@ -150,7 +167,7 @@ SequencerOutput Sequencer::rt_tick(const SequencerInput& in) noexcept {
       // Stopped; then lift the knife out of the food when the robot itself can move.
       if (retract_after_fault_ && !issued_ && ticks_in_phase_ > 20) {
         const double up[3] = {in.tcp_m[0], in.tcp_m[1], in.tcp_m[2] + cfg_.retract_m};
-        out.cmd = move_to(up);
+        out.cmd = move_tcp_to(up);
         issued_ = true;
       }
       break;
@@ -161,11 +178,11 @@ SequencerOutput Sequencer::rt_tick(const SequencerInput& in) noexcept {
 
     case Phase::kHome:
       if (!issued_) {
-        out.cmd = move_to(cfg_.start_m);
+        out.cmd = move_edge_to(cfg_.start_edge_m);
         issued_ = true;
         ticks_in_phase_ = 1;
       } else if (motion_finished()) {
-        slice_y_ = cfg_.start_m[1];
+        slice_y_ = cfg_.start_edge_m[1];
         go(Phase::kIdle, Step::kNone);
       }
       break;
@@ -173,8 +190,8 @@ SequencerOutput Sequencer::rt_tick(const SequencerInput& in) noexcept {
     case Phase::kApproach:
       if (step_ == Step::kMoveAbove) {
         if (!issued_) {
-          const double above[3] = {cfg_.start_m[0], slice_y_, cfg_.start_m[2]};
-          out.cmd = move_to(above);
+          const double above[3] = {cfg_.start_edge_m[0], slice_y_, cfg_.start_edge_m[2]};
+          out.cmd = move_edge_to(above);
           issued_ = true;
           ticks_in_phase_ = 1;
         } else if (motion_finished()) {
@@ -210,7 +227,7 @@ SequencerOutput Sequencer::rt_tick(const SequencerInput& in) noexcept {
           if (after_approach_ == Phase::kCutting) ++slice_;
           go(after_approach_, Step::kWorking);
           ticks_in_phase_ = 0;
-        } else if (in.tcp_m[2] <= cfg_.board_tcp_z_m + cfg_.board_margin_m) {
+        } else if (at_board) {
           // Down to the board without touching anything: no food here.
           slices_left_ = 0;
           go(Phase::kRetract, Step::kLift);
@@ -259,7 +276,7 @@ SequencerOutput Sequencer::rt_tick(const SequencerInput& in) noexcept {
       out.cmd.v_mps[0] = c.vx_mps;
       out.cmd.v_mps[2] = c.vz_mps;
       out.cmd.accel = cfg_.move_accel_mps2;
-      const bool through = in.tcp_m[2] <= cfg_.board_tcp_z_m + cfg_.board_margin_m;
+      const bool through = at_board;
       if (through || t_slice >= cfg_.slice_timeout_s) {
         cur_.cut = through;
         cur_.time_s = t_slice;
@@ -280,7 +297,7 @@ SequencerOutput Sequencer::rt_tick(const SequencerInput& in) noexcept {
       if (!issued_) {
         const double up[3] = {in.tcp_m[0], in.tcp_m[1],
                               std::max(contact_z_ + cfg_.retract_m, in.tcp_m[2])};
-        out.cmd = move_to(up);
+        out.cmd = move_tcp_to(up);
         issued_ = true;
         ticks_in_phase_ = 1;
       } else if (motion_finished()) {
@@ -300,8 +317,8 @@ SequencerOutput Sequencer::rt_tick(const SequencerInput& in) noexcept {
     case Phase::kAdvance:
       if (!issued_) {
         slice_y_ += cfg_.slice_thickness_m;
-        const double next[3] = {cfg_.start_m[0], slice_y_, in.tcp_m[2]};
-        out.cmd = move_to(next);
+        const double next[3] = {cfg_.start_edge_m[0], slice_y_, edge_z};
+        out.cmd = move_edge_to(next);
         issued_ = true;
         ticks_in_phase_ = 1;
       } else if (motion_finished()) {
@@ -313,8 +330,10 @@ SequencerOutput Sequencer::rt_tick(const SequencerInput& in) noexcept {
     case Phase::kKnifeSwitch:
       if (step_ == Step::kLift) {
         if (!issued_) {
-          const double up[3] = {in.tcp_m[0], in.tcp_m[1], std::max(in.tcp_m[2], cfg_.start_m[2])};
-          out.cmd = move_to(up);
+          const double up[3] = {
+              in.tcp_m[0], in.tcp_m[1],
+              std::max(in.tcp_m[2], cfg_.tcp_z_for_edge(knife_, cfg_.start_edge_m[2]))};
+          out.cmd = move_tcp_to(up);
           issued_ = true;
           ticks_in_phase_ = 1;
         } else if (motion_finished()) {

@@ -31,7 +31,7 @@ const std::array<Spec, 15>& specs() {
       {Command::kSwitchKnife, "switch_knife", {"wait"}},
       {Command::kCut, "cut", {"wait", "slices", "policy", "fz_n", "vs_cm_s", "record", "food"}},
       {Command::kStop, "stop", {}},
-      {Command::kReset, "reset", {}},
+      {Command::kReset, "reset", {"protective_stop"}},
       {Command::kRecordStart, "record_start", {"path"}},
       {Command::kRecordStop, "record_stop", {}},
       {Command::kLoadFood, "load_food", {"food", "seed"}},
@@ -102,6 +102,12 @@ void plain_name(const std::string& s, const char* key) {
 }
 
 }  // namespace
+
+std::string_view sim_fault_name(SimFault f) {
+  for (const auto& e : kSimFaults)
+    if (e.fault == f) return e.name;
+  return "?";
+}
 
 std::string_view command_name(Command c) {
   for (const auto& s : specs())
@@ -205,14 +211,17 @@ ParseResult parse_request(std::string_view line, const common::ControlConfig& bo
       throw Bad{errc::kBadRequest, "load_food needs \"food\""};
     if (j.contains("seed")) q.seed = static_cast<std::uint64_t>(integer(j, "seed", 0, 1 << 30));
     if (j.contains("fault")) {
-      q.fault = text(j, "fault", 64);
-      if (std::find(kSimFaults.begin(), kSimFaults.end(), q.fault) == kSimFaults.end()) {
+      const std::string f = text(j, "fault", 64);
+      for (const auto& e : kSimFaults)
+        if (e.name == f) q.fault = e.fault;
+      if (!q.fault) {
         std::string list;
-        for (auto f : kSimFaults) list += (list.empty() ? "" : ", ") + std::string(f);
-        throw Bad{errc::kBadRequest, "fault = \"" + q.fault + "\": one of " + list};
+        for (const auto& e : kSimFaults) list += (list.empty() ? "" : ", ") + std::string(e.name);
+        throw Bad{errc::kBadRequest, "fault = \"" + f + "\": one of " + list};
       }
     }
-    if (q.cmd == Command::kSimFault && q.fault.empty())
+    if (j.contains("protective_stop")) q.protective_stop = boolean(j, "protective_stop");
+    if (q.cmd == Command::kSimFault && !q.fault)
       throw Bad{errc::kBadRequest, "sim_fault needs \"fault\""};
     if (j.contains("path")) {
       q.path = text(j, "path", 200);

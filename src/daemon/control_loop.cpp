@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "robocut/ft/gravity.hpp"
+#include "robocut/ur/command_map.hpp"
 #include "robocut/ur/register_map.hpp"
 
 namespace robocut::daemon {
@@ -33,9 +34,15 @@ ControlLoop::ControlLoop(const common::Config& cfg, const control::SequencerConf
   const auto rows = static_cast<std::size_t>(
       std::max(1.0, std::ceil(cfg.safety.blackbox_seconds / (cfg.control.period_ms * 1e-3))));
   box_.resize(rows);
+  // The first package of a session is an explicit stop (with the token): the registers may hold
+  // what a dead session left there.
+  const auto stop = ur::stop_registers(sc.stop_decel_mps2);
+  last_cmd_ = stop.cmd;
+  std::copy(stop.p, stop.p + 8, last_params_);
+  last_discrete_seq_ = ur::regs::own_stop_seq(0);
   Status s;
-  s.start_z_m = sc.start_m[2];
-  s.board_z_m = sc.board_tcp_z_m;
+  s.start_z_m = sc.tcp_z_for_edge(0, sc.start_edge_m[2]);
+  s.board_z_m = sc.tcp_z_for_edge(0, sc.board_z_m);
   slot_.write(s);
 }
 
@@ -66,6 +73,14 @@ void ControlLoop::rt_emit(EventKind k, common::TimeNs now, Fault f) noexcept {
 
 void ControlLoop::rt_handle(const ControlRequest& r) noexcept {
   bool ok = false;
+  if (!armed_.load(std::memory_order_acquire)) {
+    // Start-up: nothing is accepted before the program runs (a stop is what streams anyway).
+    const std::uint64_t prev_job = job_;
+    job_ = r.job;
+    rt_emit(EventKind::kRefused, 0, common::Fault::kNone);
+    job_ = prev_job;
+    return;
+  }
   switch (r.kind) {
     case RequestKind::kHome:
       ok = seq_.request_home();
@@ -90,7 +105,7 @@ void ControlLoop::rt_handle(const ControlRequest& r) noexcept {
       ok = seq_.request_reset();
       break;
     case RequestKind::kSetCell:
-      ok = seq_.set_cell(r.start_m, r.board_tcp_z_m);
+      ok = seq_.set_cell(r.start_edge_m, r.board_z_m);
       break;
   }
   const std::uint64_t prev_job = job_;
@@ -118,11 +133,10 @@ void ControlLoop::rt_handle(const ControlRequest& r) noexcept {
 }
 
 void ControlLoop::rt_safe_stop() noexcept {
-  double p[8] = {};
-  p[0] = seq_.config().stop_decel_mps2;
+  const auto stop = ur::stop_registers(seq_.config().stop_decel_mps2);
   // A new sequence number so the program treats it as a new command.
-  last_discrete_seq_ += 1000;
-  (void)io_.rt_send(ur::regs::kCmdStop, last_discrete_seq_, p);
+  last_discrete_seq_ = ur::regs::own_stop_seq(last_discrete_seq_);
+  (void)io_.rt_send(stop.cmd, last_discrete_seq_, stop.p);
 }
 
 void ControlLoop::rt_tick(common::TimeNs now) noexcept {
@@ -173,21 +187,20 @@ void ControlLoop::rt_tick(common::TimeNs now) noexcept {
   in.fz_n = fz_;
   for (int i = 0; i < 3; ++i) in.tcp_m[i] = rs.tcp_pose[i];
   in.q6_rad = rs.q[5];
-  const std::int32_t ack = rs.out_int[ur::regs::kAckSeq - 24];
-  in.motion_done =
-      have_robot && ack == last_discrete_seq_ && rs.out_int[ur::regs::kMotionDone - 24] == 1;
+  in.motion_done = have_robot && ur::motion_done(rs, last_discrete_seq_);
   in.safety.sensor_stamp_ns = ft_samples_ > 0 ? ft_stamp_ : 0;
   in.safety.robot_stamp_ns = have_robot ? rs.received_ns : 0;
-  in.safety.safety_mode = rs.safety_mode;
-  in.safety.robot_mode = rs.robot_mode;
-  // Running = the controller says a program runs (robot_status_bits bit 1; a program stopped by
-  // its input watchdog or from the pendant cannot clear its own state register) and ours has
-  // reported in.
-  in.safety.program_running = have_robot && (rs.robot_status_bits & 2U) != 0U &&
-                              rs.out_int[ur::regs::kState - 24] != ur::regs::kStateNotRunning;
-  if (!io_.rt_robot_connected()) seq_.rt_latch_fault(Fault::kConnectionLost);
-
-  const control::SequencerOutput out = seq_.rt_tick(in);
+  in.safety.safety = ur::safety_state_of(rs.safety_mode);
+  in.safety.robot_running = ur::robot_running(rs);
+  in.safety.program_running = have_robot && ur::program_running(rs, io_.session_token());
+  // Before the program has reported in (start-up), the loop only streams its stop: the
+  // supervisor would find "program not running" in what is the expected order of things.
+  const bool armed = armed_.load(std::memory_order_acquire);
+  control::SequencerOutput out;
+  if (armed) {
+    if (!io_.rt_robot_connected()) seq_.rt_latch_fault(Fault::kConnectionLost);
+    out = seq_.rt_tick(in);
+  }
 
   // ---- command out: every tick (it feeds the program's input watchdog)
   const auto& c = out.cmd;
@@ -195,36 +208,9 @@ void ControlLoop::rt_tick(common::TimeNs now) noexcept {
     // A new command replaces the registers; kNone repeats the last one (a discrete command is
     // not re-executed: same sequence number; a speedl outside cutting has been superseded by a
     // stop or a move already).
-    double* p = last_params_;
-    std::fill(p, p + 8, 0.0);
-    switch (c.kind) {
-      case control::MotionCommand::kSpeedL:
-        last_cmd_ = ur::regs::kCmdSpeedL;
-        p[0] = c.v_mps[0];
-        p[1] = c.v_mps[1];
-        p[2] = c.v_mps[2];
-        p[3] = c.accel;
-        break;
-      case control::MotionCommand::kStop:
-        last_cmd_ = ur::regs::kCmdStop;
-        p[0] = c.accel;
-        break;
-      case control::MotionCommand::kMoveL:
-        last_cmd_ = ur::regs::kCmdMoveL;
-        p[0] = c.target_m[0];
-        p[1] = c.target_m[1];
-        p[2] = c.target_m[2];
-        p[3] = c.speed;
-        p[4] = c.accel;
-        break;
-      case control::MotionCommand::kMoveWrist:
-        last_cmd_ = ur::regs::kCmdMoveWrist;
-        p[0] = c.q6_rad;
-        p[1] = c.speed;
-        break;
-      case control::MotionCommand::kNone:
-        break;
-    }
+    const auto reg = ur::to_registers(c);
+    last_cmd_ = reg.cmd;
+    std::copy(reg.p, reg.p + 8, last_params_);
     if (c.kind != control::MotionCommand::kSpeedL) last_discrete_seq_ = c.seq;
   }
   if (io_.rt_send(last_cmd_, last_discrete_seq_, last_params_)) {
@@ -308,12 +294,14 @@ void ControlLoop::rt_tick(common::TimeNs now) noexcept {
   st.cmd_vz_mps = r.cmd_vz_mps;
   st.limits = out.ctrl.limits;
   st.robot_connected = io_.rt_robot_connected();
+  st.armed = armed;
   st.robot_seen = robot_seen_;
   st.ft_seen = ft_samples_ > 0;
   st.safety_mode = rs.safety_mode;
   st.robot_mode = rs.robot_mode;
   st.program_state = rs.out_int[ur::regs::kState - 24];
   st.program_running = in.safety.program_running;
+  st.digital_in = rs.digital_in;
   st.job = job_;
   st.ft_samples = ft_samples_;
   st.commands_sent = sent_;
@@ -321,8 +309,12 @@ void ControlLoop::rt_tick(common::TimeNs now) noexcept {
   st.robot_read_misses = robot_misses_;
   st.sensor_age_ms = ft_samples_ > 0 ? static_cast<double>(now - ft_stamp_) * 1e-6 : -1;
   st.robot_age_ms = have_robot ? static_cast<double>(now - rs.received_ns) * 1e-6 : -1;
-  st.start_z_m = seq_.config().start_m[2];
-  st.board_z_m = seq_.config().board_tcp_z_m;
+  {
+    const auto& sc = seq_.config();
+    const int k = seq_.knife();
+    st.start_z_m = sc.tcp_z_for_edge(k, sc.start_edge_m[2]);
+    st.board_z_m = sc.tcp_z_for_edge(k, sc.board_z_m);
+  }
   slot_.write(st);
   // Fault and job-end events last: whoever handles them sees this tick's status and black box.
   if (fault_now) rt_emit(EventKind::kFault, now, out.fault);

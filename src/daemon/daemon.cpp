@@ -37,9 +37,11 @@
 #include "robocut/common/config.hpp"
 #include "robocut/common/error.hpp"
 #include "robocut/common/files.hpp"
+#include "robocut/common/knife.hpp"
 #include "robocut/common/version.hpp"
 #include "robocut/daemon/api.hpp"
 #include "robocut/daemon/control_loop.hpp"
+#include "robocut/daemon/replay.hpp"
 #include "robocut/ft/netft_udp.hpp"
 #include "robocut/ft/source_factory.hpp"
 #include "robocut/knife/classifier.hpp"
@@ -48,13 +50,17 @@
 #include "robocut/log/session_recorder.hpp"
 #include "robocut/rt/periodic_timer.hpp"
 #include "robocut/rt/rt_thread.hpp"
+#include "robocut/sim/cell_geometry.hpp"
 #include "robocut/sim/dashboard_server.hpp"
 #include "robocut/sim/food.hpp"
 #include "robocut/sim/netft_server.hpp"
 #include "robocut/sim/plant.hpp"
 #include "robocut/sim/rtde_server.hpp"
 #include "robocut/sim/sim_robot.hpp"
+#include "robocut/ur/command_map.hpp"
 #include "robocut/ur/dashboard_client.hpp"
+#include "robocut/ur/primary_client.hpp"
+#include "robocut/ur/register_map.hpp"
 #include "robocut/ur/rtde_client.hpp"
 
 namespace robocut::daemon {
@@ -78,9 +84,26 @@ std::string now_stamp() {
 }
 
 const char* knife_of(double q6) {
-  // Fruit knife down at wrist 3 = 0 (mod 2 pi), serrated at pi.
-  const double c = std::cos(q6);
-  return c > 0.7 ? "fruit" : (c < -0.7 ? "serrated" : "between");
+  const auto k = common::knife_down(q6);
+  return k ? common::knife_name(*k).data() : "between";
+}
+
+const char* safety_state_name(common::SafetyState s) {
+  switch (s) {
+    case common::SafetyState::kNormal:
+      return "normal";
+    case common::SafetyState::kReduced:
+      return "reduced";
+    case common::SafetyState::kProtectiveStop:
+      return "protective_stop";
+    case common::SafetyState::kSafeguardStop:
+      return "safeguard_stop";
+    case common::SafetyState::kEmergencyStop:
+      return "emergency_stop";
+    case common::SafetyState::kFault:
+      return "fault";
+  }
+  return "fault";
 }
 
 // ---------------------------------------------------------------- the simulated cell (--sim)
@@ -147,6 +170,9 @@ class LiveIo final : public ControlIo {
   bool rt_send(std::int32_t cmd, std::int32_t seq, const double p[8]) noexcept override {
     if (pause_req_.load()) return false;
     return rtde_.rt_send_command(cmd, seq, p);
+  }
+  [[nodiscard]] std::int32_t session_token() const noexcept override {
+    return rtde_.session_token();
   }
   bool rt_next_ft(ft::FtSample& s) noexcept override {
     if (netft_ != nullptr) return netft_->ring().try_pop(s);
@@ -215,6 +241,8 @@ struct Pending {  // a request waiting for the control thread or the learner
 struct LearnerJob {
   std::uint64_t job = 0;
   Request req;
+  uid_t uid = 0;  ///< who asked (the socket's peer credentials)
+  pid_t pid = 0;
   enum Kind { kSelectKnife, kTrialCut, kRecover } kind = kSelectKnife;
 };
 
@@ -239,7 +267,11 @@ struct Daemon::Impl {
   std::unique_ptr<SimCell> simcell;
   std::string robot_host;
   int rtde_port = 0, dash_port = 0, primary_port = 0;
-  std::string script;
+  std::string script;  // the program as uploaded (token and stop deceleration written in)
+  std::string script_path;
+  std::int32_t session_token = 0;
+  std::unique_ptr<ur::PrimaryClient> primary;
+  std::string program_error;  // the controller's last word on the program (status, faults)
   std::unique_ptr<ur::RtdeClient> rtde;
   // Declared before the sensor: its receive thread reads it until the sensor is destroyed.
   rt::LatestSlot<ft::Rotation> sensor_orientation;  ///< control thread -> F/T gravity compensation
@@ -291,8 +323,7 @@ struct Daemon::Impl {
   std::uint64_t requests = 0, request_errors = 0, clients_total = 0, blackbox_dumps = 0;
   std::string last_blackbox;
   int fault_count = 0;
-  double cell_start[3] = {};  // the cell geometry the sequencer has (command thread's copy)
-  double cell_board_z = 0;
+  control::SequencerConfig cell;  // the cell geometry the sequencer has (command thread's copy)
 
   explicit Impl(DaemonOptions o) : opt(std::move(o)) {}
 
@@ -362,50 +393,58 @@ struct Daemon::Impl {
 
   control::SequencerConfig sequencer_config() const {
     auto sc = control::SequencerConfig::from_config(cfg);
-    if (simcell) {  // the simulated cell: start 1 cm above the food in the vise
-      sc.start_m[0] = 0;
-      sc.start_m[1] = 0;
-      sc.start_m[2] = simcell->robot.food_top_z_m() + 0.01 + simcell->robot.board_tcp_z_m();
-      sc.board_tcp_z_m = simcell->robot.board_tcp_z_m();
-    }
+    if (simcell) sim::apply_cell_geometry(sim::geometry_of(simcell->robot), sc);
     return sc;
   }
 
-  void connect_robot() {
+  /// The robot must be able to run the program before anything is sent: remote control, powered
+  /// and brakes released, safety NORMAL (each refusal names what to do at the cell).
+  void check_robot() {
     if (!simcell) {
       robot_host = cfg.robot.host;
       rtde_port = cfg.robot.rtde_port;
       dash_port = cfg.robot.dashboard_port;
       primary_port = cfg.robot.primary_port;
     }
-    // The control program first (the robot must be running it before commands make sense).
-    const std::string spath = common::config_relative(cfg, cfg.robot.control_script);
+    script_path = common::config_relative(cfg, cfg.robot.control_script);
+    std::string text;
     try {
-      script = common::read_file(spath);
+      text = common::read_file(script_path);
     } catch (const Error& e) {
       throw IoError(std::string("cannot read the control program: ") + e.what() +
                     " (robot.control_script in the configuration)");
     }
-    {
-      ur::DashboardClient d(robot_host, dash_port);
-      try {
-        d.connect();
-        const auto mode = d.robot_mode();
-        spdlog::info("robot mode: {}; safety status: {}", ur::to_string(mode),
-                     ur::to_string(d.safety_status()));
-        if (!d.is_in_remote_control()) {
-          throw IoError(
-              "the robot is in local control: switch the teach pendant to remote "
-              "control (Settings > System > Remote Control) and restart robocutd");
-        }
-      } catch (const IoError& e) {
-        throw IoError(std::string("dashboard server ") + robot_host + ":" +
-                      std::to_string(dash_port) + ": " + e.what());
+    session_token = ur::draw_session_token();
+    script =
+        ur::prepare_control_program(text, script_path, session_token, cfg.control.stop_decel_mps2);
+    ur::DashboardClient d(robot_host, dash_port);
+    try {
+      d.connect();
+      const auto mode = d.robot_mode();
+      const auto safety = d.safety_status();
+      spdlog::info("robot mode: {}; safety status: {}", ur::to_string(mode), ur::to_string(safety));
+      if (!d.is_in_remote_control()) {
+        throw RobotError(
+            "the robot is in local control: switch the teach pendant to remote "
+            "control (Settings > System > Remote Control) and restart robocutd");
       }
+      if (mode != ur::RobotMode::kRunning) {
+        throw RobotError(std::string("the robot is in mode ") + ur::to_string(mode) +
+                         ", not RUNNING: power it on and release the brakes at the teach "
+                         "pendant, then start robocutd");
+      }
+      if (safety != ur::SafetyStatus::kNormal && safety != ur::SafetyStatus::kReduced) {
+        throw RobotError(std::string("the robot's safety status is ") + ur::to_string(safety) +
+                         ": clear it at the cell (docs/operations.md, faults and recovery), then "
+                         "start robocutd");
+      }
+    } catch (const IoError& e) {
+      throw IoError(std::string("dashboard server ") + robot_host + ":" +
+                    std::to_string(dash_port) + ": " + e.what());
     }
-    ur::send_script(robot_host, primary_port, script);
-    spdlog::info("control program sent to {}:{} ({} bytes)", robot_host, primary_port,
-                 script.size());
+  }
+
+  void connect_rtde() {
     ur::RtdeClientOptions ro;
     ro.host = robot_host;
     ro.port = rtde_port;
@@ -415,11 +454,69 @@ struct Daemon::Impl {
     ro.thread.priority = cfg.threads.rtde.priority;
     ro.thread.cpu = cfg.threads.rtde.cpu;
     ro.thread.policy = rt::parse_rt_policy(cfg.threads.rt_policy);
+    ro.session_token = session_token;
+    ro.stop_decel_mps2 = cfg.control.stop_decel_mps2;
     rtde = std::make_unique<ur::RtdeClient>(ro);
     rtde->connect();
     const auto* v = rtde->controller_version();
     spdlog::info("RTDE connected to {}:{}: controller {}.{}.{}.{}, {} Hz", robot_host, rtde_port,
                  v[0], v[1], v[2], v[3], cfg.robot.rtde_frequency_hz);
+  }
+
+  /// Send the program once the controller holds this session's stop and token (so the program
+  /// obeys nothing a dead session left), and wait until it reports in over RTDE. Throws
+  /// RobotError with the controller's text when it refuses the program.
+  void upload_program(double timeout_s = 5.0) {
+    const auto t0 = clock.now_ns();
+    const auto within = [&] { return common::ns_to_s(clock.now_ns() - t0) < timeout_s; };
+    ur::RobotState rs;
+    while (!(rtde->rt_latest(rs) && rs.in_token == session_token)) {
+      if (!within()) {
+        throw IoError("the controller did not take robocutd's stop and session token within " +
+                      std::to_string(timeout_s) + " s (RTDE input registers 24-26 in use?)");
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    }
+    if (!primary) primary = std::make_unique<ur::PrimaryClient>(robot_host, primary_port);
+    if (!primary->connected()) primary->connect();
+    primary->upload(script, "robocut_control", static_cast<int>(timeout_s * 1000));
+    spdlog::info("control program started on {}:{} ({} bytes, session token {})", robot_host,
+                 primary_port, script.size(), session_token);
+    while (!(rtde->rt_latest(rs) && ur::program_running(rs, session_token))) {
+      if (!within()) {
+        throw RobotError(
+            "the control program started but did not report in with this session's token "
+            "within " +
+            std::to_string(timeout_s) + " s (program state " +
+            std::to_string(rs.out_int[ur::regs::kState - 24]) + ")");
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    }
+  }
+
+  /// What the controller said since the last call: logged, and the last error kept for status.
+  void poll_controller_messages() {
+    if (primary) {
+      for (const auto& m : primary->drain()) {
+        const std::string text = ur::primary::describe(m);
+        if (m.type == ur::primary::MessageType::kRuntimeException ||
+            (m.type == ur::primary::MessageType::kErrorCode &&
+             m.level >= ur::primary::kLevelViolation)) {
+          spdlog::error("controller: {}", text);
+          program_error = text;
+          broadcast({{"event", "controller"}, {"level", "error"}, {"text", text}}, 0);
+        } else {
+          spdlog::info("controller: {}", text);
+        }
+      }
+    }
+    if (rtde) {
+      rtde->poll_messages([](const ur::TextMessage& m) {
+        const char* lvl[] = {"exception", "error", "warning", "info"};
+        spdlog::warn("controller (RTDE, {}): {} [{}]", lvl[m.level < 4 ? m.level : 3], m.text,
+                     m.source);
+      });
+    }
   }
 
   void connect_sensor() {
@@ -440,8 +537,7 @@ struct Daemon::Impl {
   void start_control() {
     io = std::make_unique<LiveIo>(*rtde, *sensor);
     const auto sc = sequencer_config();
-    for (int i = 0; i < 3; ++i) cell_start[i] = sc.start_m[i];
-    cell_board_z = sc.board_tcp_z_m;
+    cell = sc;
     loop = std::make_unique<ControlLoop>(cfg, sc, *io, cfg.sensor.netft.rate_hz);
     loop->publish_orientation(&sensor_orientation);
     rt::RtThreadSpec spec;
@@ -553,9 +649,15 @@ struct Daemon::Impl {
   void start() {
     load_configuration();
     if (opt.sim) start_sim();
-    connect_robot();
+    // The order is the safety argument (docs/protocols.md): the robot checked, RTDE streaming
+    // an explicit stop with this session's token, and only then the program, which obeys
+    // nothing until it reads that token.
+    check_robot();
+    connect_rtde();
     connect_sensor();
     start_control();
+    upload_program();
+    loop->arm();
     start_learner();
     open_socket();
     // Wait for the first robot state and F/T sample through the control loop, then READY.
@@ -760,6 +862,15 @@ struct Daemon::Impl {
     LearnerResult res;
     res.job = lj.job;
     json steps = json::array();
+    const auto refuse = [&](const std::string& why) {
+      res.code = errc::kRefused;
+      res.message = "reset refused: " + why;
+      return res;
+    };
+    // Judge the robot on state newer than the request (a person may have just cleared something).
+    const auto hb0 = loop->heartbeat();
+    for (int i = 0; i < 1000 && loop->heartbeat() < hb0 + 3; ++i)
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
     const Status st = loop->status();
     if (!st.robot_connected || !rtde->connected()) {
       steps.push_back("RTDE reconnect (full initialisation)");
@@ -774,30 +885,80 @@ struct Daemon::Impl {
       for (int i = 0; i < 200 && !loop->status().robot_connected; ++i)
         std::this_thread::sleep_for(std::chrono::milliseconds(5));
     }
-    if (st.safety_mode == ur::kSafetyProtectiveStop) {
-      ur::DashboardClient d(robot_host, dash_port);
-      d.connect();
-      ur::RecoveryOptions ro;
-      ro.progress = [&](const std::string& s) {
-        spdlog::info("recovery: {}", s);
-        steps.push_back(s);
-      };
-      ro.resend_program = [this] { ur::send_script(robot_host, primary_port, script); };
-      common::MonotonicClock c;
-      ur::recover_from_protective_stop(d, c, ro);
-      // The robot reports NORMAL again before the reset is accepted.
-      for (int i = 0; i < 400 && loop->status().safety_mode == ur::kSafetyProtectiveStop; ++i)
-        std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    // Each safety state has its own rule; a software reset never clears what a person at the
+    // cell must clear.
+    using common::SafetyState;
+    const auto safety = [&] { return ur::safety_state_of(loop->status().safety_mode); };
+    switch (safety()) {
+      case SafetyState::kNormal:
+        break;
+      case SafetyState::kReduced:
+        if (!cfg.safety.allow_reduced_mode)
+          return refuse(
+              "the robot is in reduced mode (a safety plane or input): bring it back to normal "
+              "mode at the cell, or set safety.allow_reduced_mode = true");
+        break;
+      case SafetyState::kProtectiveStop: {
+        // The controller's own rule: "always inspect cause of protective stop before
+        // unlocking". Only a person at the cell may say so.
+        const bool by_button = cfg.safety.protective_stop_ack == "digital_input";
+        if (by_button) {
+          const auto bit = std::uint64_t{1} << cfg.safety.protective_stop_ack_input;
+          if ((loop->status().digital_in & bit) == 0) {
+            return refuse(
+                "a protective stop is unlocked only after a person inspected the cell: "
+                "hold the acknowledge button (digital input " +
+                std::to_string(cfg.safety.protective_stop_ack_input) + ") and reset again");
+          }
+          steps.push_back("protective stop acknowledged at the cell (digital input " +
+                          std::to_string(cfg.safety.protective_stop_ack_input) + ")");
+        } else {
+          if (!lj.req.protective_stop || lj.uid != 0) {
+            return refuse(
+                "a protective stop is unlocked only after a person inspected the cell: as root, "
+                "robocutctl reset --protective-stop (safety.protective_stop_ack = \"root\")");
+          }
+          steps.push_back("protective stop acknowledged by root (uid 0, pid " +
+                          std::to_string(lj.pid) + ")");
+        }
+        ur::DashboardClient d(robot_host, dash_port);
+        d.connect();
+        ur::RecoveryOptions ro;
+        ro.progress = [&](const std::string& s) {
+          spdlog::info("recovery: {}", s);
+          steps.push_back(s);
+        };
+        ro.resend_program = [this] { upload_program(); };
+        common::MonotonicClock c;
+        ur::recover_from_protective_stop(d, c, ro);
+        // The robot reports NORMAL again before the reset is accepted.
+        for (int i = 0; i < 400 && safety() == SafetyState::kProtectiveStop; ++i)
+          std::this_thread::sleep_for(std::chrono::milliseconds(5));
+        break;
+      }
+      case SafetyState::kSafeguardStop:
+        return refuse(
+            "the robot is in a safeguard stop: close or reset the safeguard (light "
+            "curtain, door, enabling device) at the cell, then reset");
+      case SafetyState::kEmergencyStop:
+        return refuse(
+            "an emergency stop is pressed: release it, then power the arm on and "
+            "release the brakes at the teach pendant, then reset");
+      case SafetyState::kFault:
+        return refuse(
+            "the robot reports a safety fault or violation: read the pendant's log, "
+            "restart safety there, power on and release the brakes, then reset");
     }
-    if (!loop->status().program_running &&
-        loop->status().safety_mode != ur::kSafetyProtectiveStop) {
+    if (loop->status().robot_mode != ur::kRobotModeRunning) {
+      return refuse("the robot is in mode " + std::to_string(loop->status().robot_mode) +
+                    ", not RUNNING: power it on and release the brakes at the teach pendant");
+    }
+    if (!loop->status().program_running) {
       // Stopped by its input watchdog (the control loop stalled or the link dropped), from the
-      // pendant, or by an error: send it again and wait for it to report in.
+      // pendant, by a safety stop or an error: send it again and wait for it to report in.
       steps.push_back("control program sent again (it was not running)");
       spdlog::info("recovery: the control program is not running: sending it again");
-      ur::send_script(robot_host, primary_port, script);
-      for (int i = 0; i < 400 && !loop->status().program_running; ++i)
-        std::this_thread::sleep_for(std::chrono::milliseconds(5));
+      upload_program();
     }
     ControlRequest r;
     r.kind = RequestKind::kReset;
@@ -942,6 +1103,9 @@ struct Daemon::Impl {
              {"safety_mode", s.safety_mode},
              {"program_state", s.program_state},
              {"program_running", s.program_running},
+             {"session_token", session_token},
+             {"program_error", program_error.empty() ? json(nullptr) : json(program_error)},
+             {"safety", safety_state_name(ur::safety_state_of(s.safety_mode))},
              {"age_ms", s.robot_age_ms},
              {"read_misses", s.robot_read_misses}}},
            {"sensor", {{"samples", s.ft_samples}, {"age_ms", s.sensor_age_ms}}},
@@ -1051,20 +1215,17 @@ struct Daemon::Impl {
                                                 std::to_string(next_job - 1) + ".csv"
                                           : name;
     const std::string path = log_dir + "/" + file;
-    log::Metadata m{
-        {"food", food},
-        {"knife", knife_of(loop->status().q6_rad)},
-        {"policy", policy.dump()},
-        {"request", what},
-        {"cell_start_m", std::to_string(cell_start[0]) + "," + std::to_string(cell_start[1]) + "," +
-                             std::to_string(cell_start[2])},
-        {"board_tcp_z_m", std::to_string(cell_board_z)},
-        {"control_rate_hz", std::to_string(1000.0 / cfg.control.period_ms)},
-        {"config_digest", common::config_digest(cfg)},
-        {"source", opt.sim ? "robocutd --sim (RTDE + Net F/T over loopback)"
-                           : "robocutd (robot " + robot_host + ")"}};
+    log::Metadata m{{"food", food},
+                    {"knife", knife_of(loop->status().q6_rad)},
+                    {"policy", policy.dump()},
+                    {"request", what},
+                    {"control_rate_hz", std::to_string(1000.0 / cfg.control.period_ms)},
+                    {"config_digest", common::config_digest(cfg)},
+                    {"source", opt.sim ? "robocutd --sim (RTDE + Net F/T over loopback)"
+                                       : "robocutd (robot " + robot_host + ")"}};
     if (policy.is_object() && policy.contains("slices"))
       m["slices"] = std::to_string(policy["slices"].get<int>());
+    write_cell_geometry(cell, m);
     log::add_standard_metadata(m);
     try {
       recorder.start(path, m);
@@ -1365,9 +1526,10 @@ struct Daemon::Impl {
         r.kind = RequestKind::kCut;
         r.count = q.slices;
         // The paper's fixed policies: chop with the fruit knife, saw with the serrated knife.
-        const bool serrated = std::string(knife_of(st.q6_rad)) == "serrated";
-        r.fz_n = q.fz_n.value_or(-30.0);
-        r.vs_mps = q.vs_cm_s.value_or(serrated ? 2.0 : 0.0) * 0.01;
+        const auto fp = common::paper_fixed_policy(
+            common::knife_down(st.q6_rad).value_or(common::Knife::kFruit));
+        r.fz_n = q.fz_n.value_or(fp.fz_n);
+        r.vs_mps = q.vs_cm_s.value_or(fp.vs_cm_s) * 0.01;
         policy = {{"policy", "fixed"},
                   {"fz_n", r.fz_n},
                   {"vs_cm_s", r.vs_mps * 100},
@@ -1496,6 +1658,8 @@ struct Daemon::Impl {
         LearnerJob lj;
         lj.job = job;
         lj.req = q;
+        lj.uid = c.uid;
+        lj.pid = c.pid;
         lj.kind = LearnerJob::kRecover;
         {
           const std::lock_guard<std::mutex> l(lmu);
@@ -1552,14 +1716,15 @@ struct Daemon::Impl {
         ControlRequest r;
         r.kind = RequestKind::kSetCell;
         r.job = next_job++;
-        for (int i = 0; i < 3; ++i) r.start_m[i] = cell_start[i] = sc.start_m[i];
-        r.board_tcp_z_m = cell_board_z = sc.board_tcp_z_m;
+        cell = sc;
+        for (int i = 0; i < 3; ++i) r.start_edge_m[i] = sc.start_edge_m[i];
+        r.board_z_m = sc.board_z_m;
         (void)loop->submit(r);
         reply_ok(c, q.id_json, q.cmd,
                  {{"food", q.food},
                   {"seed", q.seed},
-                  {"start_z_m", sc.start_m[2]},
-                  {"board_tcp_z_m", sc.board_tcp_z_m}});
+                  {"start_edge_z_m", sc.start_edge_m[2]},
+                  {"board_z_m", sc.board_z_m}});
         return;
       }
       case Command::kSimFault: {
@@ -1567,14 +1732,8 @@ struct Daemon::Impl {
           reply_err(c, q.id_json, errc::kUnavailable, "sim_fault exists only with robocutd --sim");
           return;
         }
-        if (q.fault == "sensor_silent") simcell->netft.set_silent(true);
-        if (q.fault == "sensor_resume") simcell->netft.set_silent(false);
-        if (q.fault == "rtde_drop") simcell->rtde.drop_connections();
-        if (q.fault == "control_stall") control_stall = true;
-        if (q.fault == "control_resume") control_stall = false;
-        if (q.fault == "protective_stop")
-          simcell->robot.protective_stop_at(simcell->robot.time_s());
-        reply_ok(c, q.id_json, q.cmd, {{"injected", q.fault}});
+        inject_sim_fault(*q.fault);
+        reply_ok(c, q.id_json, q.cmd, {{"injected", sim_fault_name(*q.fault)}});
         return;
       }
       case Command::kShutdown:
@@ -1584,6 +1743,64 @@ struct Daemon::Impl {
       default:
         submit_motion(c, q);
         return;
+    }
+  }
+
+  void inject_sim_fault(SimFault f) {
+    auto& robot = simcell->robot;
+    using sim::SafetyEvent;
+    switch (f) {
+      case SimFault::kSensorSilent:
+        simcell->netft.set_silent(true);
+        break;
+      case SimFault::kSensorResume:
+        simcell->netft.set_silent(false);
+        break;
+      case SimFault::kRtdeDrop:
+        simcell->rtde.drop_connections();
+        break;
+      case SimFault::kControlStall:
+        control_stall = true;
+        break;
+      case SimFault::kControlResume:
+        control_stall = false;
+        break;
+      case SimFault::kProtectiveStop:
+        robot.inject_safety(SafetyEvent::kProtectiveStop);
+        break;
+      case SimFault::kSafeguardStop:
+        robot.inject_safety(SafetyEvent::kSafeguardStop);
+        break;
+      case SimFault::kSafeguardReset:
+        robot.clear_safety(SafetyEvent::kSafeguardStop);
+        break;
+      case SimFault::kReducedMode:
+        robot.inject_safety(SafetyEvent::kReducedMode);
+        break;
+      case SimFault::kReducedModeEnd:
+        robot.clear_safety(SafetyEvent::kReducedMode);
+        break;
+      case SimFault::kEmergencyStop:
+        robot.inject_safety(SafetyEvent::kEmergencyStop);
+        break;
+      case SimFault::kEmergencyRelease:
+        robot.clear_safety(SafetyEvent::kEmergencyStop);
+        break;
+      case SimFault::kSafetyFault:
+        robot.inject_safety(SafetyEvent::kSafetyFault);
+        break;
+      case SimFault::kAckButton:
+        robot.set_digital_input(cfg.safety.protective_stop_ack_input, true);
+        break;
+      case SimFault::kLocalControl:
+        simcell->dash.set_local_control(true);
+        break;
+      case SimFault::kRemoteControl:
+        simcell->dash.set_local_control(false);
+        break;
+      case SimFault::kPowerOn:
+        robot.set_robot_mode(ur::kRobotModeRunning);
+        break;
     }
   }
 
@@ -1691,6 +1908,7 @@ struct Daemon::Impl {
       }
       for (auto& r : res) finish_job(r.job, r.ok, r.code, r.message, r.result);
       progress_events();
+      poll_controller_messages();
       // Recording over the cap: stop it, say so.
       if (!recording_path.empty()) {
         const auto st = recorder.stats();
@@ -1756,6 +1974,7 @@ struct Daemon::Impl {
     }
     if (sensor) sensor->stop();
     if (rtde) rtde->disconnect();
+    if (primary) primary->disconnect();
     if (simcell) {
       simcell->dash.stop();
       simcell->netft.stop();

@@ -2,18 +2,15 @@
 
 #include <cmath>
 
+#include "robocut/sim/cell_geometry.hpp"
+
 namespace robocut::sim {
 
 using common::Vec3;
 
 control::SequencerConfig sim_sequencer_config(const Plant& plant, const common::Config& cfg) {
   control::SequencerConfig sc = control::SequencerConfig::from_config(cfg);
-  // The TCP sits edge_offset above the edge: the edge touches the board (z = 0) at that height.
-  const double edge_offset = plant.arm().position().z() - plant.edge_position().z();
-  sc.board_tcp_z_m = edge_offset;
-  sc.start_m[0] = 0.0;
-  sc.start_m[1] = 0.0;
-  sc.start_m[2] = plant.food_top_z_m() + 0.01 + edge_offset;  // 1 cm above the food
+  apply_cell_geometry(geometry_of(plant), sc);
   return sc;
 }
 

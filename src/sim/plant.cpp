@@ -57,9 +57,16 @@ Vec3 Plant::edge_position() const noexcept {
     const auto& kp = knives_.get(k);
     const Vec3 local(0, k == KnifeId::kFruit ? kp.edge_offset_m : -kp.edge_offset_m,
                      kp.lateral_offset_m);
-    edge_offset_ = tool_rotation(edge_q6_) * local;
+    edge_offset_ = tool_rotation(edge_q6_) * local;  // between the knives too (not only down)
   }
   return arm_.position() + edge_offset_;
+}
+
+Vec3 Plant::edge_offset(KnifeId k) const noexcept {
+  const auto& kp = knives_.get(k);
+  const Vec3 local(0, k == KnifeId::kFruit ? kp.edge_offset_m : -kp.edge_offset_m,
+                   kp.lateral_offset_m);
+  return tool_rotation(k == KnifeId::kFruit ? 0.0 : M_PI) * local;
 }
 
 double Plant::food_top_z_m() const noexcept { return sample_ ? sample_->p.cut_height_m() : 0.0; }

@@ -242,6 +242,7 @@ void RtdeServer::run() {
     for (auto& cp : conns) {
       Conn& c = *cp;
       if (c.dead) continue;
+      bool closed = false;
       for (;;) {
         auto area = c.rx.write_area();
         const ssize_t n = ::recv(c.fd, area.data(), area.size(), 0);
@@ -249,9 +250,10 @@ void RtdeServer::run() {
           c.rx.commit(static_cast<std::size_t>(n));
           continue;
         }
-        if (n == 0 || (errno != EAGAIN && errno != EWOULDBLOCK && errno != EINTR)) kill(c);
+        closed = n == 0 || (errno != EAGAIN && errno != EWOULDBLOCK && errno != EINTR);
         break;
       }
+      // What arrived before the client closed still counts (its last stop, for one).
       rtde::Package p;
       rtde::Reassembler::Error err;
       while (!c.dead && c.rx.next(p, err)) handle(c, p);
@@ -259,6 +261,7 @@ void RtdeServer::run() {
         ++malformed_;
         kill(c);  // a broken stream cannot be resynchronised
       }
+      if (closed) kill(c);
     }
     // One controller cycle.
     ++cycle;

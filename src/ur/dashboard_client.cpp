@@ -10,10 +10,11 @@
 #include <cstring>
 
 #include "robocut/common/error.hpp"
+#include "tcp.hpp"
 
 namespace robocut::ur {
 
-namespace {
+namespace detail {
 int open_tcp(const std::string& host, int port, const char* what) {
   addrinfo hints{};
   hints.ai_family = AF_INET;
@@ -35,6 +36,11 @@ int open_tcp(const std::string& host, int port, const char* what) {
   return fd;
 }
 
+}  // namespace detail
+
+using detail::open_tcp;
+
+namespace {
 const char* kModes[] = {"NO_CONTROLLER", "DISCONNECTED", "CONFIRM_SAFETY", "BOOTING", "POWER_OFF",
                         "POWER_ON",      "IDLE",         "BACKDRIVE",      "RUNNING", "UNKNOWN"};
 const char* kSafety[] = {"NORMAL",
@@ -164,24 +170,6 @@ bool DashboardClient::is_in_remote_control() {
   if (r == "true") return true;
   if (r == "false") return false;
   throw FormatError("dashboard 'is in remote control' answered '" + r + "'");
-}
-
-void send_script(const std::string& host, int port, const std::string& script) {
-  const int fd = open_tcp(host, port, "primary interface");
-  std::string text = script;
-  if (text.empty() || text.back() != '\n') text += '\n';
-  std::size_t off = 0;
-  while (off < text.size()) {
-    const ssize_t n = ::send(fd, text.data() + off, text.size() - off, MSG_NOSIGNAL);
-    if (n <= 0) {
-      const int e = errno;
-      ::close(fd);
-      throw IoError("sending the control program to " + host + ":" + std::to_string(port) +
-                    " failed: " + errno_text(e));
-    }
-    off += static_cast<std::size_t>(n);
-  }
-  ::close(fd);
 }
 
 void recover_from_protective_stop(DashboardClient& d, common::Clock& clock,

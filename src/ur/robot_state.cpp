@@ -10,9 +10,17 @@ namespace robocut::ur {
 
 const std::vector<std::string>& default_output_fields() {
   static const std::vector<std::string> kF = [] {
-    std::vector<std::string> f{"timestamp",          "actual_TCP_pose",   "actual_TCP_speed",
-                               "actual_q",           "robot_mode",        "safety_mode",
-                               "safety_status_bits", "robot_status_bits", "runtime_state"};
+    std::vector<std::string> f{"timestamp",
+                               "actual_TCP_pose",
+                               "actual_TCP_speed",
+                               "actual_q",
+                               "robot_mode",
+                               "safety_mode",
+                               "safety_status_bits",
+                               "robot_status_bits",
+                               "runtime_state",
+                               "actual_digital_input_bits",
+                               "input_int_register_" + std::to_string(regs::kSessionToken)};
     for (int i = 0; i < 4; ++i) f.push_back("output_int_register_" + std::to_string(24 + i));
     for (int i = 0; i < 4; ++i) f.push_back("output_double_register_" + std::to_string(24 + i));
     return f;
@@ -23,7 +31,8 @@ const std::vector<std::string>& default_output_fields() {
 const std::vector<std::string>& command_input_fields() {
   static const std::vector<std::string> kF = [] {
     std::vector<std::string> f{"input_int_register_" + std::to_string(regs::kCommand),
-                               "input_int_register_" + std::to_string(regs::kCommandSeq)};
+                               "input_int_register_" + std::to_string(regs::kCommandSeq),
+                               "input_int_register_" + std::to_string(regs::kSessionToken)};
     for (int i = 0; i < regs::kParamCount; ++i)
       f.push_back("input_double_register_" + std::to_string(regs::kParam0 + i));
     return f;
@@ -95,6 +104,10 @@ void a_out_int(RobotState& s, const std::uint8_t* p, int i) {
 void a_out_double(RobotState& s, const std::uint8_t* p, int i) {
   s.out_double[i] = rtde::get_f64(p);
 }
+void a_in_token(RobotState& s, const std::uint8_t* p, int) {
+  s.in_token = static_cast<std::int32_t>(rtde::get_u32(p));
+}
+void a_digital_in(RobotState& s, const std::uint8_t* p, int) { s.digital_in = rtde::get_u64(p); }
 
 Apply lookup(const std::string& name, int& index) {
   index = 0;
@@ -107,6 +120,8 @@ Apply lookup(const std::string& name, int& index) {
   if (name == "safety_status_bits") return a_safety_bits;
   if (name == "robot_status_bits") return a_robot_bits;
   if (name == "runtime_state") return a_runtime;
+  if (name == "actual_digital_input_bits") return a_digital_in;
+  if (name == "input_int_register_" + std::to_string(regs::kSessionToken)) return a_in_token;
   for (const auto& [prefix, fn] :
        {std::pair<std::string_view, Apply>{"output_int_register_", a_out_int},
         std::pair<std::string_view, Apply>{"output_double_register_", a_out_double}}) {
@@ -142,11 +157,13 @@ CommandEncoder::CommandEncoder(const Recipe& r) : id_(r.id), buf_(4 + r.bytes) {
 }
 
 std::span<const std::uint8_t> CommandEncoder::rt_encode(std::int32_t cmd, std::int32_t seq,
+                                                        std::int32_t token,
                                                         const double params[8]) noexcept {
-  std::uint8_t data[4 + 4 + 8 * 8];
+  std::uint8_t data[4 + 4 + 4 + 8 * 8];
   rtde::put_u32(data, static_cast<std::uint32_t>(cmd));
   rtde::put_u32(data + 4, static_cast<std::uint32_t>(seq));
-  for (int i = 0; i < 8; ++i) rtde::put_f64(data + 8 + 8 * i, params[i]);
+  rtde::put_u32(data + 8, static_cast<std::uint32_t>(token));
+  for (int i = 0; i < 8; ++i) rtde::put_f64(data + 12 + 8 * i, params[i]);
   const std::size_t n = rtde::encode_data_package(id_, {data, sizeof data}, buf_);
   return {buf_.data(), n};
 }

@@ -14,6 +14,7 @@
 #include "robocut/common/clock.hpp"
 #include "robocut/common/error.hpp"
 #include "robocut/rt/counter.hpp"
+#include "robocut/ur/register_map.hpp"
 
 namespace robocut::ur {
 
@@ -125,13 +126,17 @@ void RtdeClient::connect() {
       throw FormatError("malformed output setup reply");
     out_recipe_ = Recipe::from_reply(opt_.outputs, types, id, false);
     decoder_ = std::make_unique<StateDecoder>(out_recipe_);
-    names.clear();
-    for (const auto& n : command_input_fields()) names += (names.empty() ? "" : ",") + n;
-    send_all(b, rtde::encode_setup_inputs(names, b));
-    if (!rtde::decode_setup_reply(expect(rtde::Type::kSetupInputs), id, types))
-      throw FormatError("malformed input setup reply");
-    in_recipe_ = Recipe::from_reply(command_input_fields(), types, id, true);
-    encoder_ = std::make_unique<CommandEncoder>(in_recipe_);
+    if (opt_.command_inputs) {
+      names.clear();
+      for (const auto& n : command_input_fields()) names += (names.empty() ? "" : ",") + n;
+      send_all(b, rtde::encode_setup_inputs(names, b));
+      if (!rtde::decode_setup_reply(expect(rtde::Type::kSetupInputs), id, types))
+        throw FormatError("malformed input setup reply");
+      in_recipe_ = Recipe::from_reply(command_input_fields(), types, id, true);
+      encoder_ = std::make_unique<CommandEncoder>(in_recipe_);
+    } else {
+      encoder_.reset();
+    }
     send_all(b, rtde::encode_start(b));
     if (!rtde::decode_accepted(expect(rtde::Type::kStart), ok) || !ok) {
       throw FormatError("the controller at " + where + " refused to start RTDE synchronisation");
@@ -142,6 +147,7 @@ void RtdeClient::connect() {
     throw;
   }
   connects_.fetch_add(1);
+  broken_ = false;
   running_ = true;
   connected_ = true;
   if (opt_.realtime_thread) {
@@ -171,14 +177,52 @@ void RtdeClient::reconnect() {
 bool RtdeClient::rt_send_command(std::int32_t cmd, std::int32_t seq,
                                  const double params[8]) noexcept {
   if (!connected_.load(std::memory_order_acquire) || !encoder_) return false;
-  const auto pkg = encoder_->rt_encode(cmd, seq, params);
-  const ssize_t n = ::send(fd_, pkg.data(), pkg.size(), MSG_NOSIGNAL | MSG_DONTWAIT);
-  if (n != static_cast<ssize_t>(pkg.size())) {
+  if (tx_busy_.test_and_set(std::memory_order_acquire)) {
+    // The receive thread is sending its deadline stop and closing: never wait for it.
     send_fail_.fetch_add(1, std::memory_order_relaxed);
     return false;
   }
-  sent_.fetch_add(1, std::memory_order_relaxed);
-  return true;
+  bool ok = false;
+  if (connected_.load(std::memory_order_acquire)) {
+    const auto pkg = encoder_->rt_encode(cmd, seq, opt_.session_token, params);
+    const auto sender = opt_.send_fn != nullptr ? opt_.send_fn : &::send;
+    const ssize_t n = sender(fd_, pkg.data(), pkg.size(), MSG_NOSIGNAL | MSG_DONTWAIT);
+    if (n == static_cast<ssize_t>(pkg.size())) {
+      ok = true;
+      last_seq_.store(seq, std::memory_order_relaxed);
+    } else if (n > 0) {
+      // Half a package is in the stream: every later byte would be misread by the controller.
+      partial_.fetch_add(1, std::memory_order_relaxed);
+      connected_.store(false, std::memory_order_release);
+      broken_.store(true, std::memory_order_release);
+    }
+  }
+  tx_busy_.clear(std::memory_order_release);
+  if (ok) {
+    sent_.fetch_add(1, std::memory_order_relaxed);
+  } else {
+    send_fail_.fetch_add(1, std::memory_order_relaxed);
+  }
+  return ok;
+}
+
+void RtdeClient::rt_stop_before_close() noexcept {
+  // connected_ is already false: the control thread sends no more; wait for a send in flight.
+  while (tx_busy_.test_and_set(std::memory_order_acquire)) {
+  }
+  if (encoder_ && !broken_.load(std::memory_order_acquire)) {
+    double p[8] = {};
+    p[0] = opt_.stop_decel_mps2;
+    // A new sequence number: the program executes it as a new command.
+    const auto pkg = encoder_->rt_encode(regs::kCmdStop, regs::own_stop_seq(last_seq_.load()),
+                                         opt_.session_token, p);
+    const auto sender = opt_.send_fn != nullptr ? opt_.send_fn : &::send;
+    if (sender(fd_, pkg.data(), pkg.size(), MSG_NOSIGNAL | MSG_DONTWAIT) ==
+        static_cast<ssize_t>(pkg.size())) {
+      gap_stops_.fetch_add(1, std::memory_order_relaxed);
+    }
+  }
+  tx_busy_.clear(std::memory_order_release);
 }
 
 void RtdeClient::poll_messages(const std::function<void(const TextMessage&)>& f) {
@@ -198,12 +242,23 @@ void RtdeClient::run() {
   while (running_.load(std::memory_order_acquire)) {
     if (!first) {
       pollfd pf{fd_, POLLIN, 0};
-      const int pr = ::poll(&pf, 1, opt_.read_timeout_ms);
+      // Woken at least every 10 ms, so a partial send closes the link within that.
+      const int wait_ms = std::min(opt_.read_timeout_ms, 10);
+      int pr = 0;
+      for (int waited = 0; waited < opt_.read_timeout_ms; waited += wait_ms) {
+        pr = ::poll(&pf, 1, wait_ms);
+        if (pr != 0 || broken_.load(std::memory_order_acquire) ||
+            !running_.load(std::memory_order_acquire))
+          break;
+      }
+      if (!running_.load(std::memory_order_acquire)) break;
       if (pr == 0) {
         bump(deadline_);  // a fault: no data within the deadline
         connected_ = false;
+        rt_stop_before_close();
         break;
       }
+      if (broken_.load(std::memory_order_acquire)) break;  // a partial send: close
       if (pr < 0) continue;
       auto area = rx_.write_area();
       const ssize_t n = ::recv(fd_, area.data(), area.size(), MSG_DONTWAIT);
@@ -259,6 +314,8 @@ RtdeStats RtdeClient::stats() const {
   s.text_messages = texts_.load();
   s.commands_sent = sent_.load();
   s.send_failures = send_fail_.load();
+  s.partial_sends = partial_.load();
+  s.gap_stops = gap_stops_.load();
   s.connects = connects_.load();
   return s;
 }

@@ -21,8 +21,8 @@ namespace rtde = ur::rtde;
 namespace {
 ur::Recipe output_recipe() {
   std::string types;
-  const char* kT[] = {"DOUBLE", "VECTOR6D", "VECTOR6D", "VECTOR6D", "INT32", "INT32",
-                      "UINT32", "UINT32",   "UINT32",   "INT32",    "INT32", "INT32",
+  const char* kT[] = {"DOUBLE", "VECTOR6D", "VECTOR6D", "VECTOR6D", "INT32", "INT32", "UINT32",
+                      "UINT32", "UINT32",   "UINT64",   "INT32",    "INT32", "INT32", "INT32",
                       "INT32",  "DOUBLE",   "DOUBLE",   "DOUBLE",   "DOUBLE"};
   for (std::size_t i = 0; i < ur::default_output_fields().size(); ++i)
     types += (i ? "," : "") + std::string(kT[i]);
@@ -64,11 +64,11 @@ BENCHMARK(BM_ReassembleAndDecode);
 static void BM_EncodeCommandPackage(benchmark::State& st) {
   const auto r = ur::Recipe::from_reply(
       ur::command_input_fields(),
-      "INT32,INT32,DOUBLE,DOUBLE,DOUBLE,DOUBLE,DOUBLE,DOUBLE,DOUBLE,DOUBLE", 1, true);
+      "INT32,INT32,INT32,DOUBLE,DOUBLE,DOUBLE,DOUBLE,DOUBLE,DOUBLE,DOUBLE,DOUBLE", 1, true);
   ur::CommandEncoder enc(r);
   const double p[8] = {0.01, 0, -0.02, 1, 0, 0, 0, 0};
   std::int32_t seq = 0;
-  for (auto _ : st) benchmark::DoNotOptimize(enc.rt_encode(ur::regs::kCmdSpeedL, ++seq, p));
+  for (auto _ : st) benchmark::DoNotOptimize(enc.rt_encode(ur::regs::kCmdSpeedL, ++seq, 7, p));
 }
 BENCHMARK(BM_EncodeCommandPackage);
 

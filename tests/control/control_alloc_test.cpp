@@ -65,15 +65,16 @@ TEST(ControlAlloc, KnifeModelDecisionAllocatesNothing) {
 
 TEST(ControlAlloc, RtdeStateDecodingAndCommandEncodingAllocateNothing) {
   std::string types;
-  const char* kT[] = {"DOUBLE", "VECTOR6D", "VECTOR6D", "VECTOR6D", "INT32", "INT32",
-                      "UINT32", "UINT32",   "UINT32",   "INT32",    "INT32", "INT32",
+  const char* kT[] = {"DOUBLE", "VECTOR6D", "VECTOR6D", "VECTOR6D", "INT32", "INT32", "UINT32",
+                      "UINT32", "UINT32",   "UINT64",   "INT32",    "INT32", "INT32", "INT32",
                       "INT32",  "DOUBLE",   "DOUBLE",   "DOUBLE",   "DOUBLE"};
+  ASSERT_EQ(std::size(kT), ur::default_output_fields().size());
   for (std::size_t i = 0; i < ur::default_output_fields().size(); ++i)
     types += (i ? "," : "") + std::string(kT[i]);
   const auto out = ur::Recipe::from_reply(ur::default_output_fields(), types, 1, false);
   const auto in = ur::Recipe::from_reply(
       ur::command_input_fields(),
-      "INT32,INT32,DOUBLE,DOUBLE,DOUBLE,DOUBLE,DOUBLE,DOUBLE,DOUBLE,DOUBLE", 1, true);
+      "INT32,INT32,INT32,DOUBLE,DOUBLE,DOUBLE,DOUBLE,DOUBLE,DOUBLE,DOUBLE,DOUBLE", 1, true);
   ur::StateDecoder dec(out);
   ur::CommandEncoder enc(in);
   std::vector<std::uint8_t> payload(out.bytes, 0);
@@ -85,11 +86,11 @@ TEST(ControlAlloc, RtdeStateDecodingAndCommandEncodingAllocateNothing) {
     test::RtSection rt;
     for (int i = 0; i < 1000; ++i) {
       ok = ok && dec.rt_decode(payload, s);
-      bytes += enc.rt_encode(ur::regs::kCmdSpeedL, i, p).size();
+      bytes += enc.rt_encode(ur::regs::kCmdSpeedL, i, 7, p).size();
     }
   }
   EXPECT_TRUE(ok);
-  EXPECT_EQ(bytes, 1000U * (4 + 4 + 4 + 64));
+  EXPECT_EQ(bytes, 1000U * (4 + 4 + 4 + 4 + 64));
 }
 
 #include "robocut/sim/lockstep_cell.hpp"

@@ -148,3 +148,64 @@ TEST(Sequencer, OperatorStopIsImmediateAndNamed) {
   EXPECT_EQ(out.fault, Fault::kOperatorStop);
   EXPECT_EQ(out.cmd.kind, control::MotionCommand::kStop);
 }
+
+TEST(Sequencer, BoardWorkspaceAndStartFollowTheEdgeOfTheKnifeThatIsDown) {
+  // Two knives whose edges sit 19 and 21 cm below the TCP: the same board height means
+  // different TCP heights, and the first approach brings either edge to the same place.
+  control::SequencerConfig sc;
+  sc.edge_offset_m[0][2] = -0.19;
+  sc.edge_offset_m[1][2] = -0.21;
+  sc.edge_offset_m[1][1] = 0.004;
+  sc.board_z_m = 0.0;
+  sc.start_edge_m[0] = 0.0;
+  sc.start_edge_m[1] = 0.0;
+  sc.start_edge_m[2] = 0.05;
+  control::SafetyLimits lim;
+  lim.workspace_min_m[2] = -0.002;  // the edge may not go 2 mm below the board's top
+  for (const int k : {0, 1}) {
+    control::Sequencer seq(sc, control::ControllerParams::from_config(test::config().control), lim,
+                           0.01);
+    const double q6 = k == 0 ? 0.0 : M_PI;
+    control::SequencerInput in;
+    in.q6_rad = q6;
+    in.motion_done = true;
+    in.tcp_m[2] = 0.30;
+    const auto tick = [&](double t) {
+      in.now_ns = static_cast<common::TimeNs>(t * 1e9);
+      in.safety.sensor_stamp_ns = in.now_ns;
+      in.safety.robot_stamp_ns = in.now_ns;
+      return seq.rt_tick(in);
+    };
+    double t = 1.0;
+    ASSERT_TRUE(seq.request_home());
+    auto out = tick(t += 0.01);
+    ASSERT_EQ(out.cmd.kind, control::MotionCommand::kMoveL);
+    EXPECT_NEAR(out.cmd.target_m[2], 0.05 - sc.edge_offset_m[k][2], 1e-12) << k;
+    EXPECT_NEAR(out.cmd.target_m[1], -sc.edge_offset_m[k][1], 1e-12) << k;
+    // Descending through free air, then pressing: contact, cutting; the slice ends when this
+    // knife's edge is at the board.
+    in.tcp_m[2] = out.cmd.target_m[2];
+    for (int i = 0; i < 5; ++i) tick(t += 0.01);  // home done
+    control::SetPointSource src;
+    ASSERT_TRUE(seq.request_cut(1, src));
+    for (int i = 0; i < 5; ++i) tick(t += 0.01);  // the move above: done at once here
+    int ticks = 0;
+    bool finished = false;
+    while (!finished && ticks < 3000) {
+      ++ticks;
+      in.fz_n = seq.phase() == common::Phase::kApproach && ticks > 20 ? -5.0 : 0.0;
+      if (seq.phase() == common::Phase::kCutting) in.fz_n = -20.0;
+      out = tick(t += 0.01);
+      in.tcp_m[2] -= 0.0005;
+      finished = out.slice_finished;
+      ASSERT_NE(out.phase, common::Phase::kFault) << k << " " << common::fault_name(out.fault);
+    }
+    ASSERT_TRUE(finished) << k;
+    EXPECT_TRUE(seq.last_slice().cut) << k;
+    EXPECT_NEAR(in.tcp_m[2] + 0.0005 + sc.edge_offset_m[k][2], sc.board_z_m, 0.0006) << k;
+    // The workspace box is the edge's: 2 mm below the board latches, with either knife.
+    in.tcp_m[2] = -0.003 - sc.edge_offset_m[k][2];
+    out = tick(t += 0.01);
+    EXPECT_EQ(out.fault, common::Fault::kWorkspace) << k;
+  }
+}

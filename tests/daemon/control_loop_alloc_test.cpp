@@ -11,6 +11,15 @@ using namespace robocut;
 TEST(ControlLoopAlloc, AWholeSliceWithRecordingAllocatesNothingOnTheControlThread) {
   test::SimIo io("potato");
   daemon::ControlLoop loop(test::config(), io.sequencer_config(), io, 1000.0);
+  // Start-up (streaming the first stop until the program reports in) is checked too.
+  int startup = 0;
+  for (; startup < 100 && !loop.status().program_running; ++startup) {
+    io.advance(0.01);
+    test::RtSection rt;
+    loop.rt_tick(io.now_ns());
+  }
+  ASSERT_TRUE(loop.status().program_running);
+  loop.arm();
   rt::LatestSlot<ft::Rotation> orientation;  // published every tick, as in the daemon
   loop.publish_orientation(&orientation);
   log::SessionRecorder rec(8192);

@@ -24,7 +24,12 @@ struct Rig {
   std::vector<ControlEvent> events;
   std::size_t ticks = 0;
   explicit Rig(const std::string& food)
-      : io(food), loop(test::config(), io.sequencer_config(), io, 1000.0) {}
+      : io(food), loop(test::config(), io.sequencer_config(), io, 1000.0) {
+    // Start-up as the daemon does it: the loop streams its stop until the program reports in.
+    for (int i = 0; i < 100 && !loop.status().program_running; ++i) tick();
+    EXPECT_TRUE(loop.status().program_running);
+    loop.arm();
+  }
 
   void tick() {
     io.advance(0.01);
@@ -236,7 +241,7 @@ TEST(ControlLoop, AProgramStoppedByItsInputWatchdogLatchesProgramNotRunning) {
   ASSERT_TRUE(rig.loop.submit(rig.req(RequestKind::kReset, 2)));
   for (int i = 0; i < 3; ++i) rig.tick();
   EXPECT_EQ(rig.loop.status().phase, common::Phase::kFault);
-  rig.io.robot().set_program_running(true);  // the daemon's recovery sends the program again
+  rig.io.start_program();  // the daemon's recovery sends the program again
   for (int i = 0; i < 3; ++i) rig.tick();
   ASSERT_TRUE(rig.loop.submit(rig.req(RequestKind::kReset, 3)));
   for (int i = 0; i < 3; ++i) rig.tick();
@@ -320,4 +325,65 @@ TEST(ControlLoop, RecordingGetsOneRowPerTick) {
     ++n;
   }
   EXPECT_EQ(n, 150);
+}
+
+namespace {
+/// Tick until `phase` with the arm (or the wrist) moving; then a stop: the control step sends it
+/// at once, and within two 2 ms controller cycles the arm decelerates, then comes to rest.
+void stop_preempts(Rig& rig, common::Phase phase, bool wrist) {
+  auto moving = [&] {
+    return wrist ? std::abs(rig.io.plant().arm().wrist_speed()) > 0.5
+                 : rig.io.plant().arm().velocity().norm() > 0.02;
+  };
+  int i = 0;
+  for (; i < 6000 && !(rig.loop.status().phase == phase && moving()); ++i) rig.tick();
+  ASSERT_EQ(rig.loop.status().phase, phase) << common::phase_name(phase);
+  ASSERT_TRUE(moving()) << common::phase_name(phase);
+  const double v0 = rig.io.plant().arm().velocity().norm();
+  const double q0 = rig.io.plant().arm().wrist();
+  ASSERT_TRUE(rig.loop.submit(rig.req(RequestKind::kStop, 99)));
+  rig.loop.rt_tick(rig.io.now_ns());  // the stop goes into the registers now
+  EXPECT_EQ(rig.io.last_command(), ur::regs::kCmdStop);
+  rig.io.advance(0.004);  // two controller cycles
+  if (wrist) {
+    const double q2 = rig.io.plant().arm().wrist();
+    rig.io.advance(0.1);
+    EXPECT_NEAR(rig.io.plant().arm().wrist(), q2, 1e-9) << "the wrist stopped";
+    EXPECT_LT(std::abs(q2 - q0), 3 * 0.002 * 1.0 + 1e-9);
+  } else {
+    EXPECT_LT(rig.io.plant().arm().velocity().norm(), v0) << common::phase_name(phase);
+    rig.io.advance(0.3);
+    EXPECT_LT(rig.io.plant().arm().velocity().norm(), 1e-3) << common::phase_name(phase);
+  }
+  rig.tick();
+  EXPECT_EQ(rig.loop.status().fault, common::Fault::kOperatorStop);
+}
+}  // namespace
+
+TEST(ControlLoop, AStopHaltsTheArmWithinTwoCyclesInEveryMoveAndInTheKnifeSwitch) {
+  {
+    Rig rig("potato");
+    ASSERT_TRUE(rig.loop.submit(rig.req(RequestKind::kHome, 1)));
+    stop_preempts(rig, common::Phase::kHome, false);
+  }
+  {
+    Rig rig("potato");
+    ASSERT_TRUE(rig.loop.submit(rig.req(RequestKind::kCut, 1, 2, -30.0, 0.0)));
+    stop_preempts(rig, common::Phase::kApproach, false);  // the move above the food
+  }
+  {
+    Rig rig("cucumber");
+    ASSERT_TRUE(rig.loop.submit(rig.req(RequestKind::kCut, 1, 2, -30.0, 0.0)));
+    stop_preempts(rig, common::Phase::kRetract, false);
+  }
+  {
+    Rig rig("cucumber");
+    ASSERT_TRUE(rig.loop.submit(rig.req(RequestKind::kCut, 1, 2, -30.0, 0.0)));
+    stop_preempts(rig, common::Phase::kAdvance, false);
+  }
+  {
+    Rig rig("cucumber");
+    ASSERT_TRUE(rig.loop.submit(rig.req(RequestKind::kSwitchKnife, 1)));
+    stop_preempts(rig, common::Phase::kKnifeSwitch, true);
+  }
 }

@@ -20,6 +20,8 @@
 #include <stdexcept>
 #include <string>
 #include <thread>
+#include <utility>
+#include <vector>
 
 #include "../support/wait.hpp"
 #include "robocut/daemon/daemon.hpp"
@@ -40,8 +42,12 @@ inline std::string fresh_dir(const std::string& name) {
 /// tests assert protocol facts on a loaded 2-core machine, where a SCHED_OTHER test process can
 /// be descheduled for tens of milliseconds. The exact ages are tested on the virtual clock
 /// (daemon/control_loop_test.cpp).
+/// Extra `key = value` lines replacing the shipped ones (the key must exist in the file).
+using ConfigOverrides = std::vector<std::pair<std::string, std::string>>;
+
 inline std::string write_test_config(const std::string& dir, const std::string& log_cap_mb = "",
-                                     const std::string& log_rotate = "") {
+                                     const std::string& log_rotate = "",
+                                     const ConfigOverrides& more = {}) {
   std::ifstream in(ROBOCUT_SOURCE_DIR "/firmware_cfg/robocut.toml");
   std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   const auto set = [&](const std::string& key, const std::string& value) {
@@ -59,6 +65,7 @@ inline std::string write_test_config(const std::string& dir, const std::string& 
   set("log_dir", "\"" + dir + "/logs\"");
   if (!log_cap_mb.empty()) set("log_cap_mb", log_cap_mb);
   if (!log_rotate.empty()) set("log_rotate", log_rotate);
+  for (const auto& [k, v] : more) set(k, v);
   const std::string path = dir + "/robocut.toml";
   std::ofstream(path) << text;
   return path;
@@ -137,10 +144,10 @@ class SimDaemon {
  public:
   explicit SimDaemon(const std::string& name, const std::string& food = "cucumber",
                      const std::string& group = "", const std::string& log_cap_mb = "",
-                     const std::string& log_rotate = "") {
+                     const std::string& log_rotate = "", const ConfigOverrides& more = {}) {
     dir_ = fresh_dir(name);
     daemon::DaemonOptions o;
-    o.config_path = write_test_config(dir_, log_cap_mb, log_rotate);
+    o.config_path = write_test_config(dir_, log_cap_mb, log_rotate, more);
     o.foods_file = ROBOCUT_SOURCE_DIR "/firmware_cfg/foods.toml";
     o.knives_file = ROBOCUT_SOURCE_DIR "/firmware_cfg/knives.toml";
     o.sim = true;

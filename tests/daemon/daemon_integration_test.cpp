@@ -149,7 +149,19 @@ TEST(Daemon, AProtectiveStopFaultsAndResetRecoversThroughTheDashboard) {
   ASSERT_TRUE(sub.request({{"cmd", "subscribe"}})["ok"]);
   ASSERT_TRUE(c.request({{"cmd", "sim_fault"}, {"fault", "protective_stop"}})["ok"]);
   EXPECT_EQ(sub.wait_event("fault")["fault"], "protective_stop");
-  const json s = reset_recovers(c, "5 s rule");
+  // The group's ordinary reset does not unlock a protective stop: a person must have looked.
+  const json refused = c.request({{"cmd", "reset"}});
+  EXPECT_EQ(refused["error"]["code"], "refused");
+  EXPECT_THAT(refused["error"]["message"].get<std::string>(),
+              ::testing::HasSubstr("reset --protective-stop"));
+  EXPECT_EQ(c.request({{"cmd", "status"}})["result"]["fault"], "protective_stop");
+  // Root acknowledges (these tests run as root).
+  const json r = c.request({{"cmd", "reset"}, {"protective_stop", true}});
+  ASSERT_TRUE(r["ok"]) << r.dump();
+  EXPECT_THAT(r["result"]["steps"].dump(), ::testing::HasSubstr("acknowledged by root"));
+  EXPECT_THAT(r["result"]["steps"].dump(), ::testing::HasSubstr("5 s rule"));
+  const json s = c.request({{"cmd", "status"}})["result"];
+  EXPECT_EQ(s["phase"], "idle");
   EXPECT_EQ(s["robot"]["safety_mode"], 1);
   EXPECT_TRUE(c.request({{"cmd", "home"}, {"wait", true}})["ok"]);
 }
@@ -259,6 +271,16 @@ TEST(Daemon, KillMinus9LeavesTheSessionLogReadableUpToItsLastFlush) {
             logs.c_str(), static_cast<char*>(nullptr));
     ::_exit(127);
   }
+  // However the test ends, the child does not outlive it (it would hold ctest's output open).
+  struct Reap {
+    pid_t pid;
+    ~Reap() {
+      if (pid > 0) {
+        ::kill(pid, SIGKILL);
+        ::waitpid(pid, nullptr, 0);
+      }
+    }
+  } reap{pid};
   std::unique_ptr<ApiClient> c;
   ASSERT_TRUE(wait_until(
       [&] {
@@ -287,6 +309,7 @@ TEST(Daemon, KillMinus9LeavesTheSessionLogReadableUpToItsLastFlush) {
   ASSERT_EQ(::kill(pid, SIGKILL), 0);
   int st = 0;
   ::waitpid(pid, &st, 0);
+  reap.pid = -1;
   EXPECT_TRUE(WIFSIGNALED(st));
   log::SessionLogReader rd(path);
   log::LogRecord row;

@@ -8,9 +8,13 @@
 #include <string>
 
 #include "../sim/sim_fixture.hpp"
+#include "robocut/common/files.hpp"
 #include "robocut/daemon/control_loop.hpp"
+#include "robocut/sim/cell_geometry.hpp"
 #include "robocut/sim/plant.hpp"
+#include "robocut/sim/program_model.hpp"
 #include "robocut/sim/sim_robot.hpp"
+#include "robocut/ur/command_map.hpp"
 #include "robocut/ur/register_map.hpp"
 #include "robocut/ur/rtde_codec.hpp"
 
@@ -25,7 +29,15 @@ class SimIo final : public daemon::ControlIo {
           plant_.place_edge_above_food(0.02);
           return plant_;
         }()) {
+    start_program();
     advance(0.02);
+  }
+
+  /// Send the shipped control program with this I/O's session token (what the daemon's start-up
+  /// and recovery do over the primary interface).
+  void start_program() {
+    const std::string why = robot_.request_program(shipped_program(token_));
+    if (!why.empty()) throw std::runtime_error(why);
   }
 
   // ---- ControlIo (control thread side)
@@ -37,6 +49,7 @@ class SimIo final : public daemon::ControlIo {
     return true;
   }
   [[nodiscard]] bool rt_robot_connected() const noexcept override { return connected_; }
+  [[nodiscard]] std::int32_t session_token() const noexcept override { return token_; }
   bool rt_send(std::int32_t cmd, std::int32_t seq, const double p[8]) noexcept override {
     if (!connected_) return false;
     cmd_ = cmd;
@@ -69,6 +82,7 @@ class SimIo final : public daemon::ControlIo {
       };
       put_i("input_int_register_24", cmd_);
       put_i("input_int_register_25", seq_);
+      put_i("input_int_register_26", sent_ > 0 ? token_ : 0);
       for (int i = 0; i < 8; ++i) {
         ur::rtde::put_f64(b, params_[i]);
         robot_.input_value("input_double_register_" + std::to_string(24 + i), b);
@@ -114,10 +128,7 @@ class SimIo final : public daemon::ControlIo {
   /// The sequencer configuration for this cell (start above the food, board height).
   [[nodiscard]] control::SequencerConfig sequencer_config() const {
     auto sc = control::SequencerConfig::from_config(config());
-    sc.start_m[0] = 0;
-    sc.start_m[1] = 0;
-    sc.start_m[2] = robot_.food_top_z_m() + 0.01 + robot_.board_tcp_z_m();
-    sc.board_tcp_z_m = robot_.board_tcp_z_m();
+    sim::apply_cell_geometry(sim::geometry_of(robot_), sc);
     return sc;
   }
 
@@ -141,10 +152,12 @@ class SimIo final : public daemon::ControlIo {
     state_.robot_status_bits = ur::rtde::get_u32(b);
     robot_.output_value("runtime_state", b);
     state_.runtime_state = ur::rtde::get_u32(b);
-    for (int i = 0; i < 3; ++i) {
+    for (int i = 0; i < 4; ++i) {
       robot_.output_value(("output_int_register_" + std::to_string(24 + i)).c_str(), b);
       state_.out_int[i] = static_cast<std::int32_t>(ur::rtde::get_u32(b));
     }
+    robot_.output_value("input_int_register_26", b);
+    state_.in_token = static_cast<std::int32_t>(ur::rtde::get_u32(b));
     state_.received_ns = now_ns_;
     ++state_.packages;
     have_ = true;
@@ -161,6 +174,7 @@ class SimIo final : public daemon::ControlIo {
   int miss_every_ = 0;
   std::uint64_t reads_ = 0;
   common::TimeNs now_ns_ = 1'000'000'000;
+  std::int32_t token_ = 1234567;
   std::int32_t cmd_ = 0, seq_ = 0;
   double params_[8] = {};
   std::uint64_t sent_ = 0;

@@ -1,9 +1,15 @@
 // Shared set-up for simulator tests: the shipped libraries and configuration.
 #pragma once
 
+#include <stdexcept>
+#include <string>
+
 #include "robocut/common/config.hpp"
+#include "robocut/common/files.hpp"
 #include "robocut/sim/food.hpp"
 #include "robocut/sim/lockstep.hpp"
+#include "robocut/sim/program_model.hpp"
+#include "robocut/ur/command_map.hpp"
 
 namespace robocut::test {
 
@@ -19,6 +25,20 @@ inline const common::Config& config() {
   static const auto kCfg = common::load_config(ROBOCUT_SOURCE_DIR "/firmware_cfg/robocut.toml");
   return kCfg;
 }
+/// The shipped control program's text with `token` written in (as robocutd uploads it).
+inline std::string shipped_program_text(std::int32_t token) {
+  const std::string path = ROBOCUT_SOURCE_DIR "/firmware_cfg/robocut_control.script";
+  return ur::prepare_control_program(common::read_file(path), path, token,
+                                     config().control.stop_decel_mps2);
+}
+/// ... and its model, as the simulated controller compiles it.
+inline sim::ProgramModel shipped_program(std::int32_t token) {
+  const auto p = sim::parse_program(shipped_program_text(token));
+  if (!p.complete || p.error)
+    throw std::runtime_error("the shipped control program does not compile");
+  return p.model;
+}
+
 inline sim::Lockstep lockstep() { return sim::Lockstep(foods(), knives(), config()); }
 
 inline sim::SliceSpec spec(const std::string& food, sim::KnifeId k, double fz, double vs,

@@ -4,6 +4,7 @@
 
 #include "../support/wait.hpp"
 
+#include <algorithm>
 #include <ctime>
 #include <functional>
 
@@ -13,6 +14,7 @@
 #include "robocut/sim/dashboard_server.hpp"
 #include "robocut/sim/rtde_server.hpp"
 #include "robocut/ur/dashboard_client.hpp"
+#include "robocut/ur/primary_client.hpp"
 #include "robocut/ur/register_map.hpp"
 #include "robocut/ur/rtde_client.hpp"
 
@@ -36,6 +38,8 @@ struct Cell {
 
 TEST(DashboardServer, AnswersWithTheRealReplyStrings) {
   Cell cell;
+  EXPECT_EQ(cell.dash.handle("play"), "Failed to execute: play");  // no program loaded yet
+  ASSERT_EQ(cell.robot.request_program(test::shipped_program(5)), "");
   EXPECT_EQ(cell.dash.handle("robotmode"), "Robotmode: RUNNING");
   EXPECT_EQ(cell.dash.handle("safetystatus"), "Safetystatus: NORMAL");
   EXPECT_EQ(cell.dash.handle("power off"), "Powering off");
@@ -46,13 +50,15 @@ TEST(DashboardServer, AnswersWithTheRealReplyStrings) {
   EXPECT_EQ(cell.dash.handle("brake release"), "Brake releasing");
   EXPECT_EQ(cell.dash.handle("robotmode"), "Robotmode: RUNNING");
   EXPECT_EQ(cell.dash.handle("play"), "Starting program");
-  EXPECT_EQ(cell.dash.handle("programState"), "PLAYING robocut_control");
+  ASSERT_TRUE(
+      wait_until([&] { return cell.dash.handle("programState") == "PLAYING robocut_control"; }));
   EXPECT_EQ(cell.dash.handle("is in remote control"), "true");
   EXPECT_EQ(cell.dash.handle("make coffee"), "could not understand: 'make coffee'");
 }
 
 TEST(DashboardClient, ParsesRepliesAndRejectsUnexpectedOnes) {
   Cell cell;
+  ASSERT_EQ(cell.robot.request_program(test::shipped_program(5)), "");
   ur::DashboardClient d("127.0.0.1", cell.dash.dashboard_port());
   d.connect();
   EXPECT_EQ(d.robot_mode(), ur::RobotMode::kRunning);
@@ -64,20 +70,67 @@ TEST(DashboardClient, ParsesRepliesAndRejectsUnexpectedOnes) {
   d.power_on();
   d.brake_release();
   d.play();
-  EXPECT_TRUE(d.program_running());
+  EXPECT_TRUE(wait_until([&] { return d.program_running(); }));
 }
 
-TEST(PrimaryInterface, TheControlProgramStartsWhenItsScriptArrives) {
+TEST(PrimaryInterface, TheControlProgramStartsWhenItsScriptArrivesAndTheStartIsReported) {
   Cell cell;
-  cell.robot.set_program_running(false);
-  ur::send_script("127.0.0.1", cell.dash.primary_port(),
-                  common::read_file(ROBOCUT_SOURCE_DIR "/firmware_cfg/robocut_control.script"));
-  ASSERT_TRUE(wait_until([&] { return cell.robot.program_running(); }, 10));
+  ASSERT_FALSE(cell.robot.program_running());
+  ur::PrimaryClient p("127.0.0.1", cell.dash.primary_port());
+  p.connect();
+  p.upload(test::shipped_program_text(77), "robocut_control", 5000);  // returns on STARTED
+  EXPECT_TRUE(cell.robot.program_running());
   EXPECT_EQ(cell.dash.scripts_received(), 1);
+  EXPECT_THAT(p.controller_version(), ::testing::HasSubstr("URControl 5.15"));
+  // The connection stays open: the program's end is reported too.
+  cell.robot.stop_program();
+  ASSERT_TRUE(wait_until([&] {
+    for (const auto& m : p.drain())
+      if (m.title == "PROGRAM_XXX_STOPPED" && m.text == "robocut_control") return true;
+    return false;
+  }));
+}
+
+TEST(PrimaryInterface, AScriptWithASyntaxErrorIsRefusedWithItsLine) {
+  Cell cell;
+  ur::PrimaryClient p("127.0.0.1", cell.dash.primary_port());
+  p.connect();
+  std::string text = test::shipped_program_text(77);
+  // Drop the colon of the first while: line numbers count from the file's first line.
+  const auto at = text.find("while read_input_integer_register(26) != SESSION_TOKEN:");
+  ASSERT_NE(at, std::string::npos);
+  const int line = 1 + static_cast<int>(std::count(text.begin(), text.begin() + at, '\n'));
+  text.erase(text.find(':', at), 1);
+  try {
+    p.upload(text, "robocut_control", 5000);
+    FAIL() << "a program with a syntax error started";
+  } catch (const robocut::RobotError& e) {
+    EXPECT_THAT(e.what(), ::testing::HasSubstr("line " + std::to_string(line)));
+    EXPECT_THAT(e.what(), ::testing::HasSubstr("syntax_error_on_line:" + std::to_string(line)));
+  }
+  EXPECT_FALSE(cell.robot.program_running());
+  EXPECT_EQ(cell.dash.scripts_refused(), 1);
+}
+
+TEST(PrimaryInterface, AProgramSentInLocalControlIsRefusedAsC210) {
+  Cell cell;
+  cell.dash.set_local_control(true);
+  ur::PrimaryClient p("127.0.0.1", cell.dash.primary_port());
+  p.connect();
+  try {
+    p.upload(test::shipped_program_text(77), "robocut_control", 5000);
+    FAIL() << "a program started in local control";
+  } catch (const robocut::RobotError& e) {
+    EXPECT_THAT(e.what(), ::testing::HasSubstr("C210"));
+    EXPECT_THAT(e.what(), ::testing::HasSubstr("local control"));
+  }
+  EXPECT_FALSE(cell.robot.program_running());
 }
 
 TEST(Recovery, AProtectiveStopIsReportedOverRtdeAndRecoveredThroughTheDashboard) {
   Cell cell;
+  ASSERT_EQ(cell.robot.request_program(test::shipped_program(5)), "");
+  ASSERT_TRUE(wait_until([&] { return cell.robot.program_running(); }));
   ur::RtdeClientOptions o;
   o.port = cell.rtde.port();
   ur::RtdeClient c(o);

@@ -9,6 +9,7 @@
 #include <unistd.h>
 #include "../support/wait.hpp"
 
+#include <atomic>
 #include <cmath>
 #include <ctime>
 #include <functional>
@@ -247,8 +248,11 @@ TEST(RtdeLoopback, ReadDeadlineExpiresWhenTheControllerStopsSending) {
 
 TEST(RtdeLoopback, CommandsMoveTheArmAndTheWatchdogStopsItWhenTheClientGoesSilent) {
   Cell cell;
-  ur::RtdeClient c(cell.client_options());
+  auto o = cell.client_options();
+  o.session_token = 4242;
+  ur::RtdeClient c(o);
   c.connect();
+  ASSERT_EQ(cell.robot.request_program(test::shipped_program(4242)), "");
   ur::RobotState s0;
   ASSERT_TRUE(wait_until([&] { return c.rt_latest(s0); }));
   const double z0 =
@@ -300,4 +304,61 @@ TEST(RtdeLoopback, AnInjectedProtectiveStopIsReportedAndHaltsMotion) {
     c.rt_latest(s);
     return s.safety_mode == ur::kSafetyNormal;
   }));
+}
+
+TEST(RtdeLoopback, AReceiveGapSendsAStopBeforeTheLinkCloses) {
+  Cell cell;
+  auto o = cell.client_options();
+  o.read_timeout_ms = 30;
+  o.session_token = 99;
+  ur::RtdeClient c(o);
+  c.connect();
+  ASSERT_EQ(cell.robot.request_program(test::shipped_program(99)), "");
+  double p[8] = {0.0, 0.0, 0.01, 1.0, 0, 0, 0, 0};
+  ur::RobotState s;
+  ASSERT_TRUE(wait_until([&] {
+    c.rt_send_command(regs::kCmdSpeedL, 3, p);
+    return c.rt_latest(s) && s.tcp_speed[2] > 0.005;
+  }));
+  cell.server->skip_cycles(1000);  // the controller's data stops; our sending still works
+  ASSERT_TRUE(wait_until([&] { return !c.connected(); }, 10));
+  // The controller holds the stop: command 2, a sequence number never used before, our token.
+  std::uint8_t b[8];
+  const auto reg = [&](const char* name) {
+    cell.robot.output_value(name, b);
+    return static_cast<std::int32_t>(ur::rtde::get_u32(b));
+  };
+  ASSERT_TRUE(wait_until([&] { return reg("input_int_register_24") == regs::kCmdStop; }, 10));
+  EXPECT_EQ(c.stats().gap_stops, 1U);
+  cell.robot.output_value("input_int_register_25", b);
+  EXPECT_EQ(static_cast<std::int32_t>(ur::rtde::get_u32(b)), regs::own_stop_seq(3));
+  cell.robot.output_value("input_int_register_26", b);
+  EXPECT_EQ(static_cast<std::int32_t>(ur::rtde::get_u32(b)), 99);
+}
+
+namespace {
+std::atomic<int> g_partial_after{-1};  // the send that is cut short (counted down)
+ssize_t half_send(int fd, const void* p, std::size_t n, int flags) {
+  if (g_partial_after.fetch_sub(1) == 0) return ::send(fd, p, n / 2, flags);
+  return ::send(fd, p, n, flags);
+}
+}  // namespace
+
+TEST(RtdeLoopback, APartialSendClosesTheLinkAndAReconnectReinitialises) {
+  Cell cell;
+  auto o = cell.client_options();
+  o.send_fn = half_send;
+  ur::RtdeClient c(o);
+  c.connect();
+  double p[8] = {};
+  g_partial_after = 5;
+  for (int i = 0; i < 5; ++i) EXPECT_TRUE(c.rt_send_command(regs::kCmdStop, -1, p));
+  EXPECT_FALSE(c.rt_send_command(regs::kCmdStop, -1, p));  // half of it went out
+  EXPECT_FALSE(c.connected());
+  EXPECT_EQ(c.stats().partial_sends, 1U);
+  EXPECT_FALSE(c.rt_send_command(regs::kCmdStop, -1, p)) << "nothing more on a broken stream";
+  c.reconnect();
+  EXPECT_TRUE(c.connected());
+  EXPECT_TRUE(c.rt_send_command(regs::kCmdStop, -1, p));
+  EXPECT_EQ(c.stats().connects, 2U);
 }

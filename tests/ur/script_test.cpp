@@ -31,7 +31,7 @@ std::string script() {
 TEST(ControlScript, ReadsExactlyTheInputRegistersOfTheMap) {
   const auto s = script();
   EXPECT_EQ(uses(s, "read_input_integer_register"),
-            (std::set<int>{regs::kCommand, regs::kCommandSeq}));
+            (std::set<int>{regs::kCommand, regs::kCommandSeq, regs::kSessionToken}));
   std::set<int> params;
   for (int i = 0; i < regs::kParamCount; ++i) params.insert(regs::kParam0 + i);
   EXPECT_EQ(uses(s, "read_input_float_register"), params);
@@ -39,7 +39,7 @@ TEST(ControlScript, ReadsExactlyTheInputRegistersOfTheMap) {
 
 TEST(ControlScript, WritesExactlyTheOutputRegistersOfTheMap) {
   EXPECT_EQ(uses(script(), "write_output_integer_register"),
-            (std::set<int>{regs::kState, regs::kAckSeq, regs::kMotionDone}));
+            (std::set<int>{regs::kState, regs::kAckSeq, regs::kMotionDone, regs::kProgramToken}));
 }
 
 TEST(ControlScript, WatchesTheCommandSequenceRegisterTheClientSends) {
@@ -66,6 +66,59 @@ TEST(ControlScript, WatchesTheCommandSequenceRegisterTheClientSends) {
 TEST(ControlScript, EveryCommandOfTheMapIsHandled) {
   const auto s = script();
   for (int c : {regs::kCmdSpeedL, regs::kCmdStop, regs::kCmdMoveL, regs::kCmdMoveWrist}) {
-    EXPECT_NE(s.find("cmd == " + std::to_string(c) + ":"), std::string::npos) << c;
+    EXPECT_TRUE(std::regex_search(s, std::regex("cmd == " + std::to_string(c) + "[: ]"))) << c;
   }
+}
+
+namespace {
+/// The body of the program's main loop (after its last `while True:`).
+std::string main_loop(const std::string& s) {
+  const auto at = s.rfind("while True:");
+  return at == std::string::npos ? "" : s.substr(at);
+}
+}  // namespace
+
+TEST(ControlScript, ObeysNothingBeforeItsSessionTokenAndArmsTheWatchdogThen) {
+  const auto s = script();
+  const auto token_line = s.find(regs::kTokenLine);
+  const auto wait = s.find("while read_input_integer_register(" +
+                           std::to_string(regs::kSessionToken) + ") != SESSION_TOKEN:");
+  const auto watchdog = s.find("rtde_set_watchdog(");
+  const auto first_motion = s.find("speedl(");
+  ASSERT_NE(token_line, std::string::npos);
+  ASSERT_NE(wait, std::string::npos);
+  ASSERT_NE(watchdog, std::string::npos);
+  EXPECT_LT(token_line, wait);
+  EXPECT_LT(wait, watchdog) << "the watchdog is armed once the token streams";
+  EXPECT_LT(watchdog, first_motion);
+  // The loop checks the token every cycle and ends the program on another one.
+  const auto loop = main_loop(s);
+  EXPECT_NE(loop.find("read_input_integer_register(" + std::to_string(regs::kSessionToken) +
+                      ") != SESSION_TOKEN:"),
+            std::string::npos);
+  EXPECT_NE(loop.find("halt"), std::string::npos);
+  EXPECT_NE(s.find(regs::kStopDecelLine), std::string::npos);
+}
+
+TEST(ControlScript, MovesRunInAMotionThreadThatANewCommandKills) {
+  const auto s = script();
+  EXPECT_NE(s.find("thread move_thread():"), std::string::npos);
+  const auto thread_at = s.find("thread move_thread():");
+  const auto thread_end = s.find("\n  end", thread_at);
+  const std::string body = s.substr(thread_at, thread_end - thread_at);
+  EXPECT_NE(body.find("movel("), std::string::npos);
+  EXPECT_NE(body.find("movej("), std::string::npos);
+  const auto loop = main_loop(s);
+  EXPECT_EQ(loop.find("movel("), std::string::npos) << "no blocking move in the main loop";
+  EXPECT_EQ(loop.find("movej("), std::string::npos);
+  EXPECT_NE(loop.find("run move_thread()"), std::string::npos);
+  EXPECT_NE(loop.find("kill mover"), std::string::npos);
+  EXPECT_NE(loop.find("stopl("), std::string::npos);
+  EXPECT_NE(loop.find("stopj("), std::string::npos);
+}
+
+TEST(ControlScript, SpeedlUsesTheControllersStepTime) {
+  const auto loop = main_loop(script());
+  const std::regex speedl(R"(speedl\(\[[^\]]*\],\s*p3,\s*get_steptime\(\)\))");
+  EXPECT_TRUE(std::regex_search(loop, speedl));
 }

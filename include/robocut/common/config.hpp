@@ -69,6 +69,7 @@ struct ControlConfig {
   double max_accel_x_mps2 = 1.0;      ///< commanded sawing acceleration limit
   double contact_force_n = 0.5;       ///< Fz this far below free air (3 ticks) is contact
   double approach_speed_mps = 0.01;   ///< descent speed while looking for contact
+  double stop_decel_mps2 = 2.0;       ///< deceleration of every stop (and after a killed move)
   ForcePidConfig pid;
   SawConfig saw;
 };
@@ -79,15 +80,26 @@ struct SafetyConfig {
   double robot_max_age_ms = 20.0;   ///< robot state older than this latches robot_stale
   double slice_timeout_s = 10.0;    ///< a slice taking longer is a fault (paper: 10 s)
   std::array<double, 3> workspace_min_m{-0.8, -0.8, -0.05};
-  std::array<double, 3> workspace_max_m{0.8, 0.8, 0.8};
-  double blackbox_seconds = 5.0;  ///< state kept for the fault dump
+  std::array<double, 3> workspace_max_m{0.8, 0.8, 0.8};  ///< box for the knife's edge
+  double blackbox_seconds = 5.0;                         ///< state kept for the fault dump
+  bool allow_reduced_mode = false;  ///< false: the controller's reduced mode is a fault
+  /// Who may unlock a protective stop: "root" (robocutctl reset --protective-stop as root) or
+  /// "digital_input" (a button wired to the controller, read over RTDE) - never the group's
+  /// ordinary reset.
+  std::string protective_stop_ack = "root";
+  int protective_stop_ack_input = 0;  ///< standard digital input of the button (0..7)
 };
 
-/// Where the food sits in the cell (base frame). robocutd --sim takes these from the simulated
-/// plant instead.
+/// Where the food sits in the cell (base frame), and where each knife's edge is. Positions are
+/// of the edge of the knife that is down; the TCP follows from that knife's offset, so board
+/// height, workspace and the first approach hold for either knife. robocutd --sim takes these
+/// from the simulated plant instead.
 struct CellConfig {
-  std::array<double, 3> start_m{0.0, -0.40, 0.30};  ///< TCP above the first slice position
-  double board_tcp_z_m = 0.19;      ///< TCP height at which the down knife touches the board
+  std::array<double, 3> start_edge_m{0.0, -0.40, 0.11};  ///< edge above the first slice [m]
+  double board_z_m = 0.0;  ///< height of the board's top (where the edge touches it) [m]
+  /// Edge of the fruit knife (index 0) and of the serrated knife (1) relative to the TCP, base
+  /// frame, with that knife down [m]. Measured on the mount: never exactly alike.
+  std::array<std::array<double, 3>, 2> edge_offset_m{{{0.0, 0.0, -0.19}, {0.0, 0.0, -0.19}}};
   double slice_thickness_m = 0.01;  ///< advance along +y between slices
   double retract_m = 0.03;          ///< lift above the contact height after a slice
   double move_speed_mps = 0.1;      ///< point-to-point moves

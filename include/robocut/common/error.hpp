@@ -43,6 +43,14 @@ class UsageError : public Error {
   using Error::Error;
 };
 
+/// The robot controller refused something or reported an error: the control program did not
+/// start (a runtime exception with its line, local control), the robot is not in a state to run
+/// it (power, safety mode). The message carries the controller's own text.
+class RobotError : public Error {
+ public:
+  using Error::Error;
+};
+
 /// Describe errno `err` as "<name>: <text>" (e.g. "EPERM: Operation not permitted").
 std::string errno_text(int err);
 

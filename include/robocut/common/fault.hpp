@@ -16,7 +16,7 @@ enum class Fault : std::uint8_t {
   kRobotStale = 3,         ///< no fresh robot state within the configured age
   kWorkspace = 4,          ///< TCP outside the configured workspace box
   kSliceTimeout = 5,       ///< a slice did not finish within the time-out
-  kProtectiveStop = 6,     ///< the robot reports a protective or safeguard stop
+  kProtectiveStop = 6,     ///< the robot reports a protective stop (safety mode 3)
   kRobotMode = 7,          ///< the robot left RUNNING mode
   kProgramNotRunning = 8,  ///< the control program on the robot is not running
   kNonFinite = 9,          ///< NaN or infinity in a measurement or a command
@@ -24,9 +24,13 @@ enum class Fault : std::uint8_t {
   kConnectionLost = 11,    ///< the RTDE or sensor connection dropped
   kOperatorStop = 12,      ///< `stop` requested by an operator
   kInternal = 13,          ///< an unexpected condition in robocut itself
+  kSafeguardStop = 14,     ///< safeguard stop (safety modes 5, 12, 13): a safeguard input opened
+  kReducedMode = 15,       ///< reduced mode (2) while the configuration does not allow it
+  kEmergencyStop = 16,     ///< emergency stop (safety modes 6, 7)
+  kSafetyFault = 17,       ///< safety violation or fault, recovery mode (4, 8, 9, 10, 11)
 };
 
-inline constexpr int kFaultCount = 14;
+inline constexpr int kFaultCount = 18;
 
 /// Stable snake_case name, e.g. "force_limit".
 std::string_view fault_name(Fault f);

@@ -8,6 +8,7 @@
 #include "robocut/common/clock.hpp"
 #include "robocut/common/config.hpp"
 #include "robocut/common/fault.hpp"
+#include "robocut/common/robot_status.hpp"
 
 namespace robocut::control {
 
@@ -21,6 +22,7 @@ struct SafetyLimits {
   double slice_guard_s = 12;
   double workspace_min_m[3] = {-0.8, -0.8, -0.05};
   double workspace_max_m[3] = {0.8, 0.8, 0.8};
+  bool reduced_mode_allowed = false;  ///< reduced mode is a fault unless the cell allows it
 
   static SafetyLimits from_config(const common::SafetyConfig& s);
 };
@@ -30,14 +32,17 @@ struct SafetyInput {
   common::TimeNs sensor_stamp_ns = 0;  ///< when the newest F/T sample arrived
   common::TimeNs robot_stamp_ns = 0;   ///< when the newest robot state arrived
   double wrench[6] = {};               ///< measured, task frame
-  double tcp_m[3] = {};                ///< TCP position, base frame
+  double edge_m[3] = {};               ///< the down knife's edge, base frame (workspace box)
   double cmd_mps[2] = {};              ///< the command about to go out (vx, vz)
-  std::int32_t safety_mode = 1;        ///< RTDE safety_mode (1 normal, 3 protective stop, ...)
-  std::int32_t robot_mode = 7;         ///< RTDE robot_mode (7 running)
+  common::SafetyState safety = common::SafetyState::kNormal;  ///< the controller's safety state
+  bool robot_running = true;                                  ///< powered, brakes released, running
   bool program_running = true;
   bool slice_active = false;
   double slice_elapsed_s = 0;
 };
+
+/// The fault of a safety state (kNone for normal, and for reduced when it is allowed).
+common::Fault safety_state_fault(common::SafetyState s, bool reduced_allowed) noexcept;
 
 class SafetySupervisor {
  public:

@@ -14,7 +14,9 @@
 #include <array>
 #include <cstdint>
 
+#include "robocut/common/config.hpp"
 #include "robocut/common/fault.hpp"
+#include "robocut/common/motion.hpp"
 #include "robocut/common/phase.hpp"
 #include "robocut/control/cutting_controller.hpp"
 #include "robocut/control/safety.hpp"
@@ -22,16 +24,18 @@
 namespace robocut::control {
 
 struct SequencerConfig {
-  double start_m[3] = {0.0, 0.0, 0.30};  ///< TCP above the first slice position
-  double slice_thickness_m = 0.01;       ///< advance along +y between slices
-  double contact_force_n = 0.5;          ///< Fz this far below the free-air baseline is contact ...
-  int contact_ticks = 3;                 ///< ... for this many ticks in a row
+  double start_edge_m[3] = {0.0, 0.0, 0.11};  ///< the down knife's edge above the first slice
+  double slice_thickness_m = 0.01;            ///< advance along +y between slices
+  double contact_force_n = 0.5;      ///< Fz this far below the free-air baseline is contact ...
+  int contact_ticks = 3;             ///< ... for this many ticks in a row
   int baseline_ticks = 10;           ///< free-air ticks at the start of the descent (the baseline)
   double approach_speed_mps = 0.01;  ///< descent while looking for contact
   double move_speed_mps = 0.1;       ///< point-to-point moves
   double move_accel_mps2 = 0.5;
-  double retract_m = 0.03;         ///< lift above the contact height after a slice
-  double board_tcp_z_m = 0.19;     ///< TCP height at which the down knife touches the board
+  double retract_m = 0.03;  ///< lift above the contact height after a slice
+  double board_z_m = 0.0;   ///< height of the board's top
+  /// Edge of the fruit knife [0] / serrated knife [1] relative to the TCP with it down (base).
+  double edge_offset_m[2][3] = {{0.0, 0.0, -0.19}, {0.0, 0.0, -0.19}};
   double board_margin_m = 0.0005;  ///< the slice is through within this of the board
   double slice_timeout_s = 10.0;   ///< a slice not through by then ends as "stuck" (paper)
   double chop_episode_s = 2.0;     ///< episode length when Vs~ = 0 (no strokes to count)
@@ -42,26 +46,15 @@ struct SequencerConfig {
   double stop_decel_mps2 = 2.0;
 
   /// From the configuration: [cell] geometry and moves, the approach and time-out of [control]
-  /// and [safety]. A simulated cell overrides start_m and board_tcp_z_m from its plant.
+  /// and [safety]. A simulated cell overrides the geometry from its plant.
   static SequencerConfig from_config(const common::Config& cfg);
+  /// TCP z at which knife `k`'s edge is at height `edge_z`.
+  [[nodiscard]] double tcp_z_for_edge(int k, double edge_z) const noexcept {
+    return edge_z - edge_offset_m[k][2];
+  }
 };
 
-/// What the robot should do this tick.
-struct MotionCommand {
-  enum Kind : std::int32_t {
-    kNone = 0,
-    kSpeedL = 1,
-    kStop = 2,
-    kMoveL = 3,
-    kMoveWrist = 4
-  } kind = kNone;
-  double v_mps[3] = {};     ///< speedl
-  double accel = 0;         ///< speedl acceleration / stop deceleration / move acceleration
-  double target_m[3] = {};  ///< movel
-  double speed = 0;         ///< movel [m/s] / wrist [rad/s]
-  double q6_rad = 0;        ///< wrist 3 target
-  std::int32_t seq = 0;     ///< increments with every new discrete command (not speedl)
-};
+using MotionCommand = common::MotionCommand;
 
 struct SequencerInput {
   common::TimeNs now_ns = 0;
@@ -120,9 +113,9 @@ class Sequencer {
   /// Latch a fault found outside the supervisor's inputs (a connection dropped). RT-safe.
   void rt_latch_fault(common::Fault f) noexcept { safety_.rt_latch(f); }
   bool request_reset() noexcept;  ///< clears a latched fault; false if the cause persists
-  /// New cell geometry (another food in the vise): start above it and the board height. Only
-  /// when idle; false otherwise.
-  bool set_cell(const double start_m[3], double board_tcp_z_m) noexcept;
+  /// New cell geometry (another food in the vise): the edge's start above it and the board
+  /// height. Only when idle; false otherwise.
+  bool set_cell(const double start_edge_m[3], double board_z_m) noexcept;
   [[nodiscard]] const SequencerConfig& config() const noexcept { return cfg_; }
 
   /// One control tick. RT-safe.
@@ -133,6 +126,8 @@ class Sequencer {
   [[nodiscard]] const TrialResult& trial() const noexcept { return trial_; }
   [[nodiscard]] const SafetySupervisor& safety() const noexcept { return safety_; }
   [[nodiscard]] int slices_done() const noexcept { return slices_done_; }
+  /// The knife that is down (0 fruit, 1 serrated): the last one seen clearly down.
+  [[nodiscard]] int knife() const noexcept { return knife_; }
 
  private:
   enum class Step : std::uint8_t { kNone, kMoveAbove, kDescend, kWorking, kLift, kAdvance, kTurn };
@@ -140,7 +135,9 @@ class Sequencer {
     phase_ = p;
     step_ = s;
   }
-  MotionCommand move_to(const double t[3]) noexcept;
+  /// A linear move that brings the down knife's edge to `edge` (base frame).
+  MotionCommand move_edge_to(const double edge[3]) noexcept;
+  MotionCommand move_tcp_to(const double tcp[3]) noexcept;
   MotionCommand stop_cmd() noexcept;
 
   SequencerConfig cfg_;
@@ -169,6 +166,7 @@ class Sequencer {
   double wrist_target_ = 0;
   bool retract_after_fault_ = false;
   int contact_run_ = 0;
+  int knife_ = 0;
   int baseline_n_ = 0;
   double baseline_sum_ = 0;
 };

@@ -15,6 +15,7 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "robocut/common/config.hpp"
 
@@ -41,10 +42,51 @@ enum class Command : std::uint8_t {
 };
 
 /// What `sim_fault` can inject (robocutd --sim): the sensor stream stops or resumes, the RTDE
-/// connections drop, a protective stop, the control thread stops or resumes ticking.
-inline constexpr std::array<std::string_view, 6> kSimFaults{"sensor_silent", "sensor_resume",
-                                                            "rtde_drop",     "protective_stop",
-                                                            "control_stall", "control_resume"};
+/// connections drop, the control thread stops or resumes ticking, the controller's safety states
+/// and their clearing at the cell, the acknowledge button, the pendant's local control.
+enum class SimFault : std::uint8_t {
+  kSensorSilent,
+  kSensorResume,
+  kRtdeDrop,
+  kProtectiveStop,
+  kControlStall,
+  kControlResume,
+  kSafeguardStop,
+  kSafeguardReset,
+  kReducedMode,
+  kReducedModeEnd,
+  kEmergencyStop,
+  kEmergencyRelease,
+  kSafetyFault,
+  kAckButton,  ///< press the protective-stop acknowledge button (the configured input)
+  kLocalControl,
+  kRemoteControl,
+  kPowerOn,  ///< a person at the pendant powers the arm on and releases the brakes
+};
+struct SimFaultName {
+  SimFault fault;
+  std::string_view name;
+};
+inline constexpr std::array<SimFaultName, 17> kSimFaults{{
+    {SimFault::kSensorSilent, "sensor_silent"},
+    {SimFault::kSensorResume, "sensor_resume"},
+    {SimFault::kRtdeDrop, "rtde_drop"},
+    {SimFault::kProtectiveStop, "protective_stop"},
+    {SimFault::kControlStall, "control_stall"},
+    {SimFault::kControlResume, "control_resume"},
+    {SimFault::kSafeguardStop, "safeguard_stop"},
+    {SimFault::kSafeguardReset, "safeguard_reset"},
+    {SimFault::kReducedMode, "reduced_mode"},
+    {SimFault::kReducedModeEnd, "reduced_mode_end"},
+    {SimFault::kEmergencyStop, "emergency_stop"},
+    {SimFault::kEmergencyRelease, "emergency_release"},
+    {SimFault::kSafetyFault, "safety_fault"},
+    {SimFault::kAckButton, "ack_button"},
+    {SimFault::kLocalControl, "local_control"},
+    {SimFault::kRemoteControl, "remote_control"},
+    {SimFault::kPowerOn, "power_on"},
+}};
+std::string_view sim_fault_name(SimFault f);
 
 std::string_view command_name(Command c);
 /// Read-only requests are open to every client that can connect; the rest need the motion
@@ -71,8 +113,9 @@ struct Request {
   std::string food;   ///< load_food; the food named in session logs and dataset rows
   std::string label;  ///< select_knife with a dataset: the true class ("fruit" or "serrated")
   std::uint64_t seed = 1;
-  std::string fault;  ///< sim_fault
-  std::string path;   ///< record_start: file name inside the log directory ("" = generated)
+  std::optional<SimFault> fault;  ///< sim_fault
+  bool protective_stop = false;   ///< reset: unlock a protective stop (root: a person checked)
+  std::string path;  ///< record_start: file name inside the log directory ("" = generated)
 };
 
 /// Error codes of the API (stable strings).

@@ -35,8 +35,10 @@ class ControlIo {
   /// keeps the last good state and its stamp, so only the state's age decides robot_stale.
   virtual bool rt_robot(ur::RobotState& s) noexcept = 0;
   [[nodiscard]] virtual bool rt_robot_connected() const noexcept = 0;
-  /// One command package (register map).
+  /// One command package (register map; the I/O adds the session token).
   virtual bool rt_send(std::int32_t cmd, std::int32_t seq, const double params[8]) noexcept = 0;
+  /// The session token the program must obey (ur/register_map.hpp, the token rule).
+  [[nodiscard]] virtual std::int32_t session_token() const noexcept = 0;
   /// Next full-rate F/T sample, oldest first; false when none is queued.
   virtual bool rt_next_ft(ft::FtSample& s) noexcept = 0;
   /// Host-side tare over the next `samples` samples.
@@ -58,8 +60,8 @@ struct ControlRequest {
   std::uint64_t job = 0;
   double fz_n = 0, vs_mps = 0;  ///< set-points (trial cut, fixed cut policy)
   int count = 0;                ///< slices, or trial samples
-  double start_m[3] = {};       ///< kSetCell
-  double board_tcp_z_m = 0;     ///< kSetCell
+  double start_edge_m[3] = {};  ///< kSetCell: the edge's start above the food
+  double board_z_m = 0;         ///< kSetCell: the board's top
 };
 
 enum class EventKind : std::uint8_t {
@@ -104,15 +106,17 @@ struct Status {
   double cmd_vx_mps = 0, cmd_vz_mps = 0;
   std::uint32_t limits = 0;
   bool robot_connected = false;
+  bool armed = false;  ///< the control step runs (the program reported in at start-up)
   bool robot_seen = false, ft_seen = false;
   std::int32_t safety_mode = 0, robot_mode = -1, program_state = 0;
   bool program_running = false;  ///< controller's program-running bit and our program's state
+  std::uint64_t digital_in = 0;  ///< the controller's digital inputs (acknowledge button)
   std::uint64_t job = 0;
   std::uint64_t ft_samples = 0;
   std::uint64_t commands_sent = 0, send_failures = 0;
   std::uint64_t robot_read_misses = 0;  ///< ticks that reused the last good robot state
   double sensor_age_ms = 0, robot_age_ms = 0;
-  double start_z_m = 0, board_z_m = 0;  ///< for progress (depth fraction)
+  double start_z_m = 0, board_z_m = 0;  ///< TCP heights of the start and the board (progress)
 };
 
 class ControlLoop {
@@ -122,6 +126,9 @@ class ControlLoop {
               double ft_rate_hz);
 
   // ---- command thread
+  /// Start running the control step: once the control program has reported in with this
+  /// session's token (until then every tick streams the session's first stop). Call once.
+  void arm() noexcept { armed_.store(true, std::memory_order_release); }
   bool submit(const ControlRequest& r) noexcept { return from_command_.try_push(r); }
   bool poll_event(ControlEvent& e) noexcept { return events_.try_pop(e); }
   [[nodiscard]] Status status() const noexcept {
@@ -177,6 +184,7 @@ class ControlLoop {
   rt::SpscRing<TrialRecord> trials_{4};
   rt::LatestSlot<Status> slot_;
   std::atomic<std::uint64_t> ticks_{0};
+  std::atomic<bool> armed_{false};
   std::atomic<log::SessionRecorder*> rec_{nullptr};
   std::atomic<common::TimeNs> rec_t0_{0};
   std::atomic<std::uint64_t> rows_dropped_{0};

@@ -58,6 +58,8 @@ class Plant {
   [[nodiscard]] std::optional<KnifeId> knife_down() const noexcept;
   /// Position of the down knife's edge (base frame).
   [[nodiscard]] common::Vec3 edge_position() const noexcept;
+  /// Edge of knife `k` relative to the TCP (base frame) when that knife is down.
+  [[nodiscard]] common::Vec3 edge_offset(KnifeId k) const noexcept;
   /// Depth of the down knife's edge below the food top (negative above it).
   [[nodiscard]] double edge_depth_m() const noexcept;
   [[nodiscard]] double food_top_z_m() const noexcept;

@@ -65,9 +65,6 @@ class DashboardClient {
   std::string buf_;
 };
 
-/// Send a URScript program to the primary interface (30001). Throws IoError.
-void send_script(const std::string& host, int port, const std::string& script);
-
 /// The recovery a daemon runs after a protective stop: confirm PROTECTIVE_STOP, wait out the
 /// 5 s rule (retrying unlock every second, at most `max_wait_s`), close the safety popup, wait for
 /// RUNNING, restart the program (play, or re-send the script through `resend_program`).
@@ -75,7 +72,7 @@ void send_script(const std::string& host, int port, const std::string& script);
 struct RecoveryOptions {
   double max_wait_s = 30;
   std::function<void(const std::string&)> progress;
-  std::function<void()> resend_program;  ///< if set, used instead of `play`
+  std::function<void()> resend_program;  ///< if set, used instead of `play` (a checked upload)
 };
 void recover_from_protective_stop(DashboardClient& d, common::Clock& clock,
                                   const RecoveryOptions& o = {});

@@ -21,6 +21,8 @@ struct RobotState {
   std::uint32_t robot_status_bits = 0;  ///< bit 1: program running
   std::uint32_t runtime_state = 0;      ///< 2 PLAYING
   std::int32_t out_int[8] = {};         ///< output_int_register_24..31
+  std::int32_t in_token = 0;            ///< input_int_register_26 as the controller holds it
+  std::uint64_t digital_in = 0;         ///< actual_digital_input_bits
   double out_double[8] = {};            ///< output_double_register_24..31
   std::int64_t received_ns = 0;         ///< host monotonic time of arrival
   std::uint64_t packages = 0;           ///< data packages received on this connection
@@ -75,8 +77,9 @@ class StateDecoder {
 class CommandEncoder {
  public:
   explicit CommandEncoder(const Recipe& r);
-  /// Fill the package for command `cmd`, sequence `seq`, params; returns its bytes.
-  std::span<const std::uint8_t> rt_encode(std::int32_t cmd, std::int32_t seq,
+  /// Fill the package for command `cmd`, sequence `seq`, session `token`, params; returns its
+  /// bytes.
+  std::span<const std::uint8_t> rt_encode(std::int32_t cmd, std::int32_t seq, std::int32_t token,
                                           const double params[8]) noexcept;
 
  private:

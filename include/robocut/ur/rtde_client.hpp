@@ -4,9 +4,14 @@
 // controller version, the output recipe at the configured frequency, the command input recipe in
 // registers 24-47, start) and then hands the socket to a receive thread that drains it without
 // pause (the controller drops clients that stop reading) and publishes RobotState to a
-// latest-value slot. No data package within the read deadline is a fault: the socket is closed
-// and connected() turns false. reconnect() repeats the whole initialisation; a bare socket
-// reconnect silently gets no data.
+// latest-value slot. No data package within the read deadline is a fault: the receive thread
+// sends one explicit stop (the link may still carry it: a stalled receive path is not a dead
+// send path), then closes the socket, and connected() turns false. A send that the kernel took
+// only in part leaves half a package in the stream, which the controller would misread: the link
+// is closed at once. reconnect() repeats the whole initialisation; a bare socket reconnect
+// silently gets no data.
+//
+// Every command package carries the session token (register map, kSessionToken).
 //
 // Thread contract: connect/reconnect/disconnect from one (non-RT) thread; rt_latest() and
 // rt_send_command() from the control thread; poll_messages() from a non-RT thread.
@@ -33,8 +38,15 @@ struct RtdeClientOptions {
   int read_timeout_ms = 50;   ///< no data package for this long is a fault
   int setup_timeout_ms = 2000;
   std::vector<std::string> outputs = default_output_fields();
+  /// Set up the command input recipe (registers 24-26, parameters). false: an observer that only
+  /// reads (a second client beside robocutd, whose inputs would be IN_USE).
+  bool command_inputs = true;
   bool realtime_thread = false;
   rt::RtThreadSpec thread{"rc-rtde", 84, -1, false, 64 * 1024, rt::RtPolicy::kBestEffort};
+  std::int32_t session_token = 0;  ///< written into every command package (never 0 in use)
+  double stop_decel_mps2 = 2.0;    ///< of the stop sent when the read deadline expires
+  /// The send call (tests inject partial writes); ::send otherwise.
+  ssize_t (*send_fn)(int, const void*, std::size_t, int) = nullptr;
 };
 
 struct TextMessage {
@@ -51,6 +63,8 @@ struct RtdeStats {
   std::uint64_t text_messages = 0;
   std::uint64_t commands_sent = 0;
   std::uint64_t send_failures = 0;
+  std::uint64_t partial_sends = 0;  ///< sends the kernel took in part: the link was closed
+  std::uint64_t gap_stops = 0;      ///< stops sent because the read deadline expired
   std::uint64_t connects = 0;
 };
 
@@ -71,8 +85,12 @@ class RtdeClient {
 
   /// Newest state; false if none has arrived on this connection. RT-safe.
   bool rt_latest(RobotState& s) const noexcept { return slot_.read(s) > 0; }
-  /// Send one command package (register map). RT-safe: pre-encoded buffer, one non-blocking send.
+  /// Send one command package (register map, with the session token). RT-safe: pre-encoded
+  /// buffer, one non-blocking send. False when not connected, when the kernel buffer is full
+  /// (nothing was written: the stream is intact), or when the send was partial (the link is then
+  /// closed).
   bool rt_send_command(std::int32_t cmd, std::int32_t seq, const double params[8]) noexcept;
+  [[nodiscard]] std::int32_t session_token() const noexcept { return opt_.session_token; }
   /// Hand text messages from the controller to `f` (for logging). Non-RT.
   void poll_messages(const std::function<void(const TextMessage&)>& f);
 
@@ -84,6 +102,7 @@ class RtdeClient {
  private:
   void run();
   void send_all(const std::uint8_t* p, std::size_t n);
+  void rt_stop_before_close() noexcept;
   rtde::Package expect(rtde::Type t);
 
   RtdeClientOptions opt_;
@@ -99,7 +118,12 @@ class RtdeClient {
   rt::LatestSlot<RobotState> slot_;
   rt::SpscRing<TextMessage> messages_{64, rt::OnFull::kOverwriteOldest};
   std::atomic<std::uint64_t> packages_{0}, gaps_{0}, deadline_{0}, malformed_{0}, texts_{0},
-      sent_{0}, send_fail_{0}, connects_{0};
+      sent_{0}, send_fail_{0}, partial_{0}, gap_stops_{0}, connects_{0};
+  // The control thread and the receive thread (its stop on a deadline) both send: whoever holds
+  // this flag writes a whole package. The control thread never waits for it (it skips a tick).
+  std::atomic_flag tx_busy_ = ATOMIC_FLAG_INIT;
+  std::atomic<bool> broken_{false};        // a partial send: the receive thread closes
+  std::atomic<std::int32_t> last_seq_{0};  // for the deadline stop's sequence number
 };
 
 }  // namespace robocut::ur
