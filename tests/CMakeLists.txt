@@ -67,6 +67,12 @@ add_test(NAME robocutd_check_config_names_line_and_key
 set_tests_properties(robocutd_check_config_names_line_and_key PROPERTIES LABELS unit
   PASS_REGULAR_EXPRESSION "bad_config.toml:4: control.target_force_min_n = -45: must be in \\[-30, 0\\]")
 
+add_test(NAME robocutd_check_config_refuses_what_it_cannot_use
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/apps/check_config.sh
+          ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}/robocutd ${PROJECT_SOURCE_DIR}/firmware_cfg/robocut.toml
+          ${CMAKE_CURRENT_BINARY_DIR}/check_config)
+set_tests_properties(robocutd_check_config_refuses_what_it_cannot_use PROPERTIES LABELS unit)
+
 if(ROBOCUT_BUILD_BENCHMARKS)
   add_subdirectory(bench)
 endif()
@@ -137,7 +143,7 @@ robocut_test(daemon_test SOURCES daemon/control_loop_test.cpp daemon/api_test.cp
   daemon/replay_test.cpp
   DEPS robocut::daemon)
 robocut_test(daemon_integration_test SOURCES daemon/daemon_integration_test.cpp
-  daemon/restart_test.cpp daemon/robot_side_test.cpp
+  daemon/restart_test.cpp daemon/robot_side_test.cpp daemon/hardening_test.cpp
   DEPS robocut::daemon LABELS integration)
 add_dependencies(daemon_integration_test robocutd robocutctl robocut-sim)
 
@@ -160,3 +166,8 @@ set_tests_properties(robocut_replay_reproduces_a_recorded_session PROPERTIES LAB
 add_test(NAME robocut_replay_rejects_a_missing_log
   COMMAND robocut-replay ${PROJECT_SOURCE_DIR}/tests/data/sessions/no_such.csv)
 set_tests_properties(robocut_replay_rejects_a_missing_log PROPERTIES LABELS unit WILL_FAIL TRUE)
+# A header value that is not a number: exit 2 with the key named, not an abort (exit 134).
+add_test(NAME robocut_replay_names_a_bad_header_value
+  COMMAND sh -c "${CMAKE_RUNTIME_OUTPUT_DIRECTORY}/robocut-replay ${PROJECT_SOURCE_DIR}/tests/data/bad_header_session.csv; echo exit=$?")
+set_tests_properties(robocut_replay_names_a_bad_header_value PROPERTIES LABELS unit
+  PASS_REGULAR_EXPRESSION "metadata slices = 'abc'.*exit=2")

@@ -77,6 +77,7 @@ int main(int argc, char** argv) {
   if (!check_file.empty()) {
     try {
       const auto cfg = robocut::common::load_config(check_file);
+      robocut::daemon::check_configured_files(cfg);
       std::cout << "# effective configuration from " << check_file << " (digest "
                 << robocut::common::config_digest(cfg) << ")\n"
                 << robocut::common::to_toml(cfg);

@@ -1,5 +1,6 @@
 #include "robocut/common/config.hpp"
 
+#include <sys/stat.h>
 #include <toml++/toml.h>
 
 #include <cstdio>
@@ -23,6 +24,14 @@ void read_thread(Section s, ThreadConfig& t) {
   s.integer("priority", t.priority, 1, 99);
   s.integer("cpu", t.cpu, -1, 1023);
   s.finish();
+}
+
+/// "file:line" of a dotted key (the line of the first key named), "file" when it is absent:
+/// cross-key rules name where to look.
+std::string where_key(const toml::table& root, const std::string& file, const std::string& key) {
+  const toml::node* n = root.at_path(key).node();
+  if (n == nullptr) return file + " (default of " + key + ")";
+  return file + ":" + std::to_string(n->source().begin.line);
 }
 
 Config read_all(const toml::table& root, const std::string& file) {
@@ -102,12 +111,14 @@ Config read_all(const toml::table& root, const std::string& file) {
     }
     s.finish();
     if (c.control.target_force_min_n >= c.control.target_force_max_n) {
-      errs.push_back(file + ": control.target_force_min_n (" + fmt_num(k.target_force_min_n) +
+      errs.push_back(where_key(root, file, "control.target_force_min_n") +
+                     ": control.target_force_min_n (" + fmt_num(k.target_force_min_n) +
                      ") must be below control.target_force_max_n (" +
                      fmt_num(k.target_force_max_n) + ")");
     }
     if (k.period_ms * 1e-3 * 500.0 < 0.999) {
-      errs.push_back(file + ": control.period_ms = " + fmt_num(k.period_ms) +
+      errs.push_back(where_key(root, file, "control.period_ms") +
+                     ": control.period_ms = " + fmt_num(k.period_ms) +
                      ": the control rate may be at most 500 Hz (period >= 2 ms)");
     }
   }
@@ -127,12 +138,14 @@ Config read_all(const toml::table& root, const std::string& file) {
     s.finish();
     for (int i = 0; i < 3; ++i) {
       if (z.workspace_min_m[i] >= z.workspace_max_m[i]) {
-        errs.push_back(file + ": safety.workspace_min_m[" + std::to_string(i) +
+        errs.push_back(where_key(root, file, "safety.workspace_min_m") +
+                       ": safety.workspace_min_m[" + std::to_string(i) +
                        "] must be below safety.workspace_max_m[" + std::to_string(i) + "]");
       }
     }
     if (z.force_limit_n <= -c.control.target_force_min_n) {
-      errs.push_back(file + ": safety.force_limit_n (" + fmt_num(z.force_limit_n) +
+      errs.push_back(where_key(root, file, "safety.force_limit_n") + ": safety.force_limit_n (" +
+                     fmt_num(z.force_limit_n) +
                      ") must exceed the largest target force |control.target_force_min_n| (" +
                      fmt_num(-c.control.target_force_min_n) + ")");
     }
@@ -162,7 +175,8 @@ Config read_all(const toml::table& root, const std::string& file) {
     }
     s.finish();
     if (k.board_z_m >= k.start_edge_m[2]) {
-      errs.push_back(file + ": cell.board_z_m (" + fmt_num(k.board_z_m) +
+      errs.push_back(where_key(root, file, "cell.board_z_m") + ": cell.board_z_m (" +
+                     fmt_num(k.board_z_m) +
                      ") must be below the start height of the edge cell.start_edge_m[2] (" +
                      fmt_num(k.start_edge_m[2]) + ")");
     }
@@ -189,7 +203,8 @@ Config read_all(const toml::table& root, const std::string& file) {
     s.string("knife_model", p.knife_model);
     s.finish();
     if (p.socket.size() >= 108) {
-      errs.push_back(file + ": paths.socket is " + std::to_string(p.socket.size()) +
+      errs.push_back(where_key(root, file, "paths.socket") + ": paths.socket is " +
+                     std::to_string(p.socket.size()) +
                      " characters: a Unix socket path must be shorter than 108");
     }
   }
@@ -216,6 +231,18 @@ Config parse_config(std::string_view text, const std::string& source_name) {
 }
 
 Config load_config(const std::string& path) {
+  // Only a regular file: a directory would read as empty (all defaults, silently), a FIFO or a
+  // device would block the daemon at start-up.
+  struct stat st {};
+  if (::stat(path.c_str(), &st) != 0)
+    throw IoError("cannot open configuration file '" + path + "': " + errno_text(errno));
+  if (!S_ISREG(st.st_mode)) {
+    throw ConfigError("configuration file '" + path + "' is " +
+                      (S_ISDIR(st.st_mode)    ? "a directory"
+                       : S_ISFIFO(st.st_mode) ? "a FIFO"
+                                              : "not a regular file") +
+                      ": give the path of a robocut.toml");
+  }
   std::ifstream probe(path, std::ios::binary);
   if (!probe) throw IoError("cannot open configuration file '" + path + "': " + errno_text(errno));
   return parse_config(read_file(path), path);

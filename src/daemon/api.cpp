@@ -136,8 +136,10 @@ ParseResult parse_request(std::string_view line, const common::ControlConfig& bo
   json j;
   try {
     j = json::parse(line);
-  } catch (const json::parse_error& e) {
-    r.error = {errc::kParse, std::string("not valid JSON: ") + e.what(), ""};
+  } catch (const json::exception& e) {
+    // Any malformed line: syntax, ill-formed UTF-8, a number beyond double (1e400). The parser's
+    // message quotes the offending bytes: made printable before it goes into a reply.
+    r.error = {errc::kParse, "not valid JSON: " + printable(e.what(), 300), ""};
     return r;
   }
   if (!j.is_object()) {
@@ -145,7 +147,7 @@ ParseResult parse_request(std::string_view line, const common::ControlConfig& bo
     return r;
   }
   Request q;
-  if (j.contains("id")) q.id_json = j["id"].dump();
+  if (j.contains("id")) q.id_json = j["id"].dump(-1, ' ', false, json::error_handler_t::replace);
   try {
     if (!j.contains("cmd")) throw Bad{errc::kBadRequest, "missing \"cmd\""};
     if (!j["cmd"].is_string()) throw Bad{errc::kBadRequest, "\"cmd\" must be a string"};
@@ -237,8 +239,32 @@ ParseResult parse_request(std::string_view line, const common::ControlConfig& bo
 
 std::string error_reply(const ApiError& e) {
   json j{{"ok", false}, {"error", {{"code", e.code}, {"message", e.message}}}};
-  if (!e.id_json.empty()) j["id"] = json::parse(e.id_json);
-  return j.dump();
+  if (!e.id_json.empty()) j["id"] = json::parse(e.id_json, nullptr, false);
+  // Never throws on text that is not UTF-8: such bytes become U+FFFD.
+  return j.dump(-1, ' ', false, json::error_handler_t::replace);
+}
+
+bool is_stop_request(std::string_view line) {
+  const json j = json::parse(line, nullptr, false);  // no exceptions: discarded on error
+  return j.is_object() && j.contains("cmd") && j["cmd"] == "stop";
+}
+
+std::string printable(std::string_view b, std::size_t max) {
+  static const char* hex = "0123456789abcdef";
+  std::string out;
+  const std::size_t n = std::min(b.size(), max);
+  for (std::size_t i = 0; i < n; ++i) {
+    const auto c = static_cast<unsigned char>(b[i]);
+    if (c >= 0x20 && c < 0x7f) {
+      out += static_cast<char>(c);
+    } else {
+      out += "\\x";
+      out += hex[c >> 4];
+      out += hex[c & 15];
+    }
+  }
+  if (b.size() > max) out += "...";
+  return out;
 }
 
 }  // namespace robocut::daemon

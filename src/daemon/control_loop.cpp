@@ -67,6 +67,7 @@ void ControlLoop::rt_emit(EventKind k, common::TimeNs now, Fault f) noexcept {
   e.fault = f;
   e.slice = seq_.slices_done();
   e.t_ns = now;
+  e.tick = tick_;
   if (k == EventKind::kSliceFinished) e.slice_stats = seq_.last_slice();
   (void)events_.try_push(e);  // a full event ring (nobody listening) drops events, never blocks
 }

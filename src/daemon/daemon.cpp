@@ -42,6 +42,7 @@
 #include "robocut/daemon/api.hpp"
 #include "robocut/daemon/control_loop.hpp"
 #include "robocut/daemon/replay.hpp"
+#include "robocut/ft/gravity.hpp"
 #include "robocut/ft/netft_udp.hpp"
 #include "robocut/ft/source_factory.hpp"
 #include "robocut/knife/classifier.hpp"
@@ -73,6 +74,11 @@ namespace fs = std::filesystem;
 namespace {
 
 std::string errno_str(int e) { return std::strerror(e); }
+
+/// A reply or event line: never throws on text that is not UTF-8 (such bytes become U+FFFD).
+std::string dump_line(const json& j) {
+  return j.dump(-1, ' ', false, json::error_handler_t::replace);
+}
 
 std::string now_stamp() {
   const std::time_t t = std::time(nullptr);
@@ -217,6 +223,11 @@ struct Client {
   int fd = -1;
   std::uint64_t id = 0;
   std::string in, out;
+  struct Line {
+    std::string text;
+    bool too_long = false;  // the place of a line that was over kMaxRequestBytes
+  };
+  std::deque<Line> lines;   // complete requests not yet handled (oldest first)
   bool discarding = false;  // inside an over-long line
   bool subscribed = false;
   bool may_move = false;
@@ -885,6 +896,15 @@ struct Daemon::Impl {
       for (int i = 0; i < 200 && !loop->status().robot_connected; ++i)
         std::this_thread::sleep_for(std::chrono::milliseconds(5));
     }
+    if (st.fault == Fault::kSensorStale || st.fault == Fault::kSensorStatus) {
+      // The stream may have been taken by another client or stopped: ask for it again and wait
+      // for samples newer than the request.
+      steps.push_back("F/T stream requested again");
+      const auto n0 = loop->status().ft_samples;
+      sensor->restart();
+      for (int i = 0; i < 500 && loop->status().ft_samples < n0 + 20; ++i)
+        std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    }
     // Each safety state has its own rule; a software reset never clears what a person at the
     // cell must clear.
     using common::SafetyState;
@@ -1073,8 +1093,8 @@ struct Daemon::Impl {
 
   void reply_ok(Client& c, const std::string& id_json, Command cmd, const json& result) {
     json j{{"ok", true}, {"cmd", command_name(cmd)}, {"result", result}};
-    if (!id_json.empty()) j["id"] = json::parse(id_json);
-    send_line(c, j.dump());
+    if (!id_json.empty()) j["id"] = json::parse(id_json, nullptr, false);
+    send_line(c, dump_line(j));
   }
   void reply_err(Client& c, const std::string& id_json, const std::string& code,
                  const std::string& msg) {
@@ -1133,10 +1153,19 @@ struct Daemon::Impl {
            {"blackbox", last_blackbox.empty() ? json(nullptr) : json(last_blackbox)},
            {"learner", {{"job", learner_job.load()}, {"busy_iterations", busy_iterations.load()}}},
            {"mode", opt.sim ? "sim" : "live"}};
-    if (simcell) j["food"] = simcell->food;
+    if (simcell) {
+      j["food"] = simcell->food;
+      j["sim"] = {{"rtde_port", rtde_port},
+                  {"dashboard_port", dash_port},
+                  {"primary_port", primary_port},
+                  {"netft_port", cfg.sensor.netft.port}};
+    }
     const auto fs_ = sensor->stats();
     j["sensor"]["lost"] = fs_.lost;
     j["sensor"]["malformed"] = fs_.malformed;
+    j["sensor"]["out_of_window"] = fs_.out_of_window;
+    j["sensor"]["resyncs"] = fs_.resyncs;
+    j["sensor"]["start_requests"] = fs_.start_requests;
     j["sensor"]["rate_hz"] = fs_.rate_hz;
     const auto rs = rtde->stats();
     j["robot"]["packages"] = rs.packages;
@@ -1258,7 +1287,7 @@ struct Daemon::Impl {
   }
 
   void broadcast(const json& ev, std::uint64_t job) {
-    const std::string line = ev.dump();
+    const std::string line = dump_line(ev);
     std::uint64_t waiter = 0;
     if (auto it = pending.find(job); it != pending.end() && it->second.wait)
       waiter = it->second.client;
@@ -1388,6 +1417,7 @@ struct Daemon::Impl {
       case EventKind::kFault:
         ev["event"] = "fault";
         ev["fault"] = common::fault_name(e.fault);
+        ev["tick"] = e.tick;
         ev["description"] = common::fault_description(e.fault);
         ++fault_count;
         dump_blackbox(e.fault);
@@ -1438,7 +1468,7 @@ struct Daemon::Impl {
               {"fz_n", s.fz_n},
               {"fx_n", s.fx_n}};
       if (p.wait)
-        if (Client* c = client_by_id(p.client)) send_line(*c, ev.dump());
+        if (Client* c = client_by_id(p.client)) send_line(*c, dump_line(ev));
     }
   }
 
@@ -1804,47 +1834,100 @@ struct Daemon::Impl {
     }
   }
 
+  /// Fairness: per wake-up a client gets one read of at most kReadChunk bytes, and at most
+  /// kLinesPerWake of its requests are handled; a client with kMaxQueuedLines waiting is not
+  /// read until they are (its socket buffer fills, and it blocks, not the others). Stops are
+  /// taken out of every queue first.
+  static constexpr std::size_t kReadChunk = 8192;
+  static constexpr std::size_t kLinesPerWake = 16;
+  static constexpr std::size_t kMaxQueuedLines = 64;
+
   void read_client(Client& c) {
-    char buf[8192];
-    for (;;) {
-      const ssize_t n = ::recv(c.fd, buf, sizeof buf, MSG_DONTWAIT);
-      if (n == 0) {
+    if (c.closing || c.lines.size() >= kMaxQueuedLines) return;
+    char buf[kReadChunk];
+    const ssize_t n = ::recv(c.fd, buf, sizeof buf, MSG_DONTWAIT);
+    if (n == 0) {
+      c.closing = true;
+      c.out.clear();
+      return;
+    }
+    if (n < 0) {
+      if (errno != EAGAIN && errno != EWOULDBLOCK && errno != EINTR) {
         c.closing = true;
         c.out.clear();
-        return;
       }
-      if (n < 0) {
-        if (errno != EAGAIN && errno != EWOULDBLOCK && errno != EINTR) {
-          c.closing = true;
-          c.out.clear();
+      return;
+    }
+    for (ssize_t i = 0; i < n; ++i) {
+      const char ch = buf[i];
+      if (ch == '\n') {
+        if (c.discarding) {
+          c.discarding = false;
+        } else {
+          std::string line;
+          line.swap(c.in);
+          if (!line.empty() && line.back() == '\r') line.pop_back();
+          if (!line.empty()) c.lines.push_back({std::move(line), false});
         }
-        return;
+        continue;
       }
-      for (ssize_t i = 0; i < n; ++i) {
-        const char ch = buf[i];
-        if (ch == '\n') {
-          if (c.discarding) {
-            c.discarding = false;
-          } else {
-            std::string line;
-            line.swap(c.in);
-            if (!line.empty() && line.back() == '\r') line.pop_back();
-            if (!line.empty()) handle_request(c, line);
-          }
-          continue;
-        }
-        if (c.discarding) continue;
-        c.in.push_back(ch);
-        if (c.in.size() > kMaxRequestBytes) {
-          c.in.clear();
-          c.discarding = true;
-          ++requests;
-          reply_err(c, "", errc::kTooLong,
-                    "request longer than " + std::to_string(kMaxRequestBytes) +
-                        " bytes: discarded up to the next newline");
+      if (c.discarding) continue;
+      c.in.push_back(ch);
+      if (c.in.size() > kMaxRequestBytes) {
+        c.in.clear();
+        c.discarding = true;
+        c.lines.push_back({"", true});  // answered in its turn
+      }
+    }
+  }
+
+  /// One request, whatever it contains: an exception is an error reply, never the end of the
+  /// command loop.
+  void handle_line(Client& c, const Client::Line& line) {
+    if (line.too_long) {
+      ++requests;
+      reply_err(c, "", errc::kTooLong,
+                "request longer than " + std::to_string(kMaxRequestBytes) +
+                    " bytes: discarded up to the next newline");
+      return;
+    }
+    try {
+      handle_request(c, line.text);
+    } catch (const std::exception& e) {
+      spdlog::error("request from client {} failed: {}", c.id, printable(e.what(), 300));
+      reply_err(c, "", errc::kInternal, std::string("the request failed: ") + printable(e.what()));
+    }
+  }
+
+  /// Stops first, wherever they wait; then each client's queue in turn, a bounded number each.
+  void handle_queued() {
+    for (auto& [fd, c] : clients) {
+      if (c.closing) continue;
+      for (auto it = c.lines.begin(); it != c.lines.end();) {
+        if (!it->too_long && it->text.find("\"stop\"") != std::string::npos &&
+            is_stop_request(it->text)) {
+          const Client::Line line = std::move(*it);
+          it = c.lines.erase(it);
+          handle_line(c, line);
+        } else {
+          ++it;
         }
       }
     }
+    for (auto& [fd, c] : clients) {
+      for (std::size_t k = 0; k < kLinesPerWake && !c.lines.empty() && !c.closing; ++k) {
+        const Client::Line line = std::move(c.lines.front());
+        c.lines.pop_front();
+        handle_line(c, line);
+      }
+      if (c.closing) c.lines.clear();  // a client being dropped is not served
+    }
+  }
+
+  [[nodiscard]] bool requests_waiting() const {
+    for (const auto& [fd, c] : clients)
+      if (!c.lines.empty() && !c.closing) return true;
+    return false;
   }
 
   void flush_client(Client& c) {
@@ -1888,13 +1971,14 @@ struct Daemon::Impl {
       pfds.push_back({lresult_fd, POLLIN, 0});
       for (auto& [fd, c] : clients)
         pfds.push_back({fd, static_cast<short>(POLLIN | (c.out.empty() ? 0 : POLLOUT)), 0});
-      (void)::poll(pfds.data(), pfds.size(), 10);
+      (void)::poll(pfds.data(), pfds.size(), requests_waiting() ? 0 : 10);
       if (pfds[0].revents & POLLIN) accept_clients();
       for (std::size_t i = 2; i < pfds.size(); ++i) {
         auto it = clients.find(pfds[i].fd);
         if (it == clients.end()) continue;
         if (pfds[i].revents & (POLLIN | POLLHUP | POLLERR)) read_client(it->second);
       }
+      handle_queued();
       // Control events.
       ControlEvent e;
       while (loop->poll_event(e)) on_control_event(e);
@@ -1986,6 +2070,34 @@ struct Daemon::Impl {
     }
   }
 };
+
+void check_configured_files(const common::Config& cfg) {
+  std::vector<std::string> errs;
+  const auto check = [&](const char* key, const std::string& value,
+                         const std::function<void(const std::string&)>& load) {
+    const std::string path = common::config_relative(cfg, value);
+    try {
+      load(path);
+    } catch (const Error& e) {
+      errs.push_back(std::string(key) + " = \"" + value + "\" (" + path + "): " + e.what());
+    }
+  };
+  check("robot.control_script", cfg.robot.control_script, [](const std::string& p) {
+    if (!fs::is_regular_file(p)) throw IoError("not a readable regular file");
+    (void)ur::prepare_control_program(common::read_file(p), p, 1, 2.0);
+  });
+  check("paths.knife_model", cfg.paths.knife_model,
+        [](const std::string& p) { (void)knife::KnifeModel::load(p); });
+  if (!cfg.sensor.gravity_file.empty()) {
+    check("sensor.gravity_file", cfg.sensor.gravity_file,
+          [](const std::string& p) { (void)ft::GravityModel::load(p); });
+  }
+  if (errs.empty()) return;
+  std::string msg = cfg.source + ": " + std::to_string(errs.size()) + " configured file" +
+                    (errs.size() == 1 ? "" : "s") + " cannot be used:";
+  for (const auto& e : errs) msg += "\n  " + e;
+  throw ConfigError(msg);
+}
 
 Daemon::Daemon(DaemonOptions opt) : impl_(std::make_unique<Impl>(std::move(opt))) {}
 Daemon::~Daemon() { impl_->stop_all(); }

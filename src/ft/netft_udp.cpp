@@ -108,6 +108,13 @@ void NetFtUdpSource::stop() {
   }
 }
 
+bool NetFtUdpSource::rt_send_start() noexcept {
+  std::uint8_t buf[rdt::kRequestSize];
+  rdt::encode_request(
+      {opt_.buffered ? rdt::kStartBuffered : rdt::kStartRealtime, opt_.sample_count}, buf);
+  return ::send(fd_, buf, sizeof buf, MSG_DONTWAIT) == static_cast<ssize_t>(sizeof buf);
+}
+
 void NetFtUdpSource::device_bias() { send_command(rdt::kSetSoftwareBias, 0); }
 
 void NetFtUdpSource::tare(int samples) { tare_request_.store(std::max(1, samples)); }
@@ -130,10 +137,19 @@ void NetFtUdpSource::run() {
   using rt::bump;
 
   while (running_.load(std::memory_order_acquire)) {
+    if (restart_req_.exchange(false)) {
+      seq_.reset_stream();
+      if (rt_send_start()) bump(start_requests_);
+    }
     pollfd p{fd_, POLLIN, 0};
     const int pr = ::poll(&p, 1, opt_.receive_timeout_ms);
     if (pr == 0) {
+      // A silence: the stream stopped, or another client took it (the sensor streams to whoever
+      // asked last). Ask again, every time-out, as a fresh stream.
       bump(stale_);
+      seq_.reset_stream();
+      if (rt_send_start()) bump(start_requests_);
+      rate_hz_.store(0.0, std::memory_order_relaxed);
       continue;
     }
     if (pr < 0) continue;  // EINTR
@@ -198,6 +214,8 @@ void NetFtUdpSource::run() {
     duplicated_.store(ss.duplicated, std::memory_order_relaxed);
     stalled_.store(ss.ft_stalled, std::memory_order_relaxed);
     backward_.store(ss.ft_backward, std::memory_order_relaxed);
+    out_of_window_.store(ss.out_of_window, std::memory_order_relaxed);
+    resyncs_.store(ss.resyncs, std::memory_order_relaxed);
     if (now - rate_t0 >= common::kNsPerS) {
       rate_hz_.store(static_cast<double>(rate_n) * 1e9 / static_cast<double>(now - rate_t0),
                      std::memory_order_relaxed);
@@ -220,6 +238,9 @@ FtStats NetFtUdpSource::stats() const {
   s.status_faults = status_faults_.load();
   s.saturated = saturated_.load();
   s.stale = stale_.load();
+  s.out_of_window = out_of_window_.load();
+  s.resyncs = resyncs_.load();
+  s.start_requests = start_requests_.load();
   s.rate_hz = rate_hz_.load();
   return s;
 }

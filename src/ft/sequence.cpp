@@ -8,6 +8,7 @@ SequenceTracker::Verdict SequenceTracker::rt_update(std::uint32_t seq, std::uint
   if (!have_ || (seq == 1 && last_ != 0)) {
     if (have_) ++s_.restarts;
     have_ = true;
+    cand_run_ = 0;
     last_ = seq;
     last_ft_ = ft;
     seen_ = 1;
@@ -15,6 +16,21 @@ SequenceTracker::Verdict SequenceTracker::rt_update(std::uint32_t seq, std::uint
     return Verdict::kNew;
   }
   const auto d = static_cast<std::int32_t>(seq - last_);  // wrap-safe
+  if (d > static_cast<std::int32_t>(kMaxAhead) || d <= -64) {
+    // Far outside: one such record is not a reason to move the window; a run of them is.
+    ++s_.out_of_window;
+    cand_run_ = cand_run_ > 0 && seq == cand_ + 1 ? cand_run_ + 1 : 1;
+    cand_ = seq;
+    if (cand_run_ < kResyncRun) return Verdict::kDiscarded;
+    ++s_.resyncs;
+    cand_run_ = 0;
+    last_ = seq;
+    last_ft_ = ft;
+    seen_ = 1;
+    ++s_.received;
+    return Verdict::kNew;
+  }
+  cand_run_ = 0;
   if (d > 0) {
     s_.lost += static_cast<std::uint64_t>(d - 1);
     seen_ = d >= 64 ? 1 : ((seen_ << d) | 1);
@@ -31,10 +47,8 @@ SequenceTracker::Verdict SequenceTracker::rt_update(std::uint32_t seq, std::uint
     ++s_.duplicated;
     return Verdict::kDuplicate;
   }
-  if (back < 64) {
-    seen_ |= 1ULL << back;  // a counted loss was only late
-    if (s_.lost > 0) --s_.lost;
-  }
+  seen_ |= 1ULL << back;  // a counted loss was only late
+  if (s_.lost > 0) --s_.lost;
   ++s_.reordered;
   return Verdict::kLate;
 }

@@ -151,6 +151,11 @@ void RtdeServer::run() {
           types += (types.empty() ? "" : ",") + std::string(rtde::field_type_name(t));
         }
         if (fields.empty()) valid = false;
+        // The whole data package must fit one package (a controller refuses larger recipes; the
+        // bytes would not fit the 16-bit size either).
+        std::size_t bytes = 0;
+        for (const auto& fld : fields) bytes += rtde::field_size(fld.type);
+        if (bytes + rtde::kHeaderSize + 1 > rtde::kMaxPackage) valid = false;
         if (valid) {
           c.outputs = fields;
           c.divisor = std::max(1, static_cast<int>(std::floor(500.0 / f)));
@@ -176,8 +181,11 @@ void RtdeServer::run() {
           fields.push_back({n, t});
           types += (types.empty() ? "" : ",") + std::string(rtde::field_type_name(t));
         }
+        std::size_t bytes = 0;
+        for (const auto& fld : fields) bytes += rtde::field_size(fld.type);
+        if (bytes + rtde::kHeaderSize + 1 > rtde::kMaxPackage) valid = false;
         std::uint8_t id = 0;
-        if (valid && !fields.empty()) {
+        if (valid && !fields.empty() && c.input_recipes.size() < 255) {
           c.input_recipes.push_back(fields);
           id = static_cast<std::uint8_t>(c.input_recipes.size());
           for (const auto& f : fields) owner[f.name] = c.id;

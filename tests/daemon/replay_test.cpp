@@ -124,6 +124,27 @@ TEST(Replay, BadLogsAreErrorsNamingTheProblem) {
       EXPECT_THAT(e.what(), ::testing::HasSubstr("unknown phase 'approachh'"));
     }
   }
+  // Header values that are not what they say: errors naming key and value, not an abort.
+  for (const std::string& bad :
+       {std::string("# slices: abc"), std::string("# slices: 123456789012345678901"),
+        std::string("# board_tcp_z_m: 0.19x"), std::string("# cell_start_m: 1,2")}) {
+    std::ifstream in(session("cucumber_fruit_chop"));
+    std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    const std::string key = bad.substr(2, bad.find(':') - 2);
+    const auto at = text.find("# " + key + ":");
+    if (at == std::string::npos) {
+      text.insert(text.find('\n') + 1, bad + "\n");
+    } else {
+      text.replace(at, text.find('\n', at) - at, bad);
+    }
+    std::ofstream(dir + "/hdr.csv") << text;
+    try {
+      (void)daemon::replay_session(dir + "/hdr.csv", test::config());
+      FAIL() << bad;
+    } catch (const FormatError& e) {
+      EXPECT_THAT(e.what(), ::testing::HasSubstr(key)) << bad;
+    }
+  }
   // Not a log at all.
   std::ofstream(dir + "/junk.csv") << "hello\n";
   EXPECT_THROW((void)daemon::replay_session(dir + "/junk.csv", test::config()), FormatError);

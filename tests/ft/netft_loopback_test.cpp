@@ -103,10 +103,72 @@ TEST(NetFtSource, SendsTheRealStartRequestAndRejectsEveryMalformedClass) {
   EXPECT_EQ(last.sequence, 6U);
   EXPECT_DOUBLE_EQ(last.wrench().force_n.z(), -8.0);
   src.stop();
-  // Stop on exit: the sensor would stream forever otherwise.
+  // Stop on exit: the sensor would stream forever otherwise. (Start requests the source re-sent
+  // during a silence may come first.)
+  bool stopped = false;
+  while (!stopped && sensor.receive(req, n)) stopped = req[2] == 0x00 && req[3] == 0x00;
+  EXPECT_TRUE(stopped);
+}
+
+TEST(NetFtSource, OneDatagramFarAheadIsDiscardedAndTheGenuineStreamGoesOn) {
+  FakeSensor sensor;
+  ft::NetFtOptions o;
+  o.port = sensor.port;
+  o.start_retries = 50;
+  ft::NetFtUdpSource src(o);
+  std::thread starter([&] { src.start(); });
+  std::uint8_t req[64];
+  std::size_t n = 0;
   ASSERT_TRUE(sensor.receive(req, n));
-  EXPECT_EQ(req[3], 0x00);
-  EXPECT_EQ(req[2], 0x00);
+  sensor.send_record(1, 0, -1'000'000);
+  starter.join();
+  for (std::uint32_t i = 2; i <= 50; ++i) sensor.send_record(i, 0, -1'000'000);
+  sensor.send_record(50 + (1U << 30), 0, -9'000'000);  // from the sensor's address, far ahead
+  for (std::uint32_t i = 51; i <= 100; ++i) sensor.send_record(i, 0, -2'000'000);
+  ASSERT_TRUE(wait_until([&] { return src.stats().received >= 100; }));
+  const auto s = src.stats();
+  EXPECT_EQ(s.received, 100U);
+  EXPECT_EQ(s.out_of_window, 1U);
+  EXPECT_EQ(s.lost, 0U);
+  ft::FtSample last;
+  ASSERT_TRUE(src.rt_latest(last));
+  EXPECT_EQ(last.sequence, 100U);
+  EXPECT_DOUBLE_EQ(last.wrench().force_n.z(), -2.0);
+}
+
+TEST(NetFtSource, ASilentStreamIsRequestedAgainAndARestartForgetsItsSequence) {
+  FakeSensor sensor;
+  ft::NetFtOptions o;
+  o.port = sensor.port;
+  o.start_retries = 50;
+  o.receive_timeout_ms = 50;
+  ft::NetFtUdpSource src(o);
+  std::thread starter([&] { src.start(); });
+  std::uint8_t req[64];
+  std::size_t n = 0;
+  ASSERT_TRUE(sensor.receive(req, n));
+  sensor.send_record(1, 0, -1'000'000);
+  starter.join();
+  for (std::uint32_t i = 2; i <= 10; ++i) sensor.send_record(i, 0, -1'000'000);
+  // Another client took the stream: silence. The source asks again, as a new stream.
+  ASSERT_TRUE(sensor.receive(req, n));
+  EXPECT_EQ(req[3], 0x02) << "a start request";
+  ASSERT_TRUE(wait_until([&] { return src.stats().start_requests >= 1; }));
+  sensor.send_record(1, 0, -4'000'000);  // the sensor restarts rdt_sequence at 1
+  sensor.send_record(2, 0, -4'000'000);
+  ASSERT_TRUE(wait_until([&] { return src.stats().received >= 12; }));
+  ft::FtSample last;
+  ASSERT_TRUE(src.rt_latest(last));
+  EXPECT_EQ(last.sequence, 2U);
+  EXPECT_DOUBLE_EQ(last.wrench().force_n.z(), -4.0);
+  EXPECT_EQ(src.stats().out_of_window, 0U);
+  // restart(): a start request now, and the next record sets the reference.
+  const auto before = src.stats().start_requests;
+  src.restart();
+  bool got_start = false;
+  while (!got_start && sensor.receive(req, n)) got_start = req[3] == 0x02;
+  EXPECT_TRUE(got_start);
+  ASSERT_TRUE(wait_until([&] { return src.stats().start_requests > before; }));
 }
 
 TEST(NetFtSource, HostSideTareZeroesTheMeanOfTheNextSamples) {

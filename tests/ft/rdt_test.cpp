@@ -131,3 +131,43 @@ TEST(SequenceTracker, ReportsAStalledOrBackwardDeviceCounterApartFromLoss) {
   EXPECT_EQ(t.stats().ft_backward, 1U);
   EXPECT_EQ(t.stats().lost, 0U);
 }
+
+TEST(SequenceTracker, OneDatagramFarAheadDoesNotMoveTheWindowAndTheGenuineStreamGoesOn) {
+  SequenceTracker t;
+  using V = SequenceTracker::Verdict;
+  for (std::uint32_t i = 100; i < 200; ++i) ASSERT_EQ(t.rt_update(i, i), V::kNew);
+  EXPECT_EQ(t.rt_update(100 + (1U << 30), 7), V::kDiscarded);  // spoofed or garbage
+  for (std::uint32_t i = 200; i < 300; ++i) EXPECT_EQ(t.rt_update(i, i), V::kNew) << i;
+  EXPECT_EQ(t.stats().lost, 0U);
+  EXPECT_EQ(t.stats().out_of_window, 1U);
+  EXPECT_EQ(t.stats().resyncs, 0U);
+  EXPECT_EQ(t.stats().received, 200U);
+}
+
+TEST(SequenceTracker, AJumpWithinReachLosesAFewSamplesAndTheStreamResynchronises) {
+  SequenceTracker t;
+  using V = SequenceTracker::Verdict;
+  for (std::uint32_t i = 1; i < 100; ++i) t.rt_update(i, i);
+  EXPECT_EQ(t.rt_update(300, 1), V::kNew);  // +201: taken as loss
+  // The genuine stream, now 200 behind: out of the window; 8 in sequence resynchronise.
+  int discarded = 0;
+  for (std::uint32_t i = 100; i < 120; ++i) {
+    if (t.rt_update(i, i) == V::kDiscarded) ++discarded;
+  }
+  EXPECT_EQ(discarded, SequenceTracker::kResyncRun - 1);
+  EXPECT_EQ(t.stats().resyncs, 1U);
+  EXPECT_EQ(t.rt_update(120, 120), V::kNew);
+}
+
+TEST(SequenceTracker, AStreamThatReallyMovedOnIsFollowedAfterARun) {
+  // A device whose counter jumped by more than kMaxAhead (restarted without a new request).
+  SequenceTracker t;
+  for (std::uint32_t i = 1; i < 50; ++i) t.rt_update(i, i);
+  const std::uint32_t base = 1U << 20;
+  for (int k = 0; k < SequenceTracker::kResyncRun - 1; ++k)
+    EXPECT_EQ(t.rt_update(base + static_cast<std::uint32_t>(k), 1),
+              SequenceTracker::Verdict::kDiscarded);
+  EXPECT_EQ(t.rt_update(base + SequenceTracker::kResyncRun - 1, 1), SequenceTracker::Verdict::kNew);
+  EXPECT_EQ(t.rt_update(base + SequenceTracker::kResyncRun, 1), SequenceTracker::Verdict::kNew);
+  EXPECT_EQ(t.stats().resyncs, 1U);
+}

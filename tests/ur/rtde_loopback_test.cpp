@@ -362,3 +362,26 @@ TEST(RtdeLoopback, APartialSendClosesTheLinkAndAReconnectReinitialises) {
   EXPECT_TRUE(c.rt_send_command(regs::kCmdStop, -1, p));
   EXPECT_EQ(c.stats().connects, 2U);
 }
+
+TEST(RtdeLoopback, AnOutputRecipeLargerThanAPackageIsRefusedAndTheServerGoesOn) {
+  Cell cell;
+  Raw r(cell.server->port());
+  std::string names;
+  for (int i = 0; i < 200; ++i) names += (i ? "," : "") + std::string("actual_q");
+  std::uint8_t b[ur::rtde::kMaxPackage];
+  r.send(b, ur::rtde::encode_request_protocol_version(2, b));
+  ASSERT_FALSE(r.read_package().empty());
+  r.send(b, ur::rtde::encode_setup_outputs(500, names, b));
+  const auto reply = r.read_package();
+  ASSERT_GE(reply.size(), 4U);
+  EXPECT_EQ(reply[2], static_cast<std::uint8_t>(ur::rtde::Type::kSetupOutputs));
+  EXPECT_EQ(reply[3], 0) << "recipe id 0: refused";
+  r.send(b, ur::rtde::encode_start(b));
+  const auto start = r.read_package();
+  ASSERT_EQ(start.size(), 4U);
+  EXPECT_EQ(start[3], 0) << "no recipe, no start";
+  // The server is alive: a normal client gets its data.
+  ur::RtdeClient c(cell.client_options());
+  c.connect();
+  ASSERT_TRUE(wait_until([&] { return c.stats().packages > 10; }));
+}

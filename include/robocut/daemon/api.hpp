@@ -150,4 +150,11 @@ ParseResult parse_request(std::string_view line, const common::ControlConfig& bo
 /// {"ok":false,...} line (without the newline).
 std::string error_reply(const ApiError& e);
 
+/// The line is a well-formed stop request (the command loop takes those before anything else).
+bool is_stop_request(std::string_view line);
+
+/// Printable text of untrusted bytes for an error message: ASCII kept, every other byte as
+/// \xNN, at most `max` bytes of the input (then "...").
+std::string printable(std::string_view bytes, std::size_t max = 120);
+
 }  // namespace robocut::daemon

@@ -83,6 +83,7 @@ struct ControlEvent {
   std::int32_t slice = -1;
   control::SliceStats slice_stats{};
   common::TimeNs t_ns = 0;
+  std::uint64_t tick = 0;  ///< the control tick that emitted it
 };
 
 /// A finished trial cut for the learner thread.

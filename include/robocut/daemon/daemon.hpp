@@ -18,7 +18,15 @@
 #include <memory>
 #include <string>
 
+#include "robocut/common/config.hpp"
+
 namespace robocut::daemon {
+
+/// The files a configuration names, as the daemon will load them: robot.control_script (robocut's
+/// program, with its SESSION_TOKEN and STOP_DECEL lines), paths.knife_model (a valid, checksummed
+/// model), sensor.gravity_file (when set). Throws ConfigError listing every problem with the key
+/// and the path (robocutd --check-config).
+void check_configured_files(const common::Config& cfg);
 
 struct DaemonOptions {
   std::string config_path;        ///< robocut.toml

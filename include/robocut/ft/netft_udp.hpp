@@ -48,6 +48,7 @@ class NetFtUdpSource final : public WrenchSource {
   bool rt_latest(FtSample& out) const noexcept override { return slot_.read(out) > 0; }
   [[nodiscard]] FtStats stats() const override;
   void tare(int samples) override;
+  void restart() override { restart_req_.store(true); }
   /// Ask the device to tare itself (command 0x0042).
   void device_bias();
   /// Gravity compensation with the sensor orientation published by the robot-state thread.
@@ -60,6 +61,7 @@ class NetFtUdpSource final : public WrenchSource {
  private:
   void run();
   void send_command(std::uint16_t cmd, std::uint32_t count);
+  bool rt_send_start() noexcept;  // no exceptions on the receive thread
 
   NetFtOptions opt_;
   int fd_ = -1;
@@ -70,6 +72,7 @@ class NetFtUdpSource final : public WrenchSource {
   rt::SpscRing<FtSample> ring_;
   SequenceTracker seq_;
   std::atomic<int> tare_request_{0};
+  std::atomic<bool> restart_req_{false};
   common::Vec6 bias_ = common::Vec6::Zero();
   std::optional<GravityModel> gravity_;
   const rt::LatestSlot<Rotation>* orientation_ = nullptr;
@@ -77,7 +80,7 @@ class NetFtUdpSource final : public WrenchSource {
   std::atomic<std::uint64_t> malformed_{0}, rejected_{0}, status_faults_{0}, saturated_{0},
       stale_{0};
   std::atomic<std::uint64_t> received_{0}, lost_{0}, reordered_{0}, duplicated_{0}, stalled_{0},
-      backward_{0};
+      backward_{0}, out_of_window_{0}, resyncs_{0}, start_requests_{0};
   std::atomic<double> rate_hz_{0};
 };
 

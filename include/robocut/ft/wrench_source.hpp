@@ -55,18 +55,21 @@ struct Rotation {
 };
 
 struct FtStats {
-  std::uint64_t received = 0;       ///< samples accepted
-  std::uint64_t lost = 0;           ///< transport gaps (UDP loss)
-  std::uint64_t reordered = 0;      ///< arrived late, dropped
-  std::uint64_t duplicated = 0;     ///< seen before, dropped
-  std::uint64_t ft_stalled = 0;     ///< the device's own sample counter did not advance
-  std::uint64_t ft_backward = 0;    ///< ... or went backwards (device restart)
-  std::uint64_t malformed = 0;      ///< wrong header, wrong length: dropped
-  std::uint64_t rejected = 0;       ///< NaN or impossible values: dropped
-  std::uint64_t status_faults = 0;  ///< samples with an error or saturation status: dropped
-  std::uint64_t saturated = 0;      ///< of which saturation
-  std::uint64_t stale = 0;          ///< receive time-outs (no data for the configured time)
-  double rate_hz = 0;               ///< measured sample rate over the last second
+  std::uint64_t received = 0;        ///< samples accepted
+  std::uint64_t lost = 0;            ///< transport gaps (UDP loss)
+  std::uint64_t reordered = 0;       ///< arrived late, dropped
+  std::uint64_t duplicated = 0;      ///< seen before, dropped
+  std::uint64_t ft_stalled = 0;      ///< the device's own sample counter did not advance
+  std::uint64_t ft_backward = 0;     ///< ... or went backwards (device restart)
+  std::uint64_t malformed = 0;       ///< wrong header, wrong length: dropped
+  std::uint64_t rejected = 0;        ///< NaN or impossible values: dropped
+  std::uint64_t status_faults = 0;   ///< samples with an error or saturation status: dropped
+  std::uint64_t saturated = 0;       ///< of which saturation
+  std::uint64_t stale = 0;           ///< receive time-outs (no data for the configured time)
+  std::uint64_t out_of_window = 0;   ///< sequence numbers far outside the window: discarded
+  std::uint64_t resyncs = 0;         ///< resynchronised to a consistent run of such records
+  std::uint64_t start_requests = 0;  ///< start requests sent after the first (silence, restart)
+  double rate_hz = 0;                ///< measured sample rate over the last second
 };
 
 class WrenchSource {
@@ -82,6 +85,9 @@ class WrenchSource {
   [[nodiscard]] virtual FtStats stats() const = 0;
   /// Host-side tare: the mean of the next `samples` samples becomes the zero.
   virtual void tare(int samples) = 0;
+  /// Ask the device for its stream again and forget the stream's sequence state (a `reset`
+  /// after a stale or stolen stream). Returns at once; the source's own thread does it.
+  virtual void restart() {}
 };
 
 }  // namespace robocut::ft
