@@ -24,13 +24,15 @@ robocut_module(log
   DEPS robocut::common robocut::rt)
 
 robocut_module(ft
-  SOURCES ft/ft.cpp ft/rdt.cpp ft/status.cpp ft/sequence.cpp ft/gravity.cpp ft/netft_udp.cpp
+  SOURCES ft/rdt.cpp ft/status.cpp ft/sequence.cpp ft/gravity.cpp ft/conditioner.cpp ft/netft_udp.cpp
           ft/can.cpp ft/file_source.cpp ft/source_factory.cpp
-  DEPS robocut::common robocut::rt robocut::log Ceres::ceres)
+  DEPS robocut::common robocut::rt robocut::log)
+robocut_module(ft_calib SOURCES ft/gravity_calibration.cpp DEPS robocut::ft Ceres::ceres)
 
 robocut_module(control
   SOURCES control/cutting_controller.cpp control/safety.cpp control/sequencer.cpp
-  DEPS robocut::common)
+          control/measurement.cpp control/control_step.cpp
+  DEPS robocut::common robocut::ft)
 
 robocut_module(ur
   SOURCES ur/rtde_codec.cpp ur/robot_state.cpp ur/rtde_client.cpp ur/dashboard_client.cpp
@@ -39,7 +41,7 @@ robocut_module(ur
 
 robocut_module(sim
   SOURCES sim/food.cpp sim/cutting_model.cpp sim/arm.cpp sim/sensor.cpp sim/plant.cpp
-          sim/lockstep.cpp sim/experiments.cpp sim/netft_server.cpp sim/rtde_server.cpp sim/sim_robot.cpp sim/dashboard_server.cpp sim/lockstep_cell.cpp
+          sim/lockstep.cpp sim/experiments.cpp sim/netft_server.cpp sim/rtde_server.cpp sim/sim_robot.cpp sim/dashboard_server.cpp sim/lockstep_cell.cpp sim/lockstep_io.cpp
           sim/program_model.cpp sim/cell_geometry.cpp
   DEPS robocut::common robocut::control robocut::ft robocut::log robocut::ur)
 target_compile_definitions(robocut_sim PRIVATE ROBOCUT_FIRMWARE_DIR="${ROBOCUT_FIRMWARE_DIR}")

@@ -78,8 +78,9 @@ if(ROBOCUT_BUILD_BENCHMARKS)
 endif()
 
 robocut_test(control_test SOURCES control/cutting_controller_test.cpp control/safety_test.cpp
+  control/butterworth_test.cpp control/measurement_test.cpp
   DEPS robocut::control)
-robocut_test(ft_test SOURCES ft/butterworth_test.cpp DEPS robocut::ft)
+
 robocut_test(sim_test
   SOURCES sim/cutting_model_test.cpp sim/library_test.cpp sim/plant_test.cpp
           sim/program_model_test.cpp sim/sim_robot_test.cpp
@@ -90,7 +91,7 @@ robocut_test(knife_experiment_test SOURCES knife/experiment_test.cpp DEPS robocu
 robocut_test(ft_protocol_test SOURCES ft/rdt_test.cpp ft/can_test.cpp DEPS robocut::ft)
 robocut_test(ft_loopback_test SOURCES ft/netft_loopback_test.cpp DEPS robocut::ft robocut::sim
   LABELS integration)
-robocut_test(ft_replay_calib_test SOURCES ft/file_gravity_test.cpp DEPS robocut::ft robocut::sim)
+robocut_test(ft_replay_calib_test SOURCES ft/file_gravity_test.cpp DEPS robocut::ft_calib robocut::sim)
 robocut_test(sim_serve_test SOURCES ft/sim_serve_test.cpp DEPS robocut::ft nlohmann_json::nlohmann_json
   LABELS integration)
 

@@ -20,7 +20,7 @@ record() {  # name food knife robocutctl-args...
   for _ in $(seq 100); do [ -s "$work/serve.json" ] && break; sleep 0.05; done
   local netft
   netft=$(python3 -c 'import json,sys; print(json.load(open(sys.argv[1]))["netft_port"])' "$work/serve.json")
-  grep -q "^port = $netft" "$work/robocut.toml"
+  grep -qE "^ *port = $netft" "$work/robocut.toml"
   rm -rf "$work/logs"
   "$bin/robocutd" --config "$work/robocut.toml" --socket "$work/d.sock" --log-dir "$work/logs" \
     2> "$work/robocutd.log" &

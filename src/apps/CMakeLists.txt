@@ -16,7 +16,7 @@ robocut_app(robocut-sim SOURCES sim_main.cpp
 robocut_app(robocut-knife SOURCES knife_main.cpp
   DEPS robocut::knife CLI11::CLI11 nlohmann_json::nlohmann_json)
 robocut_app(robocut-ft-calib SOURCES ft_calib_main.cpp
-  DEPS robocut::ft CLI11::CLI11 nlohmann_json::nlohmann_json)
+  DEPS robocut::ft_calib CLI11::CLI11 nlohmann_json::nlohmann_json)
 robocut_app(robocutctl SOURCES robocutctl_main.cpp
   DEPS robocut::common CLI11::CLI11 nlohmann_json::nlohmann_json)
 robocut_app(robocut-replay SOURCES replay_main.cpp

@@ -49,7 +49,7 @@ std::string policy_text(double fz, double vs) {
 }
 
 json result_json(const sim::SliceResult& r) {
-  return json{{"outcome", r.cut ? "cut" : (r.halted ? "halted" : "stuck")},
+  return json{{"outcome", r.cut ? "cut" : (r.fault != common::Fault::kNone ? "fault" : "stuck")},
               {"time_s", r.time_s},
               {"energy_j", r.energy_j},
               {"work_x_j", r.work_x_j},
@@ -57,6 +57,7 @@ json result_json(const sim::SliceResult& r) {
               {"peak_fz_n", r.peak_fz_n},
               {"peak_fx_n", r.peak_fx_n},
               {"crack_m", r.crack_m},
+              {"fault", common::fault_name(r.fault)},
               {"height_m", r.height_m},
               {"control_ticks", r.control_ticks}};
 }
@@ -414,31 +415,9 @@ int main(int argc, char** argv) {
         const double t_end = cell.time_s() + max_s;
         bool started = false;
         while (cell.time_s() < t_end) {
-          out = cell.rt_tick();
-          if (writer) {
-            log::LogRecord r;
-            r.t_s = cell.time_s();
-            r.wrench[0] = cell.fx_n();
-            r.wrench[2] = cell.fz_n();
-            const auto pose = cell.plant().arm().pose();
-            for (int k = 0; k < 3; ++k) {
-              r.tcp_pose[k] = pose.position_m[k];
-              r.tcp_pose[k + 3] = pose.rotvec_rad[k];
-              r.tcp_speed[k] = cell.plant().arm().velocity()[k];
-            }
-            r.target_fz_n = out.sp_applied.fz_target_n;
-            r.target_vs_mps = out.sp_applied.vs_mps;
-            r.cmd_vx_mps = out.cmd.v_mps[0];
-            r.cmd_vz_mps = out.cmd.v_mps[2];
-            r.phase = out.phase;
-            r.fault = out.fault;
-            r.limits = out.ctrl.limits;
-            r.slice = out.slice;
-            r.episode = out.episode;
-            r.q6_rad = cell.plant().arm().wrist();
-            r.motion_done = cell.plant().arm().motion_done();
-            writer->write(r);
-          }
+          const auto& step = cell.rt_tick();
+          out = step.seq;
+          if (writer) writer->write(sim::log_record(step, cell.time_s()));
           if (out.slice_finished) slices.push_back(cell.sequencer().last_slice());
           if (out.phase != common::Phase::kIdle && out.phase != common::Phase::kDone)
             started = true;

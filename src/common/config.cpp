@@ -126,6 +126,7 @@ Config read_all(const toml::table& root, const std::string& file) {
     Section s = top.sub("safety");
     auto& z = c.safety;
     s.number("force_limit_n", z.force_limit_n, 1.0, 200.0);
+    s.number("torque_limit_nm", z.torque_limit_nm, 0.1, 50.0);
     s.number("sensor_max_age_ms", z.sensor_max_age_ms, 1.0, 1000.0);
     s.number("robot_max_age_ms", z.robot_max_age_ms, 1.0, 1000.0);
     s.number("slice_timeout_s", z.slice_timeout_s, 0.5, 120.0);
@@ -296,6 +297,7 @@ std::string to_toml(const Config& c) {
                    {"saw", toml::table{{"amplitude_m", c.control.saw.amplitude_m},
                                        {"kp_per_s", c.control.saw.kp_per_s}}}}},
       {"safety", toml::table{{"force_limit_n", c.safety.force_limit_n},
+                             {"torque_limit_nm", c.safety.torque_limit_nm},
                              {"sensor_max_age_ms", c.safety.sensor_max_age_ms},
                              {"robot_max_age_ms", c.safety.robot_max_age_ms},
                              {"slice_timeout_s", c.safety.slice_timeout_s},

@@ -9,6 +9,7 @@ using common::Fault;
 SafetyLimits SafetyLimits::from_config(const common::SafetyConfig& s) {
   SafetyLimits l;
   l.force_limit_n = s.force_limit_n;
+  l.torque_limit_nm = s.torque_limit_nm;
   l.sensor_max_age_ns = static_cast<common::TimeNs>(s.sensor_max_age_ms * 1e6);
   l.robot_max_age_ns = static_cast<common::TimeNs>(s.robot_max_age_ms * 1e6);
   l.slice_guard_s = s.slice_timeout_s + 2.0;
@@ -59,8 +60,10 @@ Fault SafetySupervisor::rt_check(const SafetyInput& in) noexcept {
   } else if (!in.program_running) {
     f = Fault::kProgramNotRunning;
   } else {
+    // All six axes: a lateral push (Fy) or a twist on the blade is as dangerous as Fz.
     for (int i = 0; i < 3; ++i) {
       if (std::abs(in.wrench[i]) > l_.force_limit_n) f = Fault::kForceLimit;
+      if (std::abs(in.wrench[i + 3]) > l_.torque_limit_nm) f = Fault::kForceLimit;
     }
     if (f == Fault::kNone) {
       for (int i = 0; i < 3; ++i) {

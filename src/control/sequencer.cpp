@@ -142,7 +142,8 @@ SequencerOutput Sequencer::rt_tick(const SequencerInput& in) noexcept {
   // ---- Safety, every tick, before any command goes out.
   SafetyInput si = in.safety;
   si.now_ns = in.now_ns;
-  si.wrench[0] = in.fx_n;
+  for (int i = 0; i < 6; ++i) si.wrench[i] = in.wrench[i];
+  si.wrench[0] = in.fx_n;  // the controller's own inputs win where a driver set only these
   si.wrench[2] = in.fz_n;
   for (int i = 0; i < 3; ++i) si.edge_m[i] = in.tcp_m[i] + off[i];
   si.slice_active = phase_ == Phase::kCutting;
@@ -223,6 +224,7 @@ SequencerOutput Sequencer::rt_tick(const SequencerInput& in) noexcept {
           slice_t0_ = in.now_ns;
           ctrl_.reset(in.tcp_m[0], in.fz_n, -cfg_.approach_speed_mps, 0.0);
           cur_ = SliceStats{};
+          board_t_ = -1;
           for (int i = 0; i < 3; ++i) last_pos_[i] = in.tcp_m[i];
           if (after_approach_ == Phase::kCutting) ++slice_;
           go(after_approach_, Step::kWorking);
@@ -276,11 +278,20 @@ SequencerOutput Sequencer::rt_tick(const SequencerInput& in) noexcept {
       out.cmd.v_mps[0] = c.vx_mps;
       out.cmd.v_mps[2] = c.vz_mps;
       out.cmd.accel = cfg_.move_accel_mps2;
-      const bool through = at_board;
-      if (through || t_slice >= cfg_.slice_timeout_s) {
-        cur_.cut = through;
-        cur_.time_s = t_slice;
+      // The edge at the board: the slice is through; it ends once the knife presses on the board
+      // with the target force, or after the dwell.
+      if (at_board && board_t_ < 0) board_t_ = t_slice;
+      const bool pressed =
+          board_t_ >= 0 && (std::abs(in.fz_n) >= 0.95 * std::abs(sp_.fz_target_n) ||
+                            t_slice - board_t_ >= cfg_.board_dwell_s);
+      if (pressed || (board_t_ < 0 && t_slice >= cfg_.slice_timeout_s)) {
+        cur_.cut = board_t_ >= 0;
+        cur_.time_s = cur_.cut ? board_t_ : t_slice;
+        cur_.duration_s = t_slice;
+        board_t_ = -1;
         cur_.energy_j = std::abs(work_x_) + std::abs(work_z_);
+        cur_.work_x_j = work_x_;
+        cur_.work_z_j = work_z_;
         work_x_ = work_z_ = 0;
         last_slice_ = cur_;
         ++slices_done_;

@@ -4,42 +4,17 @@
 #include <algorithm>
 #include <cmath>
 
-#include "robocut/ft/gravity.hpp"
-#include "robocut/ur/command_map.hpp"
-#include "robocut/ur/register_map.hpp"
-
 namespace robocut::daemon {
 
 using common::Fault;
 using common::Phase;
 
-void task_frame_force(const double f[3], const double rv[3], double& fx, double& fz) noexcept {
-  const Eigen::Vector3d r(rv[0], rv[1], rv[2]);
-  const double angle = r.norm();
-  Eigen::Matrix3d rot = Eigen::Matrix3d::Identity();
-  if (angle > 1e-12) rot = Eigen::AngleAxisd(angle, r / angle).toRotationMatrix();
-  const Eigen::Vector3d t = -(rot * Eigen::Vector3d(f[0], f[1], f[2]));
-  fx = t.x();
-  fz = t.z();
-}
-
 ControlLoop::ControlLoop(const common::Config& cfg, const control::SequencerConfig& sc,
-                         ControlIo& io, double ft_rate_hz)
-    : io_(io),
-      seq_(sc, control::ControllerParams::from_config(cfg.control),
-           control::SafetyLimits::from_config(cfg.safety), cfg.control.period_ms * 1e-3),
-      dt_(cfg.control.period_ms * 1e-3) {
-  fx_filt_.design(cfg.sensor.filter_cutoff_hz, ft_rate_hz);
-  fz_filt_.design(cfg.sensor.filter_cutoff_hz, ft_rate_hz);
+                         control::ControlIo& io, double ft_rate_hz)
+    : io_(io), step_(cfg, sc, ft_rate_hz), seq_(step_.sequencer()) {
   const auto rows = static_cast<std::size_t>(
       std::max(1.0, std::ceil(cfg.safety.blackbox_seconds / (cfg.control.period_ms * 1e-3))));
   box_.resize(rows);
-  // The first package of a session is an explicit stop (with the token): the registers may hold
-  // what a dead session left there.
-  const auto stop = ur::stop_registers(sc.stop_decel_mps2);
-  last_cmd_ = stop.cmd;
-  std::copy(stop.p, stop.p + 8, last_params_);
-  last_discrete_seq_ = ur::regs::own_stop_seq(0);
   Status s;
   s.start_z_m = sc.tcp_z_for_edge(0, sc.start_edge_m[2]);
   s.board_z_m = sc.tcp_z_for_edge(0, sc.board_z_m);
@@ -133,12 +108,7 @@ void ControlLoop::rt_handle(const ControlRequest& r) noexcept {
   }
 }
 
-void ControlLoop::rt_safe_stop() noexcept {
-  const auto stop = ur::stop_registers(seq_.config().stop_decel_mps2);
-  // A new sequence number so the program treats it as a new command.
-  last_discrete_seq_ = ur::regs::own_stop_seq(last_discrete_seq_);
-  (void)io_.rt_send(stop.cmd, last_discrete_seq_, stop.p);
-}
+void ControlLoop::rt_safe_stop() noexcept { (void)io_.rt_safe_stop(seq_.config().stop_decel_mps2); }
 
 void ControlLoop::rt_tick(common::TimeNs now) noexcept {
   ++tick_;
@@ -147,81 +117,13 @@ void ControlLoop::rt_tick(common::TimeNs now) noexcept {
   while (from_command_.try_pop(req)) rt_handle(req);
   while (from_learner_.try_pop(req)) rt_handle(req);
 
-  // ---- measurements
-  // A missed read keeps the last good state: its stamp keeps ageing, so a receive thread that
-  // really stops still latches robot_stale after the configured age, and one that was only
-  // preempted mid-write costs nothing.
-  {
-    ur::RobotState fresh;
-    if (io_.rt_robot(fresh)) {
-      rs_ = fresh;
-      robot_seen_ = true;
-    } else if (robot_seen_) {
-      ++robot_misses_;
-    }
-  }
-  const ur::RobotState& rs = rs_;
-  const bool have_robot = robot_seen_;
-  if (orient_ != nullptr && have_robot) {
-    orient_->write(ft::Rotation::of(
-        ft::rotvec_to_matrix(common::Vec3(rs.tcp_pose[3], rs.tcp_pose[4], rs.tcp_pose[5]))));
-  }
-  ft::FtSample s;
-  while (io_.rt_next_ft(s)) {
-    double fx = 0, fz = 0;
-    task_frame_force(s.comp, rs.tcp_pose + 3, fx, fz);
-    if (!filt_primed_) {
-      fx_filt_.reset(fx);
-      fz_filt_.reset(fz);
-      filt_primed_ = true;
-    }
-    fx_ = fx_filt_.rt_step(fx);
-    fz_ = fz_filt_.rt_step(fz);
-    ft_stamp_ = s.t_ns;
-    ft_status_ = s.status;
-    ++ft_samples_;
-  }
-
-  control::SequencerInput in;
-  in.now_ns = now;
-  in.fx_n = fx_;
-  in.fz_n = fz_;
-  for (int i = 0; i < 3; ++i) in.tcp_m[i] = rs.tcp_pose[i];
-  in.q6_rad = rs.q[5];
-  in.motion_done = have_robot && ur::motion_done(rs, last_discrete_seq_);
-  in.safety.sensor_stamp_ns = ft_samples_ > 0 ? ft_stamp_ : 0;
-  in.safety.robot_stamp_ns = have_robot ? rs.received_ns : 0;
-  in.safety.safety = ur::safety_state_of(rs.safety_mode);
-  in.safety.robot_running = ur::robot_running(rs);
-  in.safety.program_running = have_robot && ur::program_running(rs, io_.session_token());
-  // Before the program has reported in (start-up), the loop only streams its stop: the
-  // supervisor would find "program not running" in what is the expected order of things.
-  const bool armed = armed_.load(std::memory_order_acquire);
-  control::SequencerOutput out;
-  if (armed) {
-    if (!io_.rt_robot_connected()) seq_.rt_latch_fault(Fault::kConnectionLost);
-    out = seq_.rt_tick(in);
-  }
-
-  // ---- command out: every tick (it feeds the program's input watchdog)
+  if (armed_.load(std::memory_order_acquire) && !step_.armed()) step_.arm();
+  const control::StepOutput so = step_.rt_tick(now, io_);
+  const control::SequencerOutput& out = so.seq;
+  const control::SequencerInput& in = so.in;
+  const auto& rs = so.robot;
   const auto& c = out.cmd;
-  if (c.kind != control::MotionCommand::kNone) {
-    // A new command replaces the registers; kNone repeats the last one (a discrete command is
-    // not re-executed: same sequence number; a speedl outside cutting has been superseded by a
-    // stop or a move already).
-    const auto reg = ur::to_registers(c);
-    last_cmd_ = reg.cmd;
-    std::copy(reg.p, reg.p + 8, last_params_);
-    if (c.kind != control::MotionCommand::kSpeedL) last_discrete_seq_ = c.seq;
-  }
-  if (io_.rt_send(last_cmd_, last_discrete_seq_, last_params_)) {
-    ++sent_;
-  } else {
-    ++send_fail_;
-  }
-
-  // Tare in free air at the start of every approach, as the lockstep cell does.
-  if (out.phase == Phase::kApproach && last_phase_ != Phase::kApproach) io_.rt_tare(50);
+  const bool armed = so.armed;
 
   // ---- events
   if (out.phase != last_phase_) rt_emit(EventKind::kPhase, now, out.fault);
@@ -246,8 +148,7 @@ void ControlLoop::rt_tick(common::TimeNs now) noexcept {
 
   // ---- log row, black box, status
   log::LogRecord r;
-  r.wrench[0] = fx_;
-  r.wrench[2] = fz_;
+  for (int i = 0; i < 6; ++i) r.wrench[i] = so.wrench[i];
   for (int i = 0; i < 6; ++i) {
     r.tcp_pose[i] = rs.tcp_pose[i];
     r.tcp_speed[i] = rs.tcp_speed[i];
@@ -261,7 +162,7 @@ void ControlLoop::rt_tick(common::TimeNs now) noexcept {
   r.limits = out.ctrl.limits;
   r.slice = out.slice;
   r.episode = out.episode;
-  r.q6_rad = rs.q[5];
+  r.q6_rad = rs.q6_rad;
   r.motion_done = in.motion_done;
   if (log::SessionRecorder* rec = rec_.load(std::memory_order_acquire)) {
     r.t_s = common::ns_to_s(now - rec_t0_.load(std::memory_order_relaxed));
@@ -285,10 +186,11 @@ void ControlLoop::rt_tick(common::TimeNs now) noexcept {
   st.slice = out.slice;
   st.slices_done = seq_.slices_done();
   st.episode = out.episode;
-  st.fx_n = fx_;
-  st.fz_n = fz_;
+  st.fx_n = so.wrench[0];
+  st.fz_n = so.wrench[2];
+  for (int i = 0; i < 6; ++i) st.wrench[i] = so.wrench[i];
   for (int i = 0; i < 3; ++i) st.tcp_m[i] = rs.tcp_pose[i];
-  st.q6_rad = rs.q[5];
+  st.q6_rad = rs.q6_rad;
   st.sp_fz_n = out.sp_applied.fz_target_n;
   st.sp_vs_mps = out.sp_applied.vs_mps;
   st.cmd_vx_mps = r.cmd_vx_mps;
@@ -296,20 +198,20 @@ void ControlLoop::rt_tick(common::TimeNs now) noexcept {
   st.limits = out.ctrl.limits;
   st.robot_connected = io_.rt_robot_connected();
   st.armed = armed;
-  st.robot_seen = robot_seen_;
-  st.ft_seen = ft_samples_ > 0;
+  st.robot_seen = so.have_robot;
+  st.ft_seen = step_.ft_samples() > 0;
   st.safety_mode = rs.safety_mode;
   st.robot_mode = rs.robot_mode;
-  st.program_state = rs.out_int[ur::regs::kState - 24];
+  st.program_state = rs.program_state;
   st.program_running = in.safety.program_running;
   st.digital_in = rs.digital_in;
   st.job = job_;
-  st.ft_samples = ft_samples_;
-  st.commands_sent = sent_;
-  st.send_failures = send_fail_;
-  st.robot_read_misses = robot_misses_;
-  st.sensor_age_ms = ft_samples_ > 0 ? static_cast<double>(now - ft_stamp_) * 1e-6 : -1;
-  st.robot_age_ms = have_robot ? static_cast<double>(now - rs.received_ns) * 1e-6 : -1;
+  st.ft_samples = step_.ft_samples();
+  st.commands_sent = step_.sent();
+  st.send_failures = step_.send_failures();
+  st.robot_read_misses = step_.robot_read_misses();
+  st.sensor_age_ms = step_.ft_samples() > 0 ? static_cast<double>(now - so.ft_stamp_ns) * 1e-6 : -1;
+  st.robot_age_ms = so.have_robot ? static_cast<double>(now - rs.stamp_ns) * 1e-6 : -1;
   {
     const auto& sc = seq_.config();
     const int k = seq_.knife();

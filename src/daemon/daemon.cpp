@@ -158,39 +158,58 @@ struct SimCell {
 };
 
 // ---------------------------------------------------------------- control I/O over the wire
-class LiveIo final : public ControlIo {
+/// The control step's I/O on the robot PC: RTDE (the register map, the session token) and the
+/// F/T source's full-rate ring. It also publishes the sensor orientation for the source's
+/// gravity compensation from every state it reads. Thread contract: the rt_ members on the
+/// control thread; pause()/resume() from the learner (a reconnect).
+class LiveIo final : public control::ControlIo {
  public:
-  LiveIo(ur::RtdeClient& r, ft::WrenchSource& s) : rtde_(r), src_(s) {
-    netft_ = dynamic_cast<ft::NetFtUdpSource*>(&s);
+  LiveIo(ur::RtdeClient& r, ft::WrenchSource& s, rt::LatestSlot<ft::Rotation>* orientation,
+         double stop_decel)
+      : rtde_(r), src_(s), orient_(orientation) {
+    // The first package of a session is an explicit stop (with the token): the registers may
+    // hold what a dead session left there.
+    reg_ = ur::stop_registers(stop_decel);
+    seq_ = ur::regs::own_stop_seq(0);
   }
-  bool rt_robot(ur::RobotState& s) noexcept override {
+  bool rt_robot(common::RobotFeedback& f) noexcept override {
     if (pause_req_.load()) {
       pause_ack_.store(true);
       return false;
     }
-    return rtde_.rt_latest(s);
+    ur::RobotState s;
+    if (!rtde_.rt_latest(s)) return false;
+    f = ur::feedback_of(s, rtde_.session_token(), seq_);
+    if (orient_ != nullptr) {
+      orient_->write(ft::Rotation::of(
+          ft::rotvec_to_matrix(common::Vec3(s.tcp_pose[3], s.tcp_pose[4], s.tcp_pose[5]))));
+    }
+    return true;
   }
   [[nodiscard]] bool rt_robot_connected() const noexcept override {
     return !pause_req_.load() && rtde_.connected();
   }
-  bool rt_send(std::int32_t cmd, std::int32_t seq, const double p[8]) noexcept override {
+  bool rt_command(const common::MotionCommand& c) noexcept override {
+    // A new command replaces the registers; kNone repeats the last one (a discrete command is
+    // not re-executed: same sequence number; a speedl outside cutting has been superseded by a
+    // stop or a move already).
+    if (c.kind != common::MotionCommand::kNone) {
+      reg_ = ur::to_registers(c);
+      if (c.kind != common::MotionCommand::kSpeedL) seq_ = c.seq;
+    }
     if (pause_req_.load()) return false;
-    return rtde_.rt_send_command(cmd, seq, p);
+    return rtde_.rt_send_command(reg_.cmd, seq_, reg_.p);
   }
-  [[nodiscard]] std::int32_t session_token() const noexcept override {
-    return rtde_.session_token();
+  bool rt_safe_stop(double decel) noexcept override {
+    reg_ = ur::stop_registers(decel);
+    seq_ = ur::regs::own_stop_seq(seq_);  // a new number: the program takes it as new
+    return rtde_.rt_send_command(reg_.cmd, seq_, reg_.p);
   }
-  bool rt_next_ft(ft::FtSample& s) noexcept override {
-    if (netft_ != nullptr) return netft_->ring().try_pop(s);
-    // Other sources: the newest sample when it is new.
-    if (!src_.rt_latest(s) || s.t_ns == last_t_) return false;
-    last_t_ = s.t_ns;
-    return true;
-  }
+  bool rt_next_ft(ft::FtSample& s) noexcept override { return src_.rt_next(s); }
   void rt_tare(int samples) noexcept override { src_.tare(samples); }
 
-  /// Command side: keep the control thread away from the RTDE client (for a reconnect). Returns
-  /// once the control thread has acknowledged (or `heartbeat` stopped: no control thread).
+  /// Keep the control thread away from the RTDE client (for a reconnect). Returns once the
+  /// control thread has acknowledged (or `heartbeat` stopped: no control thread).
   void pause(const std::function<std::uint64_t()>& heartbeat) {
     pause_ack_.store(false);
     pause_req_.store(true);
@@ -205,8 +224,9 @@ class LiveIo final : public ControlIo {
  private:
   ur::RtdeClient& rtde_;
   ft::WrenchSource& src_;
-  ft::NetFtUdpSource* netft_ = nullptr;
-  common::TimeNs last_t_ = 0;
+  rt::LatestSlot<ft::Rotation>* orient_;
+  ur::RegisterCommand reg_;
+  std::int32_t seq_ = 0;
   std::atomic<bool> pause_req_{false}, pause_ack_{false};
 };
 
@@ -546,11 +566,10 @@ struct Daemon::Impl {
   }
 
   void start_control() {
-    io = std::make_unique<LiveIo>(*rtde, *sensor);
+    io = std::make_unique<LiveIo>(*rtde, *sensor, &sensor_orientation, cfg.control.stop_decel_mps2);
     const auto sc = sequencer_config();
     cell = sc;
     loop = std::make_unique<ControlLoop>(cfg, sc, *io, cfg.sensor.netft.rate_hz);
-    loop->publish_orientation(&sensor_orientation);
     rt::RtThreadSpec spec;
     spec.name = "rc-control";
     spec.priority = cfg.threads.control.priority;

@@ -152,11 +152,26 @@ RecordedWrenches RecordedWrenches::load(const std::string& path, double max_f) {
 }
 
 FileWrenchSource::FileWrenchSource(RecordedWrenches d, const common::Clock& clock)
-    : d_(std::move(d)), clock_(clock) {}
+    : d_(std::move(d)), clock_(clock) {
+  const auto n = d_.samples.size();
+  if (n >= 2 && d_.samples.back().t_ns > d_.samples.front().t_ns) {
+    rate_ = static_cast<double>(n - 1) * 1e9 /
+            static_cast<double>(d_.samples.back().t_ns - d_.samples.front().t_ns);
+  }
+}
 
 void FileWrenchSource::start() {
   t0_ = clock_.now_ns();
   pos_ = 0;
+  next_ = 0;
+}
+
+bool FileWrenchSource::rt_next(FtSample& out) noexcept {
+  const common::TimeNs t = clock_.now_ns() - t0_;
+  if (next_ >= d_.samples.size() || d_.samples[next_].t_ns > t) return false;
+  out = d_.samples[next_++];
+  out.set_wrench(common::Wrench::from_vector(out.raw_wrench().as_vector() - bias_));
+  return true;
 }
 
 bool FileWrenchSource::rt_latest(FtSample& out) const noexcept {

@@ -18,7 +18,9 @@
 namespace robocut::ft {
 
 NetFtUdpSource::NetFtUdpSource(NetFtOptions opt)
-    : opt_(std::move(opt)), ring_(opt_.ring_capacity, rt::OnFull::kOverwriteOldest) {}
+    : opt_(std::move(opt)),
+      ring_(opt_.ring_capacity, rt::OnFull::kOverwriteOldest),
+      cond_(opt_.max_force_n, opt_.max_torque_nm) {}
 
 NetFtUdpSource::~NetFtUdpSource() { stop(); }
 
@@ -117,10 +119,10 @@ bool NetFtUdpSource::rt_send_start() noexcept {
 
 void NetFtUdpSource::device_bias() { send_command(rdt::kSetSoftwareBias, 0); }
 
-void NetFtUdpSource::tare(int samples) { tare_request_.store(std::max(1, samples)); }
+void NetFtUdpSource::tare(int samples) { cond_.request_tare(samples); }
 
 void NetFtUdpSource::set_gravity(const GravityModel& g, const rt::LatestSlot<Rotation>* o) {
-  gravity_ = g;
+  cond_.set_gravity(g);
   orientation_ = o;
 }
 
@@ -129,8 +131,6 @@ void NetFtUdpSource::run() {
   alignas(8) std::uint8_t buf[rdt::kRecordSize * kMaxRecords + 64];
   rdt::Record recs[kMaxRecords];
   common::MonotonicClock clock;
-  common::Vec6 tare_sum = common::Vec6::Zero();
-  int tare_left = 0, tare_n = 0;
   common::TimeNs rate_t0 = clock.now_ns();
   std::uint64_t rate_n = 0;
   Rotation r_bs;
@@ -163,11 +163,6 @@ void NetFtUdpSource::run() {
       bump(malformed_);
       continue;
     }
-    if (const int req = tare_request_.exchange(0); req > 0) {
-      tare_left = req;
-      tare_sum.setZero();
-      tare_n = 0;
-    }
     for (int i = 0; i < count; ++i) {
       const rdt::Record& r = recs[i];
       if (seq_.rt_update(r.rdt_sequence, r.ft_sequence) != SequenceTracker::Verdict::kNew) continue;
@@ -181,28 +176,12 @@ void NetFtUdpSource::run() {
       s.t_ns = now;
       s.sequence = r.rdt_sequence;
       s.status = r.status;
-      bool ok = true;
       for (int k = 0; k < 3; ++k) {
         s.raw[k] = r.counts[k] / opt_.counts_per_force;
         s.raw[k + 3] = r.counts[k + 3] / opt_.counts_per_torque;
-        ok = ok && std::isfinite(s.raw[k]) && std::isfinite(s.raw[k + 3]) &&
-             std::abs(s.raw[k]) <= opt_.max_force_n && std::abs(s.raw[k + 3]) <= opt_.max_torque_nm;
       }
-      if (!ok) {
-        bump(rejected_);
-        continue;
-      }
-      common::Wrench w = s.raw_wrench();
-      if (gravity_) {
-        if (orientation_ != nullptr) orientation_->read(r_bs);
-        w = gravity_->rt_compensate(w, r_bs.matrix());
-      }
-      if (tare_left > 0) {
-        tare_sum += w.as_vector();
-        ++tare_n;
-        if (--tare_left == 0) bias_ = tare_sum / tare_n;
-      }
-      s.set_wrench(common::Wrench::from_vector(w.as_vector() - bias_));
+      if (cond_.has_gravity() && orientation_ != nullptr) orientation_->read(r_bs);
+      if (!cond_.rt_condition(s.raw, r_bs.matrix(), s.comp)) continue;
       slot_.write(s);
       ring_.try_push(s);
       ++rate_n;
@@ -234,7 +213,7 @@ FtStats NetFtUdpSource::stats() const {
   s.ft_stalled = stalled_.load();
   s.ft_backward = backward_.load();
   s.malformed = malformed_.load();
-  s.rejected = rejected_.load();
+  s.rejected = cond_.rejected();
   s.status_faults = status_faults_.load();
   s.saturated = saturated_.load();
   s.stale = stale_.load();

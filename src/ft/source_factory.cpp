@@ -9,8 +9,10 @@
 namespace robocut::ft {
 
 CanWrenchSource::CanWrenchSource(std::unique_ptr<CanTransport> t, int base, double rate_hz,
-                                 int timeout_ms)
-    : t_(std::move(t)), sensor_(*t_, base, timeout_ms), rate_hz_(rate_hz) {}
+                                 int timeout_ms, const rt::RtThreadSpec* thread)
+    : t_(std::move(t)), sensor_(*t_, base, timeout_ms), rate_hz_(rate_hz) {
+  if (thread != nullptr) thread_spec_ = *thread;
+}
 
 CanWrenchSource::~CanWrenchSource() { stop(); }
 
@@ -18,13 +20,21 @@ void CanWrenchSource::start() {
   if (running_.load()) return;
   sensor_.initialise();  // throws naming what did not answer
   running_ = true;
-  th_ = std::thread([this] {
+  if (thread_spec_) {
+    th_ = rt::start_rt_thread(*thread_spec_, [this] { run(); });
+  } else {
+    th_ = std::thread([this] { run(); });
+  }
+}
+
+void CanWrenchSource::run() {
+  {
     common::MonotonicClock clock;
     rt::PeriodicTimer timer(clock, static_cast<common::TimeNs>(1e9 / rate_hz_));
     timer.start();
     std::uint32_t seq = 0;
+    Rotation r_bs;
     while (running_.load()) {
-      if (tare_.exchange(false)) sensor_.tare();
       common::Wrench w;
       std::uint16_t st = 0;
       if (sensor_.read(w, st)) {
@@ -36,8 +46,14 @@ void CanWrenchSource::start() {
           s.sequence = ++seq;
           s.status = st;
           s.set_raw(w);
-          s.set_wrench(w);
+          // The same conditioning as the Net F/T source: checks, gravity, host-side tare.
+          if (cond_.has_gravity() && orientation_ != nullptr) orientation_->read(r_bs);
+          if (!cond_.rt_condition(s.raw, r_bs.matrix(), s.comp)) {
+            timer.rt_wait_next();
+            continue;
+          }
           slot_.write(s);
+          ring_.try_push(s);
           rt::bump(received_);
         }
       } else {
@@ -45,7 +61,7 @@ void CanWrenchSource::start() {
       }
       timer.rt_wait_next();
     }
-  });
+  }
 }
 
 void CanWrenchSource::stop() {
@@ -59,10 +75,17 @@ FtStats CanWrenchSource::stats() const {
   s.status_faults = status_faults_.load();
   s.stale = timeouts_.load();
   s.malformed = sensor_.bad_replies();
+  s.rejected = cond_.rejected();
+  s.rate_hz = rate_hz_;
   return s;
 }
 
-void CanWrenchSource::tare(int) { tare_ = true; }
+void CanWrenchSource::tare(int samples) { cond_.request_tare(samples); }
+
+void CanWrenchSource::set_gravity(const GravityModel& g, const rt::LatestSlot<Rotation>* o) {
+  cond_.set_gravity(g);
+  orientation_ = o;
+}
 
 std::unique_ptr<WrenchSource> make_wrench_source(const common::SensorConfig& cfg,
                                                  const rt::RtThreadSpec* thread,
@@ -71,6 +94,7 @@ std::unique_ptr<WrenchSource> make_wrench_source(const common::SensorConfig& cfg
     NetFtOptions o;
     o.host = cfg.netft.host;
     o.port = cfg.netft.port;
+    o.rate_hz = cfg.netft.rate_hz;
     o.buffered = cfg.netft.mode == "buffered";
     o.counts_per_force = cfg.netft.counts_per_force;
     o.counts_per_torque = cfg.netft.counts_per_torque;
@@ -92,8 +116,12 @@ std::unique_ptr<WrenchSource> make_wrench_source(const common::SensorConfig& cfg
           "basic-CAN codec exists, its polling source does not yet)");
     }
     auto t = std::make_unique<SocketCanTransport>(cfg.can.interface);  // clear error without AF_CAN
-    return std::make_unique<CanWrenchSource>(std::move(t), cfg.can.base_id, 1000.0,
-                                             static_cast<int>(cfg.can.receive_timeout_ms));
+    auto src =
+        std::make_unique<CanWrenchSource>(std::move(t), cfg.can.base_id, 1000.0,
+                                          static_cast<int>(cfg.can.receive_timeout_ms), thread);
+    if (!cfg.gravity_file.empty())
+      src->set_gravity(GravityModel::load(cfg.gravity_file), orientation);
+    return src;
   }
   throw UsageError("unknown sensor.transport '" + cfg.transport + "'");
 }

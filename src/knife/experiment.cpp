@@ -28,27 +28,18 @@ double paper_single_set_accuracy(const TrialCut& t) {
 
 TrialFeatures run_trial(sim::Lockstep& ls, const std::string& food, const TrialCut& t,
                         std::uint64_t seed, int trial_index, const FeatureSpec& spec) {
-  sim::SliceSpec s;
+  // Through the control step, as the daemon makes them: approach, contact, `samples` ticks.
+  sim::TrialSpec s;
   s.food = food;
-  s.knife = sim::KnifeId::kFruit;
   s.fz_n = t.fz_n;
   s.vs_cm_s = t.vs_cm_s;
+  s.samples = spec.samples;
   s.seed = seed;
-  s.slice_index = trial_index;
+  s.cross_section = trial_index;
   s.randomise = true;
-  s.max_control_ticks = spec.samples;  // halted after 200 samples, as the paper
-  s.timeout_s = 1e9;
-  // A soft food may be cut through before 200 samples: keep pressing on the board, as the robot
-  // would until the trial's sample count is reached.
-  s.post_cut_s = 1e9;
-  sim::SliceOptions o;
-  o.keep_samples = true;
-  const auto r = ls.run_slice(s, o);
-  std::vector<double> fx, fz;
-  for (const auto& x : r.samples) {
-    fx.push_back(x.fx_n);
-    fz.push_back(x.fz_n);
-  }
+  const auto r = ls.run_trial(s);
+  const std::vector<double> fx(r.fx.begin(), r.fx.begin() + r.samples);
+  const std::vector<double> fz(r.fz.begin(), r.fz.begin() + r.samples);
   return trial_features(fx, fz, spec);
 }
 

@@ -35,7 +35,6 @@ std::string rule_label(Lockstep& ls, const std::string& food, std::uint64_t seed
   s.vs_cm_s = 1.0;
   s.seed = seed;
   s.randomise = randomise;
-  s.post_cut_s = 0;
   return ls.run_slice(s).cut ? "fruit" : "serrated";
 }
 
@@ -49,7 +48,6 @@ int min_cutting_force(Lockstep& ls, const std::string& food, KnifeId knife, doub
     s.vs_cm_s = vs_cm_s;
     s.seed = seed;
     s.randomise = false;
-    s.post_cut_s = 0;
     return ls.run_slice(s).cut;
   };
   if (!cuts(30)) return 0;

@@ -163,11 +163,46 @@ void SimRobot::input_value(std::string_view n, const std::uint8_t* in) {
   }
 }
 
+void SimRobot::write_command(std::int32_t cmd, std::int32_t seq, std::int32_t token,
+                             const double p[8]) noexcept {
+  in_int_[regs::kCommand].store(cmd, std::memory_order_relaxed);
+  in_int_[regs::kCommandSeq].store(seq, std::memory_order_relaxed);
+  in_int_[regs::kSessionToken].store(token, std::memory_order_relaxed);
+  for (int i = 0; i < regs::kParamCount; ++i) in_double_[regs::kParam0 + i] = p[i];
+}
+
+void SimRobot::fill_state(ur::RobotState& s) const noexcept {
+  const auto& arm = plant_.arm();
+  s.timestamp = t_.load();
+  const auto pose = arm.pose();
+  for (int i = 0; i < 3; ++i) {
+    s.tcp_pose[i] = pose.position_m[i];
+    s.tcp_pose[i + 3] = pose.rotvec_rad[i];
+    s.tcp_speed[i] = arm.velocity()[i];
+    s.tcp_speed[i + 3] = 0;
+  }
+  s.tcp_speed[5] = arm.wrist_speed();
+  const auto q = arm.joints();
+  for (int i = 0; i < 6; ++i) s.q[i] = q[i];
+  s.robot_mode = robot_mode_.load();
+  s.safety_mode = safety_mode_.load();
+  s.robot_status_bits = (s.robot_mode >= 4 ? 1U : 0U) | (program_running_.load() ? 2U : 0U);
+  s.runtime_state = program_running_.load() ? 2U : 1U;
+  for (int i = 0; i < 8; ++i) {
+    s.out_int[i] = out_int_[24 + static_cast<std::size_t>(i)];
+    s.out_double[i] = out_double_[24 + static_cast<std::size_t>(i)];
+  }
+  s.in_token = in_int_[regs::kSessionToken].load(std::memory_order_relaxed);
+  s.digital_in = digital_in_.load();
+  ++s.packages;
+}
+
 void SimRobot::request_food(const std::string& food, std::uint64_t seed, double gap_m) {
   const std::lock_guard<std::mutex> lock(food_mu_);
   pending_food_ = food;
   pending_seed_ = seed;
   pending_gap_ = gap_m;
+  food_pending_.store(true, std::memory_order_release);
 }
 
 bool SimRobot::can_run() const noexcept {
@@ -185,6 +220,7 @@ std::string SimRobot::request_program(const ProgramModel& m) {
   pending_prog_ = m;
   last_prog_ = m;
   have_last_prog_ = true;
+  prog_pending_.store(true, std::memory_order_release);
   return "";
 }
 
@@ -192,6 +228,7 @@ bool SimRobot::replay_program() {
   const std::lock_guard<std::mutex> lock(prog_mu_);
   if (!have_last_prog_ || !can_run()) return false;
   pending_prog_ = last_prog_;
+  prog_pending_.store(true, std::memory_order_release);
   return true;
 }
 
@@ -370,16 +407,20 @@ void SimRobot::run_program(double t) noexcept {
 void SimRobot::cycle(double t, bool inputs_seen) {
   t_.store(t);
   auto& arm = plant_.arm();
-  if (std::unique_lock<std::mutex> lock(food_mu_, std::try_to_lock);
-      lock.owns_lock() && !pending_food_.empty()) {
-    plant_.load_food(pending_food_, pending_seed_, true);
-    arm.command_stop(10.0);
-    plant_.place_edge_above_food(pending_gap_);
-    pending_food_.clear();
-    slice_y_ = arm.position().y();
-    cross_sections_ = 0;
-    publish_geometry();
-    foods_loaded_.fetch_add(1);
+  // Requests from other threads: the flag first, so a cycle without one touches no mutex.
+  if (food_pending_.load(std::memory_order_acquire)) {
+    std::unique_lock<std::mutex> lock(food_mu_, std::try_to_lock);
+    if (lock.owns_lock() && !pending_food_.empty()) {
+      plant_.load_food(pending_food_, pending_seed_, true);
+      arm.command_stop(10.0);
+      plant_.place_edge_above_food(pending_gap_);
+      pending_food_.clear();
+      slice_y_ = arm.position().y();
+      cross_sections_ = 0;
+      publish_geometry();
+      foods_loaded_.fetch_add(1);
+      food_pending_.store(false, std::memory_order_release);
+    }
   }
   // Protective stop: injected, then held until unlocked.
   const double ps = pstop_at_.load();
@@ -395,28 +436,32 @@ void SimRobot::cycle(double t, bool inputs_seen) {
   if (stop_req_.exchange(false)) end_program(false);
 
   // A new program replaces the running one.
-  if (std::unique_lock<std::mutex> lock(prog_mu_, std::try_to_lock);
-      lock.owns_lock() && pending_prog_) {
-    end_program(false);
-    if (can_run()) {
-      prog_ = *pending_prog_;
-      program_running_.store(true);
-      token_seen_.store(false);
-      // A program without the token rule arms its watchdog at its first line.
-      watchdog_armed_ = !prog_.token_rule;
-      last_input_t_ = t;
-      last_seq_ = prog_.token_rule ? 0 : in_int_[regs::kCommandSeq].load(std::memory_order_relaxed);
-      move_active_ = false;
-      busy_until_ = -1;
-      stopping_ = false;
-      pending_after_stop_ = false;
-      out_int_[regs::kState] = prog_.token_rule ? regs::kStateWaiting : regs::kStateReady;
-      out_int_[regs::kAckSeq] = 0;
-      out_int_[regs::kMotionDone] = 1;
-      out_int_[regs::kProgramToken] = prog_.token;
-      starts_.fetch_add(1);
+  if (prog_pending_.load(std::memory_order_acquire)) {
+    std::unique_lock<std::mutex> lock(prog_mu_, std::try_to_lock);
+    if (lock.owns_lock() && pending_prog_) {
+      end_program(false);
+      if (can_run()) {
+        prog_ = *pending_prog_;
+        program_running_.store(true);
+        token_seen_.store(false);
+        // A program without the token rule arms its watchdog at its first line.
+        watchdog_armed_ = !prog_.token_rule;
+        last_input_t_ = t;
+        last_seq_ =
+            prog_.token_rule ? 0 : in_int_[regs::kCommandSeq].load(std::memory_order_relaxed);
+        move_active_ = false;
+        busy_until_ = -1;
+        stopping_ = false;
+        pending_after_stop_ = false;
+        out_int_[regs::kState] = prog_.token_rule ? regs::kStateWaiting : regs::kStateReady;
+        out_int_[regs::kAckSeq] = 0;
+        out_int_[regs::kMotionDone] = 1;
+        out_int_[regs::kProgramToken] = prog_.token;
+        starts_.fetch_add(1);
+      }
+      pending_prog_.reset();
+      prog_pending_.store(false, std::memory_order_release);
     }
-    pending_prog_.reset();
   }
 
   if (program_running_.load()) {
@@ -436,7 +481,9 @@ void SimRobot::cycle(double t, bool inputs_seen) {
     arm.command_stop(10.0);
   // Two 1 kHz physics steps per 2 ms controller cycle.
   plant_.step();
+  readings_[0] = plant_.sensor_reading();
   plant_.step();
+  readings_[1] = plant_.sensor_reading();
   std::array<std::int32_t, 6> c{};
   bool sat = false;
   plant_.sensor().to_counts(plant_.sensor_reading(), c.data(), sat);

@@ -86,6 +86,26 @@ bool motion_done(const RobotState& s, std::int32_t seq) noexcept {
   return s.out_int[regs::kAckSeq - 24] == seq && s.out_int[regs::kMotionDone - 24] == 1;
 }
 
+common::RobotFeedback feedback_of(const RobotState& s, std::int32_t token,
+                                  std::int32_t seq) noexcept {
+  common::RobotFeedback f;
+  f.stamp_ns = s.received_ns;
+  for (int i = 0; i < 6; ++i) {
+    f.tcp_pose[i] = s.tcp_pose[i];
+    f.tcp_speed[i] = s.tcp_speed[i];
+  }
+  f.q6_rad = s.q[5];
+  f.motion_done = motion_done(s, seq);
+  f.safety = safety_state_of(s.safety_mode);
+  f.robot_running = robot_running(s);
+  f.program_running = program_running(s, token);
+  f.robot_mode = s.robot_mode;
+  f.safety_mode = s.safety_mode;
+  f.program_state = s.out_int[regs::kState - 24];
+  f.digital_in = s.digital_in;
+  return f;
+}
+
 std::int32_t draw_session_token() {
   std::uint32_t v = 0;
   while (v == 0) {

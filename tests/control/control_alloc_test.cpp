@@ -25,15 +25,23 @@ TEST(ControlAlloc, WholeLockstepSliceAllocatesNothingAfterSetUp) {
   for (auto [food, knife, fz, vs] : {std::tuple{"potato", sim::KnifeId::kSerrated, -30.0, 2.0},
                                      std::tuple{"bread", sim::KnifeId::kSerrated, -30.0, 2.0},
                                      std::tuple{"carrot", sim::KnifeId::kFruit, -15.0, 1.0}}) {
-    sim::SliceRunner runner(test::foods(), test::knives(), test::config(), sim::PlantConfig{},
-                            test::spec(food, knife, fz, vs, 5, true), sim::SliceOptions{});
-    int ticks = 0;
+    sim::LockstepCell c(test::foods(), test::knives(), test::config(), food, 5, knife);
+    control::SetPointSource src;
+    src.fixed = {fz, vs * 0.01};
+    ASSERT_TRUE(c.sequencer().request_cut(1, src));
+    int ticks = 0, cutting = 0;
+    control::SequencerOutput out;
     {
       test::RtSection rt;
-      while (runner.rt_tick()) ++ticks;
+      while (out.phase != common::Phase::kDone && out.phase != common::Phase::kFault &&
+             ticks < 5000) {
+        out = c.rt_tick().seq;
+        cutting += out.phase == common::Phase::kCutting ? 1 : 0;
+        ++ticks;
+      }
     }
-    EXPECT_GT(ticks, 100) << food;
-    EXPECT_EQ(runner.result().control_ticks, ticks + 1) << food;
+    EXPECT_EQ(out.phase, common::Phase::kDone) << food;
+    EXPECT_GT(cutting, 100) << food;
   }
 }
 
@@ -108,7 +116,7 @@ TEST(ControlAlloc, WholeSessionOfTheControlStepAllocatesNothing) {
     test::RtSection rt;
     while (out.phase != common::Phase::kDone && out.phase != common::Phase::kFault &&
            ticks < 20000) {
-      out = c.rt_tick();
+      out = c.rt_tick().seq;
       ++ticks;
     }
   }

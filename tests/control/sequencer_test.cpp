@@ -50,7 +50,7 @@ TEST(Sequencer, HomeTrialCutKnifeSwitchAndThreeSlices) {
   int cut = 0;
   const double y0 = c.plant().arm().position().y();
   for (int i = 0; i < 20000; ++i) {
-    out = c.rt_tick();
+    out = c.rt_tick().seq;
     if (out.slice_finished) {
       ++finished;
       cut += c.sequencer().last_slice().cut ? 1 : 0;
@@ -76,7 +76,7 @@ TEST(Sequencer, AStuckSliceEndsAtTheTimeOutWithoutAFault) {
   control::SequencerOutput out;
   bool finished = false;
   for (int i = 0; i < 5000 && out.phase != Phase::kDone; ++i) {
-    out = c.rt_tick();
+    out = c.rt_tick().seq;
     finished = finished || out.slice_finished;
     ASSERT_NE(out.phase, Phase::kFault) << common::fault_name(out.fault);
   }
@@ -98,11 +98,11 @@ TEST(Sequencer, ForceBeyondTheLimitLatchesAFaultStopsRetractsAndWaitsForReset) {
   ASSERT_EQ(out.phase, Phase::kFault);
   EXPECT_EQ(c.sequencer().safety().latched(), Fault::kForceLimit);
   const double z_fault = c.plant().arm().position().z();
-  for (int i = 0; i < 300; ++i) out = c.rt_tick();  // stop, then retract
+  for (int i = 0; i < 300; ++i) out = c.rt_tick().seq;  // stop, then retract
   EXPECT_GT(c.plant().arm().position().z(), z_fault + 0.02);
   EXPECT_FALSE(c.sequencer().request_cut(1, src)) << "motion refused until reset";
   EXPECT_TRUE(c.sequencer().request_reset());
-  EXPECT_EQ(c.rt_tick().phase, Phase::kIdle);
+  EXPECT_EQ(c.rt_tick().seq.phase, Phase::kIdle);
 }
 
 TEST(Sequencer, SensorStreamStoppingMidCutFaultsWithinTheAgeAndStopsTheKnife) {
@@ -111,14 +111,14 @@ TEST(Sequencer, SensorStreamStoppingMidCutFaultsWithinTheAgeAndStopsTheKnife) {
   src.fixed = {-30.0, 0.02};
   ASSERT_TRUE(c.sequencer().request_cut(1, src));
   control::SequencerOutput out;
-  for (int i = 0; i < 3000 && out.phase != Phase::kCutting; ++i) out = c.rt_tick();
+  for (int i = 0; i < 3000 && out.phase != Phase::kCutting; ++i) out = c.rt_tick().seq;
   ASSERT_EQ(out.phase, Phase::kCutting);
-  for (int i = 0; i < 100; ++i) out = c.rt_tick();  // 1 s into the cut
-  c.set_sensor_silent(true);
+  for (int i = 0; i < 100; ++i) out = c.rt_tick().seq;  // 1 s into the cut
+  c.io().set_sensor_silent(true);
   const double t0 = c.time_s();  // the last sample arrived just before this
   int ticks = 0;
   while (out.phase != Phase::kFault && ticks < 100) {
-    out = c.rt_tick();
+    out = c.rt_tick().seq;
     ++ticks;
   }
   ASSERT_EQ(out.phase, Phase::kFault);
@@ -130,7 +130,7 @@ TEST(Sequencer, SensorStreamStoppingMidCutFaultsWithinTheAgeAndStopsTheKnife) {
   EXPECT_LE(latched_at, 0.020 + 0.010 + 1e-9);
   double peak = 0;
   for (int i = 0; i < 50; ++i) {
-    c.rt_tick();
+    (void)c.rt_tick();
     peak = std::max(peak, std::abs(c.plant().contact_force_base().z()));
   }
   EXPECT_LT(peak, 60.0);  // no force beyond the limit while stopping blind
@@ -141,9 +141,9 @@ TEST(Sequencer, OperatorStopIsImmediateAndNamed) {
   auto c = cell("tofu");
   control::SetPointSource src;
   ASSERT_TRUE(c.sequencer().request_cut(1, src));
-  for (int i = 0; i < 50; ++i) c.rt_tick();
+  for (int i = 0; i < 50; ++i) (void)c.rt_tick();
   c.sequencer().request_stop();
-  const auto out = c.rt_tick();
+  const auto out = c.rt_tick().seq;
   EXPECT_EQ(out.phase, Phase::kFault);
   EXPECT_EQ(out.fault, Fault::kOperatorStop);
   EXPECT_EQ(out.cmd.kind, control::MotionCommand::kStop);
@@ -195,6 +195,8 @@ TEST(Sequencer, BoardWorkspaceAndStartFollowTheEdgeOfTheKnifeThatIsDown) {
       ++ticks;
       in.fz_n = seq.phase() == common::Phase::kApproach && ticks > 20 ? -5.0 : 0.0;
       if (seq.phase() == common::Phase::kCutting) in.fz_n = -20.0;
+      // At the board the knife presses on it until the force target is met.
+      if (in.tcp_m[2] + sc.edge_offset_m[k][2] <= sc.board_z_m) in.fz_n = -30.0;
       out = tick(t += 0.01);
       in.tcp_m[2] -= 0.0005;
       finished = out.slice_finished;
@@ -202,7 +204,7 @@ TEST(Sequencer, BoardWorkspaceAndStartFollowTheEdgeOfTheKnifeThatIsDown) {
     }
     ASSERT_TRUE(finished) << k;
     EXPECT_TRUE(seq.last_slice().cut) << k;
-    EXPECT_NEAR(in.tcp_m[2] + 0.0005 + sc.edge_offset_m[k][2], sc.board_z_m, 0.0006) << k;
+    EXPECT_NEAR(in.tcp_m[2] + 0.0005 + sc.edge_offset_m[k][2], sc.board_z_m, 0.0011) << k;
     // The workspace box is the edge's: 2 mm below the board latches, with either knife.
     in.tcp_m[2] = -0.003 - sc.edge_offset_m[k][2];
     out = tick(t += 0.01);

@@ -20,8 +20,6 @@ TEST(ControlLoopAlloc, AWholeSliceWithRecordingAllocatesNothingOnTheControlThrea
   }
   ASSERT_TRUE(loop.status().program_running);
   loop.arm();
-  rt::LatestSlot<ft::Rotation> orientation;  // published every tick, as in the daemon
-  loop.publish_orientation(&orientation);
   log::SessionRecorder rec(8192);
   rec.start(::testing::TempDir() + "/control_loop_alloc.csv", {{"food", "potato"}});
   loop.attach_recorder(&rec, io.now_ns());
@@ -49,7 +47,6 @@ TEST(ControlLoopAlloc, AWholeSliceWithRecordingAllocatesNothingOnTheControlThrea
   loop.detach_recorder();
   const auto st = rec.stop();
   EXPECT_TRUE(done);
-  EXPECT_EQ(orientation.version(), static_cast<std::uint64_t>(ticks));
   EXPECT_EQ(slices, 1);
   EXPECT_EQ(st.rows_written, static_cast<std::uint64_t>(ticks));
 }

@@ -67,24 +67,6 @@ struct Rig {
 
 }  // namespace
 
-TEST(TaskFrame, SensorAxesMapToTheTaskFrameThroughTheReportedRotation) {
-  // Sim convention: at wrist 3 = 0 the sensor's y axis is base -z; the food pushing the knife up
-  // reads -F on y_s, which is Fz = -F in the task frame (pressing down reads negative).
-  for (double q6 : {0.0, M_PI}) {
-    const Eigen::Matrix3d r = sim::tool_rotation(q6);
-    const Eigen::AngleAxisd aa(r);
-    const Eigen::Vector3d rv = aa.axis() * aa.angle();
-    const Eigen::Vector3d up_on_knife_base(0, 0, 12.0), saw_base(3.0, 0, 0);
-    const Eigen::Vector3d f_sensor = r.transpose() * (up_on_knife_base + saw_base);
-    const double f[3] = {f_sensor.x(), f_sensor.y(), f_sensor.z()};
-    const double rvv[3] = {rv.x(), rv.y(), rv.z()};
-    double fx = 0, fz = 0;
-    daemon::task_frame_force(f, rvv, fx, fz);
-    EXPECT_NEAR(fz, -12.0, 1e-9) << q6;
-    EXPECT_NEAR(fx, -3.0, 1e-9) << q6;
-  }
-}
-
 TEST(ControlLoop, HomeThenTwoSlicesOfCucumberThroughTheRegisterMap) {
   Rig rig("cucumber");
   ASSERT_TRUE(rig.loop.submit(rig.req(RequestKind::kHome, 1)));
@@ -247,27 +229,6 @@ TEST(ControlLoop, AProgramStoppedByItsInputWatchdogLatchesProgramNotRunning) {
   for (int i = 0; i < 3; ++i) rig.tick();
   EXPECT_EQ(rig.loop.status().phase, common::Phase::kIdle);
   EXPECT_TRUE(rig.loop.status().program_running);
-}
-
-TEST(ControlLoop, PublishesTheSensorOrientationForGravityCompensationEveryTick) {
-  Rig rig("cucumber");
-  rt::LatestSlot<ft::Rotation> slot;
-  rig.loop.publish_orientation(&slot);
-  ft::Rotation r;
-  EXPECT_EQ(slot.read(r), 0);  // nothing before the first tick
-  rig.tick();
-  ASSERT_EQ(slot.read(r), 1);
-  // The tool frame at wrist 3 = 0 (fruit knife down): x_t = base x, y_t = base -z, z_t = base y.
-  const Eigen::Matrix3d m = r.matrix();
-  const Eigen::Matrix3d want = sim::tool_rotation(0.0);
-  EXPECT_LT((m - want).cwiseAbs().maxCoeff(), 1e-9) << m;
-  // Turned to the serrated knife: the published rotation follows wrist 3.
-  ASSERT_TRUE(rig.loop.submit(rig.req(RequestKind::kSwitchKnife, 1)));
-  ASSERT_TRUE(rig.run_until(EventKind::kJobDone, 1, 30));
-  ASSERT_GT(slot.read(r), 1);
-  EXPECT_LT((r.matrix() - sim::tool_rotation(rig.io.plant().arm().wrist())).cwiseAbs().maxCoeff(),
-            1e-6);
-  EXPECT_LT(std::cos(rig.io.plant().arm().wrist()), -0.99);
 }
 
 TEST(ControlLoop, ADroppedRobotConnectionLatchesConnectionLost) {

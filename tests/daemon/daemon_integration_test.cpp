@@ -68,12 +68,13 @@ TEST(Daemon, AFullSliceCompletesAndItsLogIsReadable) {
   log::LogRecord row;
   std::uint64_t rows = 0, cutting_rows = 0;
   double peak = 0;
+  bool was_cutting = false;
   while (rd.next(row)) {
     ++rows;
-    if (row.phase == common::Phase::kCutting) {
-      ++cutting_rows;
-      peak = std::max(peak, -row.wrench[2]);
-    }
+    // The tick that ends a slice is logged in the phase it leads to (retract).
+    if (row.phase == common::Phase::kCutting || was_cutting) peak = std::max(peak, -row.wrench[2]);
+    if (row.phase == common::Phase::kCutting) ++cutting_rows;
+    was_cutting = row.phase == common::Phase::kCutting;
   }
   EXPECT_EQ(rows, r["result"]["log"]["rows"].get<std::uint64_t>());
   EXPECT_GT(cutting_rows, 20U);

@@ -27,9 +27,10 @@ struct Expect {
 }  // namespace
 
 TEST(Replay, RecordedSessionsAreReproducedWithinTwoSidedBounds) {
-  for (const Expect& e : {Expect{"cucumber_fruit_chop", 1, 1.2, 2.5, 5.0, 12.0},
+  // Peaks include the press on the board at the end of the slice (about the target force).
+  for (const Expect& e : {Expect{"cucumber_fruit_chop", 1, 1.2, 2.5, 25.0, 40.0},
                           Expect{"potato_serrated_saw", 1, 3.0, 6.5, 30.0, 55.0},
-                          Expect{"tofu_fruit_saw", 2, 1.2, 3.0, 0.6, 4.0}}) {
+                          Expect{"tofu_fruit_saw", 2, 1.2, 3.0, 15.0, 30.0}}) {
     const auto rep = daemon::replay_session(session(e.name), test::config());
     EXPECT_FALSE(rep.diverged()) << e.name << ": "
                                  << (rep.divergences.empty() ? "" : rep.divergences[0].what);
@@ -40,7 +41,8 @@ TEST(Replay, RecordedSessionsAreReproducedWithinTwoSidedBounds) {
     ASSERT_EQ(rep.slices.size(), e.slices) << e.name;
     for (const auto& s : rep.slices) {
       EXPECT_TRUE(s.replayed.cut) << e.name;
-      EXPECT_NEAR(s.replayed.time_s, s.recorded_time_s, 0.011) << e.name;
+      EXPECT_NEAR(s.replayed.duration_s, s.recorded_time_s, 0.011) << e.name;
+      EXPECT_LT(s.replayed.time_s, s.replayed.duration_s) << e.name << ": the board press";
       EXPECT_GE(s.replayed.time_s, e.time_lo) << e.name;
       EXPECT_LE(s.replayed.time_s, e.time_hi) << e.name;
       EXPECT_GE(s.replayed.peak_fz_n, e.peak_lo) << e.name;

@@ -1,6 +1,8 @@
 // The knife experiments on the simulated plant, with two-sided thresholds: a big silent change in
 // either direction fails, so someone looks. Thresholds bracket the values measured when the
-// simulator was calibrated (docs/results.md, seed 1), with room for noise between seeds.
+// simulator was calibrated (docs/results.md, seed 1), with room for noise between seeds. The
+// trial cuts are made through the control step (approach, contact detection, 200 ticks), as the
+// daemon makes them.
 #include <gtest/gtest.h>
 
 #include "../sim/sim_fixture.hpp"
@@ -43,19 +45,24 @@ TEST(KnifeExperiment, ReproducesThePapersAccuraciesWithinMeasuredBands) {
   const auto r = knife::run_experiment(data(), o);
   ASSERT_EQ(r.single_set.size(), 6U);
   for (const auto& s : r.single_set) {
-    EXPECT_GE(s.accuracy, 0.6) << s.set.fz_n << " " << s.set.vs_cm_s;  // measured 0.77-1.00
+    EXPECT_GE(s.accuracy, 0.6) << s.set.fz_n << " " << s.set.vs_cm_s;  // measured 0.65-0.96
     EXPECT_GT(s.paper, 0.0);
   }
-  // (-5 N, 0) is the weakest set in the paper (0.76) and here (measured 0.77).
+  // (-5 N, 0) is the weakest set in the paper (0.76) and here (measured 0.65).
   EXPECT_LE(r.single_set[0].accuracy, 0.9);
-  EXPECT_GE(r.pair_accuracy, 0.85);         // measured 0.92; paper 1.00
+  EXPECT_GE(r.pair_accuracy, 0.9);          // measured 0.98; paper 1.00
   EXPECT_GE(r.unseen_split_accuracy, 0.7);  // measured 0.85; paper 1.00
   EXPECT_LE(r.unseen_split_accuracy, 1.0);
   EXPECT_EQ(r.holdout.splits, 1001);
-  EXPECT_GE(r.holdout.mean, 0.85);  // measured 0.92
+  EXPECT_GE(r.holdout.mean, 0.85);  // measured 0.94
   EXPECT_LE(r.holdout.mean, 0.98);  // perfection here would mean the simulator became trivial
   EXPECT_LT(r.holdout.worst, r.holdout.mean);
   ASSERT_EQ(r.holdout.foods.size(), 14U);
-  // Deformable bread-like foods are the hard ones to recognise from a trial cut.
-  EXPECT_EQ(r.holdout.foods.front().food, "baguette");  // measured: 42 % error when unseen
+  // The foods between the classes are the hard ones to recognise from a trial cut: zucchini
+  // and tomato (soft, with a skin) and the deformable breads. Measured: zucchini 22 % error when
+  // unseen, tomato 22 %, baguette 13 %, bread 10 %.
+  const std::string hardest = r.holdout.foods.front().food;
+  EXPECT_TRUE(hardest == "zucchini" || hardest == "tomato" || hardest == "baguette" ||
+              hardest == "bread")
+      << hardest;
 }

@@ -75,7 +75,6 @@ TEST(Behaviour2, SerratedSawCutsEveryFoodOverTwentyRandomisedSamples) {
     int stuck = 0;
     for (std::uint64_t seed = 200; seed < 220; ++seed) {
       auto s = spec(id, KnifeId::kSerrated, -30, 2.0, seed, true);
-      s.post_cut_s = 0;
       stuck += ls.run_slice(s).cut ? 0 : 1;
     }
     EXPECT_EQ(stuck, 0) << id;
@@ -128,7 +127,6 @@ Trace trace(const std::string& food, KnifeId k, double fz, double vs) {
   sim::SliceOptions o;
   o.keep_samples = true;
   auto s = spec(food, k, fz, vs);
-  s.post_cut_s = 0.4;
   const auto r = ls.run_slice(s, o);
   Trace tr;
   for (const auto& x : r.samples) {
@@ -145,9 +143,14 @@ TEST(Behaviour5, IndentationRampsThenDropsAtCrackInitiation) {
   // once the peel breaks and the crack runs into the soft flesh.
   const Trace tr = trace("lemon", KnifeId::kSerrated, -30, 2.0);
   ASSERT_GT(tr.done, 0);
+  // The initiation is the first peak (the trace starts with the descent in free air; later
+  // peaks are the sawing strokes and the far side of the peel).
   std::size_t ipk = 0;
-  for (std::size_t i = 0; i < tr.f.size() && tr.t[i] < 0.5 * tr.done; ++i) {
-    if (tr.f[i] > tr.f[ipk]) ipk = i;
+  for (std::size_t i = 1; i + 1 < tr.f.size() && tr.t[i] < 0.5 * tr.done; ++i) {
+    if (tr.f[i] > 8.0 && tr.f[i] >= tr.f[i - 1] && tr.f[i] > tr.f[i + 1]) {
+      ipk = i;
+      break;
+    }
   }
   EXPECT_GT(tr.f[ipk], 8.0);
   // Ramp: the 100 ms before the peak rise by at least half the peak.

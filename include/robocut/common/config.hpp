@@ -75,7 +75,9 @@ struct ControlConfig {
 };
 
 struct SafetyConfig {
-  double force_limit_n = 60.0;      ///< any |F| beyond this latches force_limit
+  double force_limit_n = 60.0;    ///< any |force component| beyond this latches force_limit
+  double torque_limit_nm = 15.0;  ///< any |torque component| beyond this latches force_limit (60 N
+                                  ///< at the 0.2 m edge is 12 N m)
   double sensor_max_age_ms = 20.0;  ///< sensor sample older than this latches sensor_stale
   double robot_max_age_ms = 20.0;   ///< robot state older than this latches robot_stale
   double slice_timeout_s = 10.0;    ///< a slice taking longer is a fault (paper: 10 s)

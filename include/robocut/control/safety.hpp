@@ -13,7 +13,8 @@
 namespace robocut::control {
 
 struct SafetyLimits {
-  double force_limit_n = 60;
+  double force_limit_n = 60;    ///< any |force component| beyond this latches force_limit
+  double torque_limit_nm = 15;  ///< any |torque component| beyond this latches force_limit
   common::TimeNs sensor_max_age_ns = 20 * common::kNsPerMs;
   common::TimeNs robot_max_age_ns = 20 * common::kNsPerMs;
   /// A slice still running this long after it started is a sequencer failure: fault. The

@@ -36,10 +36,13 @@ struct SequencerConfig {
   double board_z_m = 0.0;   ///< height of the board's top
   /// Edge of the fruit knife [0] / serrated knife [1] relative to the TCP with it down (base).
   double edge_offset_m[2][3] = {{0.0, 0.0, -0.19}, {0.0, 0.0, -0.19}};
-  double board_margin_m = 0.0005;  ///< the slice is through within this of the board
-  double slice_timeout_s = 10.0;   ///< a slice not through by then ends as "stuck" (paper)
-  double chop_episode_s = 2.0;     ///< episode length when Vs~ = 0 (no strokes to count)
-  int policy_decimation = 10;      ///< set-points may change every Nth tick (10 Hz)
+  double board_margin_m = 0.0005;  ///< the edge has reached the board within this of it
+  /// At the board the knife presses on until the force target is met against it, at most this
+  /// long: the paper's "the knife touches the cutting board", and no skin left uncut below.
+  double board_dwell_s = 0.25;
+  double slice_timeout_s = 10.0;  ///< a slice not through by then ends as "stuck" (paper)
+  double chop_episode_s = 2.0;    ///< episode length when Vs~ = 0 (no strokes to count)
+  int policy_decimation = 10;     ///< set-points may change every Nth tick (10 Hz)
   double wrist_speed_rps = 1.0;
   double wrist_tolerance_rad = 0.01;
   double wrist_min_rad = -6.283185307179586, wrist_max_rad = 6.283185307179586;
@@ -59,6 +62,7 @@ using MotionCommand = common::MotionCommand;
 struct SequencerInput {
   common::TimeNs now_ns = 0;
   double fx_n = 0, fz_n = 0;  ///< measured, task frame (pressing down < 0)
+  double wrench[6] = {};      ///< all six measured components, task frame (the force limits)
   double tcp_m[3] = {};       ///< TCP position, base frame
   double q6_rad = 0;          ///< wrist 3
   bool motion_done = true;    ///< the last discrete command has finished
@@ -66,9 +70,12 @@ struct SequencerInput {
 };
 
 struct SliceStats {
-  bool cut = false;     ///< reached the board (false: stuck at the time-out)
-  double time_s = 0;    ///< from contact to the end of the slice
-  double energy_j = 0;  ///< |sum Fx dx| + |sum Fz dz|
+  bool cut = false;       ///< reached the board (false: stuck at the time-out)
+  double time_s = 0;      ///< from contact to the board (or to the time-out): time to cut
+  double duration_s = 0;  ///< from contact to the end of the slice (the press on the board too)
+  double energy_j = 0;    ///< |sum Fx dx| + |sum Fz dz|
+  double work_x_j = 0;    ///< E^x = sum Fx dx (measured force, TCP motion)
+  double work_z_j = 0;    ///< E^z = sum Fz dz
   double peak_fz_n = 0, peak_fx_n = 0;
   int episodes = 0;
 };
@@ -163,6 +170,7 @@ class Sequencer {
   SliceStats cur_, last_slice_;
   double last_pos_[3] = {};
   double work_x_ = 0, work_z_ = 0;
+  double board_t_ = -1;  // when this slice's edge reached the board
   double wrist_target_ = 0;
   bool retract_after_fault_ = false;
   int contact_run_ = 0;

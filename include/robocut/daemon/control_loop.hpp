@@ -1,8 +1,8 @@
-// The live driver of the control step: one object owned by the control thread (SCHED_FIFO 80).
-// Each tick it drains the full-rate F/T ring through the same measurement path as lockstep (task
-// frame, Butterworth), reads the newest robot state, runs the sequencer (safety first), sends the
-// command to the robot's input registers, and publishes a status snapshot, a log row, a black-box
-// row and events. Requests arrive through two SPSC rings (command thread, learner thread).
+// The daemon's driver of the control step (control::ControlStep): one object owned by the control
+// thread (SCHED_FIFO 80). Each tick it hands the requests that arrived through two SPSC rings
+// (command thread first, then the learner) to the step, runs it against the live I/O, and
+// publishes what the rest of the daemon needs: a status snapshot, a log row (when recording), a
+// black-box row and events.
 //
 // Thread contract: rt_tick() on the control thread only; submit()/poll_event()/status() and the
 // black-box functions on the command thread; submit_learner()/poll_trial() on the learner thread.
@@ -14,36 +14,15 @@
 #include <vector>
 
 #include "robocut/common/config.hpp"
+#include "robocut/control/control_step.hpp"
 #include "robocut/control/sequencer.hpp"
-#include "robocut/ft/butterworth.hpp"
 #include "robocut/ft/wrench_source.hpp"
 #include "robocut/log/session_log.hpp"
 #include "robocut/log/session_recorder.hpp"
 #include "robocut/rt/latest_slot.hpp"
 #include "robocut/rt/spsc_ring.hpp"
-#include "robocut/ur/robot_state.hpp"
 
 namespace robocut::daemon {
-
-/// What the control thread reads and writes: the RTDE client and the F/T source in the daemon,
-/// fakes in tests. All RT-safe.
-class ControlIo {
- public:
-  virtual ~ControlIo() = default;
-  /// Newest robot state; false if no consistent copy was had: none yet on this connection, or
-  /// the receive thread was preempted mid-write (a latest-value slot's bounded read). The loop
-  /// keeps the last good state and its stamp, so only the state's age decides robot_stale.
-  virtual bool rt_robot(ur::RobotState& s) noexcept = 0;
-  [[nodiscard]] virtual bool rt_robot_connected() const noexcept = 0;
-  /// One command package (register map; the I/O adds the session token).
-  virtual bool rt_send(std::int32_t cmd, std::int32_t seq, const double params[8]) noexcept = 0;
-  /// The session token the program must obey (ur/register_map.hpp, the token rule).
-  [[nodiscard]] virtual std::int32_t session_token() const noexcept = 0;
-  /// Next full-rate F/T sample, oldest first; false when none is queued.
-  virtual bool rt_next_ft(ft::FtSample& s) noexcept = 0;
-  /// Host-side tare over the next `samples` samples.
-  virtual void rt_tare(int samples) noexcept = 0;
-};
 
 enum class RequestKind : std::uint8_t {
   kHome,
@@ -101,6 +80,7 @@ struct Status {
   common::Fault fault = common::Fault::kNone;
   std::int32_t slice = -1, slices_done = 0, episode = 0;
   double fx_n = 0, fz_n = 0;
+  double wrench[6] = {};  ///< all six measured components, task frame
   double tcp_m[3] = {};
   double q6_rad = 0;
   double sp_fz_n = 0, sp_vs_mps = 0;
@@ -123,13 +103,14 @@ struct Status {
 class ControlLoop {
  public:
   /// Allocates everything here (rings, black box, filters). `ft_rate_hz` is the F/T sample rate.
-  ControlLoop(const common::Config& cfg, const control::SequencerConfig& sc, ControlIo& io,
+  ControlLoop(const common::Config& cfg, const control::SequencerConfig& sc, control::ControlIo& io,
               double ft_rate_hz);
 
   // ---- command thread
   /// Start running the control step: once the control program has reported in with this
   /// session's token (until then every tick streams the session's first stop). Call once.
   void arm() noexcept { armed_.store(true, std::memory_order_release); }
+  [[nodiscard]] bool armed() const noexcept { return armed_.load(std::memory_order_acquire); }
   bool submit(const ControlRequest& r) noexcept { return from_command_.try_push(r); }
   bool poll_event(ControlEvent& e) noexcept { return events_.try_pop(e); }
   [[nodiscard]] Status status() const noexcept {
@@ -153,10 +134,6 @@ class ControlLoop {
     rec_.store(rec, std::memory_order_release);
   }
   void detach_recorder() noexcept { rec_.store(nullptr, std::memory_order_release); }
-  /// Publish the sensor orientation (sensor-to-base, from the TCP rotation: the sensor frame is
-  /// the tool frame) into `slot` every tick, for the F/T source's gravity compensation. Call
-  /// before the control thread starts.
-  void publish_orientation(rt::LatestSlot<ft::Rotation>* slot) noexcept { orient_ = slot; }
   [[nodiscard]] std::uint64_t log_rows_dropped() const noexcept {
     return rows_dropped_.load(std::memory_order_relaxed);
   }
@@ -170,15 +147,15 @@ class ControlLoop {
   /// Zero velocity now: every exit path of the control thread calls this.
   void rt_safe_stop() noexcept;
 
-  [[nodiscard]] const control::Sequencer& sequencer() const noexcept { return seq_; }
+  [[nodiscard]] const control::Sequencer& sequencer() const noexcept { return step_.sequencer(); }
 
  private:
   void rt_handle(const ControlRequest& r) noexcept;
   void rt_emit(EventKind k, common::TimeNs now, common::Fault f = common::Fault::kNone) noexcept;
 
-  ControlIo& io_;
-  control::Sequencer seq_;
-  ft::Butterworth2 fx_filt_, fz_filt_;
+  control::ControlIo& io_;
+  control::ControlStep step_;
+  control::Sequencer& seq_;  // step_'s
   rt::SpscRing<ControlRequest> from_command_{64};
   rt::SpscRing<ControlRequest> from_learner_{16};
   rt::SpscRing<ControlEvent> events_{1024};
@@ -195,31 +172,12 @@ class ControlLoop {
   std::atomic<std::size_t> box_count_{0};
   std::atomic<bool> frozen_{false};
 
-  double fx_ = 0, fz_ = 0;
-  bool filt_primed_ = false;
-  common::TimeNs ft_stamp_ = 0;
-  std::uint64_t ft_samples_ = 0;
-  std::uint32_t ft_status_ = 0;
-  std::int32_t last_discrete_seq_ = 0;
-  std::int32_t last_cmd_ = 0;
-  double last_params_[8] = {};
   common::Phase last_phase_ = common::Phase::kIdle;
   std::uint64_t job_ = 0;
   RequestKind job_kind_ = RequestKind::kHome;
   bool job_active_ = false;
   bool job_started_ = false;
-  std::uint64_t sent_ = 0, send_fail_ = 0;
   std::uint64_t tick_ = 0;
-  double dt_;
-  bool robot_seen_ = false;
-  ur::RobotState rs_{};  ///< last good robot state (its received_ns is what ages)
-  rt::LatestSlot<ft::Rotation>* orient_ = nullptr;
-  std::uint64_t robot_misses_ = 0;
 };
-
-/// Task-frame forces (pressing down reads negative Fz) from a sensor-frame force and the TCP
-/// rotation vector as RTDE reports it: f_task = -R f_sensor. RT-safe.
-void task_frame_force(const double f_sensor[3], const double rotvec[3], double& fx,
-                      double& fz) noexcept;
 
 }  // namespace robocut::daemon

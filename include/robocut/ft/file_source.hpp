@@ -29,6 +29,9 @@ class FileWrenchSource final : public WrenchSource {
   void start() override;
   void stop() override {}
   bool rt_latest(FtSample& out) const noexcept override;
+  bool rt_next(FtSample& out) noexcept override;
+  /// From the recording's stamps: samples over their span.
+  [[nodiscard]] double rate_hz() const noexcept override { return rate_; }
   [[nodiscard]] FtStats stats() const override;
   void tare(int samples) override;
   [[nodiscard]] bool finished() const noexcept;
@@ -38,6 +41,8 @@ class FileWrenchSource final : public WrenchSource {
   const common::Clock& clock_;
   common::TimeNs t0_ = 0;
   mutable std::size_t pos_ = 0;
+  std::size_t next_ = 0;  // the full-rate cursor
+  double rate_ = 0;
   common::Vec6 bias_ = common::Vec6::Zero();
 };
 

@@ -47,9 +47,13 @@ struct CalibrationResult {
   bool converged = false;
 };
 
-/// Robust (Cauchy loss) least squares over the poses. Throws UsageError if fewer than 3 poses or
-/// the gravity directions do not span 3-D (the mass and centre of mass are then unobservable).
+/// Robust (Cauchy loss) least squares over the poses (library robocut_ft_calib: Ceres). Throws
+/// UsageError if fewer than 3 poses or the gravity directions do not span 3-D (the mass and centre
+/// of mass are then unobservable).
 CalibrationResult calibrate_gravity(const std::vector<CalibrationPose>& poses);
+
+/// Gravity (0, 0, -g) in the sensor frame at orientation R_bs.
+Eigen::Vector3d gravity_in_sensor(const Eigen::Matrix3d& r_bs);
 
 /// Rotation matrix of a UR rotation vector (axis * angle).
 Eigen::Matrix3d rotvec_to_matrix(const common::Vec3& rv);

@@ -11,6 +11,7 @@
 
 #include <Eigen/Core>
 
+#include "robocut/ft/conditioner.hpp"
 #include "robocut/ft/gravity.hpp"
 #include "robocut/ft/sequence.hpp"
 #include "robocut/ft/status.hpp"
@@ -24,6 +25,7 @@ namespace robocut::ft {
 struct NetFtOptions {
   std::string host = "127.0.0.1";
   int port = 49152;
+  double rate_hz = 1000;           ///< the RDT rate the sensor is configured for
   bool buffered = false;           ///< 0x0003 instead of 0x0002
   std::uint32_t sample_count = 0;  ///< 0 = stream until stop
   double counts_per_force = 1e6;
@@ -46,6 +48,12 @@ class NetFtUdpSource final : public WrenchSource {
   void start() override;
   void stop() override;
   bool rt_latest(FtSample& out) const noexcept override { return slot_.read(out) > 0; }
+  bool rt_next(FtSample& out) noexcept override { return ring_.try_pop(out); }
+  /// The measured rate over the last second once streaming, else the configured one.
+  [[nodiscard]] double rate_hz() const noexcept override {
+    const double r = rate_hz_.load(std::memory_order_relaxed);
+    return r > 0 ? r : opt_.rate_hz;
+  }
   [[nodiscard]] FtStats stats() const override;
   void tare(int samples) override;
   void restart() override { restart_req_.store(true); }
@@ -71,14 +79,11 @@ class NetFtUdpSource final : public WrenchSource {
   rt::LatestSlot<FtSample> slot_;
   rt::SpscRing<FtSample> ring_;
   SequenceTracker seq_;
-  std::atomic<int> tare_request_{0};
   std::atomic<bool> restart_req_{false};
-  common::Vec6 bias_ = common::Vec6::Zero();
-  std::optional<GravityModel> gravity_;
+  Conditioner cond_;
   const rt::LatestSlot<Rotation>* orientation_ = nullptr;
   // Counters written by the receive thread only.
-  std::atomic<std::uint64_t> malformed_{0}, rejected_{0}, status_faults_{0}, saturated_{0},
-      stale_{0};
+  std::atomic<std::uint64_t> malformed_{0}, status_faults_{0}, saturated_{0}, stale_{0};
   std::atomic<std::uint64_t> received_{0}, lost_{0}, reordered_{0}, duplicated_{0}, stalled_{0},
       backward_{0}, out_of_window_{0}, resyncs_{0}, start_requests_{0};
   std::atomic<double> rate_hz_{0};

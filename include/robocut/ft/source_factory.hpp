@@ -5,35 +5,49 @@
 
 #include "robocut/common/config.hpp"
 #include "robocut/ft/can.hpp"
+#include "robocut/ft/conditioner.hpp"
+#include "robocut/ft/gravity.hpp"
 #include "robocut/ft/wrench_source.hpp"
 #include "robocut/rt/latest_slot.hpp"
 #include "robocut/rt/rt_thread.hpp"
+#include "robocut/rt/spsc_ring.hpp"
 
 #include <atomic>
+#include <optional>
 #include <thread>
 
 namespace robocut::ft {
 
-/// ATI Net CAN OEM board as a WrenchSource: a polling thread reads gauges at `rate_hz`.
+/// ATI Net CAN OEM board as a WrenchSource: a polling thread (real-time when `thread` is given,
+/// set up by rt::start_rt_thread) reads the gauges at `rate_hz`.
 class CanWrenchSource final : public WrenchSource {
  public:
   /// Takes ownership of the transport.
-  CanWrenchSource(std::unique_ptr<CanTransport> t, int base, double rate_hz, int timeout_ms);
+  CanWrenchSource(std::unique_ptr<CanTransport> t, int base, double rate_hz, int timeout_ms,
+                  const rt::RtThreadSpec* thread = nullptr);
   ~CanWrenchSource() override;
   void start() override;
   void stop() override;
   bool rt_latest(FtSample& out) const noexcept override { return slot_.read(out) > 0; }
+  bool rt_next(FtSample& out) noexcept override { return ring_.try_pop(out); }
+  [[nodiscard]] double rate_hz() const noexcept override { return rate_hz_; }
   [[nodiscard]] FtStats stats() const override;
   void tare(int samples) override;
+  /// Gravity compensation with the sensor orientation the control loop publishes.
+  void set_gravity(const GravityModel& g, const rt::LatestSlot<Rotation>* orientation);
 
  private:
+  void run();
   std::unique_ptr<CanTransport> t_;
   AtiCanOemSensor sensor_;
   double rate_hz_;
+  std::optional<rt::RtThreadSpec> thread_spec_;
   std::thread th_;
   std::atomic<bool> running_{false};
-  std::atomic<bool> tare_{false};
+  Conditioner cond_;
+  const rt::LatestSlot<Rotation>* orientation_ = nullptr;
   rt::LatestSlot<FtSample> slot_;
+  rt::SpscRing<FtSample> ring_{4096, rt::OnFull::kOverwriteOldest};
   std::atomic<std::uint64_t> received_{0}, status_faults_{0}, timeouts_{0};
 };
 

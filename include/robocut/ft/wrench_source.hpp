@@ -81,6 +81,12 @@ class WrenchSource {
   virtual void stop() = 0;
   /// Newest sample into `out`; false if none yet. RT-safe, wait-free for the caller.
   virtual bool rt_latest(FtSample& out) const noexcept = 0;
+  /// The full-rate stream: the next sample in order (every one the source produced, up to its
+  /// buffer's capacity, oldest first); false when none is waiting. RT-safe; one consumer (the
+  /// control step's measurement path).
+  virtual bool rt_next(FtSample& out) noexcept = 0;
+  /// The stream's sample rate [Hz]: measured once the source knows it, else the configured one.
+  [[nodiscard]] virtual double rate_hz() const noexcept = 0;
   /// Statistics snapshot.
   [[nodiscard]] virtual FtStats stats() const = 0;
   /// Host-side tare: the mean of the next `samples` samples becomes the zero.

@@ -1,108 +1,83 @@
-// Lockstep driver: the plant (1 kHz) and the controller (control rate) advance together on a
-// virtual clock in one thread, with no sleeps and no sockets. The measurement path is the one the
-// daemon uses: tare in free air, rotation into the task frame, Butterworth low-pass, decimation.
+// Slices and trial cuts in lockstep, through the one control step (sim/lockstep_cell.hpp): the
+// tools (robocut-sim cut, table, min-force), the knife experiments and the tests run the
+// sequencer, supervisor and controller exactly as the daemon does: approach from above until
+// contact, cut with the set-points until the board or the time-out, stop and retract.
 #pragma once
 
 #include <string>
 #include <vector>
 
 #include "robocut/common/config.hpp"
-#include "robocut/control/cutting_controller.hpp"
-#include "robocut/ft/butterworth.hpp"
+#include "robocut/control/sequencer.hpp"
 #include "robocut/log/session_log.hpp"
-#include "robocut/sim/plant.hpp"
+#include "robocut/sim/lockstep_cell.hpp"
 
 namespace robocut::sim {
 
 struct SliceSpec {
   std::string food;
   KnifeId knife = KnifeId::kFruit;
-  double fz_n = -15.0;         ///< target force Fz~ [N]
-  double vs_cm_s = 1.0;        ///< sawing speed Vs~ [cm/s]
-  std::uint64_t seed = 1;      ///< food sample, heterogeneity and sensor noise
-  int slice_index = 0;         ///< which cross-section of the sample (new toughness field)
-  bool randomise = true;       ///< per-sample variability on
-  double timeout_s = 10.0;     ///< a slice not complete by then is "stuck" (paper: 10 s)
-  double start_gap_m = 0.002;  ///< edge this far above the food at the start
-  int max_control_ticks = 0;   ///< > 0: halt after this many ticks (trial cut: 200)
-  double post_cut_s = 0.25;    ///< keep pressing after completion (board contact in the trace)
+  double fz_n = -15.0;      ///< target force Fz~ [N]
+  double vs_cm_s = 1.0;     ///< sawing speed Vs~ [cm/s]
+  std::uint64_t seed = 1;   ///< food sample, heterogeneity and sensor noise
+  bool randomise = true;    ///< per-sample variability on
+  double timeout_s = 10.0;  ///< a slice not through by then is "stuck" (paper: 10 s)
 };
 
 /// A measured sample at the control rate (task frame: pressing down reads negative).
 struct ForceSample {
-  double t_s, fx_n, fz_n;
+  double t_s, fx_n, fz_n;  ///< t from the first contact (negative during the descent)
 };
 
 struct SliceResult {
-  bool cut = false;      ///< completed within the time-out
-  bool halted = false;   ///< stopped by max_control_ticks
-  double time_s = 0;     ///< to completion (or to the end)
-  double work_x_j = 0;   ///< E^x = sum Fx dx (measured force, TCP motion)
-  double work_z_j = 0;   ///< E^z = sum Fz dz
-  double energy_j = 0;   ///< |E^x| + |E^z|
-  double peak_fz_n = 0;  ///< max |Fz| measured
-  double peak_fx_n = 0;  ///< max |Fx| measured
-  double crack_m = 0;    ///< crack depth reached
-  double height_m = 0;   ///< food height (cut depth)
-  double descent_m = 0;  ///< TCP descent from first contact to the end
-  int control_ticks = 0;
-  std::vector<ForceSample> samples;  ///< every control tick (filled when requested)
+  bool cut = false;                   ///< reached the board within the time-out
+  double time_s = 0;                  ///< contact to the end of the slice
+  double energy_j = 0;                ///< |E^x| + |E^z| (sequencer: measured force, TCP motion)
+  double work_x_j = 0, work_z_j = 0;  ///< E^x, E^z
+  double peak_fz_n = 0, peak_fx_n = 0;
+  double crack_m = 0;     ///< crack depth reached
+  double height_m = 0;    ///< food height (cut depth)
+  double descent_m = 0;   ///< TCP descent from contact to the end of the slice
+  int control_ticks = 0;  ///< ticks while cutting
+  int episodes = 0;
+  common::Fault fault = common::Fault::kNone;  ///< kNone unless the step faulted
+  std::vector<ForceSample> samples;  ///< the descent and every cutting tick (when requested)
   std::string log_error;             ///< non-empty if writing the log failed (the cut went on)
 };
 
 struct SliceOptions {
-  log::SessionLogWriter* log = nullptr;  ///< write every control tick here
+  log::SessionLogWriter* log = nullptr;  ///< every control tick of the session
   bool keep_samples = false;
 };
 
-/// One slice in progress. The constructor does all allocation (plant, food sample, tare); after
-/// that rt_tick() advances one control period (physics steps + one controller step) without
-/// allocating, unless SliceOptions asks for a log or kept samples.
-class SliceRunner {
- public:
-  SliceRunner(const FoodLibrary& foods, const KnifeLibrary& knives, const common::Config& cfg,
-              const PlantConfig& plant_cfg, const SliceSpec& spec, const SliceOptions& opt);
-  /// Advance one control tick; false once the slice is over (result() is then final).
-  bool rt_tick() noexcept;
-  [[nodiscard]] const SliceResult& result() const noexcept { return res_; }
-  [[nodiscard]] const Plant& plant() const noexcept { return plant_; }
-
- private:
-  void finish() noexcept;
-  void record(const control::ControllerOutput& out, double t);
-
-  const common::Config& cfg_;
-  SliceSpec spec_;
-  SliceOptions opt_;
-  Plant plant_;
-  double dt_, ctrl_dt_, accel_, x_center_, contact_n_;
-  int decim_;
-  Eigen::Matrix3d rot_;
-  common::Vec3 tare_ = common::Vec3::Zero();
-  common::TimeNs t0_ = 0;
-  ft::Butterworth2 filt_x_, filt_z_;
-  control::CuttingController ctrl_;
-  control::SetPoints sp_;
-  SliceResult res_;
-  double fx_ = 0, fz_ = 0;
-  common::Vec3 last_pos_ = common::Vec3::Zero();
-  double contact_z_;
-  double done_at_ = -1;
-  bool over_ = false;
+/// A trial cut: `samples` control ticks at fixed set-points after contact (the paper's 200).
+struct TrialSpec {
+  std::string food;
+  double fz_n = -5.0, vs_cm_s = 0.0;
+  int samples = 200;
+  std::uint64_t seed = 1;
+  bool randomise = true;
+  int cross_section = 0;  ///< which cross-section of the sample (a fresh toughness field)
 };
+
+/// One log row from a step's output (the daemon's rows carry the same fields).
+log::LogRecord log_record(const control::StepOutput& o, double t_s);
 
 class Lockstep {
  public:
-  Lockstep(const FoodLibrary& foods, const KnifeLibrary& knives, const common::Config& cfg,
-           PlantConfig plant_cfg = {});
-  SliceResult run_slice(const SliceSpec& spec, const SliceOptions& opt = {});
+  Lockstep(const FoodLibrary& foods, const KnifeLibrary& knives, const common::Config& cfg);
+  /// One slice with fixed set-points on a fresh sample.
+  SliceResult run_slice(const SliceSpec& spec, const SliceOptions& opt = {}) const;
+  /// One trial cut with the fruit knife; its samples (fx, fz of every tick after contact).
+  control::TrialResult run_trial(const TrialSpec& spec) const;
   [[nodiscard]] const common::Config& config() const { return cfg_; }
+  [[nodiscard]] const FoodLibrary& foods() const { return foods_; }
+  [[nodiscard]] const KnifeLibrary& knives() const { return knives_; }
 
  private:
   const FoodLibrary& foods_;
   const KnifeLibrary& knives_;
   common::Config cfg_;
-  PlantConfig plant_cfg_;
 };
 
 }  // namespace robocut::sim

@@ -1,55 +1,44 @@
-// The whole control step (sequencer + safety + controller) against the plant in lockstep:
-// commands executed on the simulated arm, the measurement path of the daemon (tare in free air
-// at the start of every approach, task frame, Butterworth, decimation). Construction allocates;
-// rt_tick() does not.
+// The control step (control::ControlStep: measurement, sequencer, safety, controller) against
+// the simulated cell in lockstep: the same object the daemon's control thread runs, driven
+// through the lockstep I/O (sim/lockstep_io.hpp) on a virtual clock. Construction uploads the
+// control program, streams the first stop until the program reports in, and arms the step, as
+// the daemon's start-up does. rt_tick() allocates nothing.
 #pragma once
 
 #include "robocut/common/config.hpp"
-#include "robocut/control/sequencer.hpp"
-#include "robocut/ft/butterworth.hpp"
-#include "robocut/sim/plant.hpp"
+#include "robocut/control/control_step.hpp"
+#include "robocut/sim/lockstep_io.hpp"
 
 namespace robocut::sim {
 
 class LockstepCell {
  public:
   LockstepCell(const FoodLibrary& foods, const KnifeLibrary& knives, const common::Config& cfg,
+               const std::string& food, const LockstepOptions& opt = {});
+  /// Same, with the seed and the knife down at the start.
+  LockstepCell(const FoodLibrary& foods, const KnifeLibrary& knives, const common::Config& cfg,
                const std::string& food, std::uint64_t seed, KnifeId knife = KnifeId::kFruit);
 
-  /// One control tick: sequencer, then the physics until the next tick. RT-safe.
-  control::SequencerOutput rt_tick() noexcept;
-  /// Run ticks until the sequencer is idle, done or faulted, at most `max_s` simulated seconds.
+  /// One control tick (the step reads, computes and sends), then the controller's cycles until
+  /// the next tick. RT-safe.
+  control::StepOutput rt_tick() noexcept;
+  /// Tick until the sequencer, once it has left idle, is idle, done or faulted again, at most
+  /// `max_s` simulated seconds.
   control::SequencerOutput run_until_settled(double max_s);
 
-  control::Sequencer& sequencer() noexcept { return seq_; }
-  Plant& plant() noexcept { return plant_; }
-  [[nodiscard]] double time_s() const noexcept { return common::ns_to_s(plant_.time_ns()); }
-  /// Fault knob: the F/T stream stops (its stamp freezes).
-  void set_sensor_silent(bool on) noexcept { sensor_silent_ = on; }
-  [[nodiscard]] double fz_n() const noexcept { return fz_; }
-  [[nodiscard]] double fx_n() const noexcept { return fx_; }
+  control::Sequencer& sequencer() noexcept { return step_.sequencer(); }
+  control::ControlStep& step() noexcept { return step_; }
+  LockstepIo& io() noexcept { return io_; }
+  Plant& plant() noexcept { return io_.plant(); }
+  [[nodiscard]] double time_s() const noexcept { return common::ns_to_s(io_.now_ns()); }
+  [[nodiscard]] double fz_n() const noexcept { return last_.wrench[2]; }
+  [[nodiscard]] double fx_n() const noexcept { return last_.wrench[0]; }
+  [[nodiscard]] const control::StepOutput& last() const noexcept { return last_; }
 
  private:
-  Plant plant_;
-  control::Sequencer seq_;
-  int decim_;
-  double dt_;
-  Eigen::Matrix3d rot_;
-  common::Vec3 tare_ = common::Vec3::Zero();
-  common::Vec3 tare_sum_ = common::Vec3::Zero();
-  int tare_left_ = 0;
-  ft::Butterworth2 fx_filt_, fz_filt_;
-  double fx_ = 0, fz_ = 0;
-  std::int32_t applied_seq_ = 0;
-  common::Phase last_phase_ = common::Phase::kIdle;
-  bool sensor_silent_ = false;
-  common::TimeNs sensor_stamp_ = 0;
-  double tare_q6_ = 1e9;
-  int approaches_ = 0;
+  LockstepIo io_;
+  control::ControlStep step_;
+  control::StepOutput last_{};
 };
-
-/// The sequencer's configuration for the simulated cell: start above the food, board height from
-/// the knife geometry.
-control::SequencerConfig sim_sequencer_config(const Plant& plant, const common::Config& cfg);
 
 }  // namespace robocut::sim

@@ -26,6 +26,7 @@
 #include "robocut/sim/plant.hpp"
 #include "robocut/sim/program_model.hpp"
 #include "robocut/sim/rtde_server.hpp"
+#include "robocut/ur/robot_state.hpp"
 
 namespace robocut::sim {
 
@@ -47,6 +48,15 @@ class SimRobot final : public RtdeBackend {
   bool input_type(std::string_view name, ur::rtde::FieldType& t) const override;
   void input_value(std::string_view name, const std::uint8_t* in) override;
   void cycle(double t_s, bool inputs_seen) override;
+
+  // ---- lockstep fast path (the same registers and fields as over RTDE, without the names)
+  /// What an RTDE client's command package writes: command, sequence, token, parameters.
+  void write_command(std::int32_t cmd, std::int32_t seq, std::int32_t token,
+                     const double p[8]) noexcept;
+  /// What the default output recipe would carry, into `s` (received_ns left to the caller).
+  void fill_state(ur::RobotState& s) const noexcept;
+  /// The raw sensor readings of the last cycle's two 1 kHz physics steps (oldest first).
+  [[nodiscard]] const common::Wrench& step_reading(int i) const noexcept { return readings_[i]; }
 
   // ---- program (primary interface / dashboard side)
   /// A program that compiled arrived: it replaces the running one at the next cycle, as on the
@@ -131,6 +141,7 @@ class SimRobot final : public RtdeBackend {
   // Handed over from other threads.
   std::mutex prog_mu_;  // request_program()/replay_program() vs cycle(); cycle() only try-locks
   std::optional<ProgramModel> pending_prog_;
+  std::atomic<bool> prog_pending_{false};
   ProgramModel last_prog_;
   bool have_last_prog_ = false;
   std::atomic<bool> stop_req_{false};
@@ -145,11 +156,13 @@ class SimRobot final : public RtdeBackend {
   std::atomic<std::int32_t> robot_mode_{7};
   std::atomic<std::uint32_t> digital_in_{0};
   rt::LatestSlot<std::array<std::int32_t, 6>> counts_;
+  common::Wrench readings_[2];
   // A move to another position along the food (y) meets a fresh cross-section: the plant is 2-D.
   double slice_y_ = 0;
   int cross_sections_ = 0;
   std::mutex food_mu_;  // request_food() vs cycle(); cycle() only try-locks
   std::string pending_food_;
+  std::atomic<bool> food_pending_{false};
   std::uint64_t pending_seed_ = 0;
   double pending_gap_ = 0.02;
   std::atomic<int> foods_loaded_{0};

@@ -7,6 +7,7 @@
 #include <string>
 
 #include "robocut/common/motion.hpp"
+#include "robocut/common/robot_feedback.hpp"
 #include "robocut/common/robot_status.hpp"
 #include "robocut/ur/register_map.hpp"
 #include "robocut/ur/robot_state.hpp"
@@ -35,6 +36,11 @@ bool robot_running(const RobotState& s) noexcept;
 bool program_running(const RobotState& s, std::int32_t token) noexcept;
 /// The discrete command `seq` was taken and its move has finished.
 bool motion_done(const RobotState& s, std::int32_t seq) noexcept;
+
+/// The control step's view of a state package: `token` is the session's, `seq` the last discrete
+/// command sent (for motion_done).
+common::RobotFeedback feedback_of(const RobotState& s, std::int32_t token,
+                                  std::int32_t seq) noexcept;
 
 /// A fresh session token: random, positive, never 0.
 std::int32_t draw_session_token();

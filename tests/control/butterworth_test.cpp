@@ -1,10 +1,10 @@
-#include "robocut/ft/butterworth.hpp"
+#include "robocut/control/butterworth.hpp"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
 
-using robocut::ft::Butterworth2;
+using robocut::control::Butterworth2;
 
 TEST(Butterworth2, HasUnitDcGain) {
   Butterworth2 f(30, 1000);

@@ -4,7 +4,7 @@
 
 #include <cmath>
 
-namespace robocut::ft {
+namespace robocut::control {
 
 class Butterworth2 {
  public:
@@ -54,4 +54,4 @@ class Butterworth2 {
   double z1_ = 0, z2_ = 0;
 };
 
-}  // namespace robocut::ft
+}  // namespace robocut::control

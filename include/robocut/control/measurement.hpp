@@ -1,0 +1,47 @@
+// The control step's measurement path, one object for every driver (daemon, lockstep, the
+// learner's training): conditioned samples from the F/T source (sensor frame; rejected, tared and
+// gravity-compensated by the source's conditioning stage, ft/conditioner.hpp) rotated into the
+// task frame, low-passed per axis, decimated to the control tick.
+//
+// Task frame: base axes, the wrench the tool applies to the food (f_task = -R_bs f_sensor, the
+// same for torques): pressing down reads negative Fz. Filter: a 2nd-order Butterworth per axis,
+// designed at the source's sample rate (its measured rate when known), so the cutoff is what
+// the configuration says at any sensor rate. Decimation: the control tick reads the newest filter
+// output. RT-safe, allocation-free.
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+
+#include "robocut/control/butterworth.hpp"
+
+namespace robocut::control {
+
+class Measurement {
+ public:
+  /// Filter `cutoff_hz` at `sample_hz` (clamped below Nyquist). Clears the filter state.
+  void design(double cutoff_hz, double sample_hz) noexcept;
+  /// The sensor's orientation (sensor to base) for the samples that follow.
+  void rt_orient(const Eigen::Matrix3d& r_bs) noexcept { r_bs_ = r_bs; }
+  /// One conditioned sample (Fx Fy Fz [N], Tx Ty Tz [N m], sensor frame).
+  void rt_push(const double w_sensor[6]) noexcept;
+  /// Newest filtered task-frame wrench (Fx Fy Fz Tx Ty Tz).
+  [[nodiscard]] const double* wrench() const noexcept { return w_; }
+  [[nodiscard]] double fx() const noexcept { return w_[0]; }
+  [[nodiscard]] double fz() const noexcept { return w_[2]; }
+  [[nodiscard]] std::uint64_t samples() const noexcept { return n_; }
+  [[nodiscard]] double sample_hz() const noexcept { return fs_; }
+  [[nodiscard]] double cutoff_hz() const noexcept { return fc_; }
+  /// Forget the filter state: the next sample starts it in steady state.
+  void reset() noexcept { primed_ = false; }
+
+ private:
+  Butterworth2 f_[6];
+  Eigen::Matrix3d r_bs_ = Eigen::Matrix3d::Identity();
+  double w_[6] = {};
+  double fs_ = 1000, fc_ = 30;
+  bool primed_ = false;
+  std::uint64_t n_ = 0;
+};
+
+}  // namespace robocut::control
