@@ -39,11 +39,15 @@ robocut_module(ur
           ur/primary.cpp ur/primary_client.cpp ur/command_map.cpp
   DEPS robocut::common robocut::rt)
 
+robocut_module(knife
+  SOURCES knife/features.cpp knife/dataset.cpp knife/classifier.cpp knife/selection.cpp
+  DEPS robocut::common robocut_libsvm)
+
 robocut_module(sim
   SOURCES sim/food.cpp sim/cutting_model.cpp sim/arm.cpp sim/sensor.cpp sim/plant.cpp
           sim/lockstep.cpp sim/experiments.cpp sim/netft_server.cpp sim/rtde_server.cpp sim/sim_robot.cpp sim/dashboard_server.cpp sim/lockstep_cell.cpp sim/lockstep_io.cpp
-          sim/program_model.cpp sim/cell_geometry.cpp
-  DEPS robocut::common robocut::control robocut::ft robocut::log robocut::ur)
+          sim/program_model.cpp sim/cell_geometry.cpp sim/cell_knife_motion.cpp sim/served_cell.cpp
+  DEPS robocut::common robocut::control robocut::ft robocut::log robocut::ur robocut::knife)
 target_compile_definitions(robocut_sim PRIVATE ROBOCUT_FIRMWARE_DIR="${ROBOCUT_FIRMWARE_DIR}")
 # The physics hot path (1 kHz step: arm, cutting model, sensor, plant, lockstep runner) is one
 # translation unit, so the per-step calls between them inline as link-time optimisation would
@@ -54,13 +58,21 @@ set_source_files_properties(sim/cutting_model.cpp sim/arm.cpp sim/sensor.cpp sim
 # The plant never relies on errno from libm: let sqrt compile to one instruction.
 target_compile_options(robocut_sim PRIVATE -fno-math-errno)
 
-robocut_module(knife
-  SOURCES knife/features.cpp knife/dataset.cpp knife/classifier.cpp knife/experiment.cpp
-  DEPS robocut::common robocut::sim robocut_libsvm)
+robocut_module(eval
+  SOURCES eval/knife_experiment.cpp
+  DEPS robocut::knife robocut::sim)
 
+robocut_module(replay
+  SOURCES replay/replay.cpp replay/cell_metadata.cpp
+  DEPS robocut::control robocut::log)
+
+# robocutd's rooms (src/daemon/daemon_impl.hpp). No simulator: --sim starts robocut-sim serve.
 robocut_module(daemon
-  SOURCES daemon/api.cpp daemon/control_loop.cpp daemon/daemon.cpp daemon/replay.cpp
-  DEPS robocut::control robocut::ft robocut::ur robocut::log robocut::sim robocut::knife
+  SOURCES daemon/api.cpp daemon/control_loop.cpp daemon/daemon.cpp daemon/live_io.cpp
+          daemon/robot_link.cpp daemon/learner.cpp daemon/recordings.cpp
+          daemon/command_server.cpp daemon/sim_child.cpp daemon/requests.cpp daemon/jobs.cpp
+          daemon/status.cpp
+  DEPS robocut::control robocut::ft robocut::ur robocut::log robocut::knife robocut::replay
        nlohmann_json::nlohmann_json spdlog::spdlog PkgConfig::SYSTEMD)
 
 add_subdirectory(apps)

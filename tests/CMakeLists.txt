@@ -51,7 +51,7 @@ if(ROBOCUT_RTSAN_TESTS AND NOT ROBOCUT_SANITIZE)
   robocut_rtsan_test(control_alloc_test SOURCES control/control_alloc_test.cpp
     DEPS robocut::sim robocut::knife)
   robocut_rtsan_test(control_loop_alloc_test SOURCES daemon/control_loop_alloc_test.cpp
-    DEPS robocut::daemon)
+    DEPS robocut::daemon robocut::sim)
 endif()
 
 # Program-level checks of robocutd --check-config.
@@ -87,7 +87,7 @@ robocut_test(sim_test
   DEPS robocut::sim)
 robocut_test(sim_behaviour_test SOURCES sim/behaviour_test.cpp DEPS robocut::sim)
 robocut_test(knife_test SOURCES knife/knife_test.cpp DEPS robocut::knife)
-robocut_test(knife_experiment_test SOURCES knife/experiment_test.cpp DEPS robocut::knife)
+robocut_test(knife_experiment_test SOURCES eval/knife_experiment_test.cpp DEPS robocut::eval)
 robocut_test(ft_protocol_test SOURCES ft/rdt_test.cpp ft/can_test.cpp DEPS robocut::ft)
 robocut_test(ft_loopback_test SOURCES ft/netft_loopback_test.cpp DEPS robocut::ft robocut::sim
   LABELS integration)
@@ -141,11 +141,12 @@ add_test(NAME robocut_sim_cut_fails_when_the_log_cannot_be_written
 set_tests_properties(robocut_sim_cut_fails_when_the_log_cannot_be_written PROPERTIES LABELS unit WILL_FAIL TRUE)
 
 robocut_test(daemon_test SOURCES daemon/control_loop_test.cpp daemon/api_test.cpp
-  daemon/replay_test.cpp
-  DEPS robocut::daemon)
+  DEPS robocut::daemon robocut::sim)
+robocut_test(replay_test SOURCES replay/replay_test.cpp DEPS robocut::replay robocut::sim)
 robocut_test(daemon_integration_test SOURCES daemon/daemon_integration_test.cpp
   daemon/restart_test.cpp daemon/robot_side_test.cpp daemon/hardening_test.cpp
-  DEPS robocut::daemon LABELS integration)
+  daemon/io_identity_test.cpp
+  DEPS robocut::daemon robocut::sim LABELS integration)
 add_dependencies(daemon_integration_test robocutd robocutctl robocut-sim)
 
 # The systemd unit: systemd-analyze verify, the keys the daemon relies on.

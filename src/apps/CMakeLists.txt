@@ -12,13 +12,15 @@ target_compile_definitions(robocutd PRIVATE ROBOCUT_FIRMWARE_DIR="${ROBOCUT_FIRM
 robocut_app(robocut-jitter SOURCES jitter_main.cpp
   DEPS robocut::common robocut::rt CLI11::CLI11 nlohmann_json::nlohmann_json)
 robocut_app(robocut-sim SOURCES sim_main.cpp
-  DEPS robocut::sim robocut::knife CLI11::CLI11 nlohmann_json::nlohmann_json)
+  DEPS robocut::sim robocut::knife robocut::eval CLI11::CLI11 nlohmann_json::nlohmann_json)
+# robocutd --sim starts robocut-sim serve: build it with the daemon.
+add_dependencies(robocutd robocut-sim)
 robocut_app(robocut-knife SOURCES knife_main.cpp
-  DEPS robocut::knife CLI11::CLI11 nlohmann_json::nlohmann_json)
+  DEPS robocut::eval CLI11::CLI11 nlohmann_json::nlohmann_json)
 robocut_app(robocut-ft-calib SOURCES ft_calib_main.cpp
   DEPS robocut::ft_calib CLI11::CLI11 nlohmann_json::nlohmann_json)
 robocut_app(robocutctl SOURCES robocutctl_main.cpp
   DEPS robocut::common CLI11::CLI11 nlohmann_json::nlohmann_json)
 robocut_app(robocut-replay SOURCES replay_main.cpp
-  DEPS robocut::daemon CLI11::CLI11 nlohmann_json::nlohmann_json)
+  DEPS robocut::replay CLI11::CLI11 nlohmann_json::nlohmann_json)
 target_compile_definitions(robocut-replay PRIVATE ROBOCUT_FIRMWARE_DIR="${ROBOCUT_FIRMWARE_DIR}")

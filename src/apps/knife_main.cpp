@@ -11,8 +11,8 @@
 #include "robocut/common/config.hpp"
 #include "robocut/common/error.hpp"
 #include "robocut/common/version.hpp"
+#include "robocut/eval/knife_experiment.hpp"
 #include "robocut/knife/classifier.hpp"
-#include "robocut/knife/experiment.hpp"
 
 using namespace robocut;
 using nlohmann::json;
@@ -111,7 +111,7 @@ int main(int argc, char** argv) {
 
   auto* exp = app.add_subcommand("experiment",
                                  "The paper's knife experiments and the 1001 hold-out splits");
-  knife::ExperimentOptions eo;
+  eval::ExperimentOptions eo;
   bool x_json = false, x_no_holdout = false;
   std::string x_data;
   exp->add_option("--reps", eo.reps, "Trials per food and parameter set (paper: 5)")
@@ -135,12 +135,12 @@ int main(int argc, char** argv) {
       sim::Lockstep ls(foods, knives, cfg);
       const auto ids = (*collect && !c_foods.empty()) ? split_list(c_foods) : foods.ids();
       for (const auto& id : ids) (void)foods.get(id);
-      const auto sets = *collect ? parse_sets(c_params) : knife::paper_parameter_sets();
+      const auto sets = *collect ? parse_sets(c_params) : eval::paper_parameter_sets();
       const int reps = *collect ? c_reps : eo.reps;
       const auto seed = *collect ? c_seed : eo.seed;
       const bool show = !(*exp && x_json);
       auto rows =
-          knife::collect(ls, foods, ids, sets, reps, seed, knife::FeatureSpec{}, [&](int d, int t) {
+          eval::collect(ls, foods, ids, sets, reps, seed, knife::FeatureSpec{}, [&](int d, int t) {
             if (show) progress_bar(d, t);
           });
       if (*collect) {
@@ -156,7 +156,7 @@ int main(int argc, char** argv) {
       x_data = "";
       (void)d;
       eo.holdout = !x_no_holdout;
-      const auto r = knife::run_experiment(rows, eo, [&](const std::string& s) {
+      const auto r = eval::run_experiment(rows, eo, [&](const std::string& s) {
         if (x_json) return;
         if (isatty(fileno(stderr)) != 0) {
           std::fprintf(stderr, "\r%-60s", s.c_str());
@@ -229,7 +229,7 @@ int main(int argc, char** argv) {
     if (*exp) {
       const auto d = knife::Dataset::load(x_data);
       eo.holdout = !x_no_holdout;
-      const auto r = knife::run_experiment(d.rows, eo);
+      const auto r = eval::run_experiment(d.rows, eo);
       json j{{"pair_accuracy", r.pair_accuracy},
              {"unseen_split_accuracy", r.unseen_split_accuracy}};
       std::cout << j.dump(2) << '\n';

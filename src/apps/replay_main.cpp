@@ -11,7 +11,7 @@
 
 #include "robocut/common/config.hpp"
 #include "robocut/common/error.hpp"
-#include "robocut/daemon/replay.hpp"
+#include "robocut/replay/replay.hpp"
 
 using nlohmann::json;
 
@@ -19,7 +19,7 @@ int main(int argc, char** argv) {
   CLI::App app{"robocut-replay: replay a session log through the control step and compare"};
   std::string log_path, config_path = std::string(ROBOCUT_FIRMWARE_DIR) + "/robocut.toml";
   bool json_out = false;
-  robocut::daemon::ReplayOptions opt;
+  robocut::replay::ReplayOptions opt;
   app.add_option("log", log_path, "Session log (CSV, format v2)")
       ->required()
       ->check(CLI::ExistingFile);
@@ -36,10 +36,10 @@ int main(int argc, char** argv) {
     const int rc = app.exit(e);
     return rc == 0 ? 0 : 64;
   }
-  robocut::daemon::ReplayReport rep;
+  robocut::replay::ReplayReport rep;
   try {
     const auto cfg = robocut::common::load_config(config_path);
-    rep = robocut::daemon::replay_session(log_path, cfg, opt);
+    rep = robocut::replay::replay_session(log_path, cfg, opt);
   } catch (const robocut::Error& e) {
     std::fprintf(stderr, "robocut-replay: %s\n", e.what());
     return 2;

@@ -337,13 +337,17 @@ int main(int argc, char** argv) {
                    "thread stops/resumes ticking (the systemd watchdog is then no longer fed), "
                    "the controller's safety states and their clearing at the cell (protective, "
                    "safeguard, reduced, emergency stop, safety fault), the acknowledge button, "
-                   "local/remote control")
+                   "local/remote control, a sideways push on the blade")
       ->required()
       ->check(CLI::IsMember([] {
         std::vector<std::string> v;
         for (const auto& e : robocut::daemon::kSimFaults) v.emplace_back(e.name);
         return v;
       }()));
+  std::optional<double> sfault_force;
+  sfault
+      ->add_option("--force", sfault_force, "lateral_push: the push on the blade [N] (default 100)")
+      ->check(CLI::Range(-1000.0, 1000.0));
   auto* shut = app.add_subcommand("shutdown", "Stop the daemon (safe stop first)");
 
   try {
@@ -423,6 +427,7 @@ int main(int argc, char** argv) {
   } else if (sfault->parsed()) {
     name = "sim-fault";
     req = {{"cmd", "sim_fault"}, {"fault", fault}};
+    if (sfault_force) req["force_n"] = *sfault_force;
   } else if (shut->parsed()) {
     name = "shutdown";
     req = {{"cmd", "shutdown"}};

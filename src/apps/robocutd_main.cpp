@@ -1,7 +1,7 @@
 // robocutd: the robocut real-time daemon (docs/operations.md).
 //   robocutd --config /etc/robocut/robocut.toml      a real UR5e and F/T sensor
-//   robocutd --sim [--food potato]                   the simulated cell, in-process, on loopback
-//   robocutd --check-config FILE                     validate a configuration and print it
+//   robocutd --sim [--food potato]                   the simulated cell (a child robocut-sim) on
+//   loopback robocutd --check-config FILE                     validate a configuration and print it
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
 #include <CLI/CLI.hpp>
@@ -48,7 +48,8 @@ int main(int argc, char** argv) {
                  "the source tree's firmware_cfg/robocut.toml when run from the build tree)")
       ->option_text("FILE");
   app.add_flag("--sim", o.sim,
-               "Run the simulated UR5e, sensor and food in-process on loopback (no hardware)");
+               "Run the simulated UR5e, sensor and food (robocut-sim serve, started as a child "
+               "process) on loopback: no hardware");
   app.add_option("--food", o.food, "With --sim: the food in the vise (foods.toml id)")
       ->capture_default_str();
   app.add_option("--seed", o.seed, "With --sim: sample seed")->capture_default_str();
@@ -59,6 +60,9 @@ int main(int argc, char** argv) {
   app.add_option("--foods", o.foods_file, "With --sim: food library (default beside the config)")
       ->option_text("FILE");
   app.add_option("--knives", o.knives_file, "With --sim: knife library (default beside the config)")
+      ->option_text("FILE");
+  app.add_option("--sim-exe", o.sim_exe,
+                 "With --sim: the robocut-sim to start (default: beside robocutd, else PATH)")
       ->option_text("FILE");
   app.add_option("--command-group", o.command_group,
                  "Group allowed to send motion commands (overrides paths.command_group)");

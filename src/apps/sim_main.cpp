@@ -1,5 +1,5 @@
-// robocut-sim: the simulated cell. Offline lockstep experiments (cut, table, min-force); the
-// protocol servers (serve) arrive with the RTDE and F/T issues.
+// robocut-sim: the simulated cell. Lockstep experiments through the one control step (cut,
+// table, session, min-force) and the cell behind the real device protocols (serve).
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
@@ -11,20 +11,25 @@
 #include <filesystem>
 #include <iostream>
 #include <memory>
+#include <thread>
 
 #include "robocut/common/config.hpp"
 #include "robocut/common/error.hpp"
 #include "robocut/common/files.hpp"
+#include "robocut/common/knife.hpp"
 #include "robocut/common/version.hpp"
 #include "robocut/knife/classifier.hpp"
+#include "robocut/knife/selection.hpp"
 #include "robocut/rt/latest_slot.hpp"
 #include "robocut/rt/periodic_timer.hpp"
+#include "robocut/sim/cell_knife_motion.hpp"
 #include "robocut/sim/dashboard_server.hpp"
 #include "robocut/sim/experiments.hpp"
 #include "robocut/sim/lockstep.hpp"
 #include "robocut/sim/lockstep_cell.hpp"
 #include "robocut/sim/netft_server.hpp"
 #include "robocut/sim/rtde_server.hpp"
+#include "robocut/sim/served_cell.hpp"
 #include "robocut/sim/sim_robot.hpp"
 
 using namespace robocut;
@@ -163,6 +168,19 @@ int main(int argc, char** argv) {
   serve->add_option("--skip-cycles-at", s_skip_at,
                     "Fault: skip output cycles from controller time S ...");
   serve->add_option("--skip-cycles", s_skip_n, "... this many 2 ms cycles");
+  std::uint64_t s_seed = 1;
+  int s_rt_priority = 70;
+  bool s_control_stdin = false;
+  serve->add_option("--seed", s_seed, "Seed of the food sample and the sensor noise")
+      ->capture_default_str();
+  serve
+      ->add_option("--rt-priority", s_rt_priority,
+                   "SCHED_FIFO priority of the controller and sensor threads (0: SCHED_OTHER)")
+      ->check(CLI::Range(0, 99))
+      ->capture_default_str();
+  serve->add_flag("--control-stdin", s_control_stdin,
+                  "Take control requests as JSON lines on stdin (fault, load_food, describe), "
+                  "reply on stdout, and exit when stdin ends (robocutd --sim runs it so)");
 
   // session
   auto* session =
@@ -288,76 +306,55 @@ int main(int argc, char** argv) {
       static std::atomic<bool> stop{false};
       std::signal(SIGINT, [](int) { stop = true; });
       std::signal(SIGTERM, [](int) { stop = true; });
-      sim::Plant plant(foods, knives, sim::PlantConfig{}, 1);
-      plant.load_food(s_food, 1, true);
-      plant.arm().set_wrist(sim::parse_knife(s_knife) == sim::KnifeId::kFruit ? 0.0 : M_PI);
-      plant.place_edge_above_food(0.02);
+      sim::ServedCellOptions o;
+      o.food = s_food;
+      o.seed = s_seed;
+      o.knife = sim::parse_knife(s_knife);
+      o.rtde_port = s_rtde_port;
+      o.dashboard_port = s_dash_port;
+      o.primary_port = s_primary_port;
+      o.netft_port = s_netft_port;
+      o.netft = so;
+      o.netft.rate_hz = s_rate;
+      o.rt_priority = s_rt_priority;
       // The RTDE server's 500 Hz cycle drives the plant; the Net F/T server samples it.
-      sim::SimRobot robot(plant);
-      if (s_pstop_at >= 0) robot.protective_stop_at(s_pstop_at);
-      sim::RtdeServerOptions ro;
-      ro.port = s_rtde_port;
-      sim::RtdeServer rtde_server(ro, robot);
-      so.port = s_netft_port;
-      so.rate_hz = s_rate;
-      sim::NetFtServer netft(
-          so, [&robot, v = std::array<std::int32_t, 6>{}](std::int32_t out[6]) mutable {
-            (void)robot.sensor_counts().read(v);  // a missed read repeats the last counts
-            std::copy(v.begin(), v.end(), out);
-          });
-      sim::DashboardServer dashboard(robot, s_dash_port, s_primary_port);
-      rtde_server.start();
-      netft.start();
-      dashboard.start();
+      sim::ServedCell cell(foods, knives, o);
+      if (s_pstop_at >= 0) cell.robot().protective_stop_at(s_pstop_at);
+      cell.start();
+      if (const auto w = cell.realtime_warning(); !w.empty())
+        std::fprintf(stderr, "robocut-sim: warning: %s\n", w.c_str());
       if (!s_write_config.empty()) {
         // The configuration robocutd needs for this cell, from the --config file.
-        auto live = cfg;
-        live.robot.host = "127.0.0.1";
-        live.robot.rtde_port = rtde_server.port();
-        live.robot.dashboard_port = dashboard.dashboard_port();
-        live.robot.primary_port = dashboard.primary_port();
-        live.sensor.transport = "netft_udp";
-        live.sensor.netft.host = "127.0.0.1";
-        live.sensor.netft.port = netft.port();
-        live.sensor.netft.rate_hz = s_rate;
-        live.sensor.netft.counts_per_force = 1e6;
-        live.sensor.netft.counts_per_torque = 1e6;
-        live.cell.start_edge_m = {0.0, 0.0, robot.food_top_z_m() + 0.01};
-        live.cell.board_z_m = 0.0;
-        for (sim::KnifeId k : {sim::KnifeId::kFruit, sim::KnifeId::kSerrated}) {
-          const auto e = robot.edge_offset(k);
-          live.cell.edge_offset_m[static_cast<std::size_t>(k)] = {e.x(), e.y(), e.z()};
-        }
-        live.robot.control_script =
-            std::filesystem::absolute(common::config_relative(cfg, cfg.robot.control_script))
-                .string();
-        live.paths.knife_model =
-            std::filesystem::absolute(common::config_relative(cfg, cfg.paths.knife_model)).string();
         common::write_file_atomic(s_write_config,
                                   "# robocut.toml for robocut-sim serve (" + s_food +
                                       "), written by robocut-sim serve --write-config\n" +
-                                      common::to_toml(live));
+                                      common::to_toml(cell.live_config(cfg)));
       }
-      // Ports as one JSON line, so a test or the daemon can find kernel-assigned ports.
-      std::printf("%s\n", json{{"rtde_port", rtde_server.port()},
-                               {"netft_port", netft.port()},
-                               {"dashboard_port", dashboard.dashboard_port()},
-                               {"primary_port", dashboard.primary_port()},
-                               {"food", s_food},
-                               {"config", s_write_config},
-                               {"food_top_z_m", robot.food_top_z_m()},
-                               {"board_z_m", 0.0},
-                               {"edge_offset_fruit_m",
-                                {robot.edge_offset(sim::KnifeId::kFruit).x(),
-                                 robot.edge_offset(sim::KnifeId::kFruit).y(),
-                                 robot.edge_offset(sim::KnifeId::kFruit).z()}},
-                               {"edge_offset_serrated_m",
-                                {robot.edge_offset(sim::KnifeId::kSerrated).x(),
-                                 robot.edge_offset(sim::KnifeId::kSerrated).y(),
-                                 robot.edge_offset(sim::KnifeId::kSerrated).z()}}}
-                              .dump()
-                              .c_str());
+      // Ports and geometry as one JSON line, so a test or the daemon finds kernel-assigned ports.
+      json hello = cell.describe();
+      hello["config"] = s_write_config;
+      std::printf("%s\n", hello.dump().c_str());
       std::fflush(stdout);
+      // The control channel: one JSON request per line on stdin, one reply per line on stdout;
+      // end of input (the parent went away) ends the cell.
+      std::thread control;
+      if (s_control_stdin) {
+        control = std::thread([&cell] {
+          std::string line;
+          while (!stop.load() && std::getline(std::cin, line)) {
+            if (line.empty()) continue;
+            json reply;
+            try {
+              reply = cell.control(json::parse(line));
+            } catch (const json::exception& e) {
+              reply = {{"ok", false}, {"error", std::string("not JSON: ") + e.what()}};
+            }
+            std::printf("%s\n", reply.dump(-1, ' ', false, json::error_handler_t::replace).c_str());
+            std::fflush(stdout);
+          }
+          stop = true;
+        });
+      }
       common::MonotonicClock clock;
       rt::PeriodicTimer timer(clock, 10 * common::kNsPerMs);
       timer.start();
@@ -365,22 +362,24 @@ int main(int argc, char** argv) {
           s_seconds > 0 ? clock.now_ns() + static_cast<common::TimeNs>(s_seconds * 1e9) : 0;
       bool dropped = false, skipped = false;
       while (!stop.load() && (t_end == 0 || clock.now_ns() < t_end)) {
-        const double t = robot.time_s();
+        const double t = cell.robot().time_s();
         if (!dropped && s_drop_at >= 0 && t >= s_drop_at) {
-          rtde_server.drop_connections();
+          cell.rtde().drop_connections();
           dropped = true;
         }
         if (!skipped && s_skip_at >= 0 && t >= s_skip_at) {
-          rtde_server.skip_cycles(s_skip_n);
+          cell.rtde().skip_cycles(s_skip_n);
           skipped = true;
         }
         timer.rt_wait_next();
       }
-      dashboard.stop();
-      netft.stop();
-      rtde_server.stop();
-      const auto st = netft.stats();
-      const auto rs = rtde_server.stats();
+      stop = true;
+      cell.stop();
+      // The control thread blocks in getline until its input ends; it holds only the cell,
+      // which outlives it only if we wait, so detach it after the cell is stopped and exit.
+      if (control.joinable()) control.detach();
+      const auto st = cell.netft().stats();
+      const auto rs = cell.rtde().stats();
       std::fprintf(stderr,
                    "robocut-sim: %llu RTDE cycles, %llu data packages sent, %llu input packages; "
                    "%llu Net F/T records in %llu datagrams (%llu dropped by fault knobs)\n",
@@ -390,7 +389,8 @@ int main(int argc, char** argv) {
                    static_cast<unsigned long long>(st.records_sent),
                    static_cast<unsigned long long>(st.datagrams_sent),
                    static_cast<unsigned long long>(st.dropped));
-      return kExitOk;
+      std::fflush(stderr);
+      std::_Exit(kExitOk);  // the detached control thread may still be in getline
     }
 
     if (*session) {
@@ -409,56 +409,40 @@ int main(int argc, char** argv) {
         log::add_standard_metadata(m);
         writer = std::make_unique<log::SessionLogWriter>(ss_log, m);
       }
-      std::vector<control::SliceStats> slices;
-      auto run = [&](double max_s) {
-        control::SequencerOutput out;
-        const double t_end = cell.time_s() + max_s;
-        bool started = false;
-        while (cell.time_s() < t_end) {
-          const auto& step = cell.rt_tick();
-          out = step.seq;
-          if (writer) writer->write(sim::log_record(step, cell.time_s()));
-          if (out.slice_finished) slices.push_back(cell.sequencer().last_slice());
-          if (out.phase != common::Phase::kIdle && out.phase != common::Phase::kDone)
-            started = true;
-          if (out.phase == common::Phase::kFault) {
-            throw Error(std::string("fault during the session: ") +
-                        std::string(common::fault_name(out.fault)));
-          }
-          if (started && (out.phase == common::Phase::kIdle || out.phase == common::Phase::kDone))
-            return;
-        }
-        throw Error("the session did not finish within " + std::to_string(max_s) + " simulated s");
-      };
-      cell.sequencer().request_home();
-      run(30);
-      std::vector<double> x;
-      for (const auto& t : model.spec.trials) {
-        cell.sequencer().request_trial_cut({t.fz_n, t.vs_cm_s * 0.01}, model.spec.samples);
-        run(60);
-        const auto& tr = cell.sequencer().trial();
-        const std::vector<double> fx(tr.fx.begin(), tr.fx.begin() + tr.samples),
-            fz(tr.fz.begin(), tr.fz.begin() + tr.samples);
-        const auto f = knife::trial_features(fx, fz, model.spec);
-        x.push_back(f.fx_n);
-        x.push_back(f.fz_n);
-      }
-      const auto pred = model.predict(x);
-      const bool serrated = pred.y > 0;
-      if (serrated) {
-        cell.sequencer().request_switch_knife();
-        run(30);
-      }
+      // The same steps as robocutd: home, knife selection (knife::select_knife), the slices.
+      sim::CellKnifeMotion motion(cell, writer.get());
+      if (!cell.sequencer().request_home()) throw Error("home refused");
+      motion.run(30);
+      const auto sel = knife::select_knife(motion, model);
+      const bool serrated = sel.knife == common::Knife::kSerrated;
+      const auto fp = common::paper_fixed_policy(sel.knife);
       control::SetPointSource src;
-      src.fixed = serrated ? control::SetPoints{-30.0, 0.02} : control::SetPoints{-30.0, 0.0};
-      cell.sequencer().request_cut(ss_slices, src);
-      run(ss_slices * 30.0);
+      src.fixed = {fp.fz_n, fp.vs_cm_s * 0.01};
+      std::vector<control::SliceStats> slices;
+      if (!cell.sequencer().request_cut(ss_slices, src)) throw Error("cut refused");
+      const double t_end = cell.time_s() + ss_slices * 30.0;
+      bool started = false;
+      while (cell.time_s() < t_end) {
+        const auto& o = cell.rt_tick();
+        if (writer) writer->write(sim::log_record(o, cell.time_s()));
+        if (o.seq.slice_finished) slices.push_back(cell.sequencer().last_slice());
+        if (o.seq.phase == common::Phase::kFault)
+          throw Error("fault during the session: " + std::string(common::fault_name(o.seq.fault)));
+        if (o.seq.phase != common::Phase::kIdle && o.seq.phase != common::Phase::kDone)
+          started = true;
+        if (started && o.seq.phase == common::Phase::kDone) break;
+      }
       if (writer) writer->close();
       const std::string label = foods.get(ss_food).label;
+      const auto& x = sel.features;
       if (ss_json) {
-        json j{{"food", ss_food},           {"features", x},
-               {"decision", pred.decision}, {"knife", serrated ? "serrated" : "fruit"},
-               {"library_label", label},    {"slices", json::array()}};
+        json j{{"food", ss_food},
+               {"features", x},
+               {"decision", sel.prediction.decision},
+               {"knife", serrated ? "serrated" : "fruit"},
+               {"switched", sel.switched},
+               {"library_label", label},
+               {"slices", json::array()}};
         for (const auto& sl : slices) {
           j["slices"].push_back({{"outcome", sl.cut ? "cut" : "stuck"},
                                  {"time_s", sl.time_s},
@@ -470,16 +454,12 @@ int main(int argc, char** argv) {
         if (!ss_log.empty()) j["log"] = ss_log;
         std::cout << j.dump(2) << '\n';
       } else {
+        std::string feats;
+        for (double v : x) feats += (feats.empty() ? "" : ", ") + std::to_string(v).substr(0, 6);
         std::printf(
             "%s: trial cuts -> features [%s] -> SVM decision %+.2f -> %s knife (library: %s)\n",
-            ss_food.c_str(),
-            [&] {
-              std::string t;
-              for (double v : x) t += (t.empty() ? "" : ", ") + std::to_string(v).substr(0, 6);
-              return t;
-            }()
-                .c_str(),
-            pred.decision, serrated ? "serrated" : "fruit", label.c_str());
+            ss_food.c_str(), feats.c_str(), sel.prediction.decision,
+            serrated ? "serrated" : "fruit", label.c_str());
         std::printf("  policy: %s\n",
                     serrated ? "saw, Fz~ = -30 N, Vs~ = 2 cm/s" : "chop, Fz~ = -30 N, Vs~ = 0");
         std::printf(

@@ -3,7 +3,6 @@
 #include <cmath>
 
 #include "robocut/common/knife.hpp"
-#include "robocut/ur/knife_switch.hpp"
 
 namespace robocut::control {
 
@@ -349,7 +348,7 @@ SequencerOutput Sequencer::rt_tick(const SequencerInput& in) noexcept {
           ticks_in_phase_ = 1;
         } else if (motion_finished()) {
           const auto target =
-              ur::knife_switch_target(in.q6_rad, cfg_.wrist_min_rad, cfg_.wrist_max_rad);
+              common::knife_switch_target(in.q6_rad, cfg_.wrist_min_rad, cfg_.wrist_max_rad);
           if (!target) {
             safety_.rt_latch(Fault::kInternal);  // cannot turn either way inside the range
             break;

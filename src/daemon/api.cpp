@@ -35,7 +35,7 @@ const std::array<Spec, 15>& specs() {
       {Command::kRecordStart, "record_start", {"path"}},
       {Command::kRecordStop, "record_stop", {}},
       {Command::kLoadFood, "load_food", {"food", "seed"}},
-      {Command::kSimFault, "sim_fault", {"fault"}},
+      {Command::kSimFault, "sim_fault", {"fault", "force_n"}},
       {Command::kShutdown, "shutdown", {}},
   }};
   return kSpecs;
@@ -222,6 +222,7 @@ ParseResult parse_request(std::string_view line, const common::ControlConfig& bo
         throw Bad{errc::kBadRequest, "fault = \"" + f + "\": one of " + list};
       }
     }
+    if (j.contains("force_n")) q.force_n = number(j, "force_n", -1000.0, 1000.0, "N");
     if (j.contains("protective_stop")) q.protective_stop = boolean(j, "protective_stop");
     if (q.cmd == Command::kSimFault && !q.fault)
       throw Bad{errc::kBadRequest, "sim_fault needs \"fault\""};

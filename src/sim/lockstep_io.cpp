@@ -94,11 +94,6 @@ void LockstepIo::advance(double dt) noexcept {
       s.t_ns = now_ns_ - (1 - rep) * 1'000'000;
       s.sequence = ++ft_seq_;
       s.set_raw(robot_.step_reading(rep));
-      if (push_fy_ != 0) {
-        // A lateral push on the blade, seen by the sensor in its own frame.
-        const common::Vec3 f = r_bs.transpose() * common::Vec3(0, -push_fy_, 0);
-        for (int i = 0; i < 3; ++i) s.raw[i] += f[i];
-      }
       if (!cond_.rt_condition(s.raw, r_bs, s.comp)) continue;
       ring_[head_ % ring_.size()] = s;
       ++head_;

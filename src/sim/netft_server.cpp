@@ -70,7 +70,7 @@ void NetFtServer::run() {
   if (opt_.rt_priority > 0) {
     // Stands in for real-time hardware: SCHED_FIFO when it can be had, else as it is.
     rt::RtThreadSpec spec{"sim-netft", opt_.rt_priority, -1, false, 0, rt::RtPolicy::kBestEffort};
-    (void)rt::configure_current_thread(spec);
+    realtime_.store(rt::configure_current_thread(spec).fifo ? 1 : 0);
   }
   common::MonotonicClock clock;
   rt::PeriodicTimer timer(clock, static_cast<common::TimeNs>(1e9 / opt_.rate_hz));

@@ -96,7 +96,7 @@ void RtdeServer::run() {
   if (opt_.rt_priority > 0) {
     // Stands in for real-time hardware: SCHED_FIFO when it can be had, else as it is.
     rt::RtThreadSpec spec{"sim-rtde", opt_.rt_priority, -1, false, 0, rt::RtPolicy::kBestEffort};
-    (void)rt::configure_current_thread(spec);
+    realtime_.store(rt::configure_current_thread(spec).fifo ? 1 : 0);
   }
   common::MonotonicClock clock;
   rt::PeriodicTimer timer(clock, 2'000'000);  // the e-Series 500 Hz cycle

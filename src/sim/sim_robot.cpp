@@ -4,6 +4,7 @@
 #include <cmath>
 #include <string>
 
+#include "robocut/sim/sensor.hpp"
 #include "robocut/ur/register_map.hpp"
 
 namespace robocut::sim {
@@ -484,9 +485,15 @@ void SimRobot::cycle(double t, bool inputs_seen) {
   readings_[0] = plant_.sensor_reading();
   plant_.step();
   readings_[1] = plant_.sensor_reading();
+  if (const double push = push_fy_.load(std::memory_order_relaxed); push != 0) {
+    // A lateral push on the blade (base frame), seen by the sensor in its own frame.
+    const common::Vec3 f =
+        tool_rotation(plant_.arm().wrist()).transpose() * common::Vec3(0, -push, 0);
+    for (auto& r : readings_) r.force_n += f;
+  }
   std::array<std::int32_t, 6> c{};
   bool sat = false;
-  plant_.sensor().to_counts(plant_.sensor_reading(), c.data(), sat);
+  plant_.sensor().to_counts(readings_[1], c.data(), sat);
   counts_.write(c);
 }
 

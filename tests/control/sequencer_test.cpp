@@ -105,6 +105,37 @@ TEST(Sequencer, ForceBeyondTheLimitLatchesAFaultStopsRetractsAndWaitsForReset) {
   EXPECT_EQ(c.rt_tick().seq.phase, Phase::kIdle);
 }
 
+TEST(Sequencer, ALateralPushBeyondTheLimitLatchesForceLimitOnTheFirstTickThatMeasuresIt) {
+  // Fy is none of the controller's business (it presses on z and saws on x): only the supervisor
+  // sees it, on all six axes.
+  const auto cfg = test::config();
+  auto c = cell("potato", sim::KnifeId::kSerrated, cfg);
+  control::SetPointSource src;
+  src.fixed = {-30.0, 0.02};
+  ASSERT_TRUE(c.sequencer().request_cut(1, src));
+  control::StepOutput out;
+  for (int i = 0; i < 3000 && out.seq.phase != Phase::kCutting; ++i) out = c.rt_tick();
+  ASSERT_EQ(out.seq.phase, Phase::kCutting);
+  for (int i = 0; i < 50; ++i) out = c.rt_tick();
+  EXPECT_LT(std::abs(out.wrench[1]), 5.0) << "no lateral force before the push";
+  c.io().set_lateral_push(200.0);
+  int ticks = 0;
+  bool crossed_earlier = false;
+  while (out.seq.phase != Phase::kFault && ticks < 20) {
+    out = c.rt_tick();
+    ++ticks;
+    if (out.seq.phase != Phase::kFault && std::abs(out.wrench[1]) > cfg.safety.force_limit_n)
+      crossed_earlier = true;
+  }
+  ASSERT_EQ(out.seq.phase, Phase::kFault);
+  EXPECT_EQ(c.sequencer().safety().latched(), Fault::kForceLimit);
+  EXPECT_FALSE(crossed_earlier) << "a tick measured |Fy| beyond the limit and did not latch";
+  EXPECT_GT(std::abs(out.wrench[1]), cfg.safety.force_limit_n) << "the tick that latched saw Fy";
+  EXPECT_LT(std::abs(out.wrench[2]), cfg.safety.force_limit_n) << "Fz alone would not have";
+  EXPECT_LE(ticks, 2) << "the first or second tick after the push (the 30 Hz filter's rise)";
+  EXPECT_EQ(out.seq.cmd.kind, common::MotionCommand::kStop) << "the knife is stopped at once";
+}
+
 TEST(Sequencer, SensorStreamStoppingMidCutFaultsWithinTheAgeAndStopsTheKnife) {
   auto c = cell("potato", sim::KnifeId::kSerrated);
   control::SetPointSource src;

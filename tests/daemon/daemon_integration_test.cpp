@@ -130,6 +130,44 @@ TEST(Daemon, SensorStreamStoppedMidCutFaultsWithinTheAgeAndStopsTheKnife) {
   EXPECT_EQ(c.request({{"cmd", "status"}})["result"]["phase"], "idle");
 }
 
+TEST(Daemon, ALateralPushOnTheBladeLatchesForceLimitAndTheBlackBoxHoldsFy) {
+  SimDaemon d("lateral", "potato");
+  ApiClient c(d.socket()), sub(d.socket());
+  ASSERT_TRUE(sub.request({{"cmd", "subscribe"}})["ok"]);
+  ASSERT_TRUE(c.request({{"cmd", "cut"}, {"slices", 1}, {"wait", false}})["ok"]);
+  for (;;) {
+    const json e = sub.wait_event("phase");
+    if (e["phase"] == "cutting") break;
+  }
+  let_ticks_pass(c, 30);
+  ASSERT_TRUE(c.request({{"cmd", "sim_fault"}, {"fault", "lateral_push"}, {"force_n", 200}})["ok"]);
+  const json f = sub.wait_event("fault");
+  EXPECT_EQ(f["fault"], "force_limit");
+  const json s = c.request({{"cmd", "status"}})["result"];
+  EXPECT_EQ(s["fault"], "force_limit");
+  EXPECT_GT(std::abs(s["wrench"]["fy_n"].get<double>()), 60.0) << s["wrench"].dump();
+  // The black box: the sensor's Fy as it rose, and the fault on the first row beyond the limit.
+  log::SessionLogReader rd(f["blackbox"].get<std::string>());
+  log::LogRecord row;
+  int beyond_before_fault = 0, fault_rows = 0;
+  double fy_at_fault = 0;
+  while (rd.next(row)) {
+    if (row.fault == common::Fault::kForceLimit) {
+      if (fault_rows++ == 0) fy_at_fault = row.wrench[1];
+    } else if (std::abs(row.wrench[1]) > 60.0) {
+      ++beyond_before_fault;
+    }
+  }
+  EXPECT_EQ(beyond_before_fault, 0) << "every tick that measured |Fy| > 60 N latched";
+  EXPECT_GE(fault_rows, 1);
+  EXPECT_GT(std::abs(fy_at_fault), 60.0);
+  // The push persists: reset is refused; released, reset recovers.
+  EXPECT_EQ(c.request({{"cmd", "reset"}})["error"]["code"], "refused");
+  ASSERT_TRUE(c.request({{"cmd", "sim_fault"}, {"fault", "lateral_release"}})["ok"]);
+  ASSERT_TRUE(wait_until([&] { return c.request({{"cmd", "reset"}})["ok"].get<bool>(); }, 30));
+  EXPECT_EQ(c.request({{"cmd", "status"}})["result"]["phase"], "idle");
+}
+
 TEST(Daemon, ARtdeConnectionDropIsASafeStopAndResetReconnects) {
   SimDaemon d("rtde");
   ApiClient c(d.socket()), sub(d.socket());

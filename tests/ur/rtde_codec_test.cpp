@@ -149,8 +149,10 @@ TEST(Recipe, NotFoundAndInUseNameTheFieldAndTheLikelyCause) {
 
 #include <thread>
 
-#include "robocut/ur/knife_switch.hpp"
+#include "robocut/common/knife.hpp"
 #include "robocut/ur/rtde_client.hpp"
+
+using robocut::common::knife_switch_target;
 
 TEST(KnifeSwitch, TurnsByPiInsideTheJointRangeTowardZero) {
   EXPECT_NEAR(*knife_switch_target(0.0), M_PI,

@@ -39,4 +39,18 @@ inline constexpr FixedPolicy paper_fixed_policy(Knife k) noexcept {
   return k == Knife::kFruit ? FixedPolicy{-30.0, 0.0} : FixedPolicy{-30.0, 2.0};
 }
 
+/// The knife switch: wrist 3 turns by pi. The target wrist-3 angle from `q6` is q6 + pi or
+/// q6 - pi, whichever stays inside the joint range (UR5e: +-2 pi, possibly narrowed by the safety
+/// configuration); the one nearer zero keeps repeated switches from walking toward a limit.
+/// nullopt if neither direction fits.
+inline std::optional<double> knife_switch_target(double q6, double q_min = -2 * M_PI,
+                                                 double q_max = 2 * M_PI) noexcept {
+  const double up = q6 + M_PI, down = q6 - M_PI;
+  const bool up_ok = up <= q_max, down_ok = down >= q_min;
+  if (up_ok && down_ok) return std::abs(up) <= std::abs(down) ? up : down;
+  if (up_ok) return up;
+  if (down_ok) return down;
+  return std::nullopt;
+}
+
 }  // namespace robocut::common

@@ -43,7 +43,8 @@ enum class Command : std::uint8_t {
 
 /// What `sim_fault` can inject (robocutd --sim): the sensor stream stops or resumes, the RTDE
 /// connections drop, the control thread stops or resumes ticking, the controller's safety states
-/// and their clearing at the cell, the acknowledge button, the pendant's local control.
+/// and their clearing at the cell, the acknowledge button, the pendant's local control, a
+/// sideways push on the blade. The names are the simulated cell's own (sim::ServedCell).
 enum class SimFault : std::uint8_t {
   kSensorSilent,
   kSensorResume,
@@ -61,13 +62,16 @@ enum class SimFault : std::uint8_t {
   kAckButton,  ///< press the protective-stop acknowledge button (the configured input)
   kLocalControl,
   kRemoteControl,
-  kPowerOn,  ///< a person at the pendant powers the arm on and releases the brakes
+  kPowerOn,        ///< a person at the pendant powers the arm on and releases the brakes
+  kRestartSafety,  ///< a person at the pendant restarts safety after a safety fault
+  kLateralPush,    ///< a sideways force on the blade (base y, "force_n", default 100 N)
+  kLateralRelease,
 };
 struct SimFaultName {
   SimFault fault;
   std::string_view name;
 };
-inline constexpr std::array<SimFaultName, 17> kSimFaults{{
+inline constexpr std::array<SimFaultName, 20> kSimFaults{{
     {SimFault::kSensorSilent, "sensor_silent"},
     {SimFault::kSensorResume, "sensor_resume"},
     {SimFault::kRtdeDrop, "rtde_drop"},
@@ -85,6 +89,9 @@ inline constexpr std::array<SimFaultName, 17> kSimFaults{{
     {SimFault::kLocalControl, "local_control"},
     {SimFault::kRemoteControl, "remote_control"},
     {SimFault::kPowerOn, "power_on"},
+    {SimFault::kRestartSafety, "restart_safety"},
+    {SimFault::kLateralPush, "lateral_push"},
+    {SimFault::kLateralRelease, "lateral_release"},
 }};
 std::string_view sim_fault_name(SimFault f);
 
@@ -114,6 +121,7 @@ struct Request {
   std::string label;  ///< select_knife with a dataset: the true class ("fruit" or "serrated")
   std::uint64_t seed = 1;
   std::optional<SimFault> fault;  ///< sim_fault
+  double force_n = 100.0;         ///< sim_fault lateral_push: the push [N], |force_n| <= 1000
   bool protective_stop = false;   ///< reset: unlock a protective stop (root: a person checked)
   std::string path;  ///< record_start: file name inside the log directory ("" = generated)
 };

@@ -2,15 +2,16 @@
 //
 //   control  SCHED_FIFO (threads.control)  ControlLoop::rt_tick every control period
 //   rtde     SCHED_FIFO (threads.rtde)     RtdeClient receive thread -> robot-state slot
-//   sensor   SCHED_FIFO (threads.sensor)   NetFtUdpSource receive thread -> slot + full-rate ring
+//   sensor   SCHED_FIFO (threads.sensor)   F/T source receive thread (Net F/T or CAN) -> ring
 //   learner  SCHED_OTHER, nice             knife selection (trial cuts + SVM), CPU-bound work
 //   logger   SCHED_OTHER                   SessionRecorder drain thread
 //   command  SCHED_OTHER (the caller of run()) Unix-socket JSON-lines API, systemd notify and
 //            watchdog, black-box dumps, recordings
 //
-// With `sim` the simulator's RTDE, dashboard/primary and Net F/T servers run in-process on
-// loopback (kernel-assigned ports) and the daemon reaches them through the same protocols as a
-// real UR5e and sensor.
+// With `sim` the daemon starts `robocut-sim serve` as a child process (src/daemon/sim_child.hpp):
+// its RTDE, dashboard/primary and Net F/T servers listen on loopback (kernel-assigned ports) and
+// the daemon reaches them through the same protocols as a real UR5e and sensor. robocutd links
+// no part of the simulator.
 #pragma once
 
 #include <atomic>
@@ -30,7 +31,7 @@ void check_configured_files(const common::Config& cfg);
 
 struct DaemonOptions {
   std::string config_path;        ///< robocut.toml
-  bool sim = false;               ///< run the simulated cell in-process
+  bool sim = false;               ///< start the simulated cell (robocut-sim serve) as a child
   std::string food = "cucumber";  ///< --sim: the food in the vise
   std::uint64_t seed = 1;         ///< --sim: sample seed
   std::string socket;             ///< overrides paths.socket
@@ -39,6 +40,7 @@ struct DaemonOptions {
   std::string knives_file;        ///< --sim: knife library ("" = knives.toml beside the config)
   bool learner_busy = false;      ///< benchmark: the learner spins a CPU-bound stand-in when idle
   std::string command_group;      ///< overrides paths.command_group ("" = keep)
+  std::string sim_exe;            ///< --sim: robocut-sim ("" = beside this executable, or PATH)
 };
 
 class Daemon {

@@ -71,7 +71,7 @@ class LockstepIo : public control::ControlIo {
   /// The robot keeps moving but no new state is published (a stalled receive thread).
   void set_robot_state_frozen(bool on) noexcept { frozen_ = on; }
   /// A lateral push on the knife (base frame, [N]) added to the contact force.
-  void set_lateral_push(double fy_n) noexcept { push_fy_ = fy_n; }
+  void set_lateral_push(double fy_n) noexcept { robot_.set_lateral_push(fy_n); }
 
   /// Commands the I/O passed to the controller (test and tool statistics).
   [[nodiscard]] std::uint64_t sent() const noexcept { return sent_; }
@@ -94,7 +94,6 @@ class LockstepIo : public control::ControlIo {
   bool connected_ = true, silent_ = false, frozen_ = false, inputs_silent_ = false;
   int miss_every_ = 0;
   std::uint64_t reads_ = 0, sent_ = 0;
-  double push_fy_ = 0;
   common::TimeNs now_ns_ = 1'000'000'000;
   std::array<ft::FtSample, 64> ring_{};
   std::size_t head_ = 0, tail_ = 0;

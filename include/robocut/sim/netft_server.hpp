@@ -45,10 +45,14 @@ class NetFtServer {
   void start();
   void stop();
   [[nodiscard]] int port() const noexcept { return port_; }
+  [[nodiscard]] double rate_hz() const noexcept { return opt_.rate_hz; }
   [[nodiscard]] NetFtServerStats stats() const;
   /// Change a fault knob while running (tests).
   void set_saturate(bool on) noexcept { saturate_.store(on); }
   void set_silent(bool on) noexcept { silent_.store(on); }
+
+  /// -1 before the server thread ran (or real time not asked for), 0 SCHED_OTHER, 1 SCHED_FIFO.
+  [[nodiscard]] int realtime() const noexcept { return realtime_.load(); }
 
  private:
   void run();
@@ -58,6 +62,7 @@ class NetFtServer {
   int port_ = 0;
   std::thread th_;
   std::atomic<bool> running_{false};
+  std::atomic<int> realtime_{-1};
   std::atomic<bool> saturate_{false};
   std::atomic<bool> silent_{false};
   std::atomic<std::uint64_t> commands_{0}, datagrams_{0}, records_{0}, dropped_{0}, bad_{0},

@@ -60,6 +60,9 @@ class RtdeServer {
   void drop_connections() noexcept { drop_.store(true); }
   void skip_cycles(int n) noexcept { skip_.store(n); }
 
+  /// -1 before the server thread ran (or real time not asked for), 0 SCHED_OTHER, 1 SCHED_FIFO.
+  [[nodiscard]] int realtime() const noexcept { return realtime_.load(); }
+
  private:
   void run();
   RtdeServerOptions opt_;
@@ -68,6 +71,7 @@ class RtdeServer {
   int port_ = 0;
   std::thread th_;
   std::atomic<bool> running_{false};
+  std::atomic<int> realtime_{-1};
   std::atomic<bool> drop_{false};
   std::atomic<int> skip_{0};
   std::atomic<std::uint64_t> connections_{0}, closed_{0}, sent_{0}, inputs_{0}, cycles_{0},

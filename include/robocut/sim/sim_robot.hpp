@@ -95,6 +95,9 @@ class SimRobot final : public RtdeBackend {
   [[nodiscard]] std::int32_t robot_mode() const noexcept { return robot_mode_.load(); }
   /// Digital input bits (actual_digital_input_bits): a button wired to the controller.
   void set_digital_input(int bit, bool on) noexcept;
+  /// A lateral push on the blade along the base y axis [N] (0: none), in the sensor's readings
+  /// from the next cycle: what a hand or a jammed food does to the knife.
+  void set_lateral_push(double fy_n) noexcept { push_fy_.store(fy_n, std::memory_order_relaxed); }
 
   // ---- cell
   /// Put another food in the vise (sample `seed`), applied at the next cycle on the server
@@ -166,6 +169,7 @@ class SimRobot final : public RtdeBackend {
   std::uint64_t pending_seed_ = 0;
   double pending_gap_ = 0.02;
   std::atomic<int> foods_loaded_{0};
+  std::atomic<double> push_fy_{0.0};
   std::atomic<double> food_top_{0}, board_tcp_{0};
   std::atomic<double> edge_[2][3]{};
 };

@@ -1,4 +1,4 @@
-#include "robocut/knife/experiment.hpp"
+#include "robocut/eval/knife_experiment.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -8,7 +8,12 @@
 #include "robocut/common/error.hpp"
 #include "robocut/common/random.hpp"
 
-namespace robocut::knife {
+namespace robocut::eval {
+
+using knife::accuracy;
+using knife::label_name;
+
+using knife::train_model;
 
 std::vector<TrialCut> paper_parameter_sets() {
   return {{-5, 0.0}, {-5, 0.5}, {-5, 1.0}, {-10, 0.0}, {-10, 0.5}, {-10, 1.0}};
@@ -226,4 +231,4 @@ ExperimentResult run_experiment(const std::vector<TrialRow>& rows, const Experim
   return res;
 }
 
-}  // namespace robocut::knife
+}  // namespace robocut::eval

@@ -6,7 +6,7 @@
 #include <gtest/gtest.h>
 
 #include "../sim/sim_fixture.hpp"
-#include "robocut/knife/experiment.hpp"
+#include "robocut/eval/knife_experiment.hpp"
 
 using namespace robocut;
 
@@ -14,8 +14,8 @@ namespace {
 const std::vector<knife::TrialRow>& data() {
   static const auto kRows = [] {
     auto ls = test::lockstep();
-    return knife::collect(ls, test::foods(), test::foods().ids(), knife::paper_parameter_sets(), 5,
-                          1, knife::FeatureSpec{});
+    return eval::collect(ls, test::foods(), test::foods().ids(), eval::paper_parameter_sets(), 5, 1,
+                         knife::FeatureSpec{});
   }();
   return kRows;
 }
@@ -41,8 +41,8 @@ TEST(KnifeExperiment, HardFoodsStallAtTheTrialTargetAndSoftOnesDoNot) {
 }
 
 TEST(KnifeExperiment, ReproducesThePapersAccuraciesWithinMeasuredBands) {
-  knife::ExperimentOptions o;
-  const auto r = knife::run_experiment(data(), o);
+  eval::ExperimentOptions o;
+  const auto r = eval::run_experiment(data(), o);
   ASSERT_EQ(r.single_set.size(), 6U);
   for (const auto& s : r.single_set) {
     EXPECT_GE(s.accuracy, 0.6) << s.set.fz_n << " " << s.set.vs_cm_s;  // measured 0.65-0.96

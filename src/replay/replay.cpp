@@ -1,4 +1,4 @@
-#include "robocut/daemon/replay.hpp"
+#include "robocut/replay/replay.hpp"
 
 #include <cmath>
 #include <cstdio>
@@ -8,7 +8,7 @@
 #include "robocut/common/error.hpp"
 #include "robocut/log/session_log.hpp"
 
-namespace robocut::daemon {
+namespace robocut::replay {
 
 using common::Fault;
 using common::Phase;
@@ -29,23 +29,6 @@ std::string num(double v) {
   return b;
 }
 
-std::string vec3_text(const double v[3]) { return num(v[0]) + "," + num(v[1]) + "," + num(v[2]); }
-
-void read_vec3(const log::Metadata& m, const char* key, double out[3], const std::string& path) {
-  const auto it = m.find(key);
-  if (it == m.end()) return;
-  std::istringstream in(it->second);
-  char c1 = 0, c2 = 0;
-  double v[3];
-  if (!(in >> v[0] >> c1 >> v[1] >> c2 >> v[2]) || c1 != ',' || c2 != ',' ||
-      !(in >> std::ws).eof() || !std::isfinite(v[0]) || !std::isfinite(v[1]) ||
-      !std::isfinite(v[2])) {
-    throw FormatError(path + ": metadata " + key + " = '" + it->second +
-                      "': expected three finite numbers x,y,z");
-  }
-  for (int i = 0; i < 3; ++i) out[i] = v[i];
-}
-
 double read_number(const log::Metadata& m, const char* key, double fallback,
                    const std::string& path) {
   const auto it = m.find(key);
@@ -58,36 +41,6 @@ double read_number(const log::Metadata& m, const char* key, double fallback,
 }
 
 }  // namespace
-
-void write_cell_geometry(const control::SequencerConfig& sc, log::Metadata& m) {
-  m["cell_start_edge_m"] = vec3_text(sc.start_edge_m);
-  m["board_z_m"] = num(sc.board_z_m);
-  m["edge_offset_fruit_m"] = vec3_text(sc.edge_offset_m[0]);
-  m["edge_offset_serrated_m"] = vec3_text(sc.edge_offset_m[1]);
-}
-
-void read_cell_geometry(const log::Metadata& m, control::SequencerConfig& sc,
-                        const std::string& path) {
-  if (m.count("cell_start_m") != 0 || m.count("board_tcp_z_m") != 0) {
-    // Before per-knife geometry: TCP start and the TCP height at the board, one for both knives.
-    double start[3] = {sc.start_edge_m[0], sc.start_edge_m[1], sc.start_edge_m[2]};
-    read_vec3(m, "cell_start_m", start, path);
-    const double b = read_number(m, "board_tcp_z_m", 0.19, path);
-    sc.board_z_m = 0.0;
-    for (auto& off : sc.edge_offset_m) {
-      off[0] = off[1] = 0.0;
-      off[2] = -b;
-    }
-    sc.start_edge_m[0] = start[0];
-    sc.start_edge_m[1] = start[1];
-    sc.start_edge_m[2] = start[2] - b;
-    return;
-  }
-  read_vec3(m, "cell_start_edge_m", sc.start_edge_m, path);
-  sc.board_z_m = read_number(m, "board_z_m", sc.board_z_m, path);
-  read_vec3(m, "edge_offset_fruit_m", sc.edge_offset_m[0], path);
-  read_vec3(m, "edge_offset_serrated_m", sc.edge_offset_m[1], path);
-}
 
 ReplayReport replay_session(const std::string& path, const common::Config& cfg,
                             const ReplayOptions& opt) {
@@ -237,4 +190,4 @@ ReplayReport replay_session(const std::string& path, const common::Config& cfg,
   return rep;
 }
 
-}  // namespace robocut::daemon
+}  // namespace robocut::replay

@@ -10,7 +10,7 @@
 
 #include "../sim/sim_fixture.hpp"
 #include "robocut/common/error.hpp"
-#include "robocut/daemon/replay.hpp"
+#include "robocut/replay/replay.hpp"
 
 using namespace robocut;
 
@@ -31,7 +31,7 @@ TEST(Replay, RecordedSessionsAreReproducedWithinTwoSidedBounds) {
   for (const Expect& e : {Expect{"cucumber_fruit_chop", 1, 1.2, 2.5, 25.0, 40.0},
                           Expect{"potato_serrated_saw", 1, 3.0, 6.5, 30.0, 55.0},
                           Expect{"tofu_fruit_saw", 2, 1.2, 3.0, 15.0, 30.0}}) {
-    const auto rep = daemon::replay_session(session(e.name), test::config());
+    const auto rep = replay::replay_session(session(e.name), test::config());
     EXPECT_FALSE(rep.diverged()) << e.name << ": "
                                  << (rep.divergences.empty() ? "" : rep.divergences[0].what);
     EXPECT_EQ(rep.phase_mismatches, 0U) << e.name;
@@ -54,7 +54,7 @@ TEST(Replay, RecordedSessionsAreReproducedWithinTwoSidedBounds) {
 TEST(Replay, AChangedControllerDiverges) {
   auto cfg = test::config();
   cfg.control.pid.kp *= 3;
-  const auto rep = daemon::replay_session(session("potato_serrated_saw"), cfg);
+  const auto rep = replay::replay_session(session("potato_serrated_saw"), cfg);
   EXPECT_TRUE(rep.diverged());
   EXPECT_GT(rep.command_mismatches, 10U);
   ASSERT_FALSE(rep.divergences.empty());
@@ -95,7 +95,7 @@ TEST(Replay, ARecordedOperatorStopIsInjectedAndTheRestReproduced) {
   }
   const std::string path = ::testing::TempDir() + "/replay_stop.csv";
   std::ofstream(path) << out;
-  const auto rep = daemon::replay_session(path, test::config());
+  const auto rep = replay::replay_session(path, test::config());
   ASSERT_EQ(rep.injected_faults.size(), 1U);
   EXPECT_THAT(rep.injected_faults[0], ::testing::HasSubstr("operator_stop"));
   EXPECT_EQ(rep.phase_mismatches, 0U);
@@ -109,7 +109,7 @@ TEST(Replay, BadLogsAreErrorsNamingTheProblem) {
     std::ifstream in(session("cucumber_fruit_chop"));
     std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
     std::ofstream(dir + "/trunc.csv") << text.substr(0, text.size() / 2);
-    const auto rep = daemon::replay_session(dir + "/trunc.csv", test::config());
+    const auto rep = replay::replay_session(dir + "/trunc.csv", test::config());
     EXPECT_GT(rep.rows, 100U);
   }
   // A malformed row: FormatError with the line.
@@ -120,7 +120,7 @@ TEST(Replay, BadLogsAreErrorsNamingTheProblem) {
     text.replace(p, 10, ",approachh,");
     std::ofstream(dir + "/bad.csv") << text;
     try {
-      (void)daemon::replay_session(dir + "/bad.csv", test::config());
+      (void)replay::replay_session(dir + "/bad.csv", test::config());
       FAIL();
     } catch (const FormatError& e) {
       EXPECT_THAT(e.what(), ::testing::HasSubstr("unknown phase 'approachh'"));
@@ -141,7 +141,7 @@ TEST(Replay, BadLogsAreErrorsNamingTheProblem) {
     }
     std::ofstream(dir + "/hdr.csv") << text;
     try {
-      (void)daemon::replay_session(dir + "/hdr.csv", test::config());
+      (void)replay::replay_session(dir + "/hdr.csv", test::config());
       FAIL() << bad;
     } catch (const FormatError& e) {
       EXPECT_THAT(e.what(), ::testing::HasSubstr(key)) << bad;
@@ -149,6 +149,6 @@ TEST(Replay, BadLogsAreErrorsNamingTheProblem) {
   }
   // Not a log at all.
   std::ofstream(dir + "/junk.csv") << "hello\n";
-  EXPECT_THROW((void)daemon::replay_session(dir + "/junk.csv", test::config()), FormatError);
-  EXPECT_THROW((void)daemon::replay_session(dir + "/missing.csv", test::config()), IoError);
+  EXPECT_THROW((void)replay::replay_session(dir + "/junk.csv", test::config()), FormatError);
+  EXPECT_THROW((void)replay::replay_session(dir + "/missing.csv", test::config()), IoError);
 }

@@ -1,4 +1,5 @@
-// Trial-cut collection on the lockstep plant and the paper's knife-selection experiments.
+// Trial-cut collection on the lockstep plant (through the control step) and the paper's
+// knife-selection experiments: module eval (the knife module itself needs no simulator).
 #pragma once
 
 #include <functional>
@@ -9,7 +10,16 @@
 #include "robocut/knife/dataset.hpp"
 #include "robocut/sim/lockstep.hpp"
 
-namespace robocut::knife {
+namespace robocut::eval {
+
+using knife::Dataset;
+using knife::FeatureSpec;
+using knife::GridOptions;
+using knife::KnifeModel;
+using knife::Sample;
+using knife::TrialCut;
+using knife::TrialFeatures;
+using knife::TrialRow;
 
 /// The paper's six parameter sets: Fz~ in {-5, -10} N x Vs~ in {0, 0.5, 1.0} cm/s.
 std::vector<TrialCut> paper_parameter_sets();
@@ -77,4 +87,4 @@ void stratified_split(const std::vector<Sample>& all, double train_fraction, std
 ExperimentResult run_experiment(const std::vector<TrialRow>& rows, const ExperimentOptions& opt,
                                 const std::function<void(const std::string&)>& progress = {});
 
-}  // namespace robocut::knife
+}  // namespace robocut::eval

@@ -15,8 +15,9 @@
 #include "robocut/common/config.hpp"
 #include "robocut/control/sequencer.hpp"
 #include "robocut/log/session_log.hpp"
+#include "robocut/replay/cell_metadata.hpp"
 
-namespace robocut::daemon {
+namespace robocut::replay {
 
 struct ReplayOptions {
   double command_tolerance_mps = 1e-4;  ///< |recorded - replayed| velocity above this diverges
@@ -53,20 +54,10 @@ struct ReplayReport {
   }
 };
 
-/// The cell geometry of a session, as session-log metadata: cell_start_edge_m, board_z_m,
-/// edge_offset_fruit_m, edge_offset_serrated_m ("x,y,z").
-void write_cell_geometry(const control::SequencerConfig& sc, log::Metadata& m);
-/// Read it back into `sc` (keys that are absent keep `sc`'s values). Logs written before the
-/// per-knife geometry carry cell_start_m (TCP) and board_tcp_z_m: read as a board at z = 0 with
-/// both edges that far below the TCP, which is what they meant. Throws FormatError naming `path`,
-/// the key and the value.
-void read_cell_geometry(const log::Metadata& m, control::SequencerConfig& sc,
-                        const std::string& path);
-
 /// Replay `log_path` with the controller, safety and sequencer settings of `cfg`. The cell
 /// geometry comes from the log's metadata (read_cell_geometry), else from cfg.cell.
 /// Throws IoError / FormatError for an unreadable or malformed log.
 ReplayReport replay_session(const std::string& log_path, const common::Config& cfg,
                             const ReplayOptions& opt = {});
 
-}  // namespace robocut::daemon
+}  // namespace robocut::replay

@@ -1,0 +1,176 @@
+#include "recordings.hpp"
+
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <chrono>
+#include <ctime>
+#include <filesystem>
+#include <thread>
+#include <vector>
+
+#include "robocut/common/error.hpp"
+
+namespace robocut::daemon {
+
+using nlohmann::json;
+namespace fs = std::filesystem;
+
+std::string now_stamp() {
+  const std::time_t t = std::time(nullptr);
+  std::tm tm{};
+  localtime_r(&t, &tm);
+  char b[32];
+  std::strftime(b, sizeof b, "%Y%m%d-%H%M%S", &tm);
+  return b;
+}
+
+Recordings::Recordings(const common::Config& cfg, std::string log_dir, Notify notify)
+    : cfg_(cfg), dir_(std::move(log_dir)), notify_(std::move(notify)) {}
+
+std::uint64_t Recordings::dir_bytes() const {
+  std::uint64_t total = 0;
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator(dir_, ec)) {
+    if (e.is_regular_file(ec) && e.path().extension() == ".csv") total += e.file_size(ec);
+  }
+  return total;
+}
+
+/// Delete the oldest session logs (by modification time; never black boxes, never `keep`) until
+/// the directory holds at most 90 % of the cap. Every deletion is logged and announced.
+void Recordings::rotate(const std::string& keep) {
+  if (!cfg_.paths.log_rotate) return;
+  const double target = 0.9 * cfg_.paths.log_cap_mb * 1e6;
+  auto used = static_cast<double>(dir_bytes());
+  if (used <= target) return;
+  std::vector<std::string> removed;
+  struct Entry {
+    fs::file_time_type t;
+    std::string path;
+    std::uint64_t bytes;
+  };
+  std::vector<Entry> logs;
+  const std::string keep_name = keep.empty() ? "" : fs::path(keep).filename().string();
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator(dir_, ec)) {
+    const std::string fname = e.path().filename().string();
+    if (!e.is_regular_file(ec) || e.path().extension() != ".csv") continue;
+    if (fname.rfind("blackbox-", 0) == 0 || fname == keep_name) continue;
+    logs.push_back({e.last_write_time(ec), e.path().string(), e.file_size(ec)});
+  }
+  std::sort(logs.begin(), logs.end(), [](const Entry& a, const Entry& b) {
+    return a.t != b.t ? a.t < b.t : a.path < b.path;
+  });
+  for (const auto& l : logs) {
+    if (used <= target) break;
+    if (!fs::remove(l.path, ec) || ec) {
+      spdlog::error("log rotation: cannot delete {}: {}", l.path, ec.message());
+      continue;
+    }
+    used -= static_cast<double>(l.bytes);
+    removed.push_back(fs::path(l.path).filename().string());
+    spdlog::warn("log rotation: deleted {} ({} kB) to stay under paths.log_cap_mb = {}", l.path,
+                 l.bytes / 1000, cfg_.paths.log_cap_mb);
+  }
+  if (!removed.empty()) notify_({{"event", "logs_rotated"}, {"deleted", removed}});
+}
+
+std::string Recordings::begin(const std::string& file, const log::Metadata& meta, ControlLoop& loop,
+                              common::TimeNs t0_ns, bool manual, std::uint64_t job) {
+  if (!path_.empty()) return "";  // already recording (manual): rows go there
+  const double cap = cfg_.paths.log_cap_mb * 1e6;
+  if (static_cast<double>(dir_bytes()) >= cap) rotate("");
+  const auto used = static_cast<double>(dir_bytes());
+  if (used >= cap) {
+    return "the log directory " + dir_ + " holds " + std::to_string(used / 1e6).substr(0, 8) +
+           " MB, at the cap of " + std::to_string(cfg_.paths.log_cap_mb) +
+           " MB (paths.log_cap_mb)" +
+           (cfg_.paths.log_rotate ? std::string(" even after rotation (black boxes are never "
+                                                "deleted automatically)")
+                                  : std::string(", log_rotate is off")) +
+           ": archive or delete old logs, or raise the cap";
+  }
+  const std::string path = dir_ + "/" + file;
+  try {
+    recorder_.start(path, meta);
+  } catch (const Error& e) {
+    return e.what();
+  }
+  loop.attach_recorder(&recorder_, t0_ns);
+  path_ = path;
+  manual_ = manual;
+  job_ = job;
+  return "";
+}
+
+json Recordings::end(ControlLoop& loop, bool control_running) {
+  if (path_.empty()) return nullptr;
+  loop.detach_recorder();
+  // The control thread may be inside rt_push for the current tick: two ticks later it has seen
+  // the detach. (No control thread running: nothing to wait for.)
+  const auto hb = loop.heartbeat();
+  for (int i = 0; i < 1000 && control_running && loop.heartbeat() < hb + 2; ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  const auto st = recorder_.stop();
+  json j{{"path", path_},
+         {"rows", st.rows_written},
+         {"rows_dropped", st.rows_dropped},
+         {"bytes", st.bytes}};
+  if (st.failed) j["error"] = recorder_.error();
+  path_.clear();
+  manual_ = false;
+  job_ = 0;
+  return j;
+}
+
+void Recordings::check(ControlLoop& loop, bool control_running) {
+  if (path_.empty()) return;
+  const auto st = recorder_.stats();
+  const double cap = cfg_.paths.log_cap_mb * 1e6;
+  bool over = static_cast<double>(dir_bytes()) > cap;
+  if (over && !st.failed) {
+    rotate(path_);
+    over = static_cast<double>(dir_bytes()) > cap;
+  }
+  if (st.failed || over) {
+    const json info = end(loop, control_running);
+    spdlog::error("recording stopped: {}", info.dump());
+    notify_({{"event", "recording_stopped"},
+             {"reason", st.failed ? "write failed" : "log cap reached"},
+             {"log", info}});
+  }
+}
+
+void Recordings::dump_blackbox(common::Fault f, log::Metadata meta, ControlLoop& loop) {
+  const auto rows = loop.blackbox();
+  if (rows.empty()) {
+    loop.release_blackbox();
+    return;
+  }
+  const std::string path =
+      dir_ + "/blackbox-" + now_stamp() + "-" + std::string(common::fault_name(f)) + ".csv";
+  try {
+    meta["policy"] = "black box";
+    meta["fault"] = std::string(common::fault_name(f));
+    meta["source"] = "robocutd black box: the last seconds before the fault";
+    log::add_standard_metadata(meta);
+    log::SessionLogWriter w(path, meta);
+    const double t_last = rows.back().t_s;
+    for (auto r : rows) {
+      r.t_s -= t_last;  // seconds before the last row (negative)
+      w.write(r);
+    }
+    w.close();
+    last_blackbox_ = path;
+    ++blackbox_dumps_;
+    spdlog::warn("fault {}: black box ({} rows) written to {}", common::fault_name(f), rows.size(),
+                 path);
+  } catch (const Error& e) {
+    spdlog::error("fault {}: the black box could not be written: {}", common::fault_name(f),
+                  e.what());
+  }
+  loop.release_blackbox();
+}
+
+}  // namespace robocut::daemon
