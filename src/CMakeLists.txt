@@ -24,14 +24,14 @@ robocut_module(log
   DEPS robocut::common robocut::rt)
 
 robocut_module(ft
-  SOURCES ft/rdt.cpp ft/status.cpp ft/sequence.cpp ft/gravity.cpp ft/conditioner.cpp ft/netft_udp.cpp
+  SOURCES ft/rdt.cpp ft/status.cpp ft/sequence.cpp ft/gravity.cpp ft/conditioner.cpp ft/netft_udp.cpp ft/netft_http.cpp
           ft/can.cpp ft/file_source.cpp ft/source_factory.cpp
   DEPS robocut::common robocut::rt robocut::log)
 robocut_module(ft_calib SOURCES ft/gravity_calibration.cpp DEPS robocut::ft Ceres::ceres)
 
 robocut_module(control
   SOURCES control/cutting_controller.cpp control/safety.cpp control/sequencer.cpp
-          control/measurement.cpp control/control_step.cpp
+          control/measurement.cpp control/control_step.cpp control/sensor_frame.cpp
   DEPS robocut::common robocut::ft)
 
 robocut_module(ur

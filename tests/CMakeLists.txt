@@ -88,10 +88,12 @@ robocut_test(sim_test
 robocut_test(sim_behaviour_test SOURCES sim/behaviour_test.cpp DEPS robocut::sim)
 robocut_test(knife_test SOURCES knife/knife_test.cpp DEPS robocut::knife)
 robocut_test(knife_experiment_test SOURCES eval/knife_experiment_test.cpp DEPS robocut::eval)
-robocut_test(ft_protocol_test SOURCES ft/rdt_test.cpp ft/can_test.cpp DEPS robocut::ft)
+robocut_test(ft_protocol_test SOURCES ft/rdt_test.cpp ft/can_test.cpp ft/netft_http_test.cpp
+  DEPS robocut::ft)
 robocut_test(ft_loopback_test SOURCES ft/netft_loopback_test.cpp DEPS robocut::ft robocut::sim
   LABELS integration)
 robocut_test(ft_replay_calib_test SOURCES ft/file_gravity_test.cpp DEPS robocut::ft_calib robocut::sim)
+add_dependencies(ft_replay_calib_test robocut-ft-calib)
 robocut_test(sim_serve_test SOURCES ft/sim_serve_test.cpp DEPS robocut::ft nlohmann_json::nlohmann_json
   LABELS integration)
 
@@ -116,7 +118,8 @@ endif()
 robocut_test(ur_script_test SOURCES ur/script_test.cpp DEPS robocut::ur)
 robocut_test(ur_dashboard_test SOURCES ur/dashboard_test.cpp DEPS robocut::ur robocut::sim
   LABELS integration)
-robocut_test(sequencer_test SOURCES control/sequencer_test.cpp DEPS robocut::sim robocut::knife)
+robocut_test(sequencer_test SOURCES control/sequencer_test.cpp control/sensor_frame_test.cpp
+  DEPS robocut::sim robocut::knife)
 
 # robocut-sim session: the SVM picks the serrated knife for potato and cuts three slices.
 add_test(NAME robocut_sim_session_selects_the_serrated_knife_for_potato
@@ -145,7 +148,7 @@ robocut_test(daemon_test SOURCES daemon/control_loop_test.cpp daemon/api_test.cp
 robocut_test(replay_test SOURCES replay/replay_test.cpp DEPS robocut::replay robocut::sim)
 robocut_test(daemon_integration_test SOURCES daemon/daemon_integration_test.cpp
   daemon/restart_test.cpp daemon/robot_side_test.cpp daemon/hardening_test.cpp
-  daemon/io_identity_test.cpp
+  daemon/io_identity_test.cpp daemon/sensor_chain_test.cpp
   DEPS robocut::daemon robocut::sim LABELS integration)
 add_dependencies(daemon_integration_test robocutd robocutctl robocut-sim)
 

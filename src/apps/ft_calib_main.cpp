@@ -68,14 +68,57 @@ int main(int argc, char** argv) {
       "vector; mean static reading in N and N m). 10 or more poses, tilted about two axes."};
   std::string in, out;
   bool json = false;
+  double max_res_n = 1.0, max_res_nm = 0.1;
+  int max_iter = 200;
   app.add_option("poses", in, "POSES_AND_WRENCHES.csv")->required();
   app.add_option("-o,--output", out, "TOML file for sensor.gravity_file (written atomically)")
       ->required();
+  app.add_option("--max-residual-n", max_res_n,
+                 "Refuse to write when the force residual RMS exceeds this [N]")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--max-residual-nm", max_res_nm,
+                 "Refuse to write when the torque residual RMS exceeds this [N m]")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--max-iterations", max_iter, "Solver iterations before giving up")
+      ->check(CLI::Range(1, 100000))
+      ->capture_default_str();
   app.add_flag("--json", json, "Print the result as JSON");
   CLI11_PARSE(app, argc, argv);
   try {
     const auto poses = read_poses(in);
-    const auto r = ft::calibrate_gravity(poses);
+    const auto r = ft::calibrate_gravity(poses, max_iter);
+    // Checked before anything is written: a fit that did not converge, or does not explain the
+    // readings, must not replace a working gravity file.
+    std::string refusal;
+    if (!r.converged) {
+      refusal = "the fit did not converge within " + std::to_string(r.iterations) +
+                " iterations (--max-iterations); check that the poses are static and distinct";
+    } else if (r.force_rms_n > max_res_n) {
+      refusal = "force residual RMS " + std::to_string(r.force_rms_n) + " N exceeds " +
+                std::to_string(max_res_n) +
+                " N (--max-residual-n): poses touched or moving, or the readings are not from "
+                "this tool";
+    } else if (r.torque_rms_nm > max_res_nm) {
+      refusal = "torque residual RMS " + std::to_string(r.torque_rms_nm) + " N m exceeds " +
+                std::to_string(max_res_nm) + " N m (--max-residual-nm)";
+    }
+    if (!refusal.empty()) {
+      if (json) {
+        std::cout << nlohmann::json{{"poses", poses.size()},
+                                    {"converged", r.converged},
+                                    {"iterations", r.iterations},
+                                    {"force_rms_n", r.force_rms_n},
+                                    {"torque_rms_nm", r.torque_rms_nm},
+                                    {"written", false},
+                                    {"error", refusal}}
+                         .dump(2)
+                  << '\n';
+      }
+      std::fprintf(stderr, "robocut-ft-calib: %s; %s not written\n", refusal.c_str(), out.c_str());
+      return 1;
+    }
     common::write_file_atomic(
         out, r.model.to_toml(r.force_rms_n, r.torque_rms_nm, static_cast<int>(poses.size())));
     if (json) {
@@ -93,6 +136,8 @@ int main(int argc, char** argv) {
                                   {"torque_rms_nm", r.torque_rms_nm},
                                   {"pose_residual_n", r.pose_residual},
                                   {"converged", r.converged},
+                                  {"iterations", r.iterations},
+                                  {"written", true},
                                   {"output", out}}
                        .dump(2)
                 << '\n';
@@ -103,8 +148,8 @@ int main(int argc, char** argv) {
                   r.model.force_bias_n.x(), r.model.force_bias_n.y(), r.model.force_bias_n.z(),
                   r.model.torque_bias_nm.x(), r.model.torque_bias_nm.y(),
                   r.model.torque_bias_nm.z());
-      std::printf("  residual RMS %.3f N, %.4f N m%s\n", r.force_rms_n, r.torque_rms_nm,
-                  r.converged ? "" : " (NOT converged)");
+      std::printf("  residual RMS %.3f N, %.4f N m after %d iterations\n", r.force_rms_n,
+                  r.torque_rms_nm, r.iterations);
       for (std::size_t i = 0; i < r.pose_residual.size(); ++i) {
         if (r.pose_residual[i] > 3 * r.force_rms_n + 0.5) {
           std::printf("  pose %zu is an outlier (%.2f N): was the tool touched or moving?\n", i + 1,
@@ -113,7 +158,7 @@ int main(int argc, char** argv) {
       }
       std::printf("  wrote %s\n", out.c_str());
     }
-    return r.converged ? 0 : 1;
+    return 0;
   } catch (const Error& e) {
     std::fprintf(stderr, "robocut-ft-calib: %s\n", e.what());
     return 2;

@@ -12,6 +12,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <iostream>
+#include <vector>
 
 #include "robocut/common/config.hpp"
 #include "robocut/common/error.hpp"
@@ -64,6 +65,12 @@ int main(int argc, char** argv) {
   app.add_option("--sim-exe", o.sim_exe,
                  "With --sim: the robocut-sim to start (default: beside robocutd, else PATH)")
       ->option_text("FILE");
+  std::vector<double> sim_mount;
+  app.add_option("--sim-sensor-mount-rpy", sim_mount,
+                 "With --sim: mount the simulated sensor at this roll pitch yaw [deg] instead of "
+                 "sensor.mount_rpy_deg (to see the start-up check refuse a wrong mount)")
+      ->expected(3)
+      ->option_text("R P Y");
   app.add_option("--command-group", o.command_group,
                  "Group allowed to send motion commands (overrides paths.command_group)");
   app.add_flag("--learner-busy", o.learner_busy,
@@ -74,6 +81,8 @@ int main(int argc, char** argv) {
     const int rc = app.exit(e);
     return rc == 0 ? kExitOk : kExitUsage;
   }
+  if (sim_mount.size() == 3)
+    o.sim_sensor_mount_rpy_deg = {sim_mount[0], sim_mount[1], sim_mount[2]};
   if (show_version) {
     std::printf("robocutd %s (%s)\n", robocut::version_string(), robocut::git_hash());
     return kExitOk;

@@ -129,6 +129,13 @@ int main(int argc, char** argv) {
   serve->add_option("--netft-port", s_netft_port, "Net F/T RDT UDP port (0 = kernel-assigned)")
       ->check(CLI::Range(0, 65535))
       ->capture_default_str();
+  int s_netft_http_port = 0;
+  serve
+      ->add_option("--netft-http-port", s_netft_http_port,
+                   "The sensor's web server (netftapi2.xml) on this TCP port (0 = "
+                   "kernel-assigned, -1 = none)")
+      ->check(CLI::Range(-1, 65535))
+      ->capture_default_str();
   serve->add_option("--netft-rate", s_rate, "RDT rate [Hz]")
       ->check(CLI::Range(1.0, 7000.0))
       ->capture_default_str();
@@ -171,6 +178,12 @@ int main(int argc, char** argv) {
   std::uint64_t s_seed = 1;
   int s_rt_priority = 70;
   bool s_control_stdin = false;
+  std::vector<double> s_mount{0, 0, 0};
+  serve
+      ->add_option("--sensor-mount-rpy", s_mount,
+                   "The simulated sensor's adapter: roll pitch yaw [deg] about the flange (its "
+                   "readings are in its own axes; robocutd needs sensor.mount_rpy_deg to match)")
+      ->expected(3);
   serve->add_option("--seed", s_seed, "Seed of the food sample and the sensor noise")
       ->capture_default_str();
   serve
@@ -200,6 +213,20 @@ int main(int argc, char** argv) {
   session->add_option("--seed", ss_seed, "Seed of the food sample")->capture_default_str();
   session->add_option("--log", ss_log, "Write the session log (CSV) here");
   session->add_flag("--json", ss_json, "Print the result as JSON");
+
+  // gravity
+  auto* grav = app.add_subcommand(
+      "gravity",
+      "Write the simulated sensor's true load model (mass, centre of mass, bias at start-up) as "
+      "a sensor.gravity_file: what a perfect robocut-ft-calib run would find on this cell");
+  std::uint64_t g_seed = 1;
+  std::string g_out;
+  std::vector<double> g_mount{0, 0, 0};
+  grav->add_option("--seed", g_seed, "Seed of the cell (as robocut-sim serve --seed)")
+      ->capture_default_str();
+  grav->add_option("--sensor-mount-rpy", g_mount, "The sensor's adapter: roll pitch yaw [deg]")
+      ->expected(3);
+  grav->add_option("-o,--output", g_out, "File to write")->required();
 
   // min-force
   auto* minf = app.add_subcommand("min-force",
@@ -314,9 +341,11 @@ int main(int argc, char** argv) {
       o.dashboard_port = s_dash_port;
       o.primary_port = s_primary_port;
       o.netft_port = s_netft_port;
+      o.netft_http_port = s_netft_http_port;
       o.netft = so;
       o.netft.rate_hz = s_rate;
       o.rt_priority = s_rt_priority;
+      o.sensor_mount_rpy_deg = {s_mount[0], s_mount[1], s_mount[2]};
       // The RTDE server's 500 Hz cycle drives the plant; the Net F/T server samples it.
       sim::ServedCell cell(foods, knives, o);
       if (s_pstop_at >= 0) cell.robot().protective_stop_at(s_pstop_at);
@@ -474,6 +503,15 @@ int main(int argc, char** argv) {
         }
         if (!ss_log.empty()) std::printf("  log: %s\n", ss_log.c_str());
       }
+      return kExitOk;
+    }
+
+    if (*grav) {
+      sim::PlantConfig pc;
+      pc.sensor.mount_rpy_deg = {g_mount[0], g_mount[1], g_mount[2]};
+      const sim::Plant plant(foods, knives, pc, g_seed);
+      common::write_file_atomic(g_out, plant.sensor().true_gravity_model().to_toml(0.0, 0.0, 0));
+      std::printf("%s\n", g_out.c_str());
       return kExitOk;
     }
 

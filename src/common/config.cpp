@@ -58,6 +58,12 @@ Config read_all(const toml::table& root, const std::string& file) {
     s.string("transport", f.transport, {"netft_udp", "can"});
     s.number("filter_cutoff_hz", f.filter_cutoff_hz, 0.5, 500.0);
     s.string("gravity_file", f.gravity_file);
+    s.vec3("mount_rpy_deg", f.mount_rpy_deg, -360.0, 360.0);
+    s.vec3("mount_offset_m", f.mount_offset_m, -0.5, 0.5);
+    s.integer("tare_samples", f.tare_samples, 1, 10000);
+    s.number("rate_tolerance", f.rate_tolerance, 0.01, 0.5);
+    s.number("static_check_n", f.static_check_n, 0.1, 100.0);
+    s.boolean("log_raw", f.log_raw);
     {
       Section n = s.sub("netft");
       n.string("host", f.netft.host);
@@ -67,6 +73,8 @@ Config read_all(const toml::table& root, const std::string& file) {
       n.number("counts_per_force", f.netft.counts_per_force, 1e-6, 1e12);
       n.number("counts_per_torque", f.netft.counts_per_torque, 1e-6, 1e12);
       n.string("family", f.netft.family, {"netft", "axia"});
+      n.string("calibration", f.netft.calibration, {"device", "config"});
+      n.integer("http_port", f.netft.http_port, 0, 65535);
       n.finish();
     }
     {
@@ -75,6 +83,7 @@ Config read_all(const toml::table& root, const std::string& file) {
       n.string("protocol", f.can.protocol, {"ati_oem", "netft_basic"});
       n.integer("base_id", f.can.base_id, 0, 127);
       n.number("receive_timeout_ms", f.can.receive_timeout_ms, 1.0, 10'000.0);
+      n.number("rate_hz", f.can.rate_hz, 1.0, 2000.0);
       n.finish();
     }
     s.finish();
@@ -265,17 +274,26 @@ std::string to_toml(const Config& c) {
        toml::table{{"transport", c.sensor.transport},
                    {"filter_cutoff_hz", c.sensor.filter_cutoff_hz},
                    {"gravity_file", c.sensor.gravity_file},
+                   {"mount_rpy_deg", arr3(c.sensor.mount_rpy_deg)},
+                   {"mount_offset_m", arr3(c.sensor.mount_offset_m)},
+                   {"tare_samples", c.sensor.tare_samples},
+                   {"rate_tolerance", c.sensor.rate_tolerance},
+                   {"static_check_n", c.sensor.static_check_n},
+                   {"log_raw", c.sensor.log_raw},
                    {"netft", toml::table{{"host", c.sensor.netft.host},
                                          {"port", c.sensor.netft.port},
                                          {"rate_hz", c.sensor.netft.rate_hz},
                                          {"mode", c.sensor.netft.mode},
                                          {"counts_per_force", c.sensor.netft.counts_per_force},
                                          {"counts_per_torque", c.sensor.netft.counts_per_torque},
-                                         {"family", c.sensor.netft.family}}},
+                                         {"family", c.sensor.netft.family},
+                                         {"calibration", c.sensor.netft.calibration},
+                                         {"http_port", c.sensor.netft.http_port}}},
                    {"can", toml::table{{"interface", c.sensor.can.interface},
                                        {"protocol", c.sensor.can.protocol},
                                        {"base_id", c.sensor.can.base_id},
-                                       {"receive_timeout_ms", c.sensor.can.receive_timeout_ms}}}}},
+                                       {"receive_timeout_ms", c.sensor.can.receive_timeout_ms},
+                                       {"rate_hz", c.sensor.can.rate_hz}}}}},
       {"control",
        toml::table{{"period_ms", c.control.period_ms},
                    {"policy_decimation", c.control.policy_decimation},

@@ -35,6 +35,9 @@ constexpr std::array<FaultInfo, kFaultCount> kFaults{{
     {Fault::kEmergencyStop, "emergency_stop", "an emergency stop was pressed"},
     {Fault::kSafetyFault, "safety_fault",
      "robot reports a safety violation, fault or recovery mode"},
+    {Fault::kSensorBusOff, "sensor_bus_off",
+     "the F/T sensor's CAN bus went bus-off (wiring, termination, bit rate); the interface must "
+     "restart (restart-ms, or ip link set ... type can restart)"},
 }};
 
 struct LimitInfo {

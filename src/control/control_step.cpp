@@ -1,6 +1,5 @@
 #include "robocut/control/control_step.hpp"
 
-#include <Eigen/Geometry>
 #include <cmath>
 
 namespace robocut::control {
@@ -8,20 +7,12 @@ namespace robocut::control {
 using common::Fault;
 using common::Phase;
 
-namespace {
-/// Rotation matrix of a UR rotation vector (axis * angle).
-Eigen::Matrix3d rotvec_matrix(const double* rv) noexcept {
-  const Eigen::Vector3d r(rv[0], rv[1], rv[2]);
-  const double angle = r.norm();
-  if (angle < 1e-12) return Eigen::Matrix3d::Identity();
-  return Eigen::AngleAxisd(angle, r / angle).toRotationMatrix();
-}
-}  // namespace
-
 ControlStep::ControlStep(const common::Config& cfg, const SequencerConfig& sc, double ft_rate_hz)
     : seq_(sc, ControllerParams::from_config(cfg.control), SafetyLimits::from_config(cfg.safety),
            cfg.control.period_ms * 1e-3),
-      dt_(cfg.control.period_ms * 1e-3) {
+      mount_(SensorMount::from_config(cfg.sensor)),
+      dt_(cfg.control.period_ms * 1e-3),
+      tare_samples_(cfg.sensor.tare_samples) {
   meas_.design(cfg.sensor.filter_cutoff_hz, ft_rate_hz);
 }
 
@@ -44,15 +35,20 @@ StepOutput ControlStep::rt_tick(common::TimeNs now, ControlIo& io) noexcept {
   o.robot = rs_;
   o.have_robot = robot_seen_;
 
-  // ---- force: the sensor's orientation is the TCP's (the sensor frame is the tool frame).
-  meas_.rt_orient(rotvec_matrix(rs_.tcp_pose + 3));
+  // ---- force, in the task frame at the sensor's pose (TCP, tool offset, adapter).
+  const SensorPose sp = sensor_pose(rs_, mount_);
+  meas_.rt_orient(sp.r_bs, sp.lever_b);
   ft::FtSample s;
   while (io.rt_next_ft(s)) {
     meas_.rt_push(s.comp);
+    for (int i = 0; i < 6; ++i) raw_[i] = s.raw[i];
     ft_stamp_ = s.t_ns;
     ft_status_ = s.status;
   }
-  for (int i = 0; i < 6; ++i) o.wrench[i] = meas_.wrench()[i];
+  for (int i = 0; i < 6; ++i) {
+    o.wrench[i] = meas_.wrench()[i];
+    o.raw_wrench[i] = raw_[i];
+  }
   o.ft_stamp_ns = ft_stamp_;
   o.ft_status = ft_status_;
 
@@ -72,6 +68,7 @@ StepOutput ControlStep::rt_tick(common::TimeNs now, ControlIo& io) noexcept {
 
   if (armed_) {
     if (!io.rt_robot_connected()) seq_.rt_latch_fault(Fault::kConnectionLost);
+    if (const Fault sf = io.rt_sensor_fault(); sf != Fault::kNone) seq_.rt_latch_fault(sf);
     o.seq = seq_.rt_tick(in);
   }
   // ---- the command, every tick (it feeds the program's input watchdog)

@@ -148,7 +148,10 @@ void ControlLoop::rt_tick(common::TimeNs now) noexcept {
 
   // ---- log row, black box, status
   log::LogRecord r;
-  for (int i = 0; i < 6; ++i) r.wrench[i] = so.wrench[i];
+  for (int i = 0; i < 6; ++i) {
+    r.wrench[i] = so.wrench[i];
+    r.raw_wrench[i] = so.raw_wrench[i];
+  }
   for (int i = 0; i < 6; ++i) {
     r.tcp_pose[i] = rs.tcp_pose[i];
     r.tcp_speed[i] = rs.tcp_speed[i];

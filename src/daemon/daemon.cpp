@@ -7,7 +7,9 @@
 
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <filesystem>
 #include <thread>
 #include <vector>
@@ -16,6 +18,7 @@
 #include "robocut/common/error.hpp"
 #include "robocut/common/files.hpp"
 #include "robocut/ft/gravity.hpp"
+#include "robocut/ft/netft_http.hpp"
 #include "robocut/ft/source_factory.hpp"
 #include "robocut/rt/rt_thread.hpp"
 #include "robocut/ur/command_map.hpp"
@@ -73,6 +76,7 @@ void Daemon::Impl::start_sim() {
   so.foods_file = opt.foods_file.empty() ? dir + "/foods.toml" : opt.foods_file;
   so.knives_file = opt.knives_file.empty() ? dir + "/knives.toml" : opt.knives_file;
   so.netft_rate_hz = cfg.sensor.netft.rate_hz;
+  so.sensor_mount_rpy_deg = opt.sim_sensor_mount_rpy_deg.value_or(cfg.sensor.mount_rpy_deg);
   sim = std::make_unique<SimChild>(so);
   cfg.sensor.transport = "netft_udp";
   cfg.sensor.netft.host = "127.0.0.1";
@@ -80,6 +84,7 @@ void Daemon::Impl::start_sim() {
   cfg.sensor.netft.counts_per_force = 1e6;
   cfg.sensor.netft.counts_per_torque = 1e6;
   cfg.sensor.netft.mode = "realtime";
+  cfg.sensor.netft.http_port = sim->cell().value("netft_http_port", 0);
   spdlog::info("simulated cell: {} in the vise; RTDE :{}, dashboard :{}, primary :{}, Net F/T :{}",
                sim->food(), sim->rtde_port(), sim->dashboard_port(), sim->primary_port(),
                sim->netft_port());
@@ -91,7 +96,29 @@ control::SequencerConfig Daemon::Impl::sequencer_config() const {
   return sc;
 }
 
+void Daemon::Impl::read_device_calibration() {
+  auto& n = cfg.sensor.netft;
+  if (cfg.sensor.transport != "netft_udp" || n.calibration != "device") return;
+  try {
+    const auto d = ft::read_netft_config(n.host, n.http_port, 1000);
+    spdlog::info(
+        "F/T sensor {}: {} counts per {}, {} per {} (netftapi2.xml: {:.6g} counts/N, {:.6g} "
+        "counts/N m; robocut.toml says {:.6g} and {:.6g}){}",
+        d.product.empty() ? n.host : d.product, d.cpf, d.force_unit, d.cpt, d.torque_unit,
+        d.counts_per_n(), d.counts_per_nm(), n.counts_per_force, n.counts_per_torque,
+        d.rdt_rate_hz > 0 ? fmt::format(", RDT rate {} Hz", d.rdt_rate_hz) : std::string());
+    n.counts_per_force = d.counts_per_n();
+    n.counts_per_torque = d.counts_per_nm();
+  } catch (const Error& e) {
+    spdlog::warn(
+        "F/T sensor calibration not read from the sensor ({}): using robocut.toml's "
+        "counts_per_force = {} and counts_per_torque = {}",
+        e.what(), n.counts_per_force, n.counts_per_torque);
+  }
+}
+
 void Daemon::Impl::connect_sensor() {
+  read_device_calibration();
   rt::RtThreadSpec t;
   t.name = "rc-ft";
   t.priority = cfg.threads.sensor.priority;
@@ -99,18 +126,116 @@ void Daemon::Impl::connect_sensor() {
   t.stack_prefault_bytes = 64 * 1024;
   t.lock_memory = false;  // the control thread locks the process's memory
   t.policy = rt::parse_rt_policy(cfg.threads.rt_policy);
-  // Net F/T or CAN; a gravity model compensates at the orientation the control loop publishes.
+  // Net F/T or CAN; a gravity model compensates at the orientation the control loop publishes
+  // (nothing is compensated, and no tare taken, before it has published one).
   sensor = ft::make_wrench_source(cfg.sensor, &t, &sensor_orientation);
   sensor->start();
-  sensor->tare(100);
-  spdlog::info("F/T sensor streaming ({}, {} Hz)", cfg.sensor.transport, sensor->rate_hz());
+  // The filter is designed at the rate the sensor really streams at: measure it first.
+  const double want =
+      cfg.sensor.transport == "can" ? cfg.sensor.can.rate_hz : cfg.sensor.netft.rate_hz;
+  const auto t0 = clock.now_ns();
+  while (sensor->stats().rate_hz <= 0) {
+    if (clock.now_ns() - t0 > 3 * common::kNsPerS) {
+      throw IoError("the F/T sensor (" + cfg.sensor.transport +
+                    ") started but no sample rate could be measured within 3 s: it streams "
+                    "nothing, or intermittently (check the sensor and the network)");
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  const double got = sensor->stats().rate_hz;
+  if (std::abs(got - want) > cfg.sensor.rate_tolerance * want) {
+    throw ConfigError(fmt::format(
+        "the F/T sensor streams at {:.0f} Hz, the configuration says {:.0f} Hz (sensor.{}.rate_hz; "
+        "more than sensor.rate_tolerance = {:.0f} % apart): set the rate on the sensor's web page "
+        "or in robocut.toml so that they agree; the filter and the staleness checks depend on it",
+        got, want, cfg.sensor.transport == "can" ? "can" : "netft",
+        cfg.sensor.rate_tolerance * 100));
+  }
+  const auto st = sensor->stats();
+  spdlog::info("F/T sensor streaming ({}, {:.0f} Hz measured, {:.0f} Hz configured{})",
+               cfg.sensor.transport, got, want,
+               st.receive_buffer_bytes > 0
+                   ? fmt::format(", receive buffer {} kB", st.receive_buffer_bytes / 1024)
+                   : std::string());
+  if (cfg.sensor.transport == "netft_udp" && st.receive_buffer_bytes > 0 &&
+      st.receive_buffer_bytes < 1024 * 1024) {
+    spdlog::warn(
+        "the Net F/T receive buffer is {} kB, not the 4 MB asked for (no CAP_NET_ADMIN, and "
+        "net.core.rmem_max is lower): a scheduling hiccup of about {:.0f} ms can lose samples "
+        "(the kernel charges ~1 kB per datagram); install 60-robocut.conf into /etc/sysctl.d "
+        "or raise net.core.rmem_max (docs/operations.md)",
+        st.receive_buffer_bytes / 1024, st.receive_buffer_bytes / 1024.0 / got * 1000.0);
+  }
+}
+
+void Daemon::Impl::check_static_load_and_tare() {
+  // With a gravity model, before the tare: the compensated static reading must be near zero and
+  // the load must hang along gravity, or the mount, the tool offset or the file is wrong.
+  if (!cfg.sensor.gravity_file.empty()) {
+    const auto g = ft::GravityModel::load(common::config_relative(cfg, cfg.sensor.gravity_file));
+    common::Vec3 raw = common::Vec3::Zero(), comp = common::Vec3::Zero();
+    int n = 0;
+    std::uint32_t last_seq = 0;
+    const auto t0 = clock.now_ns();
+    while (n < 50) {
+      if (clock.now_ns() - t0 > 3 * common::kNsPerS)
+        throw IoError("no compensated F/T samples within 3 s of the first robot state");
+      ft::FtSample s;
+      if (sensor->rt_latest(s) && s.sequence != last_seq && sensor_orientation.version() > 0) {
+        last_seq = s.sequence;
+        raw += s.raw_wrench().force_n;
+        comp += s.wrench().force_n;
+        ++n;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    }
+    raw /= n;
+    comp /= n;
+    ft::Rotation r;
+    (void)sensor_orientation.read(r);
+    const common::Vec3 load = r.matrix() * (raw - g.force_bias_n);
+    const double mg = g.mass_kg * 9.80665;
+    const double angle_deg =
+        load.norm() > 1e-9 ? std::acos(std::clamp(-load.z() / load.norm(), -1.0, 1.0)) * 180 / M_PI
+                           : 0.0;
+    spdlog::info(
+        "F/T static check: compensated {:.2f} N (limit {:.1f} N), load {:.2f} N at {:.1f} deg "
+        "from the vertical (model: {:.2f} N)",
+        comp.norm(), cfg.sensor.static_check_n, load.norm(), angle_deg, mg);
+    if (comp.norm() > cfg.sensor.static_check_n || (mg > 1.0 && angle_deg > 25.0)) {
+      throw ConfigError(fmt::format(
+          "F/T static check failed: at rest the compensated force is {:.2f} N (allowed {:.1f} N, "
+          "sensor.static_check_n) and the load hangs {:.0f} deg from the vertical: the gravity "
+          "file ({}) does not fit this tool, or sensor.mount_rpy_deg or the controller's TCP "
+          "offset is wrong (docs/protocols.md, frames); re-run robocut-ft-calib or fix the mount",
+          comp.norm(), cfg.sensor.static_check_n, angle_deg, cfg.sensor.gravity_file));
+    }
+  }
+  // The zero is taken before READY: a client's first status (or cut) must not see the load the
+  // tare is about to remove. Then as many samples again for the filter to settle on the new zero.
+  const std::uint64_t tares = sensor->stats().tares;
+  sensor->tare(cfg.sensor.tare_samples);
+  const auto t0 = clock.now_ns();
+  while (sensor->stats().tares == tares) {
+    if (clock.now_ns() - t0 > 3 * common::kNsPerS) {
+      throw IoError(fmt::format(
+          "the start-up tare of {} F/T samples did not complete within 3 s ({} samples withheld "
+          "for want of an orientation): is the robot state reaching the control loop?",
+          cfg.sensor.tare_samples, sensor->stats().unoriented));
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  }
+  const std::uint64_t settled = loop->status().ft_samples + 2 * cfg.sensor.tare_samples;
+  while (loop->status().ft_samples < settled && clock.now_ns() - t0 < 3 * common::kNsPerS)
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
 }
 
 void Daemon::Impl::start_control() {
   io = std::make_unique<LiveIo>(robot->rtde(), *sensor, &sensor_orientation,
-                                cfg.control.stop_decel_mps2);
+                                cfg.control.stop_decel_mps2,
+                                control::SensorMount::from_config(cfg.sensor));
   cell = sequencer_config();
-  loop = std::make_unique<ControlLoop>(cfg, cell, *io, sensor->rate_hz());
+  loop = std::make_unique<ControlLoop>(cfg, cell, *io, sensor->stats().rate_hz);
   rt::RtThreadSpec spec;
   spec.name = "rc-control";
   spec.priority = cfg.threads.control.priority;
@@ -141,6 +266,7 @@ void Daemon::Impl::start() {
   start_control();
   robot->upload_program();
   loop->arm();
+  check_static_load_and_tare();
   learner = std::make_unique<Learner>(
       Learner::Context{cfg, *loop, *io, *robot, *sensor, model.get(), opt.learner_busy});
   learner->start();

@@ -110,7 +110,9 @@ struct Daemon::Impl {
   // daemon.cpp: start-up, the command loop, tear-down.
   void load_configuration();
   void start_sim();
+  void read_device_calibration();
   void connect_sensor();
+  void check_static_load_and_tare();
   void start_control();
   void start();
   int run();

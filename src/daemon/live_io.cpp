@@ -8,8 +8,8 @@
 namespace robocut::daemon {
 
 LiveIo::LiveIo(ur::RtdeClient& r, ft::WrenchSource& s, rt::LatestSlot<ft::Rotation>* orientation,
-               double stop_decel)
-    : rtde_(r), src_(s), orient_(orientation) {
+               double stop_decel, const control::SensorMount& mount)
+    : rtde_(r), src_(s), orient_(orientation), mount_(mount) {
   // The first package of a session is an explicit stop (with the token): the registers may hold
   // what a dead session left there.
   reg_ = ur::stop_registers(stop_decel);
@@ -24,10 +24,9 @@ bool LiveIo::rt_robot(common::RobotFeedback& f) noexcept {
   ur::RobotState s;
   if (!rtde_.rt_latest(s)) return false;
   f = ur::feedback_of(s, rtde_.session_token(), seq_);
-  if (orient_ != nullptr) {
-    orient_->write(ft::Rotation::of(
-        ft::rotvec_to_matrix(common::Vec3(s.tcp_pose[3], s.tcp_pose[4], s.tcp_pose[5]))));
-  }
+  // The sensor's orientation for gravity compensation: the same frames as the step's task
+  // frame (TCP pose, tool offset, adapter).
+  if (orient_ != nullptr) orient_->write(ft::Rotation::of(control::sensor_pose(f, mount_).r_bs));
   return true;
 }
 

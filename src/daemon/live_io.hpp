@@ -15,6 +15,7 @@
 
 #include "robocut/common/config.hpp"
 #include "robocut/control/control_io.hpp"
+#include "robocut/control/sensor_frame.hpp"
 #include "robocut/daemon/control_loop.hpp"
 #include "robocut/ft/gravity.hpp"
 #include "robocut/ft/wrench_source.hpp"
@@ -30,13 +31,16 @@ class LiveIo final : public control::ControlIo {
   /// `orientation` (optional) receives the sensor orientation from every robot state read, for
   /// the source's gravity compensation.
   LiveIo(ur::RtdeClient& r, ft::WrenchSource& s, rt::LatestSlot<ft::Rotation>* orientation,
-         double stop_decel);
+         double stop_decel, const control::SensorMount& mount = {});
   bool rt_robot(common::RobotFeedback& f) noexcept override;
   [[nodiscard]] bool rt_robot_connected() const noexcept override;
   bool rt_command(const common::MotionCommand& c) noexcept override;
   bool rt_safe_stop(double decel) noexcept override;
   bool rt_next_ft(ft::FtSample& s) noexcept override { return src_.rt_next(s); }
   void rt_tare(int samples) noexcept override { src_.tare(samples); }
+  [[nodiscard]] common::Fault rt_sensor_fault() const noexcept override {
+    return src_.rt_bus_off() ? common::Fault::kSensorBusOff : common::Fault::kNone;
+  }
 
   /// Keep the control thread away from the RTDE client (for a reconnect). Returns once the
   /// control thread has acknowledged (or `heartbeat` stood still: no control thread).
@@ -47,6 +51,7 @@ class LiveIo final : public control::ControlIo {
   ur::RtdeClient& rtde_;
   ft::WrenchSource& src_;
   rt::LatestSlot<ft::Rotation>* orient_;
+  control::SensorMount mount_;
   ur::RegisterCommand reg_;
   std::int32_t seq_ = 0;
   std::atomic<bool> pause_req_{false}, pause_ack_{false};

@@ -93,7 +93,7 @@ std::string Recordings::begin(const std::string& file, const log::Metadata& meta
   }
   const std::string path = dir_ + "/" + file;
   try {
-    recorder_.start(path, meta);
+    recorder_.start(path, meta, cfg_.sensor.log_raw);
   } catch (const Error& e) {
     return e.what();
   }
@@ -155,7 +155,7 @@ void Recordings::dump_blackbox(common::Fault f, log::Metadata meta, ControlLoop&
     meta["fault"] = std::string(common::fault_name(f));
     meta["source"] = "robocutd black box: the last seconds before the fault";
     log::add_standard_metadata(meta);
-    log::SessionLogWriter w(path, meta);
+    log::SessionLogWriter w(path, meta, cfg_.sensor.log_raw);
     const double t_last = rows.back().t_s;
     for (auto r : rows) {
       r.t_s -= t_last;  // seconds before the last row (negative)

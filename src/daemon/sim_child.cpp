@@ -66,7 +66,9 @@ SimChild::SimChild(const SimChildOptions& o) : exe_(find_sim_executable(o.exe)),
                            "--netft-rate",
                            std::to_string(o.netft_rate_hz),
                            "--rt-priority",
-                           std::to_string(o.rt_priority)});
+                           std::to_string(o.rt_priority),
+                           "--sensor-mount-rpy"});
+  for (const double a : o.sensor_mount_rpy_deg) args.push_back(fmt::format("{}", a));
   std::vector<char*> argv;
   for (auto& a : args) argv.push_back(a.data());
   argv.push_back(nullptr);

@@ -18,6 +18,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <array>
 #include <string>
 #include <vector>
 
@@ -32,6 +33,7 @@ struct SimChildOptions {
   std::string config_file;              ///< the daemon's robocut.toml
   std::string foods_file, knives_file;  ///< libraries ("" = the simulator's defaults)
   double netft_rate_hz = 1000;
+  std::array<double, 3> sensor_mount_rpy_deg{0, 0, 0};  ///< the simulated adapter [deg]
   int rt_priority = 70;          ///< SCHED_FIFO of the simulated controller and sensor
   double start_timeout_s = 20;   ///< for the first line (the child loads its libraries)
   double request_timeout_s = 5;  ///< for each control reply

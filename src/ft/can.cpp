@@ -1,6 +1,7 @@
 #include "robocut/ft/can.hpp"
 
 #include <linux/can.h>
+#include <linux/can/error.h>
 #include <linux/can/raw.h>
 #include <net/if.h>
 #include <poll.h>
@@ -69,9 +70,8 @@ CanFrame read_counts_request(int base) noexcept {
 bool decode_gauges(const CanFrame& a0, const CanFrame& b0, int base, Gauges& out) noexcept {
   const CanFrame* a = &a0;
   const CanFrame* b = &b0;
-  if (a->id == make_id(base, kReadSg2)) std::swap(a, b);
-  if (a->id != make_id(base, kReadSg) || b->id != make_id(base, kReadSg2) || a->dlc != 8 ||
-      b->dlc != 6)
+  if (a->error || b->error || a->id != make_id(base, kReadSg) || b->id != make_id(base, kReadSg2) ||
+      a->dlc != 8 || b->dlc != 6)
     return false;
   out.status = rbe16(&a->data[0]);
   // Interleaved gauge order: frame 0 holds sg0, sg2, sg4; frame 1 holds sg1, sg3, sg5.
@@ -212,6 +212,10 @@ SocketCanTransport::SocketCanTransport(const std::string& ifname) : ifname_(ifna
     throw IoError("cannot bind to CAN interface '" + ifname + "': " + errno_text(e) +
                   " (is it up? 'ip link set " + ifname + " up')");
   }
+  // Error frames too: bus-off and the controller's restart are part of the sensor's state.
+  can_err_mask_t err = CAN_ERR_TX_TIMEOUT | CAN_ERR_CRTL | CAN_ERR_PROT | CAN_ERR_BUSOFF |
+                       CAN_ERR_BUSERROR | CAN_ERR_RESTARTED;
+  ::setsockopt(fd_, SOL_CAN_RAW, CAN_RAW_ERR_FILTER, &err, sizeof err);
 }
 
 SocketCanTransport::~SocketCanTransport() {
@@ -233,7 +237,8 @@ bool SocketCanTransport::receive(CanFrame& f, int timeout_ms) {
   if (::poll(&p, 1, timeout_ms) != 1) return false;
   can_frame cf{};
   if (::read(fd_, &cf, sizeof cf) != static_cast<ssize_t>(sizeof cf)) return false;
-  f.id = cf.can_id & CAN_SFF_MASK;
+  f.error = (cf.can_id & CAN_ERR_FLAG) != 0;
+  f.id = f.error ? (cf.can_id & CAN_ERR_MASK) : (cf.can_id & CAN_SFF_MASK);
   f.dlc = cf.can_dlc;
   std::memcpy(f.data.data(), cf.data, 8);
   return true;
@@ -282,33 +287,64 @@ void AtiCanOemSensor::initialise() {
   cpt_ = cpt;
 }
 
+void AtiCanOemSensor::on_error_frame(const CanFrame& f) noexcept {
+  ++bus_errors_;
+  if ((f.id & can_err::kBusOff) != 0) bus_off_ = true;
+  if ((f.id & can_err::kRestarted) != 0) {
+    if (bus_off_) ++restarts_;
+    bus_off_ = false;
+  }
+}
+
+void AtiCanOemSensor::flush() {
+  CanFrame f;
+  while (t_.receive(f, 0)) {
+    if (f.error) {
+      on_error_frame(f);
+    } else {
+      ++stale_;  // a reply nobody waits for any more
+    }
+  }
+}
+
 bool AtiCanOemSensor::read_gauges(can_oem::Gauges& g) {
+  flush();
   t_.send(can_oem::read_sg_request(base_));
-  CanFrame a, b;
-  if (!t_.receive(a, timeout_ms_) || !t_.receive(b, timeout_ms_)) {
-    ++timeouts_;
-    return false;
+  const std::uint32_t id0 = can_oem::make_id(base_, can_oem::kReadSg);
+  const std::uint32_t id1 = can_oem::make_id(base_, can_oem::kReadSg2);
+  CanFrame first;
+  bool have_first = false;
+  // At most a handful of frames per reading: the two replies and whatever was late.
+  for (int n = 0; n < 8; ++n) {
+    CanFrame f;
+    if (!t_.receive(f, timeout_ms_)) break;
+    if (f.error) {
+      on_error_frame(f);
+      continue;
+    }
+    if (f.id == id0) {
+      if (have_first) ++stale_;  // the earlier op 0x0 was a late one
+      first = f;
+      have_first = true;
+    } else if (f.id == id1 && have_first) {
+      if (can_oem::decode_gauges(first, f, base_, g)) return true;
+      ++bad_;
+      return false;
+    } else {
+      ++stale_;  // op 0x1 before any op 0x0, or another opcode's reply
+    }
   }
-  if (!can_oem::decode_gauges(a, b, base_, g)) {
-    ++bad_;
-    return false;
-  }
-  return true;
+  ++timeouts_;
+  return false;
 }
 
 bool AtiCanOemSensor::read(common::Wrench& out, std::uint16_t& status) {
   can_oem::Gauges g;
   if (!read_gauges(g)) return false;
   status = g.status;
-  out = can_oem::convert(c_, g, bias_, cpf_, cpt_);
+  static constexpr double kNoBias[6] = {};
+  out = can_oem::convert(c_, g, kNoBias, cpf_, cpt_);
   return out.all_finite();
-}
-
-bool AtiCanOemSensor::tare() {
-  can_oem::Gauges g;
-  if (!read_gauges(g)) return false;
-  for (int i = 0; i < 6; ++i) bias_[i] = g.sg[i];
-  return true;
 }
 
 }  // namespace robocut::ft

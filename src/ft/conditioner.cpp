@@ -4,7 +4,7 @@
 
 namespace robocut::ft {
 
-bool Conditioner::rt_condition(const double raw[6], const Eigen::Matrix3d& r_bs,
+bool Conditioner::rt_condition(const double raw[6], const Eigen::Matrix3d* r_bs,
                                double out[6]) noexcept {
   for (int k = 0; k < 3; ++k) {
     if (!std::isfinite(raw[k]) || !std::isfinite(raw[k + 3]) || std::abs(raw[k]) > max_f_ ||
@@ -14,10 +14,14 @@ bool Conditioner::rt_condition(const double raw[6], const Eigen::Matrix3d& r_bs,
     }
   }
   double w[6];
+  if (gravity_ && r_bs == nullptr) {
+    unoriented_.fetch_add(1, std::memory_order_relaxed);
+    return false;
+  }
   if (gravity_) {
     const common::Wrench in{common::Vec3(raw[0], raw[1], raw[2]),
                             common::Vec3(raw[3], raw[4], raw[5])};
-    const common::Wrench c = gravity_->rt_compensate(in, r_bs);
+    const common::Wrench c = gravity_->rt_compensate(in, *r_bs);
     for (int k = 0; k < 3; ++k) {
       w[k] = c.force_n[k];
       w[k + 3] = c.torque_nm[k];
@@ -35,6 +39,7 @@ bool Conditioner::rt_condition(const double raw[6], const Eigen::Matrix3d& r_bs,
     ++tare_n_;
     if (--tare_left_ == 0) {
       for (int k = 0; k < 6; ++k) bias_[k] = tare_sum_[k] / tare_n_;
+      tares_.fetch_add(1, std::memory_order_release);
     }
   }
   for (int k = 0; k < 6; ++k) out[k] = w[k] - bias_[k];

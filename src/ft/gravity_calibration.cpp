@@ -37,7 +37,7 @@ struct PoseResidual {
 
 }  // namespace
 
-CalibrationResult calibrate_gravity(const std::vector<CalibrationPose>& poses) {
+CalibrationResult calibrate_gravity(const std::vector<CalibrationPose>& poses, int max_iterations) {
   if (poses.size() < 3) {
     throw UsageError(
         "gravity calibration needs at least 3 static poses (10 or more spread over "
@@ -72,7 +72,7 @@ CalibrationResult calibrate_gravity(const std::vector<CalibrationPose>& poses) {
   }
   ceres::Solver::Options opt;
   opt.linear_solver_type = ceres::DENSE_QR;
-  opt.max_num_iterations = 200;
+  opt.max_num_iterations = max_iterations;
   opt.logging_type = ceres::SILENT;
   ceres::Solver::Summary sum;
   ceres::Solve(opt, &problem, &sum);

@@ -50,10 +50,15 @@ void NetFtUdpSource::start() {
     throw IoError("cannot create a UDP socket: " + errno_text(errno));
   }
   // A large receive buffer rides out scheduling hiccups without loss (root may force it).
+  // Without CAP_NET_ADMIN the kernel caps SO_RCVBUF at net.core.rmem_max: what was granted is
+  // kept for the log (receive_buffer_bytes).
   int rcv = 4 * 1024 * 1024;
   if (::setsockopt(fd_, SOL_SOCKET, SO_RCVBUFFORCE, &rcv, sizeof rcv) != 0) {
     ::setsockopt(fd_, SOL_SOCKET, SO_RCVBUF, &rcv, sizeof rcv);
   }
+  int got = 0;
+  socklen_t got_len = sizeof got;
+  if (::getsockopt(fd_, SOL_SOCKET, SO_RCVBUF, &got, &got_len) == 0) rcvbuf_.store(got);
   // connect(): the kernel then only delivers datagrams from the sensor.
   if (::connect(fd_, res->ai_addr, res->ai_addrlen) != 0) {
     const int e = errno;
@@ -133,6 +138,7 @@ void NetFtUdpSource::run() {
   common::MonotonicClock clock;
   common::TimeNs rate_t0 = clock.now_ns();
   std::uint64_t rate_n = 0;
+  bool have_rate = false;  // the first estimate comes after 0.25 s, then every second
   Rotation r_bs;
   using rt::bump;
 
@@ -150,6 +156,9 @@ void NetFtUdpSource::run() {
       seq_.reset_stream();
       if (rt_send_start()) bump(start_requests_);
       rate_hz_.store(0.0, std::memory_order_relaxed);
+      have_rate = false;
+      rate_t0 = clock.now_ns();
+      rate_n = 0;
       continue;
     }
     if (pr < 0) continue;  // EINTR
@@ -172,6 +181,7 @@ void NetFtUdpSource::run() {
         if (st.saturated) bump(saturated_);
         continue;
       }
+      ++rate_n;  // the rate the sensor streams at, whether or not the sample can be used yet
       FtSample s;
       s.t_ns = now;
       s.sequence = r.rdt_sequence;
@@ -180,11 +190,14 @@ void NetFtUdpSource::run() {
         s.raw[k] = r.counts[k] / opt_.counts_per_force;
         s.raw[k + 3] = r.counts[k + 3] / opt_.counts_per_torque;
       }
-      if (cond_.has_gravity() && orientation_ != nullptr) orientation_->read(r_bs);
-      if (!cond_.rt_condition(s.raw, r_bs.matrix(), s.comp)) continue;
+      // The orientation the robot-state side published last (none yet: withheld, see
+      // Conditioner); a torn read keeps the previous one.
+      const bool oriented = orientation_ != nullptr && orientation_->version() > 0;
+      if (oriented && cond_.has_gravity()) (void)orientation_->read(r_bs);
+      const Eigen::Matrix3d r_m = r_bs.matrix();
+      if (!cond_.rt_condition(s.raw, oriented ? &r_m : nullptr, s.comp)) continue;
       slot_.write(s);
       ring_.try_push(s);
-      ++rate_n;
     }
     const auto& ss = seq_.stats();
     received_.store(ss.received, std::memory_order_relaxed);
@@ -195,11 +208,12 @@ void NetFtUdpSource::run() {
     backward_.store(ss.ft_backward, std::memory_order_relaxed);
     out_of_window_.store(ss.out_of_window, std::memory_order_relaxed);
     resyncs_.store(ss.resyncs, std::memory_order_relaxed);
-    if (now - rate_t0 >= common::kNsPerS) {
+    if (now - rate_t0 >= (have_rate ? common::kNsPerS : common::kNsPerS / 4)) {
       rate_hz_.store(static_cast<double>(rate_n) * 1e9 / static_cast<double>(now - rate_t0),
                      std::memory_order_relaxed);
       rate_t0 = now;
       rate_n = 0;
+      have_rate = true;
     }
   }
 }
@@ -221,6 +235,9 @@ FtStats NetFtUdpSource::stats() const {
   s.resyncs = resyncs_.load();
   s.start_requests = start_requests_.load();
   s.rate_hz = rate_hz_.load();
+  s.unoriented = cond_.unoriented();
+  s.tares = cond_.tares();
+  s.receive_buffer_bytes = rcvbuf_.load();
   return s;
 }
 

@@ -34,6 +34,9 @@ void CanWrenchSource::run() {
     timer.start();
     std::uint32_t seq = 0;
     Rotation r_bs;
+    common::TimeNs rate_t0 = clock.now_ns();
+    std::uint64_t rate_n = 0;
+    bool have_rate = false;
     while (running_.load()) {
       common::Wrench w;
       std::uint16_t st = 0;
@@ -47,17 +50,33 @@ void CanWrenchSource::run() {
           s.status = st;
           s.set_raw(w);
           // The same conditioning as the Net F/T source: checks, gravity, host-side tare.
-          if (cond_.has_gravity() && orientation_ != nullptr) orientation_->read(r_bs);
-          if (!cond_.rt_condition(s.raw, r_bs.matrix(), s.comp)) {
+          const bool oriented = orientation_ != nullptr && orientation_->version() > 0;
+          if (oriented && cond_.has_gravity()) (void)orientation_->read(r_bs);
+          const Eigen::Matrix3d r = r_bs.matrix();
+          if (!cond_.rt_condition(s.raw, oriented ? &r : nullptr, s.comp)) {
             timer.rt_wait_next();
             continue;
           }
           slot_.write(s);
           ring_.try_push(s);
           rt::bump(received_);
+          ++rate_n;
         }
       } else {
         rt::bump(timeouts_);
+      }
+      bus_off_.store(sensor_.bus_off(), std::memory_order_relaxed);
+      bus_errors_.store(sensor_.bus_errors(), std::memory_order_relaxed);
+      restarts_.store(sensor_.restarts(), std::memory_order_relaxed);
+      stale_frames_.store(sensor_.stale_frames(), std::memory_order_relaxed);
+      bad_.store(sensor_.bad_replies(), std::memory_order_relaxed);
+      const common::TimeNs now = clock.now_ns();
+      if (now - rate_t0 >= (have_rate ? common::kNsPerS : common::kNsPerS / 4)) {
+        measured_hz_.store(static_cast<double>(rate_n) * 1e9 / static_cast<double>(now - rate_t0),
+                           std::memory_order_relaxed);
+        rate_t0 = now;
+        rate_n = 0;
+        have_rate = true;
       }
       timer.rt_wait_next();
     }
@@ -74,9 +93,15 @@ FtStats CanWrenchSource::stats() const {
   s.received = received_.load();
   s.status_faults = status_faults_.load();
   s.stale = timeouts_.load();
-  s.malformed = sensor_.bad_replies();
+  s.malformed = bad_.load();
+  s.out_of_window = stale_frames_.load();  // late replies of earlier requests, discarded
   s.rejected = cond_.rejected();
-  s.rate_hz = rate_hz_;
+  s.unoriented = cond_.unoriented();
+  s.tares = cond_.tares();
+  s.bus_errors = bus_errors_.load();
+  s.bus_restarts = restarts_.load();
+  s.bus_off = bus_off_.load();
+  s.rate_hz = measured_hz_.load();
   return s;
 }
 
@@ -117,7 +142,7 @@ std::unique_ptr<WrenchSource> make_wrench_source(const common::SensorConfig& cfg
     }
     auto t = std::make_unique<SocketCanTransport>(cfg.can.interface);  // clear error without AF_CAN
     auto src =
-        std::make_unique<CanWrenchSource>(std::move(t), cfg.can.base_id, 1000.0,
+        std::make_unique<CanWrenchSource>(std::move(t), cfg.can.base_id, cfg.can.rate_hz,
                                           static_cast<int>(cfg.can.receive_timeout_ms), thread);
     if (!cfg.gravity_file.empty())
       src->set_gravity(GravityModel::load(cfg.gravity_file), orientation);

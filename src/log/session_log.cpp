@@ -15,15 +15,18 @@ namespace robocut::log {
 
 const std::vector<std::string>& column_names() {
   static const std::vector<std::string> kCols{
-      "t_s",    "fx_n",        "fy_n",          "fz_n",       "tx_nm",      "ty_nm",
-      "tz_nm",  "x_m",         "y_m",           "z_m",        "rx_rad",     "ry_rad",
-      "rz_rad", "vx_mps",      "vy_mps",        "vz_mps",     "wx_rps",     "wy_rps",
-      "wz_rps", "target_fz_n", "target_vs_mps", "cmd_vx_mps", "cmd_vz_mps", "phase",
-      "fault",  "limits",      "slice",         "episode",    "q6_rad",     "motion_done"};
+      "t_s",      "fx_n",        "fy_n",          "fz_n",       "tx_nm",      "ty_nm",
+      "tz_nm",    "x_m",         "y_m",           "z_m",        "rx_rad",     "ry_rad",
+      "rz_rad",   "vx_mps",      "vy_mps",        "vz_mps",     "wx_rps",     "wy_rps",
+      "wz_rps",   "target_fz_n", "target_vs_mps", "cmd_vx_mps", "cmd_vz_mps", "phase",
+      "fault",    "limits",      "slice",         "episode",    "q6_rad",     "motion_done",
+      "raw_fx_n", "raw_fy_n",    "raw_fz_n",      "raw_tx_nm",  "raw_ty_nm",  "raw_tz_nm"};
   return kCols;
 }
 
-std::size_t column_count(int version) { return version == 1 ? 28 : 30; }
+std::size_t column_count(int version, bool raw) {
+  return version == 1 ? 28 : (version >= 3 && raw ? 36 : 30);
+}
 
 void add_standard_metadata(Metadata& m) {
   m["format"] = std::string(kMagic) + " v" + std::to_string(kFormatVersion);
@@ -37,7 +40,8 @@ void add_standard_metadata(Metadata& m) {
   if (m.count("start_time") == 0) m["start_time"] = buf;
 }
 
-SessionLogWriter::SessionLogWriter(const std::string& path, const Metadata& meta) : path_(path) {
+SessionLogWriter::SessionLogWriter(const std::string& path, const Metadata& meta, bool raw)
+    : path_(path), raw_(raw) {
   f_ = std::fopen(path.c_str(), "w");
   if (f_ == nullptr) {
     throw IoError("cannot create session log '" + path + "': " + errno_text(errno));
@@ -52,7 +56,8 @@ SessionLogWriter::SessionLogWriter(const std::string& path, const Metadata& meta
     head += "# " + k + ": " + clean + "\n";
   }
   const auto& cols = column_names();
-  for (std::size_t i = 0; i < cols.size(); ++i) head += (i ? "," : "") + cols[i];
+  for (std::size_t i = 0; i < column_count(kFormatVersion, raw_); ++i)
+    head += (i ? "," : "") + cols[i];
   head += "\n";
   if (std::fwrite(head.data(), 1, head.size(), f_) != head.size()) {
     const int e = errno;
@@ -86,14 +91,22 @@ void SessionLogWriter::write(const LogRecord& r) {
       std::string(common::phase_name(r.phase)).c_str(),
       std::string(common::fault_name(r.fault)).c_str(), r.limits, r.slice, r.episode, r.q6_rad,
       r.motion_done ? 1 : 0);
-  if (n < 0 || static_cast<std::size_t>(n) >= sizeof buf) {
+  int m = 0;
+  if (raw_ && n > 0 && static_cast<std::size_t>(n) < sizeof buf) {
+    const auto& q = r.raw_wrench;
+    m = std::snprintf(buf + n - 1, sizeof buf - static_cast<std::size_t>(n) + 1,
+                      ",%.4f,%.4f,%.4f,%.5f,%.5f,%.5f\n", q[0], q[1], q[2], q[3], q[4], q[5]) -
+        1;
+  }
+  if (n < 0 || m < 0 || static_cast<std::size_t>(n + m) >= sizeof buf) {
     throw IoError("session log row too long for '" + path_ + "'");
   }
-  if (std::fwrite(buf, 1, static_cast<std::size_t>(n), f_) != static_cast<std::size_t>(n)) {
+  const auto len = static_cast<std::size_t>(n + m);
+  if (std::fwrite(buf, 1, len, f_) != len) {
     throw IoError("writing session log '" + path_ + "' failed: " + errno_text(errno));
   }
   ++rows_;
-  bytes_ += static_cast<std::uint64_t>(n);
+  bytes_ += len;
 }
 
 void SessionLogWriter::flush() {
@@ -136,12 +149,12 @@ bool parse_int(std::string_view s, I& out) {
 
 }  // namespace
 
-std::string parse_row(const std::string& line, LogRecord& r, int version) {
+std::string parse_row(const std::string& line, LogRecord& r, int version, bool raw) {
   const auto& cols = column_names();
-  const std::size_t n = column_count(version);
+  const std::size_t n = column_count(version, raw);
   std::string_view rest(line);
   std::size_t i = 0;
-  std::string_view f[30];
+  std::string_view f[36];
   while (i < n) {
     const auto comma = rest.find(',');
     f[i++] = rest.substr(0, comma);
@@ -185,6 +198,13 @@ std::string parse_row(const std::string& line, LogRecord& r, int version) {
     if (f[29] != "0" && f[29] != "1")
       return "column 'motion_done': '" + std::string(f[29]) + "' (0 or 1)";
     r.motion_done = f[29] == "1";
+  }
+  for (std::size_t k = 0; k < 6; ++k) {
+    r.raw_wrench[k] = 0;
+    if (n == 36 && !parse_double(f[30 + k], r.raw_wrench[k])) {
+      return "column '" + cols[30 + k] + "': '" + std::string(f[30 + k]) +
+             "' is not a finite number";
+    }
   }
   return {};
 }
@@ -235,10 +255,15 @@ SessionLogReader::SessionLogReader(const std::string& path) : path_(path) {
       meta_[line.substr(2, colon - 2)] = line.substr(colon + 2);
       continue;
     }
-    std::string expected;
     const auto& cols = column_names();
-    for (std::size_t i = 0; i < column_count(version_); ++i) expected += (i ? "," : "") + cols[i];
-    if (line != expected) {
+    const auto column_line = [&](bool raw) {
+      std::string e;
+      for (std::size_t i = 0; i < column_count(version_, raw); ++i) e += (i ? "," : "") + cols[i];
+      return e;
+    };
+    const std::string expected = column_line(false);
+    raw_ = version_ >= 3 && line == column_line(true);
+    if (line != expected && !raw_) {
       std::fclose(f_);
       f_ = nullptr;
       throw FormatError(path + ":" + std::to_string(line_) + ": column line differs from v" +
@@ -280,7 +305,7 @@ bool SessionLogReader::next(LogRecord& out) {
     truncated_ = true;  // a crash left half a row: drop it, keep everything before
     return false;
   }
-  const std::string err = parse_row(buf_, out, version_);
+  const std::string err = parse_row(buf_, out, version_, raw_);
   if (!err.empty()) throw FormatError(path_ + ":" + std::to_string(line_) + ": " + err);
   return true;
 }

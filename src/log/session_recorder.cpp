@@ -15,13 +15,13 @@ SessionRecorder::~SessionRecorder() {
   if (thread_.joinable()) stop();
 }
 
-void SessionRecorder::start(const std::string& path, const Metadata& meta) {
+void SessionRecorder::start(const std::string& path, const Metadata& meta, bool raw) {
   if (running_.load()) throw UsageError("already recording to '" + writer_->path() + "'");
   // Drain rows pushed by nobody (there are none while not running, but be exact).
   LogRecord tmp;
   while (ring_.try_pop(tmp)) {
   }
-  writer_ = std::make_unique<SessionLogWriter>(path, meta);
+  writer_ = std::make_unique<SessionLogWriter>(path, meta, raw);
   rows_ = 0;
   flushes_ = 0;
   bytes_ = writer_->bytes();

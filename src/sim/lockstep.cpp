@@ -12,6 +12,7 @@ log::LogRecord log_record(const control::StepOutput& o, double t_s) {
   r.t_s = t_s;
   for (int i = 0; i < 6; ++i) {
     r.wrench[i] = o.wrench[i];
+    r.raw_wrench[i] = o.raw_wrench[i];
     r.tcp_pose[i] = o.robot.tcp_pose[i];
     r.tcp_speed[i] = o.robot.tcp_speed[i];
   }

@@ -25,7 +25,7 @@ LockstepCell::LockstepCell(const FoodLibrary& foods, const KnifeLibrary& knives,
     : io_(foods, knives, cfg, food, opt), step_(cfg, io_.sequencer_config(cfg), io_.ft_rate_hz()) {
   // Start-up as the daemon's: the first stop streams until the program reports in, then the
   // step runs. A tare in free air before anything moves.
-  io_.rt_tare(100);
+  io_.rt_tare(cfg.sensor.tare_samples);
   for (int i = 0; i < 200 && !last_.robot.program_running; ++i) (void)rt_tick();
   if (!last_.robot.program_running)
     throw Error("the simulated control program did not report in (lockstep start-up)");

@@ -94,7 +94,7 @@ void LockstepIo::advance(double dt) noexcept {
       s.t_ns = now_ns_ - (1 - rep) * 1'000'000;
       s.sequence = ++ft_seq_;
       s.set_raw(robot_.step_reading(rep));
-      if (!cond_.rt_condition(s.raw, r_bs, s.comp)) continue;
+      if (!cond_.rt_condition(s.raw, &r_bs, s.comp)) continue;
       ring_[head_ % ring_.size()] = s;
       ++head_;
       if (head_ - tail_ > ring_.size()) tail_ = head_ - ring_.size();

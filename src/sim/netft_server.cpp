@@ -2,13 +2,16 @@
 
 #include <arpa/inet.h>
 #include <netinet/in.h>
+#include <poll.h>
 #include <sys/socket.h>
 #include <unistd.h>
 
 #include <array>
 #include <cerrno>
+#include <cstdio>
 #include <cstring>
 #include <deque>
+#include <string>
 #include <vector>
 
 #include "robocut/common/clock.hpp"
@@ -49,15 +52,78 @@ void NetFtServer::start() {
   socklen_t len = sizeof a;
   ::getsockname(fd_, reinterpret_cast<sockaddr*>(&a), &len);
   port_ = ntohs(a.sin_port);
+  if (opt_.http_port >= 0) {
+    http_fd_ = ::socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
+    sockaddr_in h{};
+    h.sin_family = AF_INET;
+    h.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    h.sin_port = htons(static_cast<std::uint16_t>(opt_.http_port));
+    const int one = 1;
+    ::setsockopt(http_fd_, SOL_SOCKET, SO_REUSEADDR, &one, sizeof one);
+    if (http_fd_ < 0 || ::bind(http_fd_, reinterpret_cast<sockaddr*>(&h), sizeof h) != 0 ||
+        ::listen(http_fd_, 8) != 0) {
+      const int e = errno;
+      if (http_fd_ >= 0) ::close(http_fd_);
+      http_fd_ = -1;
+      ::close(fd_);
+      fd_ = -1;
+      throw IoError("cannot open the Net F/T web server on 127.0.0.1:" +
+                    std::to_string(opt_.http_port) + ": " + errno_text(e));
+    }
+    len = sizeof h;
+    ::getsockname(http_fd_, reinterpret_cast<sockaddr*>(&h), &len);
+    http_port_ = ntohs(h.sin_port);
+  }
   running_.store(true);
   th_ = std::thread([this] { run(); });
+  if (http_fd_ >= 0) http_th_ = std::thread([this] { serve_http(); });
+}
+
+void NetFtServer::serve_http() {
+  pthread_setname_np(pthread_self(), "sim-netft-http");
+  char xml[512];
+  std::snprintf(xml, sizeof xml,
+                "<?xml version=\"1.0\" encoding=\"utf-8\"?>\n<netft>\n<prodname>Net F/T "
+                "(robocut-sim)</prodname>\n<setcfgsel>0</setcfgsel>\n<cfgcpf>%.0f</cfgcpf>\n"
+                "<cfgcpt>%.0f</cfgcpt>\n<scfgfu>%s</scfgfu>\n<scfgtu>%s</scfgtu>\n"
+                "<comrdtrate>%.0f</comrdtrate>\n</netft>\n",
+                opt_.counts_per_force, opt_.counts_per_torque, opt_.force_unit.c_str(),
+                opt_.torque_unit.c_str(), opt_.rate_hz);
+  while (running_.load()) {
+    pollfd p{http_fd_, POLLIN, 0};
+    if (::poll(&p, 1, 100) != 1) continue;
+    const int c = ::accept4(http_fd_, nullptr, nullptr, SOCK_CLOEXEC);
+    if (c < 0) continue;
+    // One request per connection, read up to its blank line (1 s, 4 KiB at most).
+    std::string req;
+    char b[1024];
+    for (int i = 0; i < 10 && req.find("\r\n\r\n") == std::string::npos && req.size() < 4096; ++i) {
+      pollfd q{c, POLLIN, 0};
+      if (::poll(&q, 1, 100) != 1) continue;
+      const ssize_t n = ::recv(c, b, sizeof b, 0);
+      if (n <= 0) break;
+      req.append(b, static_cast<std::size_t>(n));
+    }
+    std::string reply;
+    if (req.rfind("GET /netftapi2.xml", 0) == 0) {
+      reply = "HTTP/1.0 200 OK\r\nContent-Type: text/xml\r\nContent-Length: " +
+              std::to_string(std::strlen(xml)) + "\r\n\r\n" + xml;
+    } else {
+      reply = "HTTP/1.0 404 Not Found\r\nContent-Length: 0\r\n\r\n";
+    }
+    (void)!::send(c, reply.data(), reply.size(), MSG_NOSIGNAL);
+    ::close(c);
+  }
 }
 
 void NetFtServer::stop() {
   if (!running_.exchange(false)) return;
   if (th_.joinable()) th_.join();
+  if (http_th_.joinable()) http_th_.join();
   if (fd_ >= 0) ::close(fd_);
   fd_ = -1;
+  if (http_fd_ >= 0) ::close(http_fd_);
+  http_fd_ = -1;
 }
 
 NetFtServerStats NetFtServer::stats() const {

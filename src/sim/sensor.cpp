@@ -24,6 +24,12 @@ Eigen::Matrix3d tool_rotation(double q6) {
 SimSensor::SimSensor(const KnifeLibrary& knives, SensorParams p, std::uint64_t seed)
     : knives_(knives), p_(p), rng_(seed ^ 0xF75E5A11ULL) {
   (void)common::NormalTable::get();  // build the table here, not on the first RT sample
+  const double k = M_PI / 180.0;
+  mount_ = (Eigen::AngleAxisd(p_.mount_rpy_deg[2] * k, Eigen::Vector3d::UnitZ()) *
+            Eigen::AngleAxisd(p_.mount_rpy_deg[1] * k, Eigen::Vector3d::UnitY()) *
+            Eigen::AngleAxisd(p_.mount_rpy_deg[0] * k, Eigen::Vector3d::UnitX()))
+               .toRotationMatrix();
+  mounted_ = !mount_.isIdentity(1e-12);
   for (int i = 0; i < 3; ++i) bias_[i] = rng_.uniform(-p_.bias_force_n, p_.bias_force_n);
   for (int i = 3; i < 6; ++i) bias_[i] = rng_.uniform(-p_.bias_torque_nm, p_.bias_torque_nm);
 }
@@ -70,6 +76,10 @@ common::Wrench SimSensor::rt_sample(const Vec3& contact_base, double q6, double 
   common::Wrench w = gravity_;
   w.force_n += f_tool;
   w.torque_nm += edge_.cross(f_tool);
+  if (mounted_) {  // the sensor's own axes (same origin)
+    w.force_n = mount_.transpose() * w.force_n;
+    w.torque_nm = mount_.transpose() * w.torque_nm;
+  }
 
   // Bias random walk, updated every 10th sample (same statistics, a tenth of the draws).
   double n[6];
@@ -91,6 +101,24 @@ common::Wrench SimSensor::rt_sample(const Vec3& contact_base, double q6, double 
     w.torque_nm[i] = round_fast(t * qt) * p_.resolution_nm;
   }
   return w;
+}
+
+ft::GravityModel SimSensor::true_gravity_model() const {
+  const auto& fk = knives_.get(KnifeId::kFruit);
+  const auto& sk = knives_.get(KnifeId::kSerrated);
+  const double m[3] = {knives_.mount_mass_kg, fk.mass_kg, sk.mass_kg};
+  const Vec3 c[3] = {Vec3(0, 0, knives_.mount_com_m), Vec3(0, fk.com_offset_m, fk.lateral_offset_m),
+                     Vec3(0, -sk.com_offset_m, sk.lateral_offset_m)};
+  ft::GravityModel g;
+  Vec3 mc = Vec3::Zero();
+  for (int i = 0; i < 3; ++i) {
+    g.mass_kg += m[i];
+    mc += m[i] * c[i];
+  }
+  g.com_m = mount_.transpose() * (mc / g.mass_kg);
+  g.force_bias_n = bias_.head<3>();
+  g.torque_bias_nm = bias_.tail<3>();
+  return g;
 }
 
 void SimSensor::to_counts(const common::Wrench& w, std::int32_t counts[6],

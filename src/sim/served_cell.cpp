@@ -22,7 +22,9 @@ ServedCell::ServedCell(const FoodLibrary& foods, const KnifeLibrary& knives,
                        const ServedCellOptions& o)
     : foods_(foods), food_(o.food), rt_priority_(o.rt_priority) {
   (void)foods.get(o.food);  // unknown food: UsageError naming the known ones
-  plant_ = std::make_unique<Plant>(foods, knives, PlantConfig{}, o.seed);
+  PlantConfig pc;
+  pc.sensor.mount_rpy_deg = o.sensor_mount_rpy_deg;
+  plant_ = std::make_unique<Plant>(foods, knives, pc, o.seed);
   plant_->load_food(o.food, o.seed, true);
   plant_->arm().set_wrist(o.knife == KnifeId::kFruit ? 0.0 : M_PI);
   plant_->place_edge_above_food(0.02);
@@ -35,6 +37,7 @@ ServedCell::ServedCell(const FoodLibrary& foods, const KnifeLibrary& knives,
   no.port = o.netft_port;
   no.seed = o.seed;
   no.rt_priority = o.rt_priority;
+  no.http_port = o.netft_http_port;
   netft_ = std::make_unique<NetFtServer>(
       no, [r = robot_.get(), v = std::array<std::int32_t, 6>{}](std::int32_t out[6]) mutable {
         (void)r->sensor_counts().read(v);  // a missed read repeats the last counts
@@ -90,6 +93,7 @@ json ServedCell::describe() const {
               {"food", food_},
               {"food_top_z_m", robot_->food_top_z_m()},
               {"netft_rate_hz", netft_->rate_hz()},
+              {"netft_http_port", netft_->http_port()},
               {"start_edge_m", {sc.start_edge_m[0], sc.start_edge_m[1], sc.start_edge_m[2]}},
               {"board_z_m", sc.board_z_m},
               {"edge_offset_fruit_m", vec(robot_->edge_offset(KnifeId::kFruit))},
@@ -109,6 +113,7 @@ common::Config ServedCell::live_config(const common::Config& base) const {
   live.sensor.netft.counts_per_torque = 1e6;
   live.sensor.netft.mode = "realtime";
   live.sensor.netft.rate_hz = netft_->rate_hz();
+  live.sensor.netft.http_port = netft_->http_port();
   control::SequencerConfig sc;
   apply_cell_geometry(geometry_of(*robot_), sc);
   live.cell.start_edge_m = {sc.start_edge_m[0], sc.start_edge_m[1], sc.start_edge_m[2]};

@@ -55,7 +55,7 @@ bool SimRobot::output_type(std::string_view n, FieldType& t) const {
     t = FieldType::kDouble;
   } else if (n == "actual_TCP_pose" || n == "actual_TCP_speed" || n == "actual_q" ||
              n == "target_q" || n == "actual_qd" || n == "actual_TCP_force" ||
-             n == "ft_raw_wrench" || n == "target_TCP_pose") {
+             n == "ft_raw_wrench" || n == "target_TCP_pose" || n == "tcp_offset") {
     t = FieldType::kVector6d;
   } else if (n == "robot_mode" || n == "safety_mode" || n == "safety_status") {
     t = FieldType::kInt32;
@@ -87,6 +87,10 @@ void SimRobot::output_value(std::string_view n, std::uint8_t* out) const {
     const auto p = arm.pose();
     const double v[6] = {p.position_m.x(), p.position_m.y(), p.position_m.z(),
                          p.rotvec_rad.x(), p.rotvec_rad.y(), p.rotvec_rad.z()};
+    put_vec6(out, v);
+  } else if (n == "tcp_offset") {
+    // The simulated arm's TCP is its flange (the sensor frame at an identity mount).
+    const double v[6] = {0, 0, 0, 0, 0, 0};
     put_vec6(out, v);
   } else if (n == "actual_TCP_speed") {
     const double v[6] = {arm.velocity().x(), arm.velocity().y(), arm.velocity().z(), 0, 0,

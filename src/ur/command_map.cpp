@@ -93,6 +93,7 @@ common::RobotFeedback feedback_of(const RobotState& s, std::int32_t token,
   for (int i = 0; i < 6; ++i) {
     f.tcp_pose[i] = s.tcp_pose[i];
     f.tcp_speed[i] = s.tcp_speed[i];
+    f.tcp_offset[i] = s.tcp_offset[i];
   }
   f.q6_rad = s.q[5];
   f.motion_done = motion_done(s, seq);

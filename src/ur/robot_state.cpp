@@ -14,6 +14,7 @@ const std::vector<std::string>& default_output_fields() {
                                "actual_TCP_pose",
                                "actual_TCP_speed",
                                "actual_q",
+                               "tcp_offset",
                                "robot_mode",
                                "safety_mode",
                                "safety_status_bits",
@@ -26,6 +27,28 @@ const std::vector<std::string>& default_output_fields() {
     return f;
   }();
   return kF;
+}
+
+std::string default_output_types() {
+  std::string t;
+  for (const auto& f : default_output_fields()) {
+    rtde::FieldType ft = rtde::FieldType::kNotFound;
+    if (f == "timestamp" || f.rfind("output_double_register_", 0) == 0) {
+      ft = rtde::FieldType::kDouble;
+    } else if (f == "actual_TCP_pose" || f == "actual_TCP_speed" || f == "actual_q" ||
+               f == "tcp_offset") {
+      ft = rtde::FieldType::kVector6d;
+    } else if (f == "robot_mode" || f == "safety_mode" || f.rfind("output_int_register_", 0) == 0 ||
+               f.rfind("input_int_register_", 0) == 0) {
+      ft = rtde::FieldType::kInt32;
+    } else if (f == "safety_status_bits" || f == "robot_status_bits" || f == "runtime_state") {
+      ft = rtde::FieldType::kUint32;
+    } else if (f == "actual_digital_input_bits") {
+      ft = rtde::FieldType::kUint64;
+    }
+    t += (t.empty() ? "" : ",") + std::string(rtde::field_type_name(ft));
+  }
+  return t;
 }
 
 const std::vector<std::string>& command_input_fields() {
@@ -107,6 +130,9 @@ void a_out_double(RobotState& s, const std::uint8_t* p, int i) {
 void a_in_token(RobotState& s, const std::uint8_t* p, int) {
   s.in_token = static_cast<std::int32_t>(rtde::get_u32(p));
 }
+void a_tcp_offset(RobotState& s, const std::uint8_t* p, int) {
+  for (int i = 0; i < 6; ++i) s.tcp_offset[i] = rtde::get_f64(p + 8 * i);
+}
 void a_digital_in(RobotState& s, const std::uint8_t* p, int) { s.digital_in = rtde::get_u64(p); }
 
 Apply lookup(const std::string& name, int& index) {
@@ -115,6 +141,7 @@ Apply lookup(const std::string& name, int& index) {
   if (name == "actual_TCP_pose") return a_pose;
   if (name == "actual_TCP_speed") return a_speed;
   if (name == "actual_q") return a_q;
+  if (name == "tcp_offset") return a_tcp_offset;
   if (name == "robot_mode") return a_robot_mode;
   if (name == "safety_mode") return a_safety_mode;
   if (name == "safety_status_bits") return a_safety_bits;

@@ -10,7 +10,7 @@ root="$stage$prefix"
 for f in bin/robocutd bin/robocutctl bin/robocut-sim bin/robocut-replay bin/robocut-knife \
          etc/robocut/robocut.toml etc/robocut/robocut_control.script etc/robocut/foods.toml \
          etc/robocut/knives.toml etc/robocut/models/knife_default.model \
-         lib/systemd/system/robocutd.service lib/sysusers.d/robocut.conf \
+         lib/systemd/system/robocutd.service lib/sysusers.d/robocut.conf lib/sysctl.d/60-robocut.conf \
          share/doc/robocut/operations.md; do
   [ -e "$root/$f" ] || { echo "not installed: $prefix/$f" >&2; exit 1; }
 done

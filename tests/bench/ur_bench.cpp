@@ -20,12 +20,7 @@ namespace rtde = ur::rtde;
 
 namespace {
 ur::Recipe output_recipe() {
-  std::string types;
-  const char* kT[] = {"DOUBLE", "VECTOR6D", "VECTOR6D", "VECTOR6D", "INT32", "INT32", "UINT32",
-                      "UINT32", "UINT32",   "UINT64",   "INT32",    "INT32", "INT32", "INT32",
-                      "INT32",  "DOUBLE",   "DOUBLE",   "DOUBLE",   "DOUBLE"};
-  for (std::size_t i = 0; i < ur::default_output_fields().size(); ++i)
-    types += (i ? "," : "") + std::string(kT[i]);
+  const std::string types = ur::default_output_types();
   return ur::Recipe::from_reply(ur::default_output_fields(), types, 1, false);
 }
 }  // namespace

@@ -72,13 +72,7 @@ TEST(ControlAlloc, KnifeModelDecisionAllocatesNothing) {
 #include "robocut/ur/robot_state.hpp"
 
 TEST(ControlAlloc, RtdeStateDecodingAndCommandEncodingAllocateNothing) {
-  std::string types;
-  const char* kT[] = {"DOUBLE", "VECTOR6D", "VECTOR6D", "VECTOR6D", "INT32", "INT32", "UINT32",
-                      "UINT32", "UINT32",   "UINT64",   "INT32",    "INT32", "INT32", "INT32",
-                      "INT32",  "DOUBLE",   "DOUBLE",   "DOUBLE",   "DOUBLE"};
-  ASSERT_EQ(std::size(kT), ur::default_output_fields().size());
-  for (std::size_t i = 0; i < ur::default_output_fields().size(); ++i)
-    types += (i ? "," : "") + std::string(kT[i]);
+  const std::string types = ur::default_output_types();
   const auto out = ur::Recipe::from_reply(ur::default_output_fields(), types, 1, false);
   const auto in = ur::Recipe::from_reply(
       ur::command_input_fields(),

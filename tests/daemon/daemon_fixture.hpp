@@ -15,6 +15,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <iterator>
 #include <memory>
 #include <stdexcept>
@@ -144,7 +145,8 @@ class SimDaemon {
  public:
   explicit SimDaemon(const std::string& name, const std::string& food = "cucumber",
                      const std::string& group = "", const std::string& log_cap_mb = "",
-                     const std::string& log_rotate = "", const ConfigOverrides& more = {}) {
+                     const std::string& log_rotate = "", const ConfigOverrides& more = {},
+                     const std::function<void(daemon::DaemonOptions&)>& tweak = {}) {
     dir_ = fresh_dir(name);
     daemon::DaemonOptions o;
     o.config_path = write_test_config(dir_, log_cap_mb, log_rotate, more);
@@ -155,6 +157,7 @@ class SimDaemon {
     o.socket = dir_ + "/robocutd.sock";
     o.log_dir = dir_ + "/logs";
     if (!group.empty()) o.command_group = group;
+    if (tweak) tweak(o);
     d_ = std::make_unique<daemon::Daemon>(o);
     d_->start();
     th_ = std::thread([this] { rc_ = d_->run(); });

@@ -17,57 +17,18 @@
 #include <mutex>
 #include <thread>
 
+#include "child_process.hpp"
 #include "daemon_fixture.hpp"
 #include "robocut/ur/rtde_client.hpp"
 
 using namespace robocut;
 using test::ApiClient;
+using test::Child;
 using test::json;
+using test::relax;
 using test::wait_until;
 
 namespace {
-
-/// A child process, killed when the test ends however it ends.
-struct Child {
-  pid_t pid = -1;
-  int out = -1;  // its stdout, when captured
-  Child(std::vector<std::string> argv, bool capture, const std::string& err_path) {
-    int fds[2] = {-1, -1};
-    if (capture && ::pipe(fds) != 0) throw std::runtime_error("pipe");
-    std::vector<char*> a;
-    for (auto& s : argv) a.push_back(s.data());
-    a.push_back(nullptr);
-    pid = ::fork();
-    if (pid == 0) {
-      if (capture) ::dup2(fds[1], STDOUT_FILENO);
-      const int e = ::open(err_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-      if (e >= 0) ::dup2(e, STDERR_FILENO);
-      ::execv(a[0], a.data());
-      ::_exit(127);
-    }
-    if (capture) {
-      ::close(fds[1]);
-      out = fds[0];
-    }
-  }
-  ~Child() { kill(SIGKILL); }
-  void kill(int sig) {
-    if (pid > 0) {
-      ::kill(pid, sig);
-      ::waitpid(pid, nullptr, 0);
-      pid = -1;
-    }
-    if (out >= 0) ::close(out);
-    out = -1;
-  }
-  /// The first line it prints.
-  std::string line() {
-    std::string s;
-    char ch;
-    while (::read(out, &ch, 1) == 1 && ch != '\n') s += ch;
-    return s;
-  }
-};
 
 /// Every data package's TCP speed, from a read-only RTDE client.
 struct Observer {
@@ -127,23 +88,6 @@ struct Observer {
     return packages;
   }
 };
-
-std::string relax(const std::string& path, const std::string& dir) {
-  // Data ages relaxed for a loaded 2-core machine (as every integration test), own paths.
-  std::ifstream in(path);
-  std::string t((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  auto set = [&](const std::string& key, const std::string& v) {
-    const auto at = t.find("\n" + key + " = ");
-    if (at == std::string::npos) throw std::runtime_error("no key " + key);
-    t.replace(at + 1, t.find('\n', at + 1) - at - 1, key + " = " + v);
-  };
-  set("sensor_max_age_ms", "250.0");
-  set("robot_max_age_ms", "250.0");
-  set("read_timeout_ms", "1000.0");
-  set("model_dir", "\"" + dir + "/models\"");
-  std::ofstream(path) << t;
-  return path;
-}
 
 std::unique_ptr<ApiClient> connect_when_ready(const std::string& sock) {
   std::unique_ptr<ApiClient> c;

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <deque>
+#include <optional>
 
 #include "robocut/common/error.hpp"
 
@@ -30,8 +31,9 @@ TEST(CanOem, GaugeFramesGoldenAndInterleaved) {
   EXPECT_EQ(std::vector<std::uint8_t>(a.data.begin(), a.data.end()),
             (std::vector<std::uint8_t>{0x80, 0x01, 0x00, 0x64, 0x01, 0x2C, 0x01, 0xF4}));
   can_oem::Gauges d;
-  ASSERT_TRUE(can_oem::decode_gauges(b, a, 0x20, d));  // either order
+  ASSERT_TRUE(can_oem::decode_gauges(a, b, 0x20, d));
   for (int i = 0; i < 6; ++i) EXPECT_EQ(d.sg[i], g.sg[i]);
+  EXPECT_FALSE(can_oem::decode_gauges(b, a, 0x20, d)) << "the board sends op 0x0 first";
   EXPECT_FALSE(can_oem::decode_gauges(a, a, 0x20, d));
 }
 
@@ -72,6 +74,8 @@ class FakeBoard : public CanTransport {
   std::deque<CanFrame> out;
   int base = 0x20;
   bool mute = false;
+  bool delay_next_second_frame = false;  // hold op 0x1 of the next reply back one request
+  std::optional<CanFrame> held;
   std::vector<std::uint32_t> filters;
   FakeBoard() {
     c = Eigen::Matrix<double, 6, 6>::Identity() * 1000.0;
@@ -83,8 +87,17 @@ class FakeBoard : public CanTransport {
     if (op == can_oem::kReadSg) {
       CanFrame a, b;
       can_oem::encode_gauges(g, base, a, b);
+      if (held) {  // the late frame of the last reply arrives now, before this reply
+        out.push_back(*held);
+        held.reset();
+      }
       out.push_back(a);
-      out.push_back(b);
+      if (delay_next_second_frame) {
+        held = b;
+        delay_next_second_frame = false;
+      } else {
+        out.push_back(b);
+      }
     } else if (op == can_oem::kReadMatrix) {
       double row[6];
       for (int k = 0; k < 6; ++k) row[k] = c(f.data[0], k);
@@ -119,12 +132,60 @@ TEST(AtiCanOemSensor, ReadsTheMatrixAndConvertsGaugesWithHostSideBias) {
   EXPECT_EQ(st, 0);
   EXPECT_NEAR(w.force_n.x(), 10 * 1000.0 / 1000, 1e-6);
   EXPECT_NEAR(w.force_n.z(), (-20 * 1000.0 + 10 * 50.0) / 1000, 1e-6);
-  ASSERT_TRUE(s.tare());
-  ASSERT_TRUE(s.read(w, st));
-  EXPECT_NEAR(w.force_n.norm(), 0.0, 1e-9);
   board.mute = true;
   EXPECT_FALSE(s.read(w, st));
   EXPECT_EQ(s.timeouts(), 1U);
+}
+
+TEST(AtiCanOemSensor, ADelayedReplyFrameCostsOneReadingAndNeverPairsTwoSamples) {
+  FakeBoard board;
+  AtiCanOemSensor s(board, 0x20);
+  s.initialise();
+  robocut::common::Wrench w;
+  std::uint16_t st = 0;
+  int ok = 0, failed = 0;
+  for (int k = 0; k < 20; ++k) {
+    // Every reading has its own gauges: frame 0x0 carries sg0, frame 0x1 sg1.
+    board.g.sg[0] = static_cast<std::int16_t>(100 + k);
+    board.g.sg[1] = static_cast<std::int16_t>(-100 - k);
+    if (k == 5) board.delay_next_second_frame = true;
+    if (s.read(w, st)) {
+      ++ok;
+      // Identity-like matrix (x1000, / cpf 1000): Fx = sg0, Fy = sg1 of the same request.
+      EXPECT_NEAR(w.force_n.x(), 100 + k, 1e-9) << "reading " << k;
+      EXPECT_NEAR(w.force_n.y(), -100 - k, 1e-9) << "reading " << k << ": halves of two samples";
+    } else {
+      ++failed;
+    }
+  }
+  EXPECT_EQ(failed, 1) << "the delayed reply costs its own reading only";
+  EXPECT_EQ(ok, 19);
+  EXPECT_EQ(s.stale_frames(), 1U) << "the late frame was discarded, not paired";
+}
+
+TEST(AtiCanOemSensor, BusOffIsReportedUntilTheControllerRestarts) {
+  FakeBoard board;
+  AtiCanOemSensor s(board, 0x20);
+  s.initialise();
+  robocut::common::Wrench w;
+  std::uint16_t st = 0;
+  ASSERT_TRUE(s.read(w, st));
+  CanFrame err;
+  err.error = true;
+  err.id = can_err::kBusOff;
+  board.out.push_back(err);
+  board.mute = true;  // a bus-off controller sends nothing and hears nothing
+  EXPECT_FALSE(s.read(w, st));
+  EXPECT_TRUE(s.bus_off());
+  EXPECT_EQ(s.bus_errors(), 1U);
+  CanFrame restarted;
+  restarted.error = true;
+  restarted.id = can_err::kRestarted;
+  board.out.push_back(restarted);
+  board.mute = false;
+  EXPECT_TRUE(s.read(w, st));
+  EXPECT_FALSE(s.bus_off());
+  EXPECT_EQ(s.restarts(), 1U);
 }
 
 TEST(AtiCanOemSensor, SilentBoardFailsInitialisationNamingTheStep) {

@@ -1,8 +1,13 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <sys/wait.h>
 #include <cmath>
+
+#include <Eigen/Geometry>
+#include <cstdlib>
 #include <fstream>
+#include <iterator>
 
 #include "../sim/sim_fixture.hpp"
 #include "robocut/common/error.hpp"
@@ -184,4 +189,58 @@ TEST(GravityModel, CompensatesOnlineAndRoundTripsThroughItsFile) {
   EXPECT_NEAR(l.com_m.z(), 0.1, 1e-6);
   std::ofstream(tmp("g2.toml")) << "[gravity]\nmass_kg = 0.5\n";
   EXPECT_THROW(ft::GravityModel::load(tmp("g2.toml")), robocut::ConfigError);
+}
+
+namespace {
+
+void write_poses_csv(const std::string& path, const std::vector<ft::CalibrationPose>& poses) {
+  std::ofstream f(path);
+  f << "rx,ry,rz,fx,fy,fz,tx,ty,tz\n";
+  f.precision(10);
+  for (const auto& p : poses) {
+    const Eigen::AngleAxisd aa(p.r_bs);
+    const Eigen::Vector3d rv = aa.axis() * aa.angle();
+    f << rv.x() << ',' << rv.y() << ',' << rv.z() << ',' << p.reading.force_n.x() << ','
+      << p.reading.force_n.y() << ',' << p.reading.force_n.z() << ',' << p.reading.torque_nm.x()
+      << ',' << p.reading.torque_nm.y() << ',' << p.reading.torque_nm.z() << '\n';
+  }
+}
+
+int run_calib(const std::string& args) {
+  const int rc = std::system(
+      (ROBOCUT_BIN_DIR "/robocut-ft-calib " + args + " >" + tmp("calib.out") + " 2>&1").c_str());
+  return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+}
+
+std::string slurp_file(const std::string& p) {
+  std::ifstream in(p);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+}  // namespace
+
+TEST(GravityCalibrationTool, AFitThatDidNotConvergeOrExplainsNothingWritesNothing) {
+  const std::string good = tmp("good_poses.csv"), out = tmp("gravity_out.toml");
+  write_poses_csv(good, simulated_poses(20, 4, 0.4));
+  // The working file an operator already has: a refused fit must leave it as it was.
+  std::ofstream(out) << "# the working calibration\n";
+  EXPECT_EQ(run_calib(good + " -o " + out + " --max-iterations 1"), 1);
+  EXPECT_THAT(slurp_file(tmp("calib.out")), HasSubstr("did not converge"));
+  EXPECT_EQ(slurp_file(out), "# the working calibration\n");
+
+  // Readings that no mass and centre of mass explain (random forces of tens of newtons).
+  auto garbage = simulated_poses(20, 5, 0.4);
+  common::Rng rng(11);
+  for (auto& p : garbage) {
+    for (int i = 0; i < 3; ++i) p.reading.force_n[i] = rng.uniform(-30, 30);
+  }
+  write_poses_csv(tmp("garbage_poses.csv"), garbage);
+  EXPECT_EQ(run_calib(tmp("garbage_poses.csv") + " -o " + out), 1);
+  EXPECT_THAT(slurp_file(tmp("calib.out")), HasSubstr("--max-residual-n"));
+  EXPECT_EQ(slurp_file(out), "# the working calibration\n");
+
+  // The good poses within the bounds: written.
+  EXPECT_EQ(run_calib(good + " -o " + out + " --max-residual-n 2.5"), 0)
+      << slurp_file(tmp("calib.out"));
+  EXPECT_THAT(slurp_file(out), HasSubstr("mass_kg"));
 }

@@ -10,13 +10,7 @@ using namespace robocut::ur;
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   static const Recipe kRecipe = [] {
-    std::string types;
-    for (std::size_t i = 0; i < default_output_fields().size(); ++i) {
-      static const char* kT[] = {"DOUBLE", "VECTOR6D", "VECTOR6D", "VECTOR6D", "INT32", "INT32",
-                                 "UINT32", "UINT32",   "UINT32",   "INT32",    "INT32", "INT32",
-                                 "INT32",  "DOUBLE",   "DOUBLE",   "DOUBLE",   "DOUBLE"};
-      types += (i ? "," : "") + std::string(kT[i]);
-    }
+    const std::string types = default_output_types();
     return Recipe::from_reply(default_output_fields(), types, 1, false);
   }();
   static const StateDecoder kDecoder(kRecipe);

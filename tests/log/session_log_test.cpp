@@ -58,7 +58,8 @@ TEST(SessionLog, RoundTripsRowsAndMetadata) {
   }
   SessionLogReader r(path);
   EXPECT_EQ(r.metadata().at("food"), "cucumber");
-  EXPECT_EQ(r.metadata().at("format"), "robocut-session v2");
+  EXPECT_EQ(r.metadata().at("format"), "robocut-session v3");
+  EXPECT_FALSE(r.raw());
   EXPECT_EQ(r.metadata().count("git_hash"), 1U);
   LogRecord out;
   int n = 0;
@@ -118,7 +119,6 @@ TEST(SessionLog, RejectsAMalformedRowNamingTheLineAndColumn) {
 
 TEST(SessionLog, RejectsNonNumericAndNonFiniteValues) {
   LogRecord out;
-  const auto& cols = column_names();
   std::string good;
   {
     const auto path = tmp("one.csv");
@@ -135,7 +135,7 @@ TEST(SessionLog, RejectsNonNumericAndNonFiniteValues) {
   EXPECT_THAT(parse_row(nan_row, out), HasSubstr("column 't_s'"));
   EXPECT_THAT(parse_row(good + ",1", out), HasSubstr("more than"));
   EXPECT_THAT(parse_row("1,2,3", out),
-              HasSubstr("3 fields, expected " + std::to_string(cols.size())));
+              HasSubstr("3 fields, expected " + std::to_string(column_count(kFormatVersion))));
 }
 
 TEST(SessionLog, RejectsAFileThatIsNotASessionLog) {
@@ -225,7 +225,7 @@ TEST(SessionLog, ReadsVersionOneLogsWithoutTheWristAndMotionColumns) {
   EXPECT_FALSE(rd.next(r));
 }
 
-TEST(SessionLog, VersionTwoRoundTripsWristAndMotionDone) {
+TEST(SessionLog, TheWristAngleAndMotionDoneRoundTrip) {
   const auto path = tmp("v2.csv");
   {
     SessionLogWriter w(path, {});
@@ -235,9 +235,49 @@ TEST(SessionLog, VersionTwoRoundTripsWristAndMotionDone) {
     w.write(r);
   }
   SessionLogReader rd(path);
-  EXPECT_EQ(rd.version(), 2);
+  EXPECT_EQ(rd.version(), kFormatVersion);
   LogRecord r;
   ASSERT_TRUE(rd.next(r));
   EXPECT_NEAR(r.q6_rad, 3.141593, 1e-6);
   EXPECT_TRUE(r.motion_done);
+}
+
+TEST(SessionLog, TheRawWrenchIsWrittenOnlyWhenAskedAndReadBackInTheSensorFrame) {
+  const auto path = tmp("raw.csv");
+  {
+    Metadata m;
+    add_standard_metadata(m);
+    SessionLogWriter w(path, m, /*raw=*/true);
+    for (int i = 0; i < 3; ++i) {
+      LogRecord r = rec(i);
+      for (int k = 0; k < 6; ++k) r.raw_wrench[k] = 0.25 * k - i;
+      w.write(r);
+    }
+  }
+  EXPECT_THAT(slurp(path), HasSubstr(",motion_done,raw_fx_n,raw_fy_n,raw_fz_n,raw_tx_nm,"));
+  SessionLogReader r(path);
+  EXPECT_TRUE(r.raw());
+  LogRecord out;
+  int n = 0;
+  while (r.next(out)) {
+    EXPECT_NEAR(out.wrench[2], rec(n).wrench[2], 1e-4) << "the compensated six are still there";
+    for (int k = 0; k < 6; ++k) EXPECT_NEAR(out.raw_wrench[k], 0.25 * k - n, 1e-4);
+    ++n;
+  }
+  EXPECT_EQ(n, 3);
+  // A raw column that is not a number is named.
+  std::string text = slurp(path);
+  const auto last = text.rfind(',', text.size() - 2);
+  text.replace(last + 1, text.size() - last - 2, "x");
+  spit(path, text);
+  SessionLogReader bad(path);
+  LogRecord row;
+  EXPECT_TRUE(bad.next(row));
+  EXPECT_TRUE(bad.next(row));
+  try {
+    (void)bad.next(row);
+    FAIL() << "a malformed raw column was accepted";
+  } catch (const FormatError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("raw_tz_nm"));
+  }
 }

@@ -22,7 +22,10 @@ struct RobotConfig {
 struct NetFtConfig {
   std::string host = "127.0.0.1";
   int port = 49152;
-  double rate_hz = 1000.0;               ///< RDT rate the sensor is set to (for staleness checks)
+  double rate_hz = 1000.0;  ///< RDT rate the sensor is set to; the measured rate must agree
+  std::string calibration = "device";    ///< "device": counts per unit and units from the sensor's
+                                         ///< netftapi2.xml (config as fallback); "config": these
+  int http_port = 80;                    ///< the sensor's web server (netftapi2.xml)
   std::string mode = "realtime";         ///< "realtime" (0x0002) or "buffered" (0x0003)
   double counts_per_force = 1'000'000;   ///< counts per N
   double counts_per_torque = 1'000'000;  ///< counts per N m
@@ -34,6 +37,7 @@ struct CanConfig {
   std::string protocol = "ati_oem";  ///< "ati_oem" (Net CAN OEM) or "netft_basic"
   int base_id = 0;                   ///< 0..127, CAN id = base << 4 | opcode
   double receive_timeout_ms = 20.0;
+  double rate_hz = 1000.0;  ///< gauge polling rate; the measured rate must agree
 };
 
 struct SensorConfig {
@@ -42,6 +46,15 @@ struct SensorConfig {
   CanConfig can;
   double filter_cutoff_hz = 30.0;  ///< 2nd-order Butterworth low-pass before decimation
   std::string gravity_file;        ///< calibration written by robocut-ft-calib ("" = none)
+  /// Flange-to-sensor rotation (roll, pitch, yaw about the flange's fixed x, y, z) [deg]: the
+  /// adapter's clocking. The sensor frame in the flange frame: R = Rz(yaw) Ry(pitch) Rx(roll).
+  std::array<double, 3> mount_rpy_deg{0.0, 0.0, 0.0};
+  std::array<double, 3> mount_offset_m{0.0, 0.0, 0.0};  ///< sensor origin in the flange frame [m]
+  int tare_samples = 50;         ///< samples a tare averages (start-up and every approach)
+  double rate_tolerance = 0.10;  ///< measured rate this far off the configured one: refused
+  double static_check_n = 3.0;   ///< with gravity_file: start-up refuses a compensated static
+                                 ///< force beyond this, or a load not along gravity
+  bool log_raw = false;          ///< session logs also carry the raw sensor-frame wrench
 };
 
 struct ForcePidConfig {

@@ -28,9 +28,10 @@ enum class Fault : std::uint8_t {
   kReducedMode = 15,       ///< reduced mode (2) while the configuration does not allow it
   kEmergencyStop = 16,     ///< emergency stop (safety modes 6, 7)
   kSafetyFault = 17,       ///< safety violation or fault, recovery mode (4, 8, 9, 10, 11)
+  kSensorBusOff = 18,      ///< the CAN controller of the F/T sensor's bus went bus-off
 };
 
-inline constexpr int kFaultCount = 18;
+inline constexpr int kFaultCount = 19;
 
 /// Stable snake_case name, e.g. "force_limit".
 std::string_view fault_name(Fault f);

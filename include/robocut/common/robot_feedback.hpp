@@ -11,11 +11,12 @@ namespace robocut::common {
 
 /// Trivially copyable.
 struct RobotFeedback {
-  TimeNs stamp_ns = 0;       ///< host time the state arrived
-  double tcp_pose[6] = {};   ///< TCP position [m] and rotation vector [rad], base frame
-  double tcp_speed[6] = {};  ///< [m/s], [rad/s]
-  double q6_rad = 0;         ///< wrist 3 (which knife is down)
-  bool motion_done = false;  ///< the last discrete command was taken and has finished
+  TimeNs stamp_ns = 0;        ///< host time the state arrived
+  double tcp_pose[6] = {};    ///< TCP position [m] and rotation vector [rad], base frame
+  double tcp_speed[6] = {};   ///< [m/s], [rad/s]
+  double tcp_offset[6] = {};  ///< the TCP in the flange frame (position, rotation vector)
+  double q6_rad = 0;          ///< wrist 3 (which knife is down)
+  bool motion_done = false;   ///< the last discrete command was taken and has finished
   SafetyState safety = SafetyState::kNormal;
   bool robot_running = false;    ///< powered, brakes released, running
   bool program_running = false;  ///< our program runs and obeys this session

@@ -7,6 +7,7 @@
 
 #include <cstdint>
 
+#include "robocut/common/fault.hpp"
 #include "robocut/common/motion.hpp"
 #include "robocut/common/robot_feedback.hpp"
 #include "robocut/ft/wrench_source.hpp"
@@ -30,6 +31,10 @@ class ControlIo {
   virtual bool rt_next_ft(ft::FtSample& s) noexcept = 0;
   /// Host-side tare over the next `samples` samples.
   virtual void rt_tare(int samples) noexcept = 0;
+  /// A fault of the sensor's transport that no sample can show (CAN bus-off), else kNone.
+  [[nodiscard]] virtual common::Fault rt_sensor_fault() const noexcept {
+    return common::Fault::kNone;
+  }
 };
 
 }  // namespace robocut::control

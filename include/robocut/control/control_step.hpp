@@ -15,6 +15,7 @@
 #include "robocut/common/config.hpp"
 #include "robocut/control/control_io.hpp"
 #include "robocut/control/measurement.hpp"
+#include "robocut/control/sensor_frame.hpp"
 #include "robocut/control/sequencer.hpp"
 
 namespace robocut::control {
@@ -25,6 +26,7 @@ struct StepOutput {
   common::RobotFeedback robot{};   ///< the feedback used (the last good one)
   bool have_robot = false;         ///< any feedback yet
   double wrench[6] = {};           ///< measured, task frame
+  double raw_wrench[6] = {};       ///< newest sample as the sensor sent it (sensor frame, untared)
   common::TimeNs ft_stamp_ns = 0;  ///< newest F/T sample
   std::uint32_t ft_status = 0;
   bool sent = false;  ///< the command went out
@@ -55,14 +57,16 @@ class ControlStep {
  private:
   Sequencer seq_;
   Measurement meas_;
+  SensorMount mount_;
   double dt_;
-  int tare_samples_ = 50;
+  int tare_samples_;
   bool armed_ = false;
   bool robot_seen_ = false;
   common::RobotFeedback rs_{};
   std::uint64_t robot_misses_ = 0;
   common::TimeNs ft_stamp_ = 0;
   std::uint32_t ft_status_ = 0;
+  double raw_[6] = {};
   common::Phase last_phase_ = common::Phase::kIdle;
   std::uint64_t tick_ = 0, sent_ = 0, send_fail_ = 0;
 };

@@ -3,11 +3,11 @@
 // gravity-compensated by the source's conditioning stage, ft/conditioner.hpp) rotated into the
 // task frame, low-passed per axis, decimated to the control tick.
 //
-// Task frame: base axes, the wrench the tool applies to the food (f_task = -R_bs f_sensor, the
-// same for torques): pressing down reads negative Fz. Filter: a 2nd-order Butterworth per axis,
-// designed at the source's sample rate (its measured rate when known), so the cutoff is what
-// the configuration says at any sensor rate. Decimation: the control tick reads the newest filter
-// output. RT-safe, allocation-free.
+// Task frame: base axes, the wrench the tool applies to the food (f_task = -R_bs f_sensor;
+// torques moved to the TCP): pressing down reads negative Fz. R_bs from control/sensor_frame.hpp.
+// Filter: a 2nd-order Butterworth per axis, designed at the source's sample rate (its measured rate
+// when known), so the cutoff is what the configuration says at any sensor rate. Decimation: the
+// control tick reads the newest filter output. RT-safe, allocation-free.
 #pragma once
 
 #include <Eigen/Core>
@@ -21,8 +21,13 @@ class Measurement {
  public:
   /// Filter `cutoff_hz` at `sample_hz` (clamped below Nyquist). Clears the filter state.
   void design(double cutoff_hz, double sample_hz) noexcept;
-  /// The sensor's orientation (sensor to base) for the samples that follow.
-  void rt_orient(const Eigen::Matrix3d& r_bs) noexcept { r_bs_ = r_bs; }
+  /// The sensor's orientation (sensor to base) and the lever from the TCP to the sensor origin
+  /// (base frame; torques are reported about the TCP) for the samples that follow.
+  void rt_orient(const Eigen::Matrix3d& r_bs,
+                 const Eigen::Vector3d& lever_b = Eigen::Vector3d::Zero()) noexcept {
+    r_bs_ = r_bs;
+    lever_ = lever_b;
+  }
   /// One conditioned sample (Fx Fy Fz [N], Tx Ty Tz [N m], sensor frame).
   void rt_push(const double w_sensor[6]) noexcept;
   /// Newest filtered task-frame wrench (Fx Fy Fz Tx Ty Tz).
@@ -38,6 +43,7 @@ class Measurement {
  private:
   Butterworth2 f_[6];
   Eigen::Matrix3d r_bs_ = Eigen::Matrix3d::Identity();
+  Eigen::Vector3d lever_ = Eigen::Vector3d::Zero();
   double w_[6] = {};
   double fs_ = 1000, fc_ = 30;
   bool primed_ = false;

@@ -14,9 +14,11 @@
 // no part of the simulator.
 #pragma once
 
+#include <array>
 #include <atomic>
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 
 #include "robocut/common/config.hpp"
@@ -41,6 +43,9 @@ struct DaemonOptions {
   bool learner_busy = false;      ///< benchmark: the learner spins a CPU-bound stand-in when idle
   std::string command_group;      ///< overrides paths.command_group ("" = keep)
   std::string sim_exe;            ///< --sim: robocut-sim ("" = beside this executable, or PATH)
+  /// --sim: the simulated sensor's adapter, roll pitch yaw [deg] about the flange (unset = as
+  /// sensor.mount_rpy_deg says, a correctly configured cell; set it to try a wrong mount).
+  std::optional<std::array<double, 3>> sim_sensor_mount_rpy_deg;
 };
 
 class Daemon {

@@ -19,10 +19,21 @@
 namespace robocut::ft {
 
 struct CanFrame {
-  std::uint32_t id = 0;  ///< 11-bit standard id
+  std::uint32_t id = 0;  ///< 11-bit standard id; for an error frame the error class bits
   std::uint8_t dlc = 0;
   std::array<std::uint8_t, 8> data{};
+  bool error = false;  ///< an error frame from the CAN controller (SocketCAN CAN_ERR_FLAG)
 };
+
+/// Error classes of an error frame (the values of linux/can/error.h).
+namespace can_err {
+inline constexpr std::uint32_t kTxTimeout = 0x001;
+inline constexpr std::uint32_t kController = 0x004;  ///< data[1]: error-passive, warning, ...
+inline constexpr std::uint32_t kProtocol = 0x008;
+inline constexpr std::uint32_t kBusOff = 0x040;
+inline constexpr std::uint32_t kBusError = 0x080;
+inline constexpr std::uint32_t kRestarted = 0x100;  ///< the controller restarted after bus-off
+}  // namespace can_err
 
 namespace can_oem {
 enum Opcode : std::uint8_t {
@@ -46,7 +57,8 @@ struct Gauges {
   std::uint16_t status = 0;
   std::int16_t sg[6] = {};
 };
-/// The two replies of READ_SG (either order). False if the frames are not the pair.
+/// The two replies of READ_SG in the board's order: op 0x0 first (8 bytes), then op 0x1 (6).
+/// False if the frames are not that pair.
 bool decode_gauges(const CanFrame& a, const CanFrame& b, int base, Gauges& out) noexcept;
 /// The three replies of READ_MATRIX for one row (in op order 2, 3, 4).
 bool decode_matrix_row(const CanFrame f[3], int base, double row[6]) noexcept;
@@ -76,7 +88,8 @@ class CanTransport {
  public:
   virtual ~CanTransport() = default;
   virtual void send(const CanFrame& f) = 0;
-  /// Next frame within `timeout_ms`; false on time-out.
+  /// Next frame within `timeout_ms` (0: only what is queued); false on time-out. Error frames
+  /// come through too (CanFrame::error).
   virtual bool receive(CanFrame& f, int timeout_ms) = 0;
   /// Accept only these ids (empty = all).
   virtual void set_filters(const std::vector<std::uint32_t>& ids) = 0;
@@ -98,29 +111,42 @@ class SocketCanTransport final : public CanTransport {
 };
 
 /// The ATI Net CAN OEM protocol over a transport: reads the calibration, then wrenches.
+///
+/// Replies are matched to their request: the receive queue is flushed before each READ_SG, and
+/// the reply is op 0x0 followed by op 0x1. A late frame of an earlier request (an op 0x1 before
+/// any op 0x0, or an op 0x0 followed by another) is discarded and counted, so one delayed frame
+/// costs one reading, never a wrench made of two samples' halves. (The protocol carries no
+/// sequence number: a late op 0x0 immediately followed by the next request's op 0x1 with its own
+/// op 0x0 lost cannot be told apart; both losses at once is the residual risk.) Error frames
+/// keep the bus state: bus-off until the controller reports its restart.
 class AtiCanOemSensor {
  public:
   AtiCanOemSensor(CanTransport& t, int base, int timeout_ms = 20);
   /// Read the 6x6 matrix row by row and the counts per unit. Throws IoError naming what did not
   /// answer.
   void initialise();
-  /// One wrench (READ_SG and its two replies); false on time-out or a bad reply (counted).
+  /// One wrench (READ_SG and its two replies); false on time-out or a bad reply (counted). The
+  /// host-side tare is the source's conditioning stage (ft::Conditioner).
   bool read(common::Wrench& out, std::uint16_t& status);
-  /// Host-side bias: the current gauges become the zero.
-  bool tare();
   [[nodiscard]] const Eigen::Matrix<double, 6, 6>& matrix() const noexcept { return c_; }
   [[nodiscard]] std::uint64_t bad_replies() const noexcept { return bad_; }
+  [[nodiscard]] std::uint64_t stale_frames() const noexcept { return stale_; }
   [[nodiscard]] std::uint64_t timeouts() const noexcept { return timeouts_; }
+  [[nodiscard]] bool bus_off() const noexcept { return bus_off_; }
+  [[nodiscard]] std::uint64_t bus_errors() const noexcept { return bus_errors_; }
+  [[nodiscard]] std::uint64_t restarts() const noexcept { return restarts_; }
 
  private:
   bool read_gauges(can_oem::Gauges& g);
+  void on_error_frame(const CanFrame& f) noexcept;
+  void flush();
   CanTransport& t_;
   int base_;
   int timeout_ms_;
   Eigen::Matrix<double, 6, 6> c_ = Eigen::Matrix<double, 6, 6>::Identity();
   double cpf_ = 1, cpt_ = 1;
-  double bias_[6] = {};
-  std::uint64_t bad_ = 0, timeouts_ = 0;
+  std::uint64_t bad_ = 0, stale_ = 0, timeouts_ = 0, bus_errors_ = 0, restarts_ = 0;
+  bool bus_off_ = false;
 };
 
 }  // namespace robocut::ft

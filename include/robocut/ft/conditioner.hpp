@@ -24,10 +24,21 @@ class Conditioner {
   /// The mean of the next `samples` accepted samples becomes the zero.
   void request_tare(int samples) noexcept { tare_request_.store(samples > 0 ? samples : 1); }
   /// `raw` (Fx Fy Fz [N], Tx Ty Tz [N m], sensor frame) to `out`; false (nothing written) when
-  /// the sample is not finite or beyond what the sensor can read. `r_bs`: sensor to base.
-  bool rt_condition(const double raw[6], const Eigen::Matrix3d& r_bs, double out[6]) noexcept;
+  /// the sample is not finite or beyond what the sensor can read, or when a gravity model is set
+  /// and no orientation is known yet (`r_bs` null: nothing published yet). Such a sample is not
+  /// compensated at a guessed orientation, and a tare waits for compensated samples.
+  /// `r_bs`: sensor to base.
+  bool rt_condition(const double raw[6], const Eigen::Matrix3d* r_bs, double out[6]) noexcept;
+  /// Samples withheld because no orientation was known.
+  [[nodiscard]] std::uint64_t unoriented() const noexcept {
+    return unoriented_.load(std::memory_order_relaxed);
+  }
   [[nodiscard]] std::uint64_t rejected() const noexcept {
     return rejected_.load(std::memory_order_relaxed);
+  }
+  /// Tares completed (any thread).
+  [[nodiscard]] std::uint64_t tares() const noexcept {
+    return tares_.load(std::memory_order_acquire);
   }
   /// A tare is in progress (samples being averaged).
   [[nodiscard]] bool taring() const noexcept { return tare_left_ > 0; }
@@ -40,6 +51,8 @@ class Conditioner {
   double tare_sum_[6] = {};
   double bias_[6] = {};
   std::atomic<std::uint64_t> rejected_{0};
+  std::atomic<std::uint64_t> unoriented_{0};
+  std::atomic<std::uint64_t> tares_{0};
 };
 
 }  // namespace robocut::ft

@@ -50,7 +50,9 @@ struct CalibrationResult {
 /// Robust (Cauchy loss) least squares over the poses (library robocut_ft_calib: Ceres). Throws
 /// UsageError if fewer than 3 poses or the gravity directions do not span 3-D (the mass and centre
 /// of mass are then unobservable).
-CalibrationResult calibrate_gravity(const std::vector<CalibrationPose>& poses);
+/// `max_iterations`: the solver's limit (converged is false when it ran out).
+CalibrationResult calibrate_gravity(const std::vector<CalibrationPose>& poses,
+                                    int max_iterations = 200);
 
 /// Gravity (0, 0, -g) in the sensor frame at orientation R_bs.
 Eigen::Vector3d gravity_in_sensor(const Eigen::Matrix3d& r_bs);

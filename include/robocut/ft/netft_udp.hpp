@@ -76,6 +76,7 @@ class NetFtUdpSource final : public WrenchSource {
   int local_port_ = 0;
   std::thread th_;
   std::atomic<bool> running_{false};
+  std::atomic<int> rcvbuf_{0};
   rt::LatestSlot<FtSample> slot_;
   rt::SpscRing<FtSample> ring_;
   SequenceTracker seq_;

@@ -19,7 +19,9 @@
 namespace robocut::ft {
 
 /// ATI Net CAN OEM board as a WrenchSource: a polling thread (real-time when `thread` is given,
-/// set up by rt::start_rt_thread) reads the gauges at `rate_hz`.
+/// set up by rt::start_rt_thread) reads the gauges at `rate_hz`, conditions them like every
+/// source (ft::Conditioner: checks, gravity at the published orientation, host-side tare over
+/// the requested number of samples) and reports the bus state (bus-off is a fault of its own).
 class CanWrenchSource final : public WrenchSource {
  public:
   /// Takes ownership of the transport.
@@ -30,7 +32,14 @@ class CanWrenchSource final : public WrenchSource {
   void stop() override;
   bool rt_latest(FtSample& out) const noexcept override { return slot_.read(out) > 0; }
   bool rt_next(FtSample& out) noexcept override { return ring_.try_pop(out); }
-  [[nodiscard]] double rate_hz() const noexcept override { return rate_hz_; }
+  /// Measured once known (the poll rate the board really answers at), else the configured one.
+  [[nodiscard]] double rate_hz() const noexcept override {
+    const double r = measured_hz_.load(std::memory_order_relaxed);
+    return r > 0 ? r : rate_hz_;
+  }
+  [[nodiscard]] bool rt_bus_off() const noexcept override {
+    return bus_off_.load(std::memory_order_relaxed);
+  }
   [[nodiscard]] FtStats stats() const override;
   void tare(int samples) override;
   /// Gravity compensation with the sensor orientation the control loop publishes.
@@ -49,6 +58,9 @@ class CanWrenchSource final : public WrenchSource {
   rt::LatestSlot<FtSample> slot_;
   rt::SpscRing<FtSample> ring_{4096, rt::OnFull::kOverwriteOldest};
   std::atomic<std::uint64_t> received_{0}, status_faults_{0}, timeouts_{0};
+  std::atomic<std::uint64_t> bus_errors_{0}, restarts_{0}, stale_frames_{0}, bad_{0};
+  std::atomic<bool> bus_off_{false};
+  std::atomic<double> measured_hz_{0};
 };
 
 /// The source named by the configuration. With `thread`, a Net F/T source receives on a

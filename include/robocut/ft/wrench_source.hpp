@@ -69,7 +69,14 @@ struct FtStats {
   std::uint64_t out_of_window = 0;   ///< sequence numbers far outside the window: discarded
   std::uint64_t resyncs = 0;         ///< resynchronised to a consistent run of such records
   std::uint64_t start_requests = 0;  ///< start requests sent after the first (silence, restart)
-  double rate_hz = 0;                ///< measured sample rate over the last second
+  std::uint64_t unoriented = 0;      ///< withheld: gravity model set, no orientation published yet
+  std::uint64_t tares = 0;           ///< tares completed (the new zero is in use)
+  std::uint64_t bus_errors = 0;      ///< CAN error frames
+  std::uint64_t bus_restarts = 0;    ///< CAN controller restarts seen (after a bus-off)
+  bool bus_off = false;              ///< CAN: the controller is bus-off now
+  int receive_buffer_bytes = 0;      ///< Net F/T: the socket receive buffer the kernel granted
+  double rate_hz = 0;  ///< measured sample rate (the first estimate after 0.25 s of data, then
+                       ///< over each second; 0 while nothing arrives)
 };
 
 class WrenchSource {
@@ -94,6 +101,8 @@ class WrenchSource {
   /// Ask the device for its stream again and forget the stream's sequence state (a `reset`
   /// after a stale or stolen stream). Returns at once; the source's own thread does it.
   virtual void restart() {}
+  /// The transport itself is down in a way samples cannot show (CAN bus-off). RT-safe.
+  [[nodiscard]] virtual bool rt_bus_off() const noexcept { return false; }
 };
 
 }  // namespace robocut::ft

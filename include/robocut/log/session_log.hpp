@@ -13,7 +13,9 @@
 
 namespace robocut::log {
 
-inline constexpr int kFormatVersion = 2;  ///< written; v1 (without q6_rad, motion_done) is read too
+/// Written: v3 (v2's columns, then the raw wrench when the writer was asked for it, announced by
+/// the column line). Read: v1 (without q6_rad, motion_done), v2 and v3.
+inline constexpr int kFormatVersion = 3;
 inline constexpr const char* kMagic = "robocut-session";
 
 /// One control tick. Trivially copyable: it crosses the RT boundary through an SpscRing.
@@ -33,13 +35,15 @@ struct LogRecord {
   std::int32_t episode = 0;  ///< episode index within the slice
   double q6_rad = 0;         ///< wrist 3 joint angle [rad] (v2)
   bool motion_done = false;  ///< the robot reported the last discrete move finished (v2)
+  /// The sample as the sensor sent it: sensor frame, not compensated, not tared (v3, optional:
+  /// sensor.log_raw; what robocut-ft-calib fits from).
+  double raw_wrench[6] = {};
 };
 
-/// Column names, in file order.
-/// Columns of the current format (v2).
+/// Column names, in file order: v2's 30, then the 6 optional raw ones (raw_fx_n ... raw_tz_nm).
 const std::vector<std::string>& column_names();
-/// Number of columns of format `version` (1 or 2).
-std::size_t column_count(int version);
+/// Number of columns of format `version` (1, 2 or 3), with or without the raw wrench (v3).
+std::size_t column_count(int version, bool raw = false);
 
 /// Metadata keys written by every writer: format, robocut_version, git_hash, control_rate_hz,
 /// config_digest, start_time; plus any extra ones (food, knife, policy, seed, ...).
@@ -52,7 +56,8 @@ void add_standard_metadata(Metadata& m);
 class SessionLogWriter {
  public:
   /// Creates `path` (truncating) and writes the header. Throws IoError naming the path.
-  SessionLogWriter(const std::string& path, const Metadata& meta);
+  /// `raw`: also the raw sensor-frame wrench (six more columns).
+  SessionLogWriter(const std::string& path, const Metadata& meta, bool raw = false);
   ~SessionLogWriter();
   SessionLogWriter(const SessionLogWriter&) = delete;
   SessionLogWriter& operator=(const SessionLogWriter&) = delete;
@@ -66,10 +71,12 @@ class SessionLogWriter {
   [[nodiscard]] std::uint64_t rows() const { return rows_; }
   [[nodiscard]] std::uint64_t bytes() const { return bytes_; }
   [[nodiscard]] const std::string& path() const { return path_; }
+  [[nodiscard]] bool raw() const { return raw_; }
 
  private:
   std::string path_;
   std::FILE* f_ = nullptr;
+  bool raw_ = false;
   std::uint64_t rows_ = 0;
   std::uint64_t bytes_ = 0;
 };
@@ -92,6 +99,8 @@ class SessionLogReader {
   [[nodiscard]] std::uint64_t line_number() const { return line_; }
   [[nodiscard]] const std::string& path() const { return path_; }
   [[nodiscard]] int version() const { return version_; }
+  /// The file carries the raw wrench columns (v3 written with sensor.log_raw).
+  [[nodiscard]] bool raw() const { return raw_; }
 
  private:
   bool read_line(std::string& line, bool& complete);
@@ -101,11 +110,13 @@ class SessionLogReader {
   std::uint64_t line_ = 0;
   bool truncated_ = false;
   int version_ = kFormatVersion;
+  bool raw_ = false;
   std::string buf_;
 };
 
 /// Parse one data row; returns an empty string on success, else what is wrong.
 /// Parse one data row of format `version`; "" or what is wrong with it.
-std::string parse_row(const std::string& line, LogRecord& out, int version = kFormatVersion);
+std::string parse_row(const std::string& line, LogRecord& out, int version = kFormatVersion,
+                      bool raw = false);
 
 }  // namespace robocut::log

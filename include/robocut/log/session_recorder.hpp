@@ -36,7 +36,8 @@ class SessionRecorder {
 
   /// Open `path` and start the drain thread. Throws IoError if the file cannot be created, or
   /// UsageError if already recording.
-  void start(const std::string& path, const Metadata& meta);
+  /// `raw`: the file also carries the raw sensor-frame wrench (sensor.log_raw).
+  void start(const std::string& path, const Metadata& meta, bool raw = false);
   /// Drain what is queued, flush, close and join. Returns the final statistics.
   RecorderStats stop();
   [[nodiscard]] bool recording() const { return running_.load(std::memory_order_acquire); }

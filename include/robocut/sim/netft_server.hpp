@@ -9,6 +9,7 @@
 #include <atomic>
 #include <cstdint>
 #include <functional>
+#include <string>
 #include <thread>
 
 namespace robocut::sim {
@@ -28,6 +29,11 @@ struct NetFtServerOptions {
   double silence_after_s = -1;  ///< stop sending this long after the stream starts (-1 = never)
   std::uint64_t seed = 1;
   int rt_priority = 0;  ///< SCHED_FIFO priority of the server thread (0 = SCHED_OTHER)
+  /// The sensor's web server (GET /netftapi2.xml): TCP port on 127.0.0.1, 0 = kernel-assigned,
+  /// -1 = none. It states these counts and units, as the real sensor's page does.
+  int http_port = -1;
+  double counts_per_force = 1e6, counts_per_torque = 1e6;
+  std::string force_unit = "N", torque_unit = "Nm";
 };
 
 struct NetFtServerStats {
@@ -46,6 +52,8 @@ class NetFtServer {
   void stop();
   [[nodiscard]] int port() const noexcept { return port_; }
   [[nodiscard]] double rate_hz() const noexcept { return opt_.rate_hz; }
+  /// The web server's port (-1 when there is none).
+  [[nodiscard]] int http_port() const noexcept { return http_port_; }
   [[nodiscard]] NetFtServerStats stats() const;
   /// Change a fault knob while running (tests).
   void set_saturate(bool on) noexcept { saturate_.store(on); }
@@ -56,7 +64,11 @@ class NetFtServer {
 
  private:
   void run();
+  void serve_http();
   NetFtServerOptions opt_;
+  int http_fd_ = -1;
+  int http_port_ = -1;
+  std::thread http_th_;
   SampleFn sample_;
   int fd_ = -1;
   int port_ = 0;

@@ -7,12 +7,15 @@
 // knife along -y_s, so the knife pointing down is chosen by wrist 3 (0 or pi).
 #pragma once
 
+#include <array>
+
 #include <Eigen/Core>
 #include <cmath>
 #include <cstdint>
 
 #include "robocut/common/random.hpp"
 #include "robocut/common/types.hpp"
+#include "robocut/ft/gravity.hpp"
 #include "robocut/sim/food.hpp"
 
 namespace robocut::sim {
@@ -29,6 +32,10 @@ struct SensorParams {
   double counts_per_force = 1e6;       ///< RDT counts per N
   double counts_per_torque = 1e6;      ///< RDT counts per N m
   double saturation_n = 600.0;         ///< |F| beyond this sets the saturation status
+  /// The adapter between flange and sensor: roll, pitch, yaw [deg] (as sensor.mount_rpy_deg).
+  /// Readings are in the sensor's own axes, so a clocked sensor reads the same forces on other
+  /// channels; robocutd undoes it only when its configuration says the same.
+  std::array<double, 3> mount_rpy_deg{0.0, 0.0, 0.0};
 };
 
 /// Tool-to-base rotation for a wrist-3 angle (flange facing base +y).
@@ -42,6 +49,9 @@ class SimSensor {
   /// base axes, acting at the down knife's edge. Returns the raw reading in the sensor frame.
   common::Wrench rt_sample(const common::Vec3& contact_env_on_tool_base, double q6_rad,
                            double dt) noexcept;
+  /// The load the sensor carries (mount and both knives) and its current bias, in the sensor
+  /// frame's model: what a perfect calibration (robocut-ft-calib) would find now.
+  [[nodiscard]] ft::GravityModel true_gravity_model() const;
   /// The same reading as RDT counts, and whether a channel saturated.
   void to_counts(const common::Wrench& w, std::int32_t counts[6], bool& saturated) const noexcept;
   /// The noiseless, bias-free gravity wrench for a wrist angle (for calibration tests).
@@ -59,6 +69,8 @@ class SimSensor {
   // Rotation and gravity only change with wrist 3: recomputed when it moves.
   double cached_q6_ = std::nan("");
   Eigen::Matrix3d r_ = Eigen::Matrix3d::Identity();
+  Eigen::Matrix3d mount_ = Eigen::Matrix3d::Identity();  ///< sensor axes in the tool frame
+  bool mounted_ = false;                                 ///< mount_ is not the identity
   common::Wrench gravity_;
   common::Vec3 edge_ = common::Vec3::Zero();
   int drift_count_ = 0;

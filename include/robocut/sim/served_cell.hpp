@@ -11,6 +11,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <array>
 #include <memory>
 #include <string>
 
@@ -29,8 +30,10 @@ struct ServedCellOptions {
   std::uint64_t seed = 1;
   KnifeId knife = KnifeId::kFruit;  ///< down at the start
   int rtde_port = 30004, dashboard_port = 29999, primary_port = 30001, netft_port = 49152;
+  int netft_http_port = 0;   ///< the sensor's web page (netftapi2.xml); 0 kernel-assigned
   NetFtServerOptions netft;  ///< rate and fault knobs (its port is netft_port)
   int rt_priority = 70;      ///< SCHED_FIFO of the server threads (0: SCHED_OTHER)
+  std::array<double, 3> sensor_mount_rpy_deg{0.0, 0.0, 0.0};  ///< the sensor's adapter
 };
 
 class ServedCell {
@@ -59,6 +62,10 @@ class ServedCell {
   DashboardServer& dashboard() noexcept { return *dash_; }
   [[nodiscard]] const std::string& food() const noexcept { return food_; }
   [[nodiscard]] std::string realtime_warning() const;
+  /// The load on the simulated sensor and its bias now, as robocut-ft-calib would fit it.
+  [[nodiscard]] ft::GravityModel true_gravity_model() const {
+    return plant_->sensor().true_gravity_model();
+  }
 
  private:
   const FoodLibrary& foods_;

@@ -11,10 +11,11 @@ namespace robocut::ur {
 
 /// Trivially copyable: crosses threads through a LatestSlot.
 struct RobotState {
-  double timestamp = 0;          ///< controller time [s]
-  double tcp_pose[6] = {};       ///< actual_TCP_pose (x y z [m], rotation vector [rad])
-  double tcp_speed[6] = {};      ///< actual_TCP_speed
-  double q[6] = {};              ///< actual_q [rad]
+  double timestamp = 0;       ///< controller time [s]
+  double tcp_pose[6] = {};    ///< actual_TCP_pose (x y z [m], rotation vector [rad])
+  double tcp_speed[6] = {};   ///< actual_TCP_speed
+  double q[6] = {};           ///< actual_q [rad]
+  double tcp_offset[6] = {};  ///< tcp_offset: the TCP in the flange frame (x y z, rotation vector)
   std::int32_t robot_mode = -1;  ///< -1 NO_CONTROLLER ... 7 RUNNING
   std::int32_t safety_mode = 0;  ///< 1 NORMAL, 3 PROTECTIVE_STOP, ...
   std::uint32_t safety_status_bits = 0;
@@ -34,6 +35,9 @@ inline constexpr std::int32_t kSafetyProtectiveStop = 3;
 
 /// The output fields robocutd subscribes to, in recipe order.
 const std::vector<std::string>& default_output_fields();
+/// The types a controller answers for default_output_fields(), comma-separated in order (what a
+/// UR controller's RTDE setup reply says; for tests, fuzzers and benchmarks).
+std::string default_output_types();
 /// The input fields of robocutd's command recipe (register map).
 const std::vector<std::string>& command_input_fields();
 

@@ -1,0 +1,153 @@
+// The sensor chain as the daemon installs it: a gravity file from the cell's true load model,
+// the start-up static check against a wrong mount, the measured-rate check against a sensor that
+// streams at another rate than configured, and the calibration read from the sensor over HTTP.
+// Facts asserted: forces at rest, refusals and the messages that name their values.
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <cmath>
+#include <fstream>
+#include <iterator>
+#include <regex>
+#include <string>
+
+#include "child_process.hpp"
+#include "daemon_fixture.hpp"
+#include "robocut/common/error.hpp"
+
+using namespace robocut;
+using test::ApiClient;
+using test::Child;
+using test::json;
+
+namespace {
+
+/// `robocut-sim gravity`: the simulated cell's true load model, as a perfect calibration.
+std::string write_gravity_file(const std::string& dir, const std::string& mount = "0 0 0") {
+  const std::string out = dir + "/gravity-" + std::to_string(::getpid()) + ".toml";
+  const std::string cmd = std::string(ROBOCUT_BIN_DIR "/robocut-sim gravity --seed 1 ") +
+                          "--sensor-mount-rpy " + mount + " -o " + out + " >/dev/null";
+  if (std::system(cmd.c_str()) != 0) throw std::runtime_error("robocut-sim gravity failed");
+  return out;
+}
+
+double idle_fz(ApiClient& c) {
+  const json s = c.request({{"cmd", "status"}})["result"];
+  return s["wrench"]["fz_n"].get<double>();
+}
+
+std::string slurp(const std::string& path) {
+  std::ifstream in(path);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+}  // namespace
+
+TEST(SensorChain, WithAGravityFileTheIdleVerticalForceIsWithinNoiseOfZeroThroughHomeAndSwitch) {
+  const std::string dir = test::fresh_dir("gravity-idle-calibration");
+  const std::string g = write_gravity_file(dir);
+  test::SimDaemon d("gravity-idle", "cucumber", "", "", "", {{"gravity_file", "\"" + g + "\""}});
+  ApiClient c(d.socket());
+  // The mount weighs about 0.5 kg: an uncompensated or wrongly tared reading is ~5 N off.
+  EXPECT_LT(std::abs(idle_fz(c)), 0.5) << "at start-up";
+  ASSERT_TRUE(c.request({{"cmd", "home"}, {"wait", true}})["ok"]);
+  EXPECT_LT(std::abs(idle_fz(c)), 0.5) << "at home";
+  ASSERT_TRUE(c.request({{"cmd", "switch_knife"}, {"wait", true}})["ok"]);
+  EXPECT_LT(std::abs(idle_fz(c)), 0.5) << "after the knife switch (wrist 3 turned 180 deg)";
+}
+
+TEST(SensorChain, AClockedSensorConfiguredAsSuchReadsTheRestingLoadAsZero) {
+  // The adapter turns the sensor 90 deg about z and the configuration says so.
+  const std::string dir = test::fresh_dir("gravity-clocked-calibration");
+  const std::string g = write_gravity_file(dir, "0 0 90");
+  test::SimDaemon d("gravity-clocked", "cucumber", "", "", "",
+                    {{"gravity_file", "\"" + g + "\""}, {"mount_rpy_deg", "[0.0, 0.0, 90.0]"}});
+  ApiClient c(d.socket());
+  ASSERT_TRUE(c.request({{"cmd", "home"}, {"wait", true}})["ok"]);
+  const json w = c.request({{"cmd", "status"}})["result"]["wrench"];
+  EXPECT_LT(std::abs(w["fx_n"].get<double>()), 0.5);
+  EXPECT_LT(std::abs(w["fy_n"].get<double>()), 0.5);
+  EXPECT_LT(std::abs(w["fz_n"].get<double>()), 0.5);
+}
+
+TEST(SensorChain, AMountRotationTheConfigurationDoesNotKnowIsRefusedByTheStaticCheck) {
+  const std::string dir = test::fresh_dir("gravity-wrong-mount-calibration");
+  const std::string g = write_gravity_file(dir);
+  // The sensor hangs as calibrated; the configuration claims a 90 deg roll.
+  try {
+    test::SimDaemon d("gravity-wrong-mount", "cucumber", "", "", "",
+                      {{"gravity_file", "\"" + g + "\""}, {"mount_rpy_deg", "[90.0, 0.0, 0.0]"}},
+                      [](daemon::DaemonOptions& o) {
+                        o.sim_sensor_mount_rpy_deg = std::array<double, 3>{0, 0, 0};
+                      });
+    FAIL() << "the daemon started with a wrong mount";
+  } catch (const ConfigError& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("F/T static check failed"), std::string::npos) << m;
+    EXPECT_NE(m.find("sensor.mount_rpy_deg"), std::string::npos) << m;
+    EXPECT_NE(m.find(g), std::string::npos) << "names the gravity file: " << m;
+  }
+}
+
+TEST(SensorChain, ASensorStreamingAt7kHzAgainst1kHzConfiguredIsRefusedNamingBothRates) {
+  const std::string dir = test::fresh_dir("rate-mismatch");
+  const std::string cfg = dir + "/live.toml";
+  Child sim(
+      {ROBOCUT_BIN_DIR "/robocut-sim", "--config", ROBOCUT_SOURCE_DIR "/firmware_cfg/robocut.toml",
+       "serve", "--rtde-port", "0", "--netft-port", "0", "--dashboard-port", "0", "--primary-port",
+       "0", "--netft-rate", "7000", "--write-config", cfg},
+      true, dir + "/sim.err");
+  const json hello = json::parse(sim.line());
+  ASSERT_GT(hello.value("netft_port", 0), 0);
+  // The written configuration says what the sensor streams at; the integrator's says 1 kHz.
+  test::relax(cfg, dir, {{"sensor.netft.rate_hz", "1000.0"}});
+  Child d({ROBOCUT_BIN_DIR "/robocutd", "--config", cfg, "--socket", dir + "/d.sock", "--log-dir",
+           dir + "/logs"},
+          false, dir + "/d.err");
+  EXPECT_EQ(d.wait_exit(60), 2) << "exit 2: a configuration error\n" << slurp(dir + "/d.err");
+  const std::string err = slurp(dir + "/d.err");
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(
+      err, m, std::regex(R"(streams at (\d+) Hz, the configuration says 1000 Hz)")))
+      << err;
+  const double measured = std::stod(m[1].str());
+  EXPECT_GT(measured, 6300);
+  EXPECT_LT(measured, 7700);
+  EXPECT_NE(err.find("sensor.netft.rate_hz"), std::string::npos) << err;
+}
+
+TEST(SensorChain, TheCalibrationIsReadFromTheSensorAndLoggedBesideTheConfiguredOne) {
+  const std::string dir = test::fresh_dir("netft-calibration");
+  const std::string cfg = dir + "/live.toml";
+  Child sim(
+      {ROBOCUT_BIN_DIR "/robocut-sim", "--config", ROBOCUT_SOURCE_DIR "/firmware_cfg/robocut.toml",
+       "serve", "--rtde-port", "0", "--netft-port", "0", "--dashboard-port", "0", "--primary-port",
+       "0", "--netft-http-port", "0", "--write-config", cfg},
+      true, dir + "/sim.err");
+  const json hello = json::parse(sim.line());
+  ASSERT_GT(hello.value("netft_port", 0), 0);
+  // A configuration whose counts are wrong: the sensor's own (1e6) must win.
+  test::relax(
+      cfg, dir,
+      {{"sensor.netft.counts_per_force", "1000.0"}, {"sensor.netft.counts_per_torque", "1000.0"}});
+  Child d({ROBOCUT_BIN_DIR "/robocutd", "--config", cfg, "--socket", dir + "/d.sock", "--log-dir",
+           dir + "/logs"},
+          false, dir + "/d.err");
+  std::unique_ptr<ApiClient> c;
+  ASSERT_TRUE(test::wait_until(
+      [&] {
+        try {
+          c = std::make_unique<ApiClient>(dir + "/d.sock");
+          return c->request({{"cmd", "status"}})["ok"].get<bool>();
+        } catch (const std::exception&) {
+          return false;
+        }
+      },
+      60))
+      << slurp(dir + "/d.err");
+  const std::string err = slurp(dir + "/d.err");
+  EXPECT_NE(err.find("counts/N"), std::string::npos) << err;
+  EXPECT_NE(err.find("robocut.toml says 1000"), std::string::npos) << err;
+  // With 1000 counts/N the resting load would read 1000 times too large; the device's is used.
+  EXPECT_LT(std::abs(idle_fz(*c)), 1.0);
+}
