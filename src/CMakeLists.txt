@@ -34,6 +34,10 @@ robocut_module(control
           control/measurement.cpp control/control_step.cpp control/sensor_frame.cpp
   DEPS robocut::common robocut::ft)
 
+robocut_module(learn
+  SOURCES learn/metrics.cpp
+  DEPS robocut::common robocut::log)
+
 robocut_module(ur
   SOURCES ur/rtde_codec.cpp ur/robot_state.cpp ur/rtde_client.cpp ur/dashboard_client.cpp
           ur/primary.cpp ur/primary_client.cpp ur/command_map.cpp
@@ -47,7 +51,8 @@ robocut_module(sim
   SOURCES sim/food.cpp sim/cutting_model.cpp sim/arm.cpp sim/sensor.cpp sim/plant.cpp
           sim/lockstep.cpp sim/experiments.cpp sim/netft_server.cpp sim/rtde_server.cpp sim/sim_robot.cpp sim/dashboard_server.cpp sim/lockstep_cell.cpp sim/lockstep_io.cpp
           sim/program_model.cpp sim/cell_geometry.cpp sim/cell_knife_motion.cpp sim/served_cell.cpp
-  DEPS robocut::common robocut::control robocut::ft robocut::log robocut::ur robocut::knife)
+  DEPS robocut::common robocut::control robocut::ft robocut::log robocut::ur robocut::knife
+       robocut::learn)
 target_compile_definitions(robocut_sim PRIVATE ROBOCUT_FIRMWARE_DIR="${ROBOCUT_FIRMWARE_DIR}")
 # The physics hot path (1 kHz step: arm, cutting model, sensor, plant, lockstep runner) is one
 # translation unit, so the per-step calls between them inline as link-time optimisation would
@@ -59,7 +64,7 @@ set_source_files_properties(sim/cutting_model.cpp sim/arm.cpp sim/sensor.cpp sim
 target_compile_options(robocut_sim PRIVATE -fno-math-errno)
 
 robocut_module(eval
-  SOURCES eval/knife_experiment.cpp
+  SOURCES eval/knife_experiment.cpp eval/sweep.cpp
   DEPS robocut::knife robocut::sim)
 
 robocut_module(replay

@@ -29,6 +29,8 @@ robocut_test(log_test
   SOURCES log/session_log_test.cpp log/session_recorder_test.cpp
   DEPS robocut::log)
 
+robocut_test(learn_test SOURCES learn/metrics_test.cpp DEPS robocut::learn)
+
 # Real-time allocation checks: the RTSan runtime from libclang-rt-19-dev, linked whole into the
 # test binary (g++ has no -fsanitize=realtime; we bracket RT sections with __rtsan_realtime_enter
 # and __rtsan_realtime_exit). Not combinable with ASan/TSan builds.
@@ -88,6 +90,7 @@ robocut_test(sim_test
 robocut_test(sim_behaviour_test SOURCES sim/behaviour_test.cpp DEPS robocut::sim)
 robocut_test(knife_test SOURCES knife/knife_test.cpp DEPS robocut::knife)
 robocut_test(knife_experiment_test SOURCES eval/knife_experiment_test.cpp DEPS robocut::eval)
+robocut_test(sweep_test SOURCES eval/sweep_test.cpp DEPS robocut::eval)
 robocut_test(ft_protocol_test SOURCES ft/rdt_test.cpp ft/can_test.cpp ft/netft_http_test.cpp
   DEPS robocut::ft)
 robocut_test(ft_loopback_test SOURCES ft/netft_loopback_test.cpp DEPS robocut::ft robocut::sim
@@ -168,6 +171,11 @@ add_test(NAME robocut_replay_reproduces_a_recorded_session
   COMMAND robocut-replay ${PROJECT_SOURCE_DIR}/tests/data/sessions/tofu_fruit_saw.csv --json)
 set_tests_properties(robocut_replay_reproduces_a_recorded_session PROPERTIES LABELS unit
   PASS_REGULAR_EXPRESSION "\"diverged\": false")
+# The recorded test session measured: R, CE and CR of every slice.
+add_test(NAME robocut_replay_measures_the_reward_and_metrics_of_a_recorded_session
+  COMMAND robocut-replay ${PROJECT_SOURCE_DIR}/tests/data/sessions/tofu_fruit_saw.csv --metrics --json)
+set_tests_properties(robocut_replay_measures_the_reward_and_metrics_of_a_recorded_session PROPERTIES
+  LABELS unit PASS_REGULAR_EXPRESSION "\"CR_cm_s\": [0-9.]+.*\"outcome\": \"cut\"")
 add_test(NAME robocut_replay_rejects_a_missing_log
   COMMAND robocut-replay ${PROJECT_SOURCE_DIR}/tests/data/sessions/no_such.csv)
 set_tests_properties(robocut_replay_rejects_a_missing_log PROPERTIES LABELS unit WILL_FAIL TRUE)

@@ -13,6 +13,7 @@ robocut_app(robocut-jitter SOURCES jitter_main.cpp
   DEPS robocut::common robocut::rt CLI11::CLI11 nlohmann_json::nlohmann_json)
 robocut_app(robocut-sim SOURCES sim_main.cpp
   DEPS robocut::sim robocut::knife robocut::eval CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_compile_definitions(robocut-sim PRIVATE ROBOCUT_TOOLS_DIR="${PROJECT_SOURCE_DIR}/tools")
 # robocutd --sim starts robocut-sim serve: build it with the daemon.
 add_dependencies(robocutd robocut-sim)
 robocut_app(robocut-knife SOURCES knife_main.cpp
@@ -22,5 +23,5 @@ robocut_app(robocut-ft-calib SOURCES ft_calib_main.cpp
 robocut_app(robocutctl SOURCES robocutctl_main.cpp
   DEPS robocut::common CLI11::CLI11 nlohmann_json::nlohmann_json)
 robocut_app(robocut-replay SOURCES replay_main.cpp
-  DEPS robocut::replay CLI11::CLI11 nlohmann_json::nlohmann_json)
+  DEPS robocut::replay robocut::learn CLI11::CLI11 nlohmann_json::nlohmann_json)
 target_compile_definitions(robocut-replay PRIVATE ROBOCUT_FIRMWARE_DIR="${ROBOCUT_FIRMWARE_DIR}")

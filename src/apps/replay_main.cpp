@@ -11,6 +11,7 @@
 
 #include "robocut/common/config.hpp"
 #include "robocut/common/error.hpp"
+#include "robocut/learn/metrics.hpp"
 #include "robocut/replay/replay.hpp"
 
 using nlohmann::json;
@@ -20,7 +21,7 @@ int main(int argc, char** argv) {
   std::string log_path, config_path = std::string(ROBOCUT_FIRMWARE_DIR) + "/robocut.toml";
   bool json_out = false;
   robocut::replay::ReplayOptions opt;
-  app.add_option("log", log_path, "Session log (CSV, format v2)")
+  app.add_option("log", log_path, "Session log (CSV, format v1 to v3)")
       ->required()
       ->check(CLI::ExistingFile);
   app.add_option("-c,--config", config_path,
@@ -30,11 +31,79 @@ int main(int argc, char** argv) {
                  "Command velocity difference that counts as a divergence [m/s]")
       ->capture_default_str();
   app.add_flag("--json", json_out, "Print the report as JSON");
+  bool metrics = false;
+  double diameter_cm = 0;
+  app.add_flag("--metrics", metrics,
+               "Instead of replaying: the reward and metrics of every slice in the log and over "
+               "its last 3 (R, CE, CR; [reward] of the configuration; docs/metrics.md)");
+  app.add_option("--diameter-cm", diameter_cm,
+                 "With --metrics: the food's size across the cut for CR (default: the measured "
+                 "descent of each slice)")
+      ->check(CLI::Range(0.0, 100.0));
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     const int rc = app.exit(e);
     return rc == 0 ? 0 : 64;
+  }
+  if (metrics) {
+    try {
+      const auto cfg = robocut::common::load_config(config_path);
+      const auto p = robocut::learn::RewardParams::from_config(cfg);
+      const auto slices = robocut::learn::metrics_from_log(log_path, p, diameter_cm * 0.01);
+      const auto sum = robocut::learn::summarise(slices, 3);
+      if (json_out) {
+        json j{{"log", log_path},
+               {"reward",
+                {{"k_energy_per_j", p.k_energy_per_j},
+                 {"k_progress_per_m", p.k_progress_per_m},
+                 {"timeout_penalty", p.timeout_penalty},
+                 {"gamma", p.gamma},
+                 {"ticks_per_step", p.ticks_per_step}}},
+               {"slices", json::array()},
+               {"last3",
+                {{"slices", sum.slices},
+                 {"R", sum.r},
+                 {"R_std", sum.r_std},
+                 {"CE", sum.ce},
+                 {"CR_cm_s", sum.cr},
+                 {"CR_std", sum.cr_std},
+                 {"discounted_return", sum.discounted_return}}}};
+        for (const auto& s : slices) {
+          j["slices"].push_back({{"slice", s.slice},
+                                 {"outcome", s.faulted ? "fault" : (s.cut ? "cut" : "stuck")},
+                                 {"R", s.reward},
+                                 {"return", s.return_sum},
+                                 {"discounted_return", s.discounted_return},
+                                 {"steps", s.steps},
+                                 {"episodes", s.episodes},
+                                 {"time_s", s.time_s},
+                                 {"depth_m", s.depth_m},
+                                 {"energy_j", s.energy_j},
+                                 {"CE", s.ce},
+                                 {"CR_cm_s", s.cr_cm_s}});
+        }
+        std::cout << j.dump(2) << '\n';
+      } else {
+        std::printf("%s: %zu slices\n", log_path.c_str(), slices.size());
+        for (const auto& s : slices) {
+          std::printf(
+              "  slice %d  %s  R %.3f (return %.2f, %d steps, %d episodes)  %.2f s  %.1f mm  "
+              "%.3f J  CE %.2f (cm/s)/J  CR %.2f cm/s\n",
+              s.slice + 1, s.faulted ? "fault" : (s.cut ? "cut  " : "stuck"), s.reward,
+              s.return_sum, s.steps, s.episodes, s.time_s, s.depth_m * 1e3, s.energy_j, s.ce,
+              s.cr_cm_s);
+        }
+        if (sum.slices > 0) {
+          std::printf("  last %d: R %.3f +- %.3f, CE %.2f, CR %.2f +- %.2f cm/s\n", sum.slices,
+                      sum.r, sum.r_std, sum.ce, sum.cr, sum.cr_std);
+        }
+      }
+      return slices.empty() ? 1 : 0;
+    } catch (const robocut::Error& e) {
+      std::fprintf(stderr, "robocut-replay: %s\n", e.what());
+      return 2;
+    }
   }
   robocut::replay::ReplayReport rep;
   try {

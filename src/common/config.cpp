@@ -132,6 +132,15 @@ Config read_all(const toml::table& root, const std::string& file) {
     }
   }
   {
+    Section s = top.sub("reward");
+    auto& w = c.reward;
+    s.number("k_energy_per_j", w.k_energy_per_j, 0.0, 1e4);
+    s.number("k_progress_per_m", w.k_progress_per_m, 0.0, 1e5);
+    s.number("timeout_penalty", w.timeout_penalty, 0.0, 1e4);
+    s.number("gamma", w.gamma, 0.0, 1.0);
+    s.finish();
+  }
+  {
     Section s = top.sub("safety");
     auto& z = c.safety;
     s.number("force_limit_n", z.force_limit_n, 1.0, 200.0);
@@ -325,6 +334,10 @@ std::string to_toml(const Config& c) {
                              {"allow_reduced_mode", c.safety.allow_reduced_mode},
                              {"protective_stop_ack", c.safety.protective_stop_ack},
                              {"protective_stop_ack_input", c.safety.protective_stop_ack_input}}},
+      {"reward", toml::table{{"k_energy_per_j", c.reward.k_energy_per_j},
+                             {"k_progress_per_m", c.reward.k_progress_per_m},
+                             {"timeout_penalty", c.reward.timeout_penalty},
+                             {"gamma", c.reward.gamma}}},
       {"cell",
        toml::table{
            {"start_edge_m", arr3(c.cell.start_edge_m)},

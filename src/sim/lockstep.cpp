@@ -53,6 +53,8 @@ SliceResult Lockstep::run_slice(const SliceSpec& spec, const SliceOptions& opt) 
   if (!cell.sequencer().request_cut(1, src))
     throw Error("the lockstep sequencer refused the cut (not idle)");
   log::SessionLogWriter* log = opt.log;
+  // The same meter a daemon session log is measured with, on the same rows.
+  learn::SliceMeter meter(learn::RewardParams::from_config(cfg), res.height_m);
   const double t0 = cell.time_s();
   double contact_t = -1, contact_z = 0;
   bool finished = false;
@@ -62,9 +64,11 @@ SliceResult Lockstep::run_slice(const SliceSpec& spec, const SliceOptions& opt) 
   const double max_s = spec.timeout_s + 30.0;
   while (cell.time_s() - t0 < max_s) {
     const auto& o = cell.rt_tick();
+    const log::LogRecord row = log_record(o, cell.time_s() - t0);
+    if (meter.rt_add(row)) res.metrics = meter.last();
     if (log != nullptr) {
       try {
-        log->write(log_record(o, cell.time_s() - t0));
+        log->write(row);
       } catch (const std::exception& e) {
         // A failing log (disk full) must not stop the simulated cut, nor be lost.
         if (res.log_error.empty()) res.log_error = e.what();

@@ -5,6 +5,7 @@
 #include "../sim/sim_fixture.hpp"
 #include "../support/rtsan.hpp"
 #include "robocut/control/cutting_controller.hpp"
+#include "robocut/learn/metrics.hpp"
 #include "robocut/sim/lockstep.hpp"
 
 using namespace robocut;
@@ -29,19 +30,25 @@ TEST(ControlAlloc, WholeLockstepSliceAllocatesNothingAfterSetUp) {
     control::SetPointSource src;
     src.fixed = {fz, vs * 0.01};
     ASSERT_TRUE(c.sequencer().request_cut(1, src));
-    int ticks = 0, cutting = 0;
+    int ticks = 0, cutting = 0, slices = 0;
     control::SequencerOutput out;
+    // The reward and metrics, measured on the same thread as the control step would.
+    learn::SliceMeter meter(learn::RewardParams::from_config(test::config()));
     {
       test::RtSection rt;
       while (out.phase != common::Phase::kDone && out.phase != common::Phase::kFault &&
              ticks < 5000) {
-        out = c.rt_tick().seq;
+        const auto& o = c.rt_tick();
+        out = o.seq;
+        slices += meter.rt_add(sim::log_record(o, c.time_s())) ? 1 : 0;
         cutting += out.phase == common::Phase::kCutting ? 1 : 0;
         ++ticks;
       }
     }
     EXPECT_EQ(out.phase, common::Phase::kDone) << food;
     EXPECT_GT(cutting, 100) << food;
+    EXPECT_EQ(slices, 1) << food;
+    EXPECT_GT(meter.last().energy_j, 0.0) << food;
   }
 }
 

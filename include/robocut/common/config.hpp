@@ -146,12 +146,22 @@ struct PathsConfig {
   std::string knife_model = "models/knife_default.model";  ///< relative to the config file
 };
 
+/// The paper's per-step reward r = -k_e (|E^x| + |E^z|) + k_z dz (docs/metrics.md: values and
+/// why). Units: k_e per joule, k_z per metre of downward progress, the penalty in reward units.
+struct RewardConfig {
+  double k_energy_per_j = 100.0;     ///< K_e: 10 mJ in a step costs 1
+  double k_progress_per_m = 1000.0;  ///< K_z: 1 mm down in a step (1 cm/s) earns 1
+  double timeout_penalty = 10.0;     ///< subtracted on the step that ends a slice at the time-out
+  double gamma = 0.9;                ///< discount of the reported per-episode return (PPO's)
+};
+
 struct Config {
   std::string source;  ///< file the configuration came from ("" for built-in defaults)
   RobotConfig robot;
   SensorConfig sensor;
   ControlConfig control;
   SafetyConfig safety;
+  RewardConfig reward;
   CellConfig cell;
   ThreadsConfig threads;
   PathsConfig paths;

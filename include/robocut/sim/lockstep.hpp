@@ -9,6 +9,7 @@
 
 #include "robocut/common/config.hpp"
 #include "robocut/control/sequencer.hpp"
+#include "robocut/learn/metrics.hpp"
 #include "robocut/log/session_log.hpp"
 #include "robocut/sim/lockstep_cell.hpp"
 
@@ -41,6 +42,7 @@ struct SliceResult {
   int control_ticks = 0;  ///< ticks while cutting
   int episodes = 0;
   common::Fault fault = common::Fault::kNone;  ///< kNone unless the step faulted
+  learn::SliceMetrics metrics;       ///< reward, energy, CE, CR (learn/metrics.hpp, [reward])
   std::vector<ForceSample> samples;  ///< the descent and every cutting tick (when requested)
   std::string log_error;             ///< non-empty if writing the log failed (the cut went on)
 };

@@ -1,0 +1,108 @@
+// The paper's reward and metrics, one definition for every source of control ticks: the
+// lockstep simulation, the daemon's session logs and any recorded log (docs/metrics.md).
+//
+// Per policy step (10 control ticks at 100 Hz, 10 Hz; a step also ends at an episode boundary and
+// at the end of the slice):
+//   r = -K_e (|E^x| + |E^z|) + K_z dz,  E^x = sum F_x dx,  E^z = sum F_z dz,  dz = downward
+//   progress [m], with F the measured task-frame force and dx, dz the TCP's displacement per tick;
+//   a slice that ends at the time-out has `timeout_penalty` subtracted on its last step.
+// Per slice: R = the mean of its step rewards (the paper's "average reward": per 0.1 s step, so a
+//   faster cut at the same energy scores higher); return = their sum; energy = the sum of the
+//   steps' |E^x| + |E^z| [J]; time = contact to the end of the cutting phase [s]; CR = diameter / time
+//   [cm/s]; CE = mean vertical cutting speed [cm/s] / energy [J]. Over the last 3 slices: the
+//   means of R and CR, and CE = mean speed / mean energy (the paper's "average vertical cutting
+//   speed divided by average energy").
+//
+// Thread contract: SliceMeter's rt_ members are allocation-free and may run on the control thread.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "robocut/common/config.hpp"
+#include "robocut/log/session_log.hpp"
+
+namespace robocut::learn {
+
+struct RewardParams {
+  double k_energy_per_j = 100.0;     ///< K_e
+  double k_progress_per_m = 1000.0;  ///< K_z
+  double timeout_penalty = 10.0;
+  double gamma = 0.9;        ///< discount of the per-episode return that is reported beside R
+  int ticks_per_step = 10;   ///< control ticks per policy step (control.policy_decimation)
+  double timeout_s = 10.0;   ///< a slice whose cutting lasted this long ended at the time-out
+  static RewardParams from_config(const common::Config& cfg);
+};
+
+/// One policy step's sums.
+struct StepSums {
+  double work_x_j = 0, work_z_j = 0;  ///< E^x, E^z
+  double progress_m = 0;              ///< dz, downward positive
+  int ticks = 0;
+  [[nodiscard]] double energy_j() const noexcept;
+  [[nodiscard]] double reward(const RewardParams& p) const noexcept;
+};
+
+struct SliceMetrics {
+  std::int32_t slice = -1;
+  bool cut = false;       ///< finished before the time-out (and without a fault)
+  bool faulted = false;   ///< the cutting phase ended in a fault
+  double time_s = 0;      ///< contact to the end of the cutting phase (incl. the press on the board)
+  double depth_m = 0;     ///< TCP descent while cutting
+  double energy_j = 0;    ///< sum over steps of |E^x| + |E^z|
+  double work_x_j = 0, work_z_j = 0;  ///< E^x, E^z summed over the slice
+  double reward = 0;      ///< R of the slice: mean step reward (penalty included)
+  double return_sum = 0;  ///< sum of its step rewards (penalty included)
+  int steps = 0;
+  int episodes = 0;
+  double discounted_return = 0;  ///< mean over its episodes of sum_k gamma^k r_k
+  double mean_vz_cm_s = 0;       ///< depth / time
+  double ce = 0;                 ///< mean_vz_cm_s / energy_j [(cm/s)/J]
+  double cr_cm_s = 0;            ///< diameter / time [cm/s]
+};
+
+/// Means over the last `n` slices (fewer if there are fewer), standard deviations beside them.
+struct MetricsSummary {
+  int slices = 0;
+  double r = 0, r_std = 0;
+  double ce = 0;  ///< mean speed / mean energy
+  double cr = 0, cr_std = 0;
+  double discounted_return = 0;
+};
+
+/// Consumes the control ticks of a session, one log row each, in order, and measures each slice
+/// (a run of rows in the cutting phase).
+class SliceMeter {
+ public:
+  /// `diameter_m`: the food's size across the cut, for CR (<= 0: the measured depth instead).
+  explicit SliceMeter(const RewardParams& p, double diameter_m = 0) noexcept;
+  /// One tick; true when this row ended a slice (then last() holds it).
+  bool rt_add(const log::LogRecord& r) noexcept;
+  /// A log that ends while cutting: close the slice as it stands (true if there was one).
+  bool rt_finish() noexcept;
+  [[nodiscard]] const SliceMetrics& last() const noexcept { return last_; }
+  [[nodiscard]] const RewardParams& params() const noexcept { return p_; }
+
+ private:
+  void close_step() noexcept;
+  void close_episode() noexcept;
+  void close_slice(bool faulted) noexcept;
+  RewardParams p_;
+  double diameter_m_;
+  bool have_prev_ = false, cutting_ = false;
+  double prev_t_ = 0, prev_x_ = 0, prev_z_ = 0;
+  std::int32_t episode_ = 0;
+  StepSums step_;
+  SliceMetrics cur_, last_;
+  double ep_return_ = 0, ep_discount_ = 1, last_discount_ = 1, disc_sum_ = 0;
+  int ep_steps_ = 0;
+};
+
+/// Every slice of a session log (robocut-session v1..v3). Throws what the reader throws
+/// (IoError, FormatError naming the line).
+std::vector<SliceMetrics> metrics_from_log(const std::string& path, const RewardParams& p,
+                                           double diameter_m = 0);
+MetricsSummary summarise(const std::vector<SliceMetrics>& slices, int last_n = 3);
+
+}  // namespace robocut::learn
