@@ -18,8 +18,8 @@ target_compile_definitions(robocut-sim PRIVATE ROBOCUT_TOOLS_DIR="${PROJECT_SOUR
 add_dependencies(robocutd robocut-sim)
 robocut_app(robocut-knife SOURCES knife_main.cpp
   DEPS robocut::eval CLI11::CLI11 nlohmann_json::nlohmann_json)
-robocut_app(robocut-ft-calib SOURCES ft_calib_main.cpp
-  DEPS robocut::ft_calib CLI11::CLI11 nlohmann_json::nlohmann_json)
+robocut_app(robocut-ft-calib SOURCES ft_calib_main.cpp ft_calib_record.cpp
+  DEPS robocut::ft_calib robocut::control robocut::ur CLI11::CLI11 nlohmann_json::nlohmann_json)
 robocut_app(robocutctl SOURCES robocutctl_main.cpp
   DEPS robocut::common CLI11::CLI11 nlohmann_json::nlohmann_json)
 robocut_app(robocut-replay SOURCES replay_main.cpp

@@ -9,6 +9,7 @@
 #include <iostream>
 #include <sstream>
 
+#include "ft_calib_record.hpp"
 #include "robocut/common/error.hpp"
 #include "robocut/common/files.hpp"
 #include "robocut/ft/gravity.hpp"
@@ -61,11 +62,12 @@ std::vector<ft::CalibrationPose> read_poses(const std::string& path) {
 }
 }  // namespace
 
-int main(int argc, char** argv) {
+int fit_main(int argc, char** argv) {
   CLI::App app{
-      "robocut-ft-calib: mass, centre of mass and biases of the knife mount from static poses\n"
-      "Input CSV: rx,ry,rz,fx,fy,fz,tx,ty,tz per pose (sensor orientation as a UR rotation\n"
-      "vector; mean static reading in N and N m). 10 or more poses, tilted about two axes."};
+      "robocut-ft-calib [fit]: mass, centre of mass and biases of the knife mount from static\n"
+      "poses. Input CSV: rx,ry,rz,fx,fy,fz,tx,ty,tz per pose (sensor orientation as a UR rotation\n"
+      "vector; mean static reading in N and N m), as `robocut-ft-calib record` writes it. 10 or\n"
+      "more poses, tilted about two axes. Also: `robocut-ft-calib record --help`."};
   std::string in, out;
   bool json = false;
   double max_res_n = 1.0, max_res_nm = 0.1;
@@ -163,4 +165,12 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "robocut-ft-calib: %s\n", e.what());
     return 2;
   }
+}
+
+int main(int argc, char** argv) {
+  // `record` records poses; `fit` (or no subcommand, as before) fits them.
+  if (argc > 1 && std::string(argv[1]) == "record")
+    return robocut::ftcalib::record_main(argc - 1, argv + 1);
+  if (argc > 1 && std::string(argv[1]) == "fit") return fit_main(argc - 1, argv + 1);
+  return fit_main(argc, argv);
 }

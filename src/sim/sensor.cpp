@@ -35,9 +35,17 @@ SimSensor::SimSensor(const KnifeLibrary& knives, SensorParams p, std::uint64_t s
 }
 
 common::Wrench SimSensor::gravity_wrench(double q6) const noexcept {
+  return gravity_wrench_at(tool_rotation(q6));
+}
+
+common::Wrench SimSensor::to_sensor_axes(const common::Wrench& w) const noexcept {
+  if (!mounted_) return w;
+  return {mount_.transpose() * w.force_n, mount_.transpose() * w.torque_nm};
+}
+
+common::Wrench SimSensor::gravity_wrench_at(const Eigen::Matrix3d& r) const noexcept {
   // Everything hanging on the sensor, in the tool frame: the mount on the axis, the fruit knife
   // along +y_t, the serrated knife along -y_t, both in a plane lateral_offset along z_t.
-  const Eigen::Matrix3d r = tool_rotation(q6);
   const Vec3 g_tool = r.transpose() * Vec3(0, 0, -kG);
   const auto& fk = knives_.get(KnifeId::kFruit);
   const auto& sk = knives_.get(KnifeId::kSerrated);

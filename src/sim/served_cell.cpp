@@ -164,6 +164,19 @@ json ServedCell::control(const json& q) {
       j["ok"] = true;
       return j;
     }
+    if (cmd == "freedrive") {
+      // The operator turns the tool by hand to a static pose (robocut-ft-calib record).
+      const auto& rv = q.at("tilt_rotvec");
+      if (!rv.is_array() || rv.size() != 3 || !rv[0].is_number() || !rv[1].is_number() ||
+          !rv[2].is_number())
+        return {{"ok", false}, {"error", "freedrive needs tilt_rotvec: [rx, ry, rz] in rad"}};
+      const common::Vec3 v(rv[0].get<double>(), rv[1].get<double>(), rv[2].get<double>());
+      if (!v.allFinite() || v.norm() > M_PI)
+        return {{"ok", false}, {"error", "tilt_rotvec must be finite, at most pi rad"}};
+      if (!robot_->set_freedrive_tilt(v))
+        return {{"ok", false}, {"error", "freedrive refused: a program is running (stop it)"}};
+      return {{"ok", true}};
+    }
     if (cmd != "fault") return {{"ok", false}, {"error", "unknown command '" + cmd + "'"}};
     const std::string f = q.value("fault", "");
     auto& r = *robot_;

@@ -1,5 +1,6 @@
 #include "robocut/sim/sim_robot.hpp"
 
+#include <Eigen/Geometry>
 #include <charconv>
 #include <cmath>
 #include <string>
@@ -84,7 +85,7 @@ void SimRobot::output_value(std::string_view n, std::uint8_t* out) const {
   } else if (n == "actual_execution_time") {
     rtde::put_f64(out, 0.0002);
   } else if (n == "actual_TCP_pose" || n == "target_TCP_pose") {
-    const auto p = arm.pose();
+    const auto p = reported_pose();
     const double v[6] = {p.position_m.x(), p.position_m.y(), p.position_m.z(),
                          p.rotvec_rad.x(), p.rotvec_rad.y(), p.rotvec_rad.z()};
     put_vec6(out, v);
@@ -176,10 +177,39 @@ void SimRobot::write_command(std::int32_t cmd, std::int32_t seq, std::int32_t to
   for (int i = 0; i < regs::kParamCount; ++i) in_double_[regs::kParam0 + i] = p[i];
 }
 
+bool SimRobot::set_freedrive_tilt(const common::Vec3& rv) noexcept {
+  if (program_running_.load()) return false;
+  tilt_seq_.fetch_add(1, std::memory_order_acq_rel);
+  for (int i = 0; i < 3; ++i) tilt_[i].store(rv[i], std::memory_order_relaxed);
+  tilt_seq_.fetch_add(1, std::memory_order_acq_rel);
+  return true;
+}
+
+Eigen::Matrix3d SimRobot::tilt() const noexcept {
+  common::Vec3 rv;
+  for (;;) {
+    const std::uint32_t a = tilt_seq_.load(std::memory_order_acquire);
+    for (int i = 0; i < 3; ++i) rv[i] = tilt_[i].load(std::memory_order_relaxed);
+    if ((a & 1U) == 0 && tilt_seq_.load(std::memory_order_acquire) == a) break;
+  }
+  const double angle = rv.norm();
+  if (angle < 1e-12) return Eigen::Matrix3d::Identity();
+  return Eigen::AngleAxisd(angle, rv / angle).toRotationMatrix();
+}
+
+common::Pose SimRobot::reported_pose() const noexcept {
+  auto pose = plant_.arm().pose();
+  if (tilt_seq_.load(std::memory_order_acquire) != 0) {
+    const Eigen::AngleAxisd aa(tilt() * tool_rotation(plant_.arm().wrist()));
+    pose.rotvec_rad = aa.axis() * aa.angle();
+  }
+  return pose;
+}
+
 void SimRobot::fill_state(ur::RobotState& s) const noexcept {
   const auto& arm = plant_.arm();
   s.timestamp = t_.load();
-  const auto pose = arm.pose();
+  const auto pose = reported_pose();
   for (int i = 0; i < 3; ++i) {
     s.tcp_pose[i] = pose.position_m[i];
     s.tcp_pose[i + 3] = pose.rotvec_rad[i];
@@ -494,6 +524,18 @@ void SimRobot::cycle(double t, bool inputs_seen) {
     const common::Vec3 f =
         tool_rotation(plant_.arm().wrist()).transpose() * common::Vec3(0, -push, 0);
     for (auto& r : readings_) r.force_n += f;
+  }
+  if (tilt_seq_.load(std::memory_order_acquire) != 0) {
+    // Tilted in freedrive: the load hangs at the new orientation (the reading's gravity part
+    // swapped; nothing touches the knife while the operator holds it up).
+    const auto& sen = plant_.sensor();
+    const Eigen::Matrix3d r = tool_rotation(plant_.arm().wrist());
+    const common::Wrench now = sen.to_sensor_axes(sen.gravity_wrench_at(tilt() * r));
+    const common::Wrench was = sen.to_sensor_axes(sen.gravity_wrench_at(r));
+    for (auto& rd : readings_) {
+      rd.force_n += now.force_n - was.force_n;
+      rd.torque_nm += now.torque_nm - was.torque_nm;
+    }
   }
   std::array<std::int32_t, 6> c{};
   bool sat = false;

@@ -23,15 +23,20 @@ namespace robocut::test {
 struct Child {
   pid_t pid = -1;
   int out = -1;  // its stdout, when captured
-  Child(std::vector<std::string> argv, bool capture, const std::string& err_path) {
+  int in = -1;   // its stdin, when piped
+  Child(std::vector<std::string> argv, bool capture, const std::string& err_path,
+        bool pipe_stdin = false) {
     int fds[2] = {-1, -1};
+    int ins[2] = {-1, -1};
     if (capture && ::pipe(fds) != 0) throw std::runtime_error("pipe");
+    if (pipe_stdin && ::pipe(ins) != 0) throw std::runtime_error("pipe");
     std::vector<char*> a;
     for (auto& s : argv) a.push_back(s.data());
     a.push_back(nullptr);
     pid = ::fork();
     if (pid == 0) {
       if (capture) ::dup2(fds[1], STDOUT_FILENO);
+      if (pipe_stdin) ::dup2(ins[0], STDIN_FILENO);
       const int e = ::open(err_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
       if (e >= 0) ::dup2(e, STDERR_FILENO);
       ::execv(a[0], a.data());
@@ -41,6 +46,16 @@ struct Child {
       ::close(fds[1]);
       out = fds[0];
     }
+    if (pipe_stdin) {
+      ::close(ins[0]);
+      in = ins[1];
+    }
+  }
+  /// One line to its stdin.
+  void send_line(const std::string& s) {
+    const std::string l = s + "\n";
+    if (::write(in, l.data(), l.size()) != static_cast<ssize_t>(l.size()))
+      throw std::runtime_error("write to child stdin failed");
   }
   ~Child() { kill(SIGKILL); }
   void kill(int sig) {
@@ -51,6 +66,8 @@ struct Child {
     }
     if (out >= 0) ::close(out);
     out = -1;
+    if (in >= 0) ::close(in);
+    in = -1;
   }
   /// Its exit status once it has exited by itself (-1 after `timeout_s`; it is then killed).
   int wait_exit(double timeout_s) {

@@ -151,3 +151,55 @@ TEST(SensorChain, TheCalibrationIsReadFromTheSensorAndLoggedBesideTheConfiguredO
   // With 1000 counts/N the resting load would read 1000 times too large; the device's is used.
   EXPECT_LT(std::abs(idle_fz(*c)), 1.0);
 }
+
+namespace {
+
+double toml_mass(const std::string& path) {
+  std::smatch m;
+  const std::string t = slurp(path);
+  if (!std::regex_search(t, m, std::regex(R"(mass_kg = ([0-9.]+))")))
+    throw std::runtime_error("no mass_kg in " + path);
+  return std::stod(m[1].str());
+}
+
+}  // namespace
+
+TEST(SensorChain, RecordTakesAPoseAtEveryFreedriveTiltAndTheFitFindsTheMountsMass) {
+  const std::string dir = test::fresh_dir("ft-calib-record");
+  const std::string cfg = dir + "/live.toml";
+  Child sim(
+      {ROBOCUT_BIN_DIR "/robocut-sim", "--config", ROBOCUT_SOURCE_DIR "/firmware_cfg/robocut.toml",
+       "serve", "--control-stdin", "--rtde-port", "0", "--netft-port", "0", "--dashboard-port", "0",
+       "--primary-port", "0", "--write-config", cfg},
+      true, dir + "/sim.err", /*pipe_stdin=*/true);
+  ASSERT_GT(json::parse(sim.line()).value("netft_port", 0), 0);
+  test::relax(cfg, dir);
+  const int poses = 12;
+  Child rec(
+      {ROBOCUT_BIN_DIR "/robocut-ft-calib", "record", "--config", cfg, "-o", dir + "/poses.csv",
+       "--poses", std::to_string(poses), "--samples", "200", "--settle-s", "0.2", "--json"},
+      true, dir + "/record.err");
+  // Pose 1 is the tool as it hangs; then the operator tilts it about both horizontal axes.
+  json first = json::parse(rec.line());
+  ASSERT_EQ(first.value("pose", 0), 1) << slurp(dir + "/record.err");
+  for (int k = 2; k <= poses; ++k) {
+    const double a = 0.35 + 0.05 * k, th = 2.1 * k;  // 0.45..0.95 rad, spread around
+    json q{{"cmd", "freedrive"},
+           {"tilt_rotvec", {a * std::cos(th), a * std::sin(th), 0.1 * (k % 3)}}};
+    sim.send_line(q.dump());
+    ASSERT_TRUE(json::parse(sim.line()).value("ok", false));
+    const json p = json::parse(rec.line());
+    ASSERT_EQ(p.value("pose", 0), k) << slurp(dir + "/record.err");
+    EXPECT_EQ(p.value("samples", 0), 200);
+  }
+  const json done = json::parse(rec.line());
+  EXPECT_EQ(done.value("poses", 0), poses);
+  EXPECT_EQ(rec.wait_exit(30), 0) << slurp(dir + "/record.err");
+  // The fit of what was recorded against the simulated cell's true load.
+  const std::string fit_cmd = std::string(ROBOCUT_BIN_DIR "/robocut-ft-calib ") + dir +
+                              "/poses.csv -o " + dir + "/fitted.toml > " + dir + "/fit.out 2>&1";
+  ASSERT_EQ(std::system(fit_cmd.c_str()), 0) << slurp(dir + "/fit.out");
+  const std::string truth = write_gravity_file(test::fresh_dir("ft-calib-record-truth"));
+  const double m_fit = toml_mass(dir + "/fitted.toml"), m_true = toml_mass(truth);
+  EXPECT_NEAR(m_fit, m_true, 0.02 * m_true) << slurp(dir + "/fit.out");
+}

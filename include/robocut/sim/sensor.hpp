@@ -56,6 +56,10 @@ class SimSensor {
   void to_counts(const common::Wrench& w, std::int32_t counts[6], bool& saturated) const noexcept;
   /// The noiseless, bias-free gravity wrench for a wrist angle (for calibration tests).
   [[nodiscard]] common::Wrench gravity_wrench(double q6_rad) const noexcept;
+  /// The same for any tool-to-base rotation (the tool tilted in freedrive), in the tool frame.
+  [[nodiscard]] common::Wrench gravity_wrench_at(const Eigen::Matrix3d& r_bt) const noexcept;
+  /// A tool-frame wrench in the sensor's own axes (the adapter's rotation).
+  [[nodiscard]] common::Wrench to_sensor_axes(const common::Wrench& tool) const noexcept;
   [[nodiscard]] const SensorParams& params() const noexcept { return p_; }
   [[nodiscard]] common::Vec6 bias() const noexcept { return bias_; }
 

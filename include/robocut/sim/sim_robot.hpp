@@ -98,6 +98,11 @@ class SimRobot final : public RtdeBackend {
   /// A lateral push on the blade along the base y axis [N] (0: none), in the sensor's readings
   /// from the next cycle: what a hand or a jammed food does to the knife.
   void set_lateral_push(double fy_n) noexcept { push_fy_.store(fy_n, std::memory_order_relaxed); }
+  /// The operator turns the tool by hand in freedrive: the tool orientation becomes
+  /// rotvec(tilt) * the arm's, in the reported pose and in the load on the sensor, from the next
+  /// cycle; a zero vector puts it back. Refused (false) while a program runs: freedrive needs
+  /// the arm released, as on the real controller.
+  bool set_freedrive_tilt(const common::Vec3& rotvec_rad) noexcept;
 
   // ---- cell
   /// Put another food in the vise (sample `seed`), applied at the next cycle on the server
@@ -170,6 +175,12 @@ class SimRobot final : public RtdeBackend {
   double pending_gap_ = 0.02;
   std::atomic<int> foods_loaded_{0};
   std::atomic<double> push_fy_{0.0};
+  // Freedrive tilt (rotation vector) behind a sequence counter: odd while it is being written.
+  std::atomic<std::uint32_t> tilt_seq_{0};
+  std::atomic<double> tilt_[3]{};
+  [[nodiscard]] Eigen::Matrix3d tilt() const noexcept;
+  /// The arm's TCP pose with the freedrive tilt (what RTDE reports).
+  [[nodiscard]] common::Pose reported_pose() const noexcept;
   std::atomic<double> food_top_{0}, board_tcp_{0};
   std::atomic<double> edge_[2][3]{};
 };
