@@ -1,5 +1,7 @@
 #include "robocut/sim/lockstep_io.hpp"
 
+#include <map>
+#include <mutex>
 #include <stdexcept>
 
 #include "robocut/common/error.hpp"
@@ -28,14 +30,29 @@ LockstepIo::LockstepIo(const FoodLibrary& foods, const KnifeLibrary& knives,
 }
 
 void LockstepIo::start_program() {
-  const std::string path = firmware_path("robocut_control.script");
-  const auto p = parse_program(
-      ur::prepare_control_program(common::read_file(path), path, token_, stop_decel_));
-  if (!p.complete || p.error) {
-    throw FormatError(path + ": the control program does not compile: " +
-                      (p.error ? p.error->text : std::string("its end is missing")));
+  // The shipped program is read and compiled once per process and stop deceleration (a slice
+  // builds a cell, and the regex-based compile was a fifth of a short slice's cost); only the
+  // session token differs between cells, and the model carries it as a value.
+  static std::mutex mu;
+  static std::map<double, ProgramModel> compiled;
+  ProgramModel model;
+  {
+    const std::lock_guard<std::mutex> lock(mu);
+    auto it = compiled.find(stop_decel_);
+    if (it == compiled.end()) {
+      const std::string path = firmware_path("robocut_control.script");
+      const auto p = parse_program(
+          ur::prepare_control_program(common::read_file(path), path, token_, stop_decel_));
+      if (!p.complete || p.error) {
+        throw FormatError(path + ": the control program does not compile: " +
+                          (p.error ? p.error->text : std::string("its end is missing")));
+      }
+      it = compiled.emplace(stop_decel_, p.model).first;
+    }
+    model = it->second;
   }
-  if (const std::string why = robot_.request_program(p.model); !why.empty())
+  model.token = token_;
+  if (const std::string why = robot_.request_program(model); !why.empty())
     throw UsageError("the simulated controller cannot start the program: " + why);
 }
 
