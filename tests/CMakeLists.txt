@@ -151,7 +151,7 @@ robocut_test(daemon_test SOURCES daemon/control_loop_test.cpp daemon/api_test.cp
 robocut_test(replay_test SOURCES replay/replay_test.cpp DEPS robocut::replay robocut::sim)
 robocut_test(daemon_integration_test SOURCES daemon/daemon_integration_test.cpp
   daemon/restart_test.cpp daemon/robot_side_test.cpp daemon/hardening_test.cpp
-  daemon/io_identity_test.cpp daemon/sensor_chain_test.cpp
+  daemon/io_identity_test.cpp daemon/sensor_chain_test.cpp daemon/ctl_permission_test.cpp
   DEPS robocut::daemon robocut::sim LABELS integration)
 add_dependencies(daemon_integration_test robocutd robocutctl robocut-sim robocut-ft-calib)
 

@@ -8,7 +8,9 @@
 //   4  permission denied (motion commands need root or the configured group)
 //   5  busy (another motion holds the robot)
 //   64 usage error
+#include <grp.h>
 #include <sys/socket.h>
+#include <sys/stat.h>
 #include <sys/un.h>
 #include <unistd.h>
 #include <CLI/CLI.hpp>
@@ -57,7 +59,18 @@ class Connection {
       std::string hint;
       if (e == ENOENT || e == ECONNREFUSED)
         hint = " (is robocutd running? systemctl status robocutd; or pass --socket)";
-      if (e == EACCES) hint = " (the socket is for root and group robocut: add yourself to it)";
+      if (e == EACCES) {
+        // The daemon gives the socket to its command group, whatever it is configured as.
+        struct stat st {};
+        std::string owner = "its group", name = "GROUP";
+        if (::stat(path.c_str(), &st) == 0) {
+          const struct group* g = ::getgrgid(st.st_gid);
+          if (g != nullptr) name = g->gr_name;
+          owner = g != nullptr ? "group '" + name + "'" : "group " + std::to_string(st.st_gid);
+        }
+        hint = " (the socket is for root and " + owner + ": add yourself to it, e.g. usermod -aG " +
+               name + " $USER, then log in again)";
+      }
       throw Unreachable{"cannot connect to " + path + ": " + std::strerror(e) + hint};
     }
   }
