@@ -140,21 +140,27 @@ void NetFtUdpSource::run() {
   std::uint64_t rate_n = 0;
   bool have_rate = false;  // the first estimate comes after 0.25 s, then every second
   Rotation r_bs;
+  std::uint64_t stream_n = 0;  // records of the current request (a finite one ends by itself)
   using rt::bump;
 
   while (running_.load(std::memory_order_acquire)) {
     if (restart_req_.exchange(false)) {
       seq_.reset_stream();
+      stream_n = 0;
       if (rt_send_start()) bump(start_requests_);
     }
     pollfd p{fd_, POLLIN, 0};
     const int pr = ::poll(&p, 1, opt_.receive_timeout_ms);
     if (pr == 0) {
       // A silence: the stream stopped, or another client took it (the sensor streams to whoever
-      // asked last). Ask again, every time-out, as a fresh stream.
+      // asked last). Ask again, every time-out, as a fresh stream, unless a finite request has
+      // simply delivered all it asked for.
       bump(stale_);
-      seq_.reset_stream();
-      if (rt_send_start()) bump(start_requests_);
+      if (opt_.sample_count == 0 || stream_n < opt_.sample_count) {
+        seq_.reset_stream();
+        stream_n = 0;
+        if (rt_send_start()) bump(start_requests_);
+      }
       rate_hz_.store(0.0, std::memory_order_relaxed);
       have_rate = false;
       rate_t0 = clock.now_ns();
@@ -182,6 +188,7 @@ void NetFtUdpSource::run() {
         continue;
       }
       ++rate_n;  // the rate the sensor streams at, whether or not the sample can be used yet
+      ++stream_n;
       FtSample s;
       s.t_ns = now;
       s.sequence = r.rdt_sequence;

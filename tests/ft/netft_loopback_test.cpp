@@ -274,11 +274,34 @@ TEST(NetFtLoopback, BufferedModeCarriesSeveralRecordsPerDatagram) {
   o.port = server.port();
   o.buffered = true;
   o.sample_count = 800;
+  // The datagram count is the assertion: no silence on a loaded machine may restart the stream.
+  o.receive_timeout_ms = 5000;
   ft::NetFtUdpSource src(o);
   src.start();
   ASSERT_TRUE(wait_until([&] { return src.stats().received >= 800; }, 60));
   EXPECT_EQ(src.stats().lost, 0U);
   EXPECT_EQ(server.stats().datagrams_sent, 100U);
+}
+
+TEST(NetFtLoopback, AFiniteRequestThatDeliveredItsCountIsNotRequestedAgain) {
+  Synthetic syn;
+  sim::NetFtServerOptions so;
+  so.rate_hz = 1000;
+  sim::NetFtServer server(so, [&](std::int32_t c[6]) { syn(c); });
+  server.start();
+  ft::NetFtOptions o;
+  o.port = server.port();
+  o.sample_count = 50;
+  o.receive_timeout_ms = 20;
+  ft::NetFtUdpSource src(o);
+  src.start();
+  ASSERT_TRUE(wait_until([&] { return src.stats().received >= 50; }, 60));
+  // Silences follow (the sensor sent what was asked); each is counted, none re-requests.
+  const auto stale0 = src.stats().stale;
+  const auto commands0 = server.stats().commands;
+  ASSERT_TRUE(wait_until([&] { return src.stats().stale >= stale0 + 5; }, 60));
+  EXPECT_EQ(src.stats().received, 50U);
+  EXPECT_EQ(server.stats().commands, commands0) << "a finished request was sent again";
 }
 
 TEST(NetFtLoopback, SaturationAndSilenceKnobsAreReportedNotPassedOn) {
