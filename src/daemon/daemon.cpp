@@ -130,14 +130,16 @@ void Daemon::Impl::connect_sensor() {
   // (nothing is compensated, and no tare taken, before it has published one).
   sensor = ft::make_wrench_source(cfg.sensor, &t, &sensor_orientation);
   sensor->start();
-  // The filter is designed at the rate the sensor really streams at: measure it first.
+  // The filter is designed at the rate the sensor really streams at: measure it first, over a
+  // whole second (the second estimate; the first covers 0.25 s, which a burst at the start of
+  // the stream or a scheduling hiccup on a loaded machine moves by more than 10 %).
   const double want =
       cfg.sensor.transport == "can" ? cfg.sensor.can.rate_hz : cfg.sensor.netft.rate_hz;
   const auto t0 = clock.now_ns();
-  while (sensor->stats().rate_hz <= 0) {
-    if (clock.now_ns() - t0 > 3 * common::kNsPerS) {
+  while (sensor->stats().rate_estimates < 2 || sensor->stats().rate_hz <= 0) {
+    if (clock.now_ns() - t0 > 4 * common::kNsPerS) {
       throw IoError("the F/T sensor (" + cfg.sensor.transport +
-                    ") started but no sample rate could be measured within 3 s: it streams "
+                    ") started but no sample rate could be measured within 4 s: it streams "
                     "nothing, or intermittently (check the sensor and the network)");
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(10));

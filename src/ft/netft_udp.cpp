@@ -218,6 +218,7 @@ void NetFtUdpSource::run() {
     if (now - rate_t0 >= (have_rate ? common::kNsPerS : common::kNsPerS / 4)) {
       rate_hz_.store(static_cast<double>(rate_n) * 1e9 / static_cast<double>(now - rate_t0),
                      std::memory_order_relaxed);
+      rate_estimates_.fetch_add(1, std::memory_order_release);
       rate_t0 = now;
       rate_n = 0;
       have_rate = true;
@@ -242,6 +243,7 @@ FtStats NetFtUdpSource::stats() const {
   s.resyncs = resyncs_.load();
   s.start_requests = start_requests_.load();
   s.rate_hz = rate_hz_.load();
+  s.rate_estimates = rate_estimates_.load(std::memory_order_acquire);
   s.unoriented = cond_.unoriented();
   s.tares = cond_.tares();
   s.receive_buffer_bytes = rcvbuf_.load();

@@ -74,6 +74,7 @@ void CanWrenchSource::run() {
       if (now - rate_t0 >= (have_rate ? common::kNsPerS : common::kNsPerS / 4)) {
         measured_hz_.store(static_cast<double>(rate_n) * 1e9 / static_cast<double>(now - rate_t0),
                            std::memory_order_relaxed);
+        rate_estimates_.fetch_add(1, std::memory_order_release);
         rate_t0 = now;
         rate_n = 0;
         have_rate = true;
@@ -102,6 +103,7 @@ FtStats CanWrenchSource::stats() const {
   s.bus_restarts = restarts_.load();
   s.bus_off = bus_off_.load();
   s.rate_hz = measured_hz_.load();
+  s.rate_estimates = rate_estimates_.load(std::memory_order_acquire);
   return s;
 }
 

@@ -88,6 +88,7 @@ class NetFtUdpSource final : public WrenchSource {
   std::atomic<std::uint64_t> received_{0}, lost_{0}, reordered_{0}, duplicated_{0}, stalled_{0},
       backward_{0}, out_of_window_{0}, resyncs_{0}, start_requests_{0};
   std::atomic<double> rate_hz_{0};
+  std::atomic<std::uint64_t> rate_estimates_{0};
 };
 
 }  // namespace robocut::ft

@@ -61,6 +61,7 @@ class CanWrenchSource final : public WrenchSource {
   std::atomic<std::uint64_t> bus_errors_{0}, restarts_{0}, stale_frames_{0}, bad_{0};
   std::atomic<bool> bus_off_{false};
   std::atomic<double> measured_hz_{0};
+  std::atomic<std::uint64_t> rate_estimates_{0};
 };
 
 /// The source named by the configuration. With `thread`, a Net F/T source receives on a
