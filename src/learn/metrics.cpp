@@ -136,7 +136,8 @@ std::vector<SliceMetrics> metrics_from_log(const std::string& path, const Reward
 
 MetricsSummary summarise(const std::vector<SliceMetrics>& slices, int last_n) {
   MetricsSummary s;
-  const auto n = std::min<std::size_t>(slices.size(), static_cast<std::size_t>(std::max(last_n, 0)));
+  const auto n =
+      std::min<std::size_t>(slices.size(), static_cast<std::size_t>(std::max(last_n, 0)));
   if (n == 0) return s;
   s.slices = static_cast<int>(n);
   const auto first = slices.end() - static_cast<std::ptrdiff_t>(n);

@@ -8,8 +8,8 @@
 //   a slice that ends at the time-out has `timeout_penalty` subtracted on its last step.
 // Per slice: R = the mean of its step rewards (the paper's "average reward": per 0.1 s step, so a
 //   faster cut at the same energy scores higher); return = their sum; energy = the sum of the
-//   steps' |E^x| + |E^z| [J]; time = contact to the end of the cutting phase [s]; CR = diameter / time
-//   [cm/s]; CE = mean vertical cutting speed [cm/s] / energy [J]. Over the last 3 slices: the
+//   steps' |E^x| + |E^z| [J]; time = contact to the end of the cutting phase [s]; CR = diameter /
+//   time [cm/s]; CE = mean vertical cutting speed [cm/s] / energy [J]. Over the last 3 slices: the
 //   means of R and CR, and CE = mean speed / mean energy (the paper's "average vertical cutting
 //   speed divided by average energy").
 //
@@ -29,9 +29,9 @@ struct RewardParams {
   double k_energy_per_j = 100.0;     ///< K_e
   double k_progress_per_m = 1000.0;  ///< K_z
   double timeout_penalty = 10.0;
-  double gamma = 0.9;        ///< discount of the per-episode return that is reported beside R
-  int ticks_per_step = 10;   ///< control ticks per policy step (control.policy_decimation)
-  double timeout_s = 10.0;   ///< a slice whose cutting lasted this long ended at the time-out
+  double gamma = 0.9;       ///< discount of the per-episode return that is reported beside R
+  int ticks_per_step = 10;  ///< control ticks per policy step (control.policy_decimation)
+  double timeout_s = 10.0;  ///< a slice whose cutting lasted this long ended at the time-out
   static RewardParams from_config(const common::Config& cfg);
 };
 
@@ -46,14 +46,14 @@ struct StepSums {
 
 struct SliceMetrics {
   std::int32_t slice = -1;
-  bool cut = false;       ///< finished before the time-out (and without a fault)
-  bool faulted = false;   ///< the cutting phase ended in a fault
-  double time_s = 0;      ///< contact to the end of the cutting phase (incl. the press on the board)
-  double depth_m = 0;     ///< TCP descent while cutting
-  double energy_j = 0;    ///< sum over steps of |E^x| + |E^z|
+  bool cut = false;      ///< finished before the time-out (and without a fault)
+  bool faulted = false;  ///< the cutting phase ended in a fault
+  double time_s = 0;     ///< contact to the end of the cutting phase (incl. the press on the board)
+  double depth_m = 0;    ///< TCP descent while cutting
+  double energy_j = 0;   ///< sum over steps of |E^x| + |E^z|
   double work_x_j = 0, work_z_j = 0;  ///< E^x, E^z summed over the slice
-  double reward = 0;      ///< R of the slice: mean step reward (penalty included)
-  double return_sum = 0;  ///< sum of its step rewards (penalty included)
+  double reward = 0;                  ///< R of the slice: mean step reward (penalty included)
+  double return_sum = 0;              ///< sum of its step rewards (penalty included)
   int steps = 0;
   int episodes = 0;
   double discounted_return = 0;  ///< mean over its episodes of sum_k gamma^k r_k
