@@ -223,6 +223,8 @@ SequencerOutput Sequencer::rt_tick(const SequencerInput& in) noexcept {
           slice_t0_ = in.now_ns;
           ctrl_.reset(in.tcp_m[0], in.fz_n, -cfg_.approach_speed_mps, 0.0);
           cur_ = SliceStats{};
+          ep_reversals0_ = 0;
+          ep_t0_s_ = 0;
           board_t_ = -1;
           for (int i = 0; i < 3; ++i) last_pos_[i] = in.tcp_m[i];
           if (after_approach_ == Phase::kCutting) ++slice_;
@@ -257,22 +259,49 @@ SequencerOutput Sequencer::rt_tick(const SequencerInput& in) noexcept {
     }
 
     case Phase::kCutting: {
-      if (src_.policy != nullptr &&
-          ticks_in_phase_ % static_cast<std::uint64_t>(cfg_.policy_decimation) == 1) {
-        src_.policy(src_.ctx, in, sp_);
+      // Episodes completed before this tick: a row belongs to the episode whose stroke it
+      // finishes, and the next episode (and its first policy step) starts on the tick after.
+      const int episode = cur_.episodes;
+      const double dz = in.tcp_m[2] - last_pos_[2];
+      if (src_.policy != nullptr) {
+        const bool first = ticks_in_phase_ <= 1;
+        const bool new_episode = first || episode != policy_episode_;
+        if (new_episode || ticks_since_policy_ >= cfg_.policy_decimation) {
+          PolicyObservation ob;
+          ob.vx_mps = (in.tcp_m[0] - last_pos_[0]) / dt_;
+          ob.vz_mps = dz / dt_;
+          ob.fx_n = in.fx_n;
+          ob.fz_n = in.fz_n;
+          ob.sp = sp_;
+          ob.slice = slice_;
+          ob.episode = episode;
+          ob.slice_start = first;
+          ob.episode_start = new_episode;
+          src_.policy(src_.ctx, ob, sp_);
+          ticks_since_policy_ = 0;
+          policy_episode_ = episode;
+        }
+        ++ticks_since_policy_;
       }
       const auto c = ctrl_.rt_step(sp_, {in.fz_n, in.tcp_m[0]}, dt_);
       out.ctrl = c;
-      const double dz = in.tcp_m[2] - last_pos_[2];
       cur_.peak_fz_n = std::max(cur_.peak_fz_n, std::abs(in.fz_n));
       cur_.peak_fx_n = std::max(cur_.peak_fx_n, std::abs(in.fx_n));
       // Work split per axis (E^x, E^z of the paper), summed as magnitudes at the end.
       work_x_ += in.fx_n * (in.tcp_m[0] - last_pos_[0]);
       work_z_ += in.fz_n * dz;
       for (int i = 0; i < 3; ++i) last_pos_[i] = in.tcp_m[i];
-      cur_.episodes = c.vs_mps > 0 ? static_cast<int>(c.reversals / 2)
-                                   : static_cast<int>(t_slice / cfg_.chop_episode_s);
-      out.episode = cur_.episodes;
+      // An episode is one back-and-forth stroke (two reversals) while sawing, chop_episode_s
+      // while chopping; counted from where the last one ended, so it stays monotone when a
+      // policy switches between sawing and chopping.
+      const double ep_len = t_slice - ep_t0_s_;
+      if (c.reversals >= ep_reversals0_ + 2 || (c.vs_mps <= 0 && ep_len >= cfg_.chop_episode_s) ||
+          ep_len >= cfg_.episode_timeout_s) {
+        ++cur_.episodes;
+        ep_reversals0_ = c.reversals;
+        ep_t0_s_ = t_slice;
+      }
+      out.episode = episode;
       out.cmd.kind = MotionCommand::kSpeedL;
       out.cmd.v_mps[0] = c.vx_mps;
       out.cmd.v_mps[2] = c.vz_mps;

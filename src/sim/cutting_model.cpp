@@ -98,6 +98,7 @@ CuttingModel::CuttingModel(const FoodSample& food, const KnifeParams& knife, dou
 void CuttingModel::reset_cut() noexcept {
   c_ = 0;
   d_e_ = -1;
+  slip_ = 0;
   initiated_ = false;
 }
 
@@ -213,6 +214,16 @@ ContactForces CuttingModel::step(const ContactInput& in) noexcept {
   const double vx = in.vx_mps;
   const double speed2 = vx * vx + vz * vz;
 
+  // Dahl pre-sliding state of the horizontal drag: ds/dx = (1 - s sgn(dx)) / x_pre, integrated
+  // exactly over the step's travel. It replaces sgn(v_x) in every horizontal friction term.
+  const double dx = vx * in.dt_s;
+  if (dx > 0) {
+    slip_ = 1.0 - (1.0 - slip_) * std::exp(-dx * (1.0 / kPreSlide));
+  } else if (dx < 0) {
+    slip_ = -1.0 + (1.0 + slip_) * std::exp(dx * (1.0 / kPreSlide));
+  }
+  const double sx = slip_;
+
   // Flank friction from the contact of the previous step (explicit).
   double ffz = 0, ffx = 0;
   const double area = flank_area(std::min(d_e_, height_));
@@ -223,7 +234,7 @@ ContactForces CuttingModel::step(const ContactInput& in) noexcept {
     const double ff = p.mu * n + p.tau_a_pa * area;
     const double inv = ff / std::sqrt(kFrictionVel * kFrictionVel + speed2);
     ffz = inv * vz;
-    ffx = inv * vx;
+    ffx = inv * std::abs(vx) * sx;
   }
 
   // Quasi-static balance through the structure: k_s (depth - d) - ffz = G(d), with G the edge
@@ -302,7 +313,6 @@ ContactForces CuttingModel::step(const ContactInput& in) noexcept {
   out.push_z_n = f_edge + board + ffz;
 
   // Horizontal: edge drag, the slicing share of fracture work, flank and board friction.
-  const double sx = vx / std::sqrt(kEdgeVel * kEdgeVel + vx * vx);  // smooth sign(vx)
   double fx = knife_.edge_friction * f_edge * sx;
   if (out.advancing) {
     // xi / (1 + xi^2) = |vx| vz_eff / (vx^2 + vz_eff^2)

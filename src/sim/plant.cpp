@@ -96,6 +96,7 @@ void Plant::place_edge_above_food(double gap_m, double x_m) {
     in.depth_m = edge_depth_m();
     in.vz_down_mps = -v.z();
     in.vx_mps = v.x();
+    in.dt_s = dt;
     if (in.depth_m > -0.05) f = model.step(in);
   }
   // The food pushes back on the knife: up, and against the stroke. Built in registers and

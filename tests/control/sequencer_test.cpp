@@ -82,7 +82,7 @@ TEST(Sequencer, AStuckSliceEndsAtTheTimeOutWithoutAFault) {
   }
   EXPECT_TRUE(finished);
   EXPECT_FALSE(c.sequencer().last_slice().cut);
-  EXPECT_NEAR(c.sequencer().last_slice().time_s, 10.0, 0.02);
+  EXPECT_NEAR(c.sequencer().last_slice().time_s, test::config().safety.slice_timeout_s, 0.02);
 }
 
 TEST(Sequencer, ForceBeyondTheLimitLatchesAFaultStopsRetractsAndWaitsForReset) {

@@ -28,9 +28,12 @@ struct Expect {
 
 TEST(Replay, RecordedSessionsAreReproducedWithinTwoSidedBounds) {
   // Peaks include the press on the board at the end of the slice (about the target force).
-  for (const Expect& e : {Expect{"cucumber_fruit_chop", 1, 1.2, 2.5, 25.0, 40.0},
-                          Expect{"potato_serrated_saw", 1, 3.0, 6.5, 30.0, 55.0},
-                          Expect{"tofu_fruit_saw", 2, 1.2, 3.0, 15.0, 30.0}}) {
+  // Recorded with the admittance force loop (kp 0.6 mm/s per N, 1.2 cm/s limit): measured
+  // cucumber 2.89 s, potato 9.25 s (peak 28.8 N: the loop approaches the target from below),
+  // tofu 3.47 and 3.30 s.
+  for (const Expect& e : {Expect{"cucumber_fruit_chop", 1, 2.3, 3.6, 25.0, 40.0},
+                          Expect{"potato_serrated_saw", 1, 7.0, 12.0, 27.0, 55.0},
+                          Expect{"tofu_fruit_saw", 2, 2.6, 4.2, 15.0, 30.0}}) {
     const auto rep = replay::replay_session(session(e.name), test::config());
     EXPECT_FALSE(rep.diverged()) << e.name << ": "
                                  << (rep.divergences.empty() ? "" : rep.divergences[0].what);

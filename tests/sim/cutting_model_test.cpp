@@ -137,3 +137,50 @@ TEST(FoodSample, NominalDrawKeepsLibraryValues) {
   EXPECT_EQ(a.p.e_pa, base.e_pa);
   EXPECT_EQ(a.p.diameter_m, base.diameter_m);
 }
+
+// Sawing drag is tissue that sticks to the blade and shears before it slides (Dahl): reversing the
+// stroke does not flip the drag in one step; it changes sign over about a millimetre of travel.
+TEST(CuttingModel, SawingDragChangesSignOverTravelNotAtTheVelocityReversal) {
+  const auto s = nominal("potato");
+  CuttingModel m(s, robocut::test::knives().get(KnifeId::kSerrated), 30000);
+  double depth = 0.0;
+  ContactForces f{};
+  for (int i = 0; i < 2000; ++i) {  // 2 s down at 2 mm/s, sawing +x at 2 cm/s
+    depth += 2e-6;
+    f = m.step({depth, 0.002, 0.02});
+  }
+  ASSERT_GT(f.push_x_n, 1.0);
+  const double before = f.push_x_n;
+  // An instant reversal to -2 cm/s (harsher than any arm): one step later the drag still points
+  // the old way, and it takes more than 20 steps (0.4 mm of travel) to reach -80 %.
+  depth += 2e-6;
+  f = m.step({depth, 0.002, -0.02});
+  EXPECT_GT(f.push_x_n, 0.5 * before);
+  int steps = 1;
+  while (f.push_x_n > -0.8 * before && steps < 1000) {
+    depth += 2e-6;
+    f = m.step({depth, 0.002, -0.02});
+    ++steps;
+  }
+  EXPECT_GT(steps, 20);
+  EXPECT_LT(steps, 200);  // but it does reverse: about 1.1 mm, 57 steps at 2 cm/s
+}
+
+// Flank friction grows with the contact area: at constant speed through a block (constant chord)
+// the vertical resistance is larger deep in the cut than near the top.
+TEST(CuttingModel, VerticalResistanceAtConstantSpeedGrowsWithDepthInABlock) {
+  for (const char* id : {"cheese", "butter", "tofu"}) {
+    const auto s = nominal(id);
+    CuttingModel m(s, robocut::test::knives().get(KnifeId::kFruit), 30000);
+    const double h = m.height_m();
+    double depth = 0.0, f_quarter = 0, f_three_quarters = 0;
+    for (int i = 0; i < 100000 && depth < 0.8 * h; ++i) {
+      depth += 5e-6;  // 5 mm/s at 1 kHz
+      const auto f = m.step({depth, 0.005, 0.0});
+      if (f_quarter == 0 && m.crack_m() > 0.25 * h) f_quarter = f.push_z_n;
+      if (m.crack_m() > 0.75 * h) f_three_quarters = f.push_z_n;
+    }
+    ASSERT_GT(f_quarter, 0) << id;
+    EXPECT_GT(f_three_quarters, 1.1 * f_quarter) << id;
+  }
+}

@@ -58,8 +58,8 @@ struct SensorConfig {
 };
 
 struct ForcePidConfig {
-  double kp = 0.002;                 ///< [m/s per N] of force error
-  double ki = 0.004;                 ///< [m/s per N s]
+  double kp = 0.0006;                ///< [m/s per N] of force error
+  double ki = 0.0;                   ///< [m/s per N s]
   double kd = 0.0;                   ///< [m/s per N/s]
   double derivative_cutoff_hz = 10;  ///< low-pass on the measurement used by the D term
   double integral_limit_mps = 0.02;  ///< anti-windup bound on Ki * integral [m/s]
@@ -76,7 +76,7 @@ struct ControlConfig {
   double target_force_min_n = -30.0;  ///< Fz~ lower bound (paper: -30 N)
   double target_force_max_n = 0.0;    ///< Fz~ upper bound
   double saw_speed_max_cm_s = 2.0;    ///< Vs~ upper bound (paper: 2 cm/s)
-  double max_speed_z_mps = 0.02;      ///< commanded vertical speed limit
+  double max_speed_z_mps = 0.012;     ///< commanded vertical speed limit
   double max_accel_z_mps2 = 0.5;      ///< commanded vertical acceleration limit
   double max_speed_x_mps = 0.05;      ///< commanded sawing speed limit
   double max_accel_x_mps2 = 1.0;      ///< commanded sawing acceleration limit
@@ -93,7 +93,7 @@ struct SafetyConfig {
                                   ///< at the 0.2 m edge is 12 N m)
   double sensor_max_age_ms = 20.0;  ///< sensor sample older than this latches sensor_stale
   double robot_max_age_ms = 20.0;   ///< robot state older than this latches robot_stale
-  double slice_timeout_s = 10.0;    ///< a slice taking longer is a fault (paper: 10 s)
+  double slice_timeout_s = 20.0;    ///< a slice not through by then ends as stuck
   std::array<double, 3> workspace_min_m{-0.8, -0.8, -0.05};
   std::array<double, 3> workspace_max_m{0.8, 0.8, 0.8};  ///< box for the knife's edge
   double blackbox_seconds = 5.0;                         ///< state kept for the fault dump

@@ -40,9 +40,10 @@ struct SequencerConfig {
   /// At the board the knife presses on until the force target is met against it, at most this
   /// long: the paper's "the knife touches the cutting board", and no skin left uncut below.
   double board_dwell_s = 0.25;
-  double slice_timeout_s = 10.0;  ///< a slice not through by then ends as "stuck" (paper)
-  double chop_episode_s = 2.0;    ///< episode length when Vs~ = 0 (no strokes to count)
-  int policy_decimation = 10;     ///< set-points may change every Nth tick (10 Hz)
+  double slice_timeout_s = 20.0;    ///< a slice not through by then ends as "stuck"
+  double chop_episode_s = 2.0;      ///< episode length when Vs~ = 0 (no strokes to count)
+  double episode_timeout_s = 10.0;  ///< an episode (a slow stroke) ends after this (paper: 10 s)
+  int policy_decimation = 10;       ///< set-points may change every Nth tick (10 Hz)
   double wrist_speed_rps = 1.0;
   double wrist_tolerance_rad = 0.01;
   double wrist_min_rad = -6.283185307179586, wrist_max_rad = 6.283185307179586;
@@ -98,11 +99,27 @@ struct SequencerOutput {
   bool trial_finished = false;  ///< this tick ended a trial cut (samples in trial())
 };
 
-/// The set-point source while cutting: a fixed policy or the learner, asked at the policy rate.
+/// What the policy sees at a policy tick: the paper's observation [v_x, v_z, f_x, f_z, Fz~, Vs~]
+/// plus where in the slice it is.
+struct PolicyObservation {
+  double vx_mps = 0, vz_mps = 0;  ///< TCP velocity, base frame (up positive), over the last tick
+  double fx_n = 0, fz_n = 0;      ///< measured force, task frame (pressing down < 0)
+  SetPoints sp;                   ///< the set-points in force
+  int slice = 0;                  ///< slice number (1-based)
+  int episode = 0;                ///< episodes completed in this slice before this tick
+  bool slice_start = false;       ///< first policy tick of the slice
+  bool episode_start = false;     ///< first policy tick of an episode (the slice's first too)
+};
+
+/// The set-point source while cutting: a fixed policy or the learner. The policy is asked on the
+/// first cutting tick, every `policy_decimation` ticks after, and on the first tick of each
+/// episode (restarting the count), so a policy step never straddles two episodes: the same steps
+/// the reward meter (learn/metrics.hpp) closes.
 struct SetPointSource {
   SetPoints fixed{-30.0, 0.0};
-  /// Optional: called at every policy tick with the current observation; may change `sp`.
-  void (*policy)(void* ctx, const SequencerInput& in, SetPoints& sp) = nullptr;
+  /// Optional: called at every policy tick; may change `sp` (clamped, with a limit flag, by the
+  /// controller). Runs on the control thread: RT-safe.
+  void (*policy)(void* ctx, const PolicyObservation& obs, SetPoints& sp) = nullptr;
   void* ctx = nullptr;
 };
 
@@ -163,6 +180,10 @@ class Sequencer {
   double contact_z_ = 0;
   common::TimeNs slice_t0_ = 0;
   std::uint64_t ticks_in_phase_ = 0;
+  int ticks_since_policy_ = 0;       // cutting ticks since the policy was last asked
+  int policy_episode_ = 0;           // episode at that call
+  std::uint32_t ep_reversals0_ = 0;  // controller reversals when this episode began
+  double ep_t0_s_ = 0;               // slice time when this episode began
   SetPoints sp_{};
   SetPointSource src_{};
   int trial_target_ = 200;

@@ -34,6 +34,7 @@ struct ContactInput {
   double depth_m = 0;      ///< nominal edge depth below the top (TCP-side, before compliance)
   double vz_down_mps = 0;  ///< edge velocity, positive downward
   double vx_mps = 0;       ///< edge velocity along the blade (sawing)
+  double dt_s = 1e-3;      ///< length of the step [s] (the plant's physics step)
 };
 
 /// Forces the knife applies to the food and board (push positive down, x along +x).
@@ -71,7 +72,10 @@ class CuttingModel {
   static constexpr double kFrictionScale = 0.01;  ///< lambda_f
   static constexpr double kMinPushSpeed = 5e-4;   ///< floor of v_z in the slice-push ratio [m/s]
   static constexpr double kFrictionVel = 1e-4;    ///< regularisation speed of friction [m/s]
-  static constexpr double kEdgeVel = 1e-3;        ///< regularisation speed of edge drag [m/s]
+  /// Pre-sliding displacement of the horizontal drag [m]: tissue stuck to the blade shears
+  /// elastically over this travel before it slides (Dahl's law), so the drag changes sign
+  /// smoothly over the first ~1 mm of a new stroke instead of at the velocity reversal.
+  static constexpr double kPreSlide = 5e-4;
 
  private:
   [[nodiscard]] double chord(double s) const noexcept;
@@ -109,6 +113,7 @@ class CuttingModel {
   double height_;
   double c_ = 0;     // crack depth [m]
   double d_e_ = -1;  // edge depth after compliance [m]
+  double slip_ = 0;  // Dahl state of the horizontal drag, in [-1, 1] (sign of the sliding)
   bool initiated_ = false;
 };
 

@@ -22,7 +22,7 @@ struct SliceSpec {
   double vs_cm_s = 1.0;     ///< sawing speed Vs~ [cm/s]
   std::uint64_t seed = 1;   ///< food sample, heterogeneity and sensor noise
   bool randomise = true;    ///< per-sample variability on
-  double timeout_s = 10.0;  ///< a slice not through by then is "stuck" (paper: 10 s)
+  double timeout_s = 20.0;  ///< a slice not through by then is "stuck" (safety.slice_timeout_s)
 };
 
 /// A measured sample at the control rate (task frame: pressing down reads negative).
