@@ -35,8 +35,8 @@ robocut_module(control
   DEPS robocut::common robocut::ft)
 
 robocut_module(learn
-  SOURCES learn/metrics.cpp
-  DEPS robocut::common robocut::log)
+  SOURCES learn/metrics.cpp learn/mlp.cpp learn/ppo.cpp learn/model_file.cpp learn/agent.cpp
+  DEPS robocut::common robocut::log robocut::rt robocut::control NLopt::nlopt)
 
 robocut_module(ur
   SOURCES ur/rtde_codec.cpp ur/robot_state.cpp ur/rtde_client.cpp ur/dashboard_client.cpp
@@ -64,8 +64,8 @@ set_source_files_properties(sim/cutting_model.cpp sim/arm.cpp sim/sensor.cpp sim
 target_compile_options(robocut_sim PRIVATE -fno-math-errno)
 
 robocut_module(eval
-  SOURCES eval/knife_experiment.cpp eval/sweep.cpp
-  DEPS robocut::knife robocut::sim)
+  SOURCES eval/knife_experiment.cpp eval/sweep.cpp eval/ppo_training.cpp
+  DEPS robocut::knife robocut::sim robocut::learn)
 
 robocut_module(replay
   SOURCES replay/replay.cpp replay/cell_metadata.cpp

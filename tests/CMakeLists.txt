@@ -29,7 +29,7 @@ robocut_test(log_test
   SOURCES log/session_log_test.cpp log/session_recorder_test.cpp
   DEPS robocut::log)
 
-robocut_test(learn_test SOURCES learn/metrics_test.cpp DEPS robocut::learn)
+robocut_test(learn_test SOURCES learn/metrics_test.cpp learn/ppo_test.cpp DEPS robocut::learn)
 
 # Real-time allocation checks: the RTSan runtime from libclang-rt-19-dev, linked whole into the
 # test binary (g++ has no -fsanitize=realtime; we bracket RT sections with __rtsan_realtime_enter
@@ -51,7 +51,7 @@ if(ROBOCUT_RTSAN_TESTS AND NOT ROBOCUT_SANITIZE)
   endfunction()
   robocut_rtsan_test(rt_alloc_test SOURCES rt/rt_alloc_test.cpp DEPS robocut::rt robocut::log)
   robocut_rtsan_test(control_alloc_test SOURCES control/control_alloc_test.cpp
-    DEPS robocut::sim robocut::knife)
+    DEPS robocut::sim robocut::knife robocut::eval)
   robocut_rtsan_test(control_loop_alloc_test SOURCES daemon/control_loop_alloc_test.cpp
     DEPS robocut::daemon robocut::sim)
 endif()
@@ -91,6 +91,7 @@ robocut_test(sim_behaviour_test SOURCES sim/behaviour_test.cpp DEPS robocut::sim
 robocut_test(knife_test SOURCES knife/knife_test.cpp DEPS robocut::knife)
 robocut_test(knife_experiment_test SOURCES eval/knife_experiment_test.cpp DEPS robocut::eval)
 robocut_test(sweep_test SOURCES eval/sweep_test.cpp DEPS robocut::eval)
+robocut_test(ppo_training_test SOURCES eval/ppo_training_test.cpp DEPS robocut::eval)
 robocut_test(ft_protocol_test SOURCES ft/rdt_test.cpp ft/can_test.cpp ft/netft_http_test.cpp
   DEPS robocut::ft)
 robocut_test(ft_loopback_test SOURCES ft/netft_loopback_test.cpp DEPS robocut::ft robocut::sim

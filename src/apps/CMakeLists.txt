@@ -16,6 +16,8 @@ robocut_app(robocut-sim SOURCES sim_main.cpp
 target_compile_definitions(robocut-sim PRIVATE ROBOCUT_TOOLS_DIR="${PROJECT_SOURCE_DIR}/tools")
 # robocutd --sim starts robocut-sim serve: build it with the daemon.
 add_dependencies(robocutd robocut-sim)
+robocut_app(robocut-learn SOURCES learn_main.cpp
+  DEPS robocut::eval CLI11::CLI11 nlohmann_json::nlohmann_json)
 robocut_app(robocut-knife SOURCES knife_main.cpp
   DEPS robocut::eval CLI11::CLI11 nlohmann_json::nlohmann_json)
 robocut_app(robocut-ft-calib SOURCES ft_calib_main.cpp ft_calib_record.cpp

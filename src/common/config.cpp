@@ -141,6 +141,29 @@ Config read_all(const toml::table& root, const std::string& file) {
     s.finish();
   }
   {
+    Section s = top.sub("learn");
+    auto& l = c.learn;
+    s.integer("hidden_layers", l.hidden_layers, 1, 8);
+    s.integer("hidden_units", l.hidden_units, 4, 1024);
+    s.integer("epochs", l.epochs, 1, 100);
+    s.integer("minibatch", l.minibatch, 1, 4096);
+    s.number("learning_rate", l.learning_rate, 1e-7, 1.0);
+    s.number("lr_decay", l.lr_decay, 0.01, 1.0);
+    s.integer("lr_decay_every_epochs", l.lr_decay_every_epochs, 1, 1'000'000);
+    s.number("clip", l.clip, 0.01, 1.0);
+    s.number("gae_lambda", l.gae_lambda, 0.0, 1.0);
+    s.number("entropy_coef", l.entropy_coef, 0.0, 1.0);
+    s.number("value_coef", l.value_coef, 0.0, 10.0);
+    s.number("max_grad_norm", l.max_grad_norm, 1e-3, 100.0);
+    s.number("target_kl", l.target_kl, 1e-4, 10.0);
+    s.number("obs_clip", l.obs_clip, 0.5, 100.0);
+    s.integer("random_init_episodes", l.random_init_episodes, 0, 1000);
+    s.number("fz_unit_n", l.fz_unit_n, 0.01, 30.0);
+    s.number("vs_unit_cm_s", l.vs_unit_cm_s, 0.001, 2.0);
+    s.integer("seed", l.seed, 0, 2'147'483'647);
+    s.finish();
+  }
+  {
     Section s = top.sub("safety");
     auto& z = c.safety;
     s.number("force_limit_n", z.force_limit_n, 1.0, 200.0);
@@ -338,6 +361,24 @@ std::string to_toml(const Config& c) {
                              {"k_progress_per_m", c.reward.k_progress_per_m},
                              {"timeout_penalty", c.reward.timeout_penalty},
                              {"gamma", c.reward.gamma}}},
+      {"learn", toml::table{{"hidden_layers", c.learn.hidden_layers},
+                            {"hidden_units", c.learn.hidden_units},
+                            {"epochs", c.learn.epochs},
+                            {"minibatch", c.learn.minibatch},
+                            {"learning_rate", c.learn.learning_rate},
+                            {"lr_decay", c.learn.lr_decay},
+                            {"lr_decay_every_epochs", c.learn.lr_decay_every_epochs},
+                            {"clip", c.learn.clip},
+                            {"gae_lambda", c.learn.gae_lambda},
+                            {"entropy_coef", c.learn.entropy_coef},
+                            {"value_coef", c.learn.value_coef},
+                            {"max_grad_norm", c.learn.max_grad_norm},
+                            {"target_kl", c.learn.target_kl},
+                            {"obs_clip", c.learn.obs_clip},
+                            {"random_init_episodes", c.learn.random_init_episodes},
+                            {"fz_unit_n", c.learn.fz_unit_n},
+                            {"vs_unit_cm_s", c.learn.vs_unit_cm_s},
+                            {"seed", c.learn.seed}}},
       {"cell",
        toml::table{
            {"start_edge_m", arr3(c.cell.start_edge_m)},

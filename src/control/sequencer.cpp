@@ -278,7 +278,10 @@ SequencerOutput Sequencer::rt_tick(const SequencerInput& in) noexcept {
           ob.slice_start = first;
           ob.episode_start = new_episode;
           src_.policy(src_.ctx, ob, sp_);
-          ticks_since_policy_ = 0;
+          // The contact tick's row (phase cutting, before the first policy tick) opens the
+          // slice's first step in the reward meter: count it, so the meter's 10-row steps and
+          // the policy's steps end on the same rows.
+          ticks_since_policy_ = first ? 1 : 0;
           policy_episode_ = episode;
         }
         ++ticks_since_policy_;

@@ -124,3 +124,60 @@ TEST(ControlAlloc, WholeSessionOfTheControlStepAllocatesNothing) {
   EXPECT_EQ(out.phase, common::Phase::kDone);
   EXPECT_EQ(c.sequencer().slices_done(), 3);
 }
+
+#include "robocut/eval/ppo_training.hpp"
+#include "robocut/learn/agent.hpp"
+#include "robocut/learn/ppo.hpp"
+
+// A whole learning session in lockstep: the control step with the PPO agent as its set-point
+// source (actor inference, sampling, reward meter, transitions into the ring, weight adoption at
+// episode starts) runs inside the RTSan section on every tick; the learner's update and the
+// publication of new weights run outside it, between ticks, as on the learner thread.
+TEST(ControlAlloc, APpoLearningSessionInLockstepAllocatesNothingOnTheControlPath) {
+  const auto& cfg = test::config();
+  sim::LockstepCell cell(test::foods(), test::knives(), cfg, "cucumber", 2, sim::KnifeId::kFruit);
+  learn::Ppo ppo(cfg.learn, cfg.reward.gamma);
+  learn::PolicyMailbox box(cfg.learn);
+  box.write_slot().actor.copy_from(ppo.actor());
+  box.publish();
+  rt::SpscRing<learn::AgentEvent> ring(4096);
+  learn::AgentOptions ao;
+  learn::PolicyAgent agent(cfg, box, &ring, ao, cell.plant().food_top_z_m());
+  ASSERT_TRUE(cell.sequencer().request_cut(3, agent.source({-30.0, 0.0})));
+  learn::Episode ep;
+  ep.steps.reserve(512);
+  int updates = 0, ticks = 0;
+  common::Phase ph = common::Phase::kIdle;
+  while (ph != common::Phase::kDone && ph != common::Phase::kFault && ticks < 20000) {
+    {
+      test::RtSection rt;
+      const auto& o = cell.rt_tick();
+      agent.rt_on_row(sim::log_record(o, cell.time_s()));
+      ph = o.seq.phase;
+    }
+    ++ticks;
+    learn::AgentEvent e;
+    while (ring.try_pop(e)) {
+      if (e.kind == learn::AgentEvent::Kind::kStep) {
+        ep.steps.push_back(e.step);
+        continue;
+      }
+      ep.next_obs = e.next_obs;
+      ep.terminal = e.terminal;
+      if (!ep.steps.empty()) {
+        ppo.update(ep);
+        ++updates;
+      }
+      ep.steps.clear();
+      auto& slot = box.write_slot();
+      slot.actor.copy_from(ppo.actor());
+      slot.trained_episodes = ppo.episodes;
+      box.publish();
+    }
+  }
+  EXPECT_EQ(ph, common::Phase::kDone);
+  EXPECT_EQ(cell.sequencer().slices_done(), 3);
+  EXPECT_GE(updates, 3);
+  EXPECT_GE(agent.stats().adopted.load(), 2);  // new weights taken at episode starts
+  EXPECT_GT(agent.stats().steps.load(), 30);
+}

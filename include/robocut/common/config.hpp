@@ -149,10 +149,32 @@ struct PathsConfig {
 /// The paper's per-step reward r = -k_e (|E^x| + |E^z|) + k_z dz (docs/metrics.md: values and
 /// why). Units: k_e per joule, k_z per metre of downward progress, the penalty in reward units.
 struct RewardConfig {
-  double k_energy_per_j = 100.0;     ///< K_e: 10 mJ in a step costs 1
+  double k_energy_per_j = 10.0;      ///< K_e: 100 mJ in a step costs 1
   double k_progress_per_m = 1000.0;  ///< K_z: 1 mm down in a step (1 cm/s) earns 1
   double timeout_penalty = 10.0;     ///< subtracted on the step that ends a slice at the time-out
   double gamma = 0.9;                ///< discount of the reported per-episode return (PPO's)
+};
+
+/// The PPO set-point tuner (docs/learning.md: every value, and where it comes from).
+struct LearnConfig {
+  int hidden_layers = 3;            ///< paper: 3 hidden layers
+  int hidden_units = 128;           ///< paper: 128 units, ReLU
+  int epochs = 10;                  ///< paper: 10 epochs per update (one update per episode)
+  int minibatch = 64;               ///< paper: batch 64
+  double learning_rate = 1e-3;      ///< paper: Adam, 1e-3
+  double lr_decay = 0.3;            ///< paper: x0.3 ...
+  int lr_decay_every_epochs = 500;  ///< ... every 500 epochs = 50 updates (docs/learning.md)
+  double clip = 0.2;                ///< paper: clip 0.2
+  double gae_lambda = 0.95;         ///< paper: lambda 0.95 (gamma is reward.gamma, 0.9)
+  double entropy_coef = 0.01;       ///< entropy bonus
+  double value_coef = 0.5;          ///< weight of the value loss
+  double max_grad_norm = 0.5;       ///< global gradient-norm clip
+  double target_kl = 0.02;  ///< an epoch whose approximate KL exceeds 1.5 x this stops the update
+  double obs_clip = 5.0;    ///< normalised observations are clipped to +-this
+  int random_init_episodes = 5;  ///< paper: random initial set-points for the first 5 episodes
+  double fz_unit_n = 2.0;        ///< one action unit on Fz~ [N]
+  double vs_unit_cm_s = 0.2;     ///< one action unit on Vs~ [cm/s]
+  int seed = 1;                  ///< initial weights and action sampling
 };
 
 struct Config {
@@ -162,6 +184,7 @@ struct Config {
   ControlConfig control;
   SafetyConfig safety;
   RewardConfig reward;
+  LearnConfig learn;
   CellConfig cell;
   ThreadsConfig threads;
   PathsConfig paths;

@@ -26,7 +26,7 @@
 namespace robocut::learn {
 
 struct RewardParams {
-  double k_energy_per_j = 100.0;     ///< K_e
+  double k_energy_per_j = 10.0;      ///< K_e
   double k_progress_per_m = 1000.0;  ///< K_z
   double timeout_penalty = 10.0;
   double gamma = 0.9;       ///< discount of the per-episode return that is reported beside R

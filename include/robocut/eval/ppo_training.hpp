@@ -1,0 +1,69 @@
+// PPO training and evaluation in lockstep: the daemon's control step (sim::LockstepCell) with the
+// PolicyAgent as its set-point source, and the learner's side (learn::Ppo) run between ticks, on
+// the same hand-off the daemon uses (an SPSC ring of transitions, a triple buffer of weights
+// adopted at episode starts). One food item, `slices` slices in one cut request (approach,
+// cut, retract, advance), a fresh cross-section per slice.
+#pragma once
+
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "robocut/learn/metrics.hpp"
+#include "robocut/learn/ppo.hpp"
+#include "robocut/sim/lockstep.hpp"
+
+namespace robocut::eval {
+
+struct TrainSpec {
+  std::string food;
+  sim::KnifeId knife = sim::KnifeId::kFruit;
+  int slices = 10;
+  std::uint64_t seed = 1;  ///< food sample, sensor noise and action sampling
+  bool randomise = true;
+  bool frozen = false;  ///< run the policy without learning
+  bool greedy = false;  ///< take the most probable action (evaluation)
+};
+
+struct EpisodeRecord {
+  int slice = 0, episode = 0;
+  int steps = 0;
+  double episode_return = 0;
+  double entropy = 0;  ///< mean policy entropy over the episode's steps
+  bool terminal = false;
+  bool updated = false;  ///< a PPO update ran on it
+  learn::UpdateStats update;
+  double next_fz_n = 0, next_vs_cm_s = 0;  ///< initial set-points published for later episodes
+};
+
+/// Converged at slice k (1-based) when over slices k-2..k the R values lie within 10 % (or
+/// 0.05) of their mean and the mean policy entropy of each is below 0.7 nats (ln 4 = 1.39
+/// is uniform over the four actions; at a corner of the box two actions are both clamped no-ops,
+/// so a converged policy may keep ln 2 = 0.69 between them): the paper's "reward flat, entropy
+/// low".
+struct Convergence {
+  int slice = -1;  ///< -1: not converged
+  static constexpr double kRewardBand = 0.10, kRewardAbs = 0.05, kEntropy = 0.7;
+};
+
+struct TrainResult {
+  std::vector<learn::SliceMetrics> slices;
+  std::vector<double> slice_entropy;  ///< mean policy entropy per slice
+  std::vector<EpisodeRecord> episodes;
+  learn::MetricsSummary last3;
+  Convergence convergence;
+  std::int64_t dropped = 0;  ///< transitions the ring refused (0 unless something is wrong)
+  double wall_s = 0;
+  double sim_s = 0;
+  common::Fault fault = common::Fault::kNone;
+};
+
+/// The paper's convergence test over per-slice R and entropy (see Convergence).
+int convergence_slice(const std::vector<learn::SliceMetrics>& s, const std::vector<double>& ent);
+
+/// Train (or run, with spec.frozen) `ppo` on `spec.slices` slices of one food. `progress` is
+/// called after every slice with (slices done, its metrics).
+TrainResult run_ppo(const sim::Lockstep& ls, learn::Ppo& ppo, const TrainSpec& spec,
+                    const std::function<void(int, const learn::SliceMetrics&)>& progress = {});
+
+}  // namespace robocut::eval

@@ -1,0 +1,212 @@
+// robocut-learn: the PPO set-point tuner in lockstep (train, run), through the daemon's control
+// step and the same agent/learner hand-off (docs/learning.md).
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+
+#include <unistd.h>
+
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+
+#include "robocut/common/config.hpp"
+#include "robocut/common/error.hpp"
+#include "robocut/common/version.hpp"
+#include "robocut/eval/ppo_training.hpp"
+#include "robocut/learn/model_file.hpp"
+#include "robocut/sim/food.hpp"
+
+using namespace robocut;
+using nlohmann::json;
+
+namespace {
+
+constexpr int kExitOk = 0;
+constexpr int kExitError = 1;
+constexpr int kExitUsage = 2;
+
+void progress_bar(int done, int total, const learn::SliceMetrics& m) {
+  if (isatty(fileno(stderr)) == 0) {
+    std::fprintf(stderr, "slice %d/%d: R %.3f, %s in %.2f s\n", done, total, m.reward,
+                 m.cut ? "cut" : (m.faulted ? "fault" : "stuck"), m.time_s);
+    return;
+  }
+  const int w = 30, fill = done * w / total;
+  std::fprintf(stderr, "\r[%.*s%*s] slice %d/%d  R %.3f  %s %.2f s   ", fill,
+               "==============================", w - fill, "", done, total, m.reward,
+               m.cut ? "cut" : "stuck", m.time_s);
+  if (done == total) std::fprintf(stderr, "\n");
+}
+
+json slice_json(const learn::SliceMetrics& m, double entropy) {
+  return {
+      {"slice", m.slice},     {"cut", m.cut},           {"faulted", m.faulted},
+      {"reward", m.reward},   {"return", m.return_sum}, {"discounted_return", m.discounted_return},
+      {"time_s", m.time_s},   {"energy_j", m.energy_j}, {"ce", m.ce},
+      {"cr_cm_s", m.cr_cm_s}, {"episodes", m.episodes}, {"steps", m.steps},
+      {"entropy", entropy}};
+}
+
+void write_curve(const std::string& path, const eval::TrainResult& r) {
+  std::ofstream f(path);
+  if (!f) throw IoError("cannot write the learning curve " + path);
+  f << "slice,episode,steps,return,entropy,terminal,updated,epochs,kl_stop,approx_kl,"
+       "policy_loss,value_loss,update_entropy,explained_variance,lr,update_ms,next_fz_n,"
+       "next_vs_cm_s\n";
+  for (const auto& e : r.episodes) {
+    const auto& u = e.update;
+    f << e.slice << ',' << e.episode << ',' << e.steps << ',' << e.episode_return << ','
+      << e.entropy << ',' << (e.terminal ? 1 : 0) << ',' << (e.updated ? 1 : 0) << ',' << u.epochs
+      << ',' << (u.kl_stop ? 1 : 0) << ',' << u.approx_kl << ',' << u.policy_loss << ','
+      << u.value_loss << ',' << u.entropy << ',' << u.explained_variance << ',' << u.lr << ','
+      << u.update_ms << ',' << e.next_fz_n << ',' << e.next_vs_cm_s << '\n';
+  }
+  if (!f) throw IoError("writing the learning curve " + path + " failed");
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"robocut-learn: PPO tunes the cutting set-points, in lockstep simulation"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", std::string("robocut-learn ") + version_string());
+  std::string cfg_path = sim::firmware_path("robocut.toml");
+  std::string foods_path = sim::firmware_path("foods.toml");
+  std::string knives_path = sim::firmware_path("knives.toml");
+  app.add_option("--config", cfg_path, "robocut.toml ([learn], [reward], control limits)")
+      ->capture_default_str();
+  app.add_option("--foods", foods_path, "Food library")->capture_default_str();
+  app.add_option("--knives", knives_path, "Knife library")->capture_default_str();
+
+  eval::TrainSpec spec;
+  std::string knife = "fruit", init, out, model, curve;
+  bool json_out = false, slim = false;
+  int seed = 1;
+  auto add_common = [&](CLI::App* c) {
+    c->add_option("--food", spec.food, "Food id (foods.toml)")->required();
+    c->add_option("--knife", knife, "fruit or serrated")
+        ->check(CLI::IsMember({"fruit", "serrated"}))
+        ->capture_default_str();
+    c->add_option("--slices", spec.slices, "Slices to cut")
+        ->check(CLI::Range(1, 10000))
+        ->capture_default_str();
+    c->add_option("--seed", seed, "Seed of the food sample, noise and sampling (0..2^31-1)")
+        ->check(CLI::Range(0, 2147483647))
+        ->capture_default_str();
+    c->add_flag("--json", json_out, "Print the result as JSON on stdout");
+    c->add_option("--curve", curve, "Write the per-episode learning curve (CSV) here");
+  };
+  auto* train = app.add_subcommand("train", "Train a policy (from scratch or --init MODEL)");
+  add_common(train);
+  train->add_option("--init", init, "Start from this model (fine-tuning: the schedule restarts)");
+  train->add_option("--out", out, "Model file to write (atomically, after every slice)")
+      ->required();
+  train->add_flag("--slim", slim,
+                  "Leave the optimiser state out of the model (a third of the size; for shipping "
+                  "pre-trained models: fine-tuning restarts the optimiser anyway)");
+  auto* run = app.add_subcommand("run", "Cut with a trained policy (learning on unless --frozen)");
+  add_common(run);
+  run->add_option("--model", model, "Model file")->required();
+  run->add_flag("--frozen", spec.frozen, "Run the policy without learning");
+  run->add_flag("--greedy", spec.greedy, "Take the most probable action instead of sampling");
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? kExitOk : kExitUsage;
+  }
+
+  try {
+    auto cfg = common::load_config(cfg_path);
+    cfg.learn.seed = seed;
+    const auto foods = sim::FoodLibrary::load(foods_path);
+    const auto knives = sim::KnifeLibrary::load(knives_path);
+    (void)foods.get(spec.food);
+    spec.knife = knife == "serrated" ? sim::KnifeId::kSerrated : sim::KnifeId::kFruit;
+    spec.seed = static_cast<std::uint64_t>(seed);
+    sim::Lockstep ls(foods, knives, cfg);
+    learn::Ppo ppo(cfg.learn, cfg.reward.gamma);
+    learn::ModelInfo info{knife, spec.food, 0};
+    const std::string from = *train ? init : model;
+    if (!from.empty()) {
+      info = learn::load_model(from, ppo);
+      if (info.knife != "-" && info.knife != knife) {
+        std::fprintf(stderr,
+                     "robocut-learn: warning: %s was trained with the %s knife, cutting with the "
+                     "%s knife\n",
+                     from.c_str(), info.knife.c_str(), knife.c_str());
+      }
+      if (*train) ppo.restart_schedule();
+    }
+    const std::string save_to = *train ? out : "";
+    const auto r = eval::run_ppo(ls, ppo, spec, [&](int done, const learn::SliceMetrics& m) {
+      if (!json_out) progress_bar(done, spec.slices, m);
+      if (!save_to.empty()) {
+        learn::ModelInfo i = info;
+        i.knife = knife;
+        i.trained_on =
+            info.trained_on == "-" || info.trained_on.empty() || info.trained_on == spec.food
+                ? spec.food
+                : info.trained_on + "," + spec.food;
+        i.slices = info.slices + done;
+        learn::save_model(save_to, ppo, i, !slim);  // after every slice, as the daemon does
+      }
+    });
+    if (!curve.empty()) write_curve(curve, r);
+    json j;
+    j["food"] = spec.food;
+    j["knife"] = knife;
+    j["seed"] = seed;
+    j["frozen"] = spec.frozen;
+    j["slices"] = json::array();
+    for (std::size_t i = 0; i < r.slices.size(); ++i)
+      j["slices"].push_back(slice_json(r.slices[i], r.slice_entropy[i]));
+    j["last3"] = {{"slices", r.last3.slices}, {"r", r.last3.r},   {"r_std", r.last3.r_std},
+                  {"ce", r.last3.ce},         {"cr", r.last3.cr}, {"cr_std", r.last3.cr_std}};
+    j["converged_at_slice"] = r.convergence.slice < 0 ? json(nullptr) : json(r.convergence.slice);
+    j["episodes"] = r.episodes.size();
+    j["updates"] = ppo.episodes;
+    j["dropped_transitions"] = r.dropped;
+    j["sim_s"] = r.sim_s;
+    j["wall_s"] = r.wall_s;
+    if (r.fault != common::Fault::kNone) j["fault"] = common::fault_name(r.fault);
+    if (json_out) {
+      std::cout << j.dump(2) << "\n";
+    } else {
+      std::printf("%s, %s knife, %d slices (seed %d)%s\n", spec.food.c_str(), knife.c_str(),
+                  spec.slices, seed, spec.frozen ? ", frozen" : "");
+      std::printf("| slice | R | time [s] | energy [J] | CR [cm/s] | episodes | entropy |\n");
+      std::printf("|---|---|---|---|---|---|---|\n");
+      for (std::size_t i = 0; i < r.slices.size(); ++i) {
+        const auto& m = r.slices[i];
+        std::printf("| %zu | %.3f | %.2f%s | %.3f | %.2f | %d | %.2f |\n", i + 1, m.reward,
+                    m.time_s, m.cut ? "" : " (stuck)", m.energy_j, m.cr_cm_s, m.episodes,
+                    r.slice_entropy[i]);
+      }
+      std::printf("last 3 slices: R %.3f +- %.3f, CE %.3f, CR %.2f +- %.2f\n", r.last3.r,
+                  r.last3.r_std, r.last3.ce, r.last3.cr, r.last3.cr_std);
+      if (r.convergence.slice > 0) {
+        std::printf("converged at slice %d (R within 10 %% over 3 slices, entropy < %.2f)\n",
+                    r.convergence.slice, eval::Convergence::kEntropy);
+      } else {
+        std::printf("not converged (criterion: R within 10 %% over 3 slices, entropy < %.2f)\n",
+                    eval::Convergence::kEntropy);
+      }
+      std::printf("%zu episodes, %lld updates in all, %.1f s simulated in %.2f s\n",
+                  r.episodes.size(), static_cast<long long>(ppo.episodes), r.sim_s, r.wall_s);
+      if (!save_to.empty()) std::printf("model: %s\n", save_to.c_str());
+    }
+    if (r.fault != common::Fault::kNone) {
+      std::fprintf(stderr, "robocut-learn: the run ended in fault %s\n",
+                   std::string(common::fault_name(r.fault)).c_str());
+      return kExitError;
+    }
+    return kExitOk;
+  } catch (const Error& e) {
+    std::fprintf(stderr, "robocut-learn: %s\n", e.what());
+    return kExitError;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "robocut-learn: %s\n", e.what());
+    return kExitError;
+  }
+}

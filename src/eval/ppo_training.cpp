@@ -1,0 +1,145 @@
+#include "robocut/eval/ppo_training.hpp"
+
+#include <chrono>
+#include <cmath>
+
+#include "robocut/common/error.hpp"
+#include "robocut/learn/agent.hpp"
+#include "robocut/sim/lockstep_cell.hpp"
+
+namespace robocut::eval {
+
+int convergence_slice(const std::vector<learn::SliceMetrics>& s, const std::vector<double>& ent) {
+  for (std::size_t k = 2; k < s.size() && k < ent.size(); ++k) {
+    double mean = 0;
+    for (std::size_t i = k - 2; i <= k; ++i) mean += s[i].reward;
+    mean /= 3;
+    bool ok = true;
+    for (std::size_t i = k - 2; i <= k; ++i) {
+      const double band =
+          std::max(Convergence::kRewardBand * std::abs(mean), Convergence::kRewardAbs);
+      if (std::abs(s[i].reward - mean) > band || ent[i] > Convergence::kEntropy || !s[i].cut)
+        ok = false;
+    }
+    if (ok) return static_cast<int>(k) + 1;
+  }
+  return -1;
+}
+
+namespace {
+void publish(learn::PolicyMailbox& box, learn::Ppo& ppo, bool have_initial, double fz, double vs) {
+  learn::PublishedPolicy& slot = box.write_slot();
+  slot.actor.copy_from(ppo.actor());
+  slot.trained_episodes = ppo.episodes;
+  slot.have_initial = have_initial;
+  slot.initial_fz_n = fz;
+  slot.initial_vs_cm_s = vs;
+  box.publish();
+}
+}  // namespace
+
+TrainResult run_ppo(const sim::Lockstep& ls, learn::Ppo& ppo, const TrainSpec& spec,
+                    const std::function<void(int, const learn::SliceMetrics&)>& progress) {
+  if (spec.slices < 1) throw UsageError("slices must be at least 1");
+  const auto wall0 = std::chrono::steady_clock::now();
+  const common::Config& cfg = ls.config();
+  sim::LockstepOptions lo;
+  lo.seed = spec.seed;
+  lo.randomise = spec.randomise;
+  lo.knife = spec.knife;
+  lo.start_gap_m = 0.011;
+  sim::LockstepCell cell(ls.foods(), ls.knives(), cfg, spec.food, lo);
+  const double height = cell.plant().food_top_z_m();
+  const learn::SetPointBox box = learn::SetPointBox::from_config(cfg);
+
+  learn::PolicyMailbox mailbox(cfg.learn);
+  const bool warm = ppo.episodes >= cfg.learn.random_init_episodes;
+  {
+    // A pre-trained model starts from the critic's choice for a knife just in contact.
+    double fz = box.fz_min_n, vs = 0;
+    if (warm) {
+      const learn::Obs contact = learn::make_observation(0, -0.005, 0, -2.0, 0, 0);
+      std::tie(fz, vs) = ppo.best_initial(contact, box);
+    }
+    publish(mailbox, ppo, warm, fz, vs);
+  }
+  rt::SpscRing<learn::AgentEvent> ring(4096);
+  learn::AgentOptions ao;
+  ao.learning = true;  // frozen runs skip the update, not the statistics
+  ao.greedy = spec.greedy;
+  ao.random_init_episodes = cfg.learn.random_init_episodes;
+  ao.seed = spec.seed * 7919 + static_cast<std::uint64_t>(ppo.episodes);
+  learn::PolicyAgent agent(cfg, mailbox, &ring, ao, height);
+
+  if (!cell.sequencer().request_cut(spec.slices, agent.source({box.fz_min_n, 0.0})))
+    throw Error("the lockstep sequencer refused the cut (not idle)");
+  learn::SliceMeter report(learn::RewardParams::from_config(cfg), height);
+  TrainResult res;
+  learn::Episode ep;
+  ep.steps.reserve(256);
+  double ent_sum = 0, slice_ent_sum = 0;
+  int slice_ent_n = 0;
+  const double t0 = cell.time_s();
+  const double max_s = spec.slices * (cfg.safety.slice_timeout_s + 30.0);
+  bool started = false;
+  while (cell.time_s() - t0 < max_s) {
+    const auto& o = cell.rt_tick();
+    const log::LogRecord row = sim::log_record(o, cell.time_s() - t0);
+    agent.rt_on_row(row);
+    if (report.rt_add(row)) {
+      res.slices.push_back(report.last());
+      res.slice_entropy.push_back(slice_ent_n > 0 ? slice_ent_sum / slice_ent_n : 0.0);
+      slice_ent_sum = 0;
+      slice_ent_n = 0;
+      if (progress) progress(static_cast<int>(res.slices.size()), report.last());
+    }
+    // The learner's side, between ticks (on the robot: the learner thread).
+    learn::AgentEvent e;
+    while (ring.try_pop(e)) {
+      if (e.kind == learn::AgentEvent::Kind::kStep) {
+        ep.steps.push_back(e.step);
+        ent_sum += e.entropy;
+        slice_ent_sum += e.entropy;
+        ++slice_ent_n;
+        continue;
+      }
+      EpisodeRecord rec;
+      rec.slice = e.slice;
+      rec.episode = e.episode;
+      rec.steps = static_cast<int>(ep.steps.size());
+      rec.terminal = e.terminal;
+      rec.entropy = ep.steps.empty() ? 0.0 : ent_sum / static_cast<double>(ep.steps.size());
+      for (const auto& s : ep.steps) rec.episode_return += s.reward;
+      if (!e.faulted && !spec.frozen && !ep.steps.empty()) {
+        ep.next_obs = e.next_obs;
+        ep.terminal = e.terminal;
+        rec.update = ppo.update(ep);
+        rec.updated = true;
+      }
+      const bool have = ppo.episodes >= cfg.learn.random_init_episodes;
+      double fz = box.fz_min_n, vs = 0;
+      if (have) std::tie(fz, vs) = ppo.best_initial(e.next_obs, box);
+      rec.next_fz_n = fz;
+      rec.next_vs_cm_s = vs;
+      publish(mailbox, ppo, have, fz, vs);
+      res.episodes.push_back(rec);
+      ep.steps.clear();
+      ent_sum = 0;
+    }
+    const auto ph = o.seq.phase;
+    if (ph == common::Phase::kFault) {
+      res.fault = o.seq.fault;
+      break;
+    }
+    if (ph != common::Phase::kIdle) started = true;
+    if (started && (ph == common::Phase::kDone || ph == common::Phase::kIdle)) break;
+  }
+  res.dropped = agent.stats().dropped.load();
+  res.last3 = learn::summarise(res.slices, 3);
+  res.convergence.slice = convergence_slice(res.slices, res.slice_entropy);
+  res.sim_s = cell.time_s() - t0;
+  res.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  return res;
+}
+
+}  // namespace robocut::eval

@@ -1,0 +1,356 @@
+// The learner's parts: the MLP's gradients, the PPO objective's gradient, GAE with terminal and
+// truncated episodes, PPO on a problem with a known optimum, the model file, the weight hand-off.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cmath>
+#include <fstream>
+#include <thread>
+
+#include "robocut/common/config.hpp"
+#include "robocut/common/error.hpp"
+#include "robocut/learn/agent.hpp"
+#include "robocut/learn/model_file.hpp"
+#include "robocut/learn/ppo.hpp"
+
+using namespace robocut;
+using learn::Mlp;
+
+namespace {
+
+common::LearnConfig small_cfg() {
+  common::LearnConfig c;
+  c.hidden_layers = 2;
+  c.hidden_units = 16;
+  return c;
+}
+
+std::string tmp(const std::string& n) { return ::testing::TempDir() + "/" + n; }
+
+}  // namespace
+
+TEST(Mlp, BackpropMatchesFiniteDifferences) {
+  Mlp net({6, 8, 8, 3});
+  common::Rng rng(4);
+  net.init_orthogonal(rng, 1.0);
+  net.params() += 0.05 * Eigen::VectorXd::Random(net.num_params());  // biases off zero
+  Eigen::MatrixXd x = Eigen::MatrixXd::Random(6, 5);
+  const Eigen::MatrixXd w = Eigen::MatrixXd::Random(3, 5);  // loss = sum(w .* out)
+  auto loss = [&]() { return (net.forward_batch(x).array() * w.array()).sum(); };
+  net.forward_batch(x);
+  Eigen::VectorXd g = Eigen::VectorXd::Zero(net.num_params());
+  const Eigen::MatrixXd dx = net.backward_batch(w, g);
+  const double h = 1e-6;
+  double worst = 0;
+  for (Eigen::Index i = 0; i < net.num_params(); ++i) {
+    const double p0 = net.params()[i];
+    net.params()[i] = p0 + h;
+    const double lp = loss();
+    net.params()[i] = p0 - h;
+    const double lm = loss();
+    net.params()[i] = p0;
+    const double fd = (lp - lm) / (2 * h);
+    worst = std::max(worst, std::abs(fd - g[i]) / std::max(1.0, std::abs(fd)));
+  }
+  EXPECT_LT(worst, 1e-6);
+  // And the input gradient.
+  for (Eigen::Index i = 0; i < x.size(); ++i) {
+    const double x0 = x.data()[i];
+    x.data()[i] = x0 + h;
+    const double lp = loss();
+    x.data()[i] = x0 - h;
+    const double lm = loss();
+    x.data()[i] = x0;
+    EXPECT_NEAR((lp - lm) / (2 * h), dx.data()[i], 1e-6);
+  }
+}
+
+TEST(Mlp, SingleForwardEqualsTheBatchPass) {
+  Mlp net({6, 16, 16, 4});
+  common::Rng rng(9);
+  net.init_orthogonal(rng, 0.01);
+  const Eigen::MatrixXd x = Eigen::MatrixXd::Random(6, 3);
+  const Eigen::MatrixXd y = net.forward_batch(x);
+  for (int j = 0; j < 3; ++j) {
+    const Eigen::VectorXd col = x.col(j);
+    const Eigen::VectorXd o = net.rt_forward(col.data());
+    for (int i = 0; i < 4; ++i) EXPECT_DOUBLE_EQ(o[i], y(i, j));
+  }
+}
+
+TEST(Mlp, OrthogonalInitialisationHasOrthonormalRowsAndASmallPolicyHead) {
+  Mlp net({6, 128, 128, 4});
+  common::Rng rng(1);
+  net.init_orthogonal(rng, 0.01);
+  // First layer: 128 x 6, orthonormal columns scaled by sqrt(2).
+  Eigen::Map<Eigen::MatrixXd> w0(net.params().data(), 128, 6);
+  const Eigen::MatrixXd g = w0.transpose() * w0;
+  EXPECT_NEAR((g - 2.0 * Eigen::MatrixXd::Identity(6, 6)).norm(), 0.0, 1e-9);
+  // The policy head's logits start near zero: the initial policy is near uniform.
+  const double x[6] = {1, -1, 0.5, 2, -0.3, 0.1};
+  const auto& out = net.rt_forward(x);
+  EXPECT_LT(out.cwiseAbs().maxCoeff(), 0.2);
+}
+
+TEST(PolicyLoss, GradientMatchesFiniteDifferencesAwayFromTheClip) {
+  common::Rng rng(5);
+  const int b = 7;
+  Eigen::MatrixXd logits(learn::kNumActions, b);
+  for (Eigen::Index i = 0; i < logits.size(); ++i) logits.data()[i] = rng.normal();
+  std::vector<int> acts(b);
+  std::vector<double> lpo(b), adv(b);
+  for (int j = 0; j < b; ++j) {
+    acts[static_cast<std::size_t>(j)] = static_cast<int>(rng.below(4));
+    // Old log-probabilities near the current ones: ratios inside the clip region.
+    double mx = logits.col(j).maxCoeff(), s = 0;
+    for (int i = 0; i < 4; ++i) s += std::exp(logits(i, j) - mx);
+    lpo[static_cast<std::size_t>(j)] =
+        logits(acts[static_cast<std::size_t>(j)], j) - mx - std::log(s) + 0.05 * rng.normal();
+    adv[static_cast<std::size_t>(j)] = rng.normal();
+  }
+  Eigen::MatrixXd d;
+  const auto base = learn::policy_loss(logits, acts, lpo, adv, 0.2, 0.01, d);
+  EXPECT_EQ(base.clip_fraction, 0.0);
+  const double h = 1e-6;
+  for (Eigen::Index i = 0; i < logits.size(); ++i) {
+    Eigen::MatrixXd lp = logits, lm = logits, dd;
+    lp.data()[i] += h;
+    lm.data()[i] -= h;
+    const double fd = (learn::policy_loss(lp, acts, lpo, adv, 0.2, 0.01, dd).loss -
+                       learn::policy_loss(lm, acts, lpo, adv, 0.2, 0.01, dd).loss) /
+                      (2 * h);
+    EXPECT_NEAR(fd, d.data()[i], 1e-7);
+  }
+}
+
+TEST(PolicyLoss, OnTheCollectingPolicyRatioIsOneKlZeroAndNothingIsClipped) {
+  Eigen::MatrixXd logits = Eigen::MatrixXd::Zero(4, 3);  // uniform
+  const std::vector<int> acts{0, 1, 3};
+  const std::vector<double> lpo(3, std::log(0.25)), adv{1.0, -1.0, 0.5};
+  Eigen::MatrixXd d;
+  const auto r = learn::policy_loss(logits, acts, lpo, adv, 0.2, 0.0, d);
+  EXPECT_NEAR(r.approx_kl, 0.0, 1e-15);
+  EXPECT_EQ(r.clip_fraction, 0.0);
+  EXPECT_NEAR(r.entropy, std::log(4.0), 1e-12);
+  EXPECT_NEAR(r.loss, -(1.0 - 1.0 + 0.5) / 3, 1e-12);
+}
+
+TEST(PolicyLoss, ARatioBeyondTheClipInTheAdvantagesDirectionHasNoGradient) {
+  Eigen::MatrixXd logits = Eigen::MatrixXd::Zero(4, 1);
+  logits(2, 0) = 3.0;  // action 2 now far more likely than when it was taken
+  Eigen::MatrixXd d;
+  const auto r = learn::policy_loss(logits, {2}, {std::log(0.25)}, {1.0}, 0.2, 0.0, d);
+  EXPECT_EQ(r.clip_fraction, 1.0);
+  EXPECT_EQ(d.cwiseAbs().maxCoeff(), 0.0);
+}
+
+TEST(Gae, TerminalEpisodeDoesNotBootstrapATruncatedOneDoes) {
+  const std::vector<double> r{1, 1, 1}, v{0.5, 0.5, 0.5};
+  std::vector<double> adv, ret;
+  const double g = 0.9, l = 0.95;
+  learn::gae(r, v, 0.0, g, l, adv, ret);
+  // By hand: deltas 1 + 0.9*0.5 - 0.5 = 0.95, 0.95, and 1 - 0.5 = 0.5 at the end.
+  const double a2 = 0.5, a1 = 0.95 + g * l * a2, a0 = 0.95 + g * l * a1;
+  EXPECT_NEAR(adv[2], a2, 1e-12);
+  EXPECT_NEAR(adv[1], a1, 1e-12);
+  EXPECT_NEAR(adv[0], a0, 1e-12);
+  EXPECT_NEAR(ret[0], a0 + 0.5, 1e-12);
+  // Truncated: the last step bootstraps from V(s_T) = 2.
+  learn::gae(r, v, 2.0, g, l, adv, ret);
+  EXPECT_NEAR(adv[2], 1 + g * 2.0 - 0.5, 1e-12);
+  // With lambda = 1 the returns are the discounted sums plus the discounted bootstrap.
+  learn::gae(r, v, 2.0, g, 1.0, adv, ret);
+  EXPECT_NEAR(ret[0], 1 + g + g * g + g * g * g * 2.0, 1e-12);
+}
+
+TEST(Actions, SetPointsAreClampedToTheBoxWithALimitFlag) {
+  learn::SetPointBox b;
+  auto r = learn::apply_action(b, -29.0, 1.0, static_cast<int>(learn::Action::kFzDown));
+  EXPECT_DOUBLE_EQ(r.fz_n, -30.0);
+  EXPECT_TRUE(r.limited);
+  r = learn::apply_action(b, -10.0, 1.0, static_cast<int>(learn::Action::kFzDown));
+  EXPECT_DOUBLE_EQ(r.fz_n, -12.0);
+  EXPECT_FALSE(r.limited);
+  r = learn::apply_action(b, -10.0, 1.9, static_cast<int>(learn::Action::kVsUp));
+  EXPECT_DOUBLE_EQ(r.vs_cm_s, 2.0);
+  EXPECT_TRUE(r.limited);
+  r = learn::apply_action(b, -10.0, 0.1, static_cast<int>(learn::Action::kVsDown));
+  EXPECT_DOUBLE_EQ(r.vs_cm_s, 0.0);
+  EXPECT_TRUE(r.limited);
+  r = learn::apply_action(b, -1.0, 0.0, static_cast<int>(learn::Action::kFzUp));
+  EXPECT_DOUBLE_EQ(r.fz_n, 0.0);
+  EXPECT_TRUE(r.limited);
+}
+
+// A problem with a known optimum: the reward is +1 for action 2 and 0 otherwise, whatever the
+// observation; episodes of 20 steps end (terminally) after the last. PPO must put most of the
+// probability on action 2 within 30 updates, and the critic must learn the value of a state
+// (about sum_k 0.9^k over the remaining steps).
+TEST(Ppo, LearnsTheBestActionOfABanditAndItsValue) {
+  auto cfg = small_cfg();
+  cfg.lr_decay_every_epochs = 100000;
+  learn::Ppo ppo(cfg, 0.9);
+  common::Rng rng(11);
+  // Away from the normaliser's prior mean (a zero input would leave only the output biases to
+  // learn).
+  const learn::Obs o{1.0, -0.3, 2.0, -4.0, -22.0, 1.5};
+  double p2 = 0;
+  for (int u = 0; u < 30; ++u) {
+    learn::Episode ep;
+    for (int k = 0; k < 20; ++k) {
+      learn::Transition t;
+      t.obs = o;
+      t.action = ppo.actor().rt_act(o, rng, false, t.logp);
+      t.reward = t.action == 2 ? 1.0 : 0.0;
+      ep.steps.push_back(t);
+    }
+    ep.next_obs = o;
+    ep.terminal = true;
+    const auto st = ppo.update(ep);
+    EXPECT_GE(st.epochs, 1);
+    EXPECT_TRUE(std::isfinite(st.policy_loss));
+    double lp = 0;
+    ppo.actor().rt_act(o, rng, true, lp);
+    p2 = ppo.actor().probs()[2];
+  }
+  EXPECT_GT(p2, 0.9);
+  EXPECT_EQ(ppo.episodes, 30);
+  // The critic sees every step of an episode with the same observation, so it learns the mean
+  // return over steps: with p(2) near 1 that is the mean over k of sum_{i<20-k} 0.9^i, about 6.
+  const double v = ppo.value(o);
+  EXPECT_GT(v, 3.0);
+  EXPECT_LT(v, 9.0);
+}
+
+TEST(Ppo, SameSeedSameInputsGiveTheSameModelBytes) {
+  auto run = [](int seed) {
+    auto cfg = small_cfg();
+    cfg.seed = seed;
+    learn::Ppo ppo(cfg, 0.9);
+    common::Rng rng(3);
+    for (int u = 0; u < 3; ++u) {
+      learn::Episode ep;
+      for (int k = 0; k < 10; ++k) {
+        learn::Transition t;
+        t.obs = {rng.normal(), rng.normal(), rng.normal(), rng.normal(), -10, 1};
+        t.action = ppo.actor().rt_act(t.obs, rng, false, t.logp);
+        t.reward = rng.normal();
+        ep.steps.push_back(t);
+      }
+      ep.next_obs = ep.steps.back().obs;
+      ppo.update(ep);
+    }
+    return learn::serialize_model(ppo, {"fruit", "test", 1});
+  };
+  EXPECT_EQ(run(1), run(1));
+  EXPECT_NE(run(1), run(2));
+}
+
+TEST(ModelFile, RoundTripRestoresWeightsNormalisationAndOptimiser) {
+  auto cfg = small_cfg();
+  learn::Ppo a(cfg, 0.9);
+  common::Rng rng(2);
+  learn::Episode ep;
+  for (int k = 0; k < 12; ++k) {
+    learn::Transition t;
+    t.obs = {rng.normal(), -1, rng.normal(), -5, -20, 1};
+    t.action = a.actor().rt_act(t.obs, rng, false, t.logp);
+    t.reward = 0.1 * k;
+    ep.steps.push_back(t);
+  }
+  ep.next_obs = ep.steps.back().obs;
+  a.update(ep);
+  const std::string path = tmp("round.model");
+  learn::save_model(path, a, {"serrated", "baguette", 4});
+  learn::Ppo b(cfg, 0.9);
+  const auto info = learn::load_model(path, b);
+  EXPECT_EQ(info.knife, "serrated");
+  EXPECT_EQ(info.trained_on, "baguette");
+  EXPECT_EQ(info.slices, 4);
+  EXPECT_EQ(b.episodes, 1);
+  EXPECT_EQ(b.actor().net().params(), a.actor().net().params());
+  EXPECT_EQ(b.critic().params(), a.critic().params());
+  EXPECT_EQ(b.actor_adam().m(), a.actor_adam().m());
+  EXPECT_EQ(b.actor_adam().steps(), a.actor_adam().steps());
+  EXPECT_EQ(b.actor().norm().mean, a.actor().norm().mean);
+  EXPECT_EQ(learn::serialize_model(b, info), learn::serialize_model(a, info));
+  // Same actions for the same observation and generator.
+  common::Rng r1(8), r2(8);
+  double l1 = 0, l2 = 0;
+  for (int i = 0; i < 20; ++i)
+    EXPECT_EQ(a.actor().rt_act(ep.steps[0].obs, r1, false, l1),
+              b.actor().rt_act(ep.steps[0].obs, r2, false, l2));
+}
+
+TEST(ModelFile, CorruptTruncatedWrongVersionAndWrongShapeAreRefusedAndLeaveThePolicyAlone) {
+  auto cfg = small_cfg();
+  learn::Ppo a(cfg, 0.9);
+  const std::string good = learn::serialize_model(a, {"fruit", "cucumber", 1});
+  learn::Ppo b(cfg, 0.9);
+  b.actor().net().params().setConstant(0.125);
+  const Eigen::VectorXd before = b.actor().net().params();
+  auto refused = [&](const std::string& bytes, const std::string& what) {
+    try {
+      learn::deserialize_model(bytes, "m.model", b);
+      ADD_FAILURE() << "accepted: " << what;
+    } catch (const FormatError& e) {
+      EXPECT_NE(std::string(e.what()).find("m.model"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find(what), std::string::npos) << e.what();
+    }
+    EXPECT_EQ(b.actor().net().params(), before);
+  };
+  std::string flip = good;
+  flip[flip.size() - 9] ^= 0x40;
+  refused(flip, "checksum mismatch");
+  refused(good.substr(0, good.size() / 2), "checksum mismatch");
+  refused(good.substr(0, 20), "truncated");
+  std::string v2 = good;
+  v2.replace(v2.find(" v1"), 3, " v9");
+  refused(v2, "version '9' is not supported");
+  refused("hello\n", "not a robocut PPO model");
+  auto big = small_cfg();
+  big.hidden_units = 32;
+  learn::Ppo other(big, 0.9);
+  refused(learn::serialize_model(other, {}), "does not match");
+  // A file on disk: a failed load leaves the policy alone too, and names the path.
+  const std::string path = tmp("corrupt.model");
+  std::ofstream(path, std::ios::binary) << flip;
+  EXPECT_THROW(learn::load_model(path, b), FormatError);
+  EXPECT_THROW(learn::load_model(tmp("missing.model"), b), IoError);
+}
+
+// The triple buffer: the reader always sees one whole published policy (every weight from the
+// same publication), never a mix, and never waits. Run under TSan in CI.
+TEST(PolicyMailbox, AReaderNeverSeesATornPolicy) {
+  auto cfg = small_cfg();
+  learn::PolicyMailbox box(cfg);
+  std::atomic<bool> stop{false};
+  std::thread writer([&] {
+    for (int k = 1; k <= 2000; ++k) {
+      auto& s = box.write_slot();
+      s.actor.net().params().setConstant(static_cast<double>(k));
+      s.trained_episodes = k;
+      box.publish();
+    }
+    stop = true;
+  });
+  std::int64_t last = 0, seen = 0;
+  for (;;) {
+    const bool done = stop.load();
+    if (box.rt_acquire()) {
+      const auto& p = box.rt_current();
+      const double v = p.actor.net().params()[0];
+      ASSERT_EQ(p.actor.net().params().minCoeff(), v);
+      ASSERT_EQ(p.actor.net().params().maxCoeff(), v);
+      ASSERT_EQ(static_cast<std::int64_t>(v), p.trained_episodes);
+      ASSERT_GE(p.trained_episodes, last);  // newer or the same, never older
+      last = p.trained_episodes;
+      ++seen;
+    }
+    if (done) break;  // the last publication was taken above, after the writer finished
+  }
+  writer.join();
+  EXPECT_EQ(box.rt_current().trained_episodes, 2000);
+  EXPECT_EQ(box.published(), 2000U);
+  EXPECT_GT(seen, 0);
+}
