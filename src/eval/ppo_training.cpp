@@ -26,18 +26,6 @@ int convergence_slice(const std::vector<learn::SliceMetrics>& s, const std::vect
   return -1;
 }
 
-namespace {
-void publish(learn::PolicyMailbox& box, learn::Ppo& ppo, bool have_initial, double fz, double vs) {
-  learn::PublishedPolicy& slot = box.write_slot();
-  slot.actor.copy_from(ppo.actor());
-  slot.trained_episodes = ppo.episodes;
-  slot.have_initial = have_initial;
-  slot.initial_fz_n = fz;
-  slot.initial_vs_cm_s = vs;
-  box.publish();
-}
-}  // namespace
-
 TrainResult run_ppo(const sim::Lockstep& ls, learn::Ppo& ppo, const TrainSpec& spec,
                     const std::function<void(int, const learn::SliceMetrics&)>& progress) {
   if (spec.slices < 1) throw UsageError("slices must be at least 1");
@@ -61,7 +49,7 @@ TrainResult run_ppo(const sim::Lockstep& ls, learn::Ppo& ppo, const TrainSpec& s
       const learn::Obs contact = learn::make_observation(0, -0.005, 0, -2.0, 0, 0);
       std::tie(fz, vs) = ppo.best_initial(contact, box);
     }
-    publish(mailbox, ppo, warm, fz, vs);
+    mailbox.publish_from(ppo, warm, fz, vs);
   }
   rt::SpscRing<learn::AgentEvent> ring(4096);
   learn::AgentOptions ao;
@@ -121,7 +109,7 @@ TrainResult run_ppo(const sim::Lockstep& ls, learn::Ppo& ppo, const TrainSpec& s
       if (have) std::tie(fz, vs) = ppo.best_initial(e.next_obs, box);
       rec.next_fz_n = fz;
       rec.next_vs_cm_s = vs;
-      publish(mailbox, ppo, have, fz, vs);
+      mailbox.publish_from(ppo, have, fz, vs);
       res.episodes.push_back(rec);
       ep.steps.clear();
       ent_sum = 0;

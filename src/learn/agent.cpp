@@ -17,6 +17,17 @@ void PolicyMailbox::publish() noexcept {
   published_.fetch_add(1, std::memory_order_relaxed);
 }
 
+void PolicyMailbox::publish_from(const Ppo& ppo, bool have_initial, double initial_fz_n,
+                                 double initial_vs_cm_s) {
+  PublishedPolicy& slot = write_slot();
+  slot.actor.copy_from(ppo.actor());
+  slot.trained_episodes = ppo.episodes;
+  slot.have_initial = have_initial;
+  slot.initial_fz_n = initial_fz_n;
+  slot.initial_vs_cm_s = initial_vs_cm_s;
+  publish();
+}
+
 bool PolicyMailbox::rt_acquire() noexcept {
   if ((middle_.load(std::memory_order_relaxed) & kDirty) == 0) return false;
   front_ = middle_.exchange(front_, std::memory_order_acq_rel) & 3U;
@@ -56,6 +67,18 @@ void PolicyAgent::rt_emit(const AgentEvent& e) noexcept {
   if (!ring_->try_push(e)) stats_.dropped.fetch_add(1, std::memory_order_relaxed);
 }
 
+void PolicyAgent::rt_end_episode(const Obs& next, bool terminal, bool faulted) noexcept {
+  AgentEvent e;
+  e.kind = AgentEvent::Kind::kEpisodeEnd;
+  e.next_obs = next;
+  e.terminal = terminal;
+  e.faulted = faulted;
+  e.slice = slice_;
+  e.episode = episode_;
+  e.entropy = last_entropy_;
+  rt_emit(e);
+}
+
 void PolicyAgent::rt_close_pending(bool slice_end) noexcept {
   if (!have_pending_) return;
   if (slice_end && meter_.steps_closed() == steps_mark_ && meter_.rewards_total() == reward_mark_) {
@@ -86,14 +109,7 @@ void PolicyAgent::rt_policy(const control::PolicyObservation& ob, control::SetPo
   Obs obs = make_observation(ob.vx_mps, ob.vz_mps, ob.fx_n, ob.fz_n, sp.fz_target_n, sp.vs_mps);
   if (ob.episode_start && !ob.slice_start) {
     // A stroke boundary: the episode is truncated, the cut goes on from `obs`.
-    AgentEvent e;
-    e.kind = AgentEvent::Kind::kEpisodeEnd;
-    e.next_obs = obs;
-    e.terminal = false;
-    e.slice = slice_;
-    e.episode = episode_;
-    e.entropy = last_entropy_;
-    rt_emit(e);
+    rt_end_episode(obs, false, false);
   }
   if (ob.episode_start) {
     slice_ = ob.slice;
@@ -142,15 +158,7 @@ void PolicyAgent::rt_on_row(const log::LogRecord& r) noexcept {
     // episode ends at the board (terminal) or at the time-out (truncated).
     rt_close_pending(true);
     const SliceMetrics& m = meter_.last();
-    AgentEvent e;
-    e.kind = AgentEvent::Kind::kEpisodeEnd;
-    e.next_obs = last_obs_;
-    e.terminal = m.cut;
-    e.faulted = m.faulted;
-    e.slice = slice_;
-    e.episode = episode_;
-    e.entropy = last_entropy_;
-    rt_emit(e);
+    rt_end_episode(last_obs_, m.cut, m.faulted);
   }
   if (r.phase == common::Phase::kCutting) {
     last_obs_ = make_observation(r.tcp_speed[0], r.tcp_speed[2], r.wrench[0], r.wrench[2],

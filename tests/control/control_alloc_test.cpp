@@ -138,8 +138,7 @@ TEST(ControlAlloc, APpoLearningSessionInLockstepAllocatesNothingOnTheControlPath
   sim::LockstepCell cell(test::foods(), test::knives(), cfg, "cucumber", 2, sim::KnifeId::kFruit);
   learn::Ppo ppo(cfg.learn, cfg.reward.gamma);
   learn::PolicyMailbox box(cfg.learn);
-  box.write_slot().actor.copy_from(ppo.actor());
-  box.publish();
+  box.publish_from(ppo);
   rt::SpscRing<learn::AgentEvent> ring(4096);
   learn::AgentOptions ao;
   learn::PolicyAgent agent(cfg, box, &ring, ao, cell.plant().food_top_z_m());
@@ -169,10 +168,7 @@ TEST(ControlAlloc, APpoLearningSessionInLockstepAllocatesNothingOnTheControlPath
         ++updates;
       }
       ep.steps.clear();
-      auto& slot = box.write_slot();
-      slot.actor.copy_from(ppo.actor());
-      slot.trained_episodes = ppo.episodes;
-      box.publish();
+      box.publish_from(ppo);
     }
   }
   EXPECT_EQ(ph, common::Phase::kDone);

@@ -18,8 +18,7 @@ TEST(PolicyAgent, StepRewardsSumToTheSlicesReturnAndOnlyTheBoardIsTerminal) {
     sim::LockstepCell cell(test::foods(), test::knives(), cfg, food, 3, knife);
     learn::Ppo ppo(cfg.learn, cfg.reward.gamma);
     learn::PolicyMailbox box(cfg.learn);
-    box.write_slot().actor.copy_from(ppo.actor());
-    box.publish();
+    box.publish_from(ppo);
     rt::SpscRing<learn::AgentEvent> ring(4096);
     learn::AgentOptions ao;
     ao.random_init_episodes = 0;  // keep the start set-points: a cut that reaches the board
@@ -60,8 +59,7 @@ TEST(PolicyAgent, ASliceThatTimesOutEndsTruncatedWithThePenaltyOnItsLastStep) {
   sim::LockstepCell cell(test::foods(), test::knives(), cfg, "potato", 3, sim::KnifeId::kFruit);
   learn::Ppo ppo(cfg.learn, cfg.reward.gamma);
   learn::PolicyMailbox box(cfg.learn);
-  box.write_slot().actor.copy_from(ppo.actor());
-  box.publish();
+  box.publish_from(ppo);
   rt::SpscRing<learn::AgentEvent> ring(4096);
   learn::AgentOptions ao;
   ao.random_init_episodes = 0;

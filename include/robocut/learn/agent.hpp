@@ -43,6 +43,10 @@ class PolicyMailbox {
   /// Learner: the slot to fill, then publish().
   PublishedPolicy& write_slot() noexcept { return *slots_[back_]; }
   void publish() noexcept;
+  /// Learner: publish `ppo`'s actor and normalisation, its episode count and the initial
+  /// set-points for the next episodes (`have_initial` false: none chosen yet).
+  void publish_from(const Ppo& ppo, bool have_initial = false, double initial_fz_n = -30,
+                    double initial_vs_cm_s = 0);
   /// Control thread: take the newest published slot if there is one (true). RT-safe.
   bool rt_acquire() noexcept;
   /// Control thread: the slot it holds (its own until the next rt_acquire()).
@@ -105,6 +109,7 @@ class PolicyAgent {
   void rt_policy(const control::PolicyObservation& ob, control::SetPoints& sp) noexcept;
   void rt_emit(const AgentEvent& e) noexcept;
   void rt_close_pending(bool slice_end) noexcept;
+  void rt_end_episode(const Obs& next, bool terminal, bool faulted) noexcept;
 
   PolicyMailbox& box_in_;
   rt::SpscRing<AgentEvent>* ring_;
