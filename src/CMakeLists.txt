@@ -35,7 +35,7 @@ robocut_module(control
   DEPS robocut::common robocut::ft)
 
 robocut_module(learn
-  SOURCES learn/metrics.cpp learn/mlp.cpp learn/ppo.cpp learn/model_file.cpp learn/agent.cpp
+  SOURCES learn/metrics.cpp learn/mlp.cpp learn/ppo.cpp learn/model_file.cpp learn/agent.cpp learn/trainer.cpp
   DEPS robocut::common robocut::log robocut::rt robocut::control NLopt::nlopt)
 
 robocut_module(ur
@@ -76,8 +76,9 @@ robocut_module(daemon
   SOURCES daemon/api.cpp daemon/control_loop.cpp daemon/daemon.cpp daemon/live_io.cpp
           daemon/robot_link.cpp daemon/learner.cpp daemon/recordings.cpp
           daemon/command_server.cpp daemon/sim_child.cpp daemon/requests.cpp daemon/jobs.cpp
-          daemon/status.cpp
+          daemon/status.cpp daemon/policy.cpp
   DEPS robocut::control robocut::ft robocut::ur robocut::log robocut::knife robocut::replay
+       robocut::learn
        nlohmann_json::nlohmann_json spdlog::spdlog PkgConfig::SYSTEMD)
 
 add_subdirectory(apps)

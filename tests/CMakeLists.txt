@@ -153,7 +153,8 @@ robocut_test(replay_test SOURCES replay/replay_test.cpp DEPS robocut::replay rob
 robocut_test(daemon_integration_test SOURCES daemon/daemon_integration_test.cpp
   daemon/restart_test.cpp daemon/robot_side_test.cpp daemon/hardening_test.cpp
   daemon/io_identity_test.cpp daemon/sensor_chain_test.cpp daemon/ctl_permission_test.cpp
-  DEPS robocut::daemon robocut::sim LABELS integration)
+  daemon/policy_daemon_test.cpp
+  DEPS robocut::daemon robocut::sim robocut::learn LABELS integration)
 add_dependencies(daemon_integration_test robocutd robocutctl robocut-sim robocut-ft-calib)
 
 # The systemd unit: systemd-analyze verify, the keys the daemon relies on.

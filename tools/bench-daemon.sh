@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
 # Benchmark of the live daemon (robocutd --sim): control-loop wake-up latency at 100 Hz and 500 Hz,
-# with the learner thread idle and busy (a CPU-bound stand-in: --learner-busy), and the latency
+# with the learner thread idle, busy (a CPU-bound stand-in: --learner-busy) and running PPO (the
+# two slices cut with --policy ppo: the agent on the control thread, the updates on the learner
+# thread after every episode), and the latency
 # from the arrival of the newest F/T datagram a tick uses to that tick's RTDE input package.
 # Each run homes and cuts two cucumber slices while it is measured. Prints a markdown table and
 # writes out/bench-daemon.json.  Usage: tools/bench-daemon.sh [seconds-per-run, default 20]
@@ -17,12 +19,17 @@ mkdir -p out
 results="out/bench-daemon.json"
 echo "[" > "$results"
 first=1
-printf '| rate | learner | ticks | overruns | wake p50 [us] | wake p99 [us] | wake max [us] | F/T->RTDE p50 [us] | p99 [us] | max [us] | SCHED_FIFO |\n'
-printf '|---|---|---|---|---|---|---|---|---|---|---|\n'
+printf '| rate | learner | ticks | overruns | wake p50 [us] | wake p99 [us] | wake max [us] | tick p50 [us] | tick p99 [us] | F/T->RTDE p50 [us] | p99 [us] | max [us] | PPO updates | SCHED_FIFO |\n'
+printf '|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n'
 for period in 10 2; do
-  for busy in idle busy; do
+  for busy in idle busy ppo; do
     sed "s/^period_ms = 10.0 /period_ms = $period.0 /" firmware_cfg/robocut.toml > "$work/robocut.toml"
-    sed -i "s|^control_script = \"robocut_control.script\"|control_script = \"$here/firmware_cfg/robocut_control.script\"|; s|^knife_model = \"models/knife_default.model\"|knife_model = \"$here/firmware_cfg/models/knife_default.model\"|" "$work/robocut.toml"
+    sed -i "s|^control_script = \"robocut_control.script\"|control_script = \"$here/firmware_cfg/robocut_control.script\"|; s|^knife_model = \"models/knife_default.model\"|knife_model = \"$here/firmware_cfg/models/knife_default.model\"|; s|^fruit_policy = \"models/|fruit_policy = \"$here/firmware_cfg/models/|; s|^serrated_policy = \"models/|serrated_policy = \"$here/firmware_cfg/models/|" "$work/robocut.toml"
+    if ! uname -v | grep -q PREEMPT_RT; then
+      # Not a real-time kernel: stalls of tens of ms happen (robocut-jitter shows them), and the
+      # shipped 20 ms staleness limits would end the cut being measured.
+      sed -i "s/^sensor_max_age_ms = 20.0 /sensor_max_age_ms = 100.0 /; s/^robot_max_age_ms = 20.0 /robot_max_age_ms = 100.0 /" "$work/robocut.toml"
+    fi
     extra=()
     [ "$busy" = busy ] && extra=(--learner-busy)
     sock="$work/d.sock"
@@ -33,19 +40,24 @@ for period in 10 2; do
     for _ in $(seq 200); do "$bin/robocutctl" -s "$sock" status >/dev/null 2>&1 && break; sleep 0.05; done
     start=$(date +%s)
     "$bin/robocutctl" -s "$sock" home >/dev/null 2>&1
-    "$bin/robocutctl" -s "$sock" cut -n 2 --no-record >/dev/null 2>&1
+    policy=fixed
+    [ "$busy" = ppo ] && policy=ppo
+    "$bin/robocutctl" -s "$sock" cut -n 2 --policy $policy --no-record > "$work/cut.txt" 2>&1 ||
+      { echo "the cut ended early:" >&2; tail -3 "$work/cut.txt" >&2; }
     while [ $(( $(date +%s) - start )) -lt "$secs" ]; do sleep 1; done
     "$bin/robocutctl" -s "$sock" --json status > "$work/status.json"
     "$bin/robocutctl" -s "$sock" shutdown >/dev/null
     wait $d
     /usr/bin/python3 - "$work/status.json" "$period" "$busy" "$results" "$first" <<'PY'
 import json, sys
-s = json.load(open(sys.argv[1]))["result"]["loop"]
+full = json.load(open(sys.argv[1]))["result"]
+s = full["loop"]
 rate = 1000 / float(sys.argv[2])
-w, l = s["wake_latency_us"], s["ft_to_command_us"]
+w, l, t = s["wake_latency_us"], s["ft_to_command_us"], s["tick_us"]
+updates = full.get("policy", {}).get("updates", 0)
 print(f"| {rate:.0f} Hz | {sys.argv[3]} | {s['ticks']} | {s['overruns']} | {w['p50']:.0f} | "
-      f"{w['p99']:.0f} | {w['max']:.0f} | {l['p50']:.0f} | {l['p99']:.0f} | {l['max']:.0f} | "
-      f"{'yes' if s['realtime'] else 'no'} |")
+      f"{w['p99']:.0f} | {w['max']:.0f} | {t['p50']:.0f} | {t['p99']:.0f} | {l['p50']:.0f} | "
+      f"{l['p99']:.0f} | {l['max']:.0f} | {updates} | {'yes' if s['realtime'] else 'no'} |")
 with open(sys.argv[4], "a") as f:
     if sys.argv[5] != "1":
         f.write(",\n")

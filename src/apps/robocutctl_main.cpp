@@ -20,6 +20,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
 #include <iostream>
 #include <optional>
 #include <string>
@@ -147,6 +148,20 @@ struct Ui {
       std::fprintf(stderr, "slice %d: %s in %.2f s, %.3f J, peak |Fz| %.1f N\n",
                    ev.value("slice", 0) + 1, ev.value("outcome", std::string()).c_str(),
                    ev.value("time_s", 0.0), ev.value("energy_j", 0.0), ev.value("peak_fz_n", 0.0));
+    } else if (kind == "metrics") {
+      std::fprintf(stderr, "slice %d: R %.3f, CE %.3f (cm/s)/J, CR %.2f cm/s\n",
+                   ev.value("slice", 0) + 1, ev.value("reward", 0.0), ev.value("ce", 0.0),
+                   ev.value("cr_cm_s", 0.0));
+    } else if (kind == "episode") {
+      std::fprintf(stderr, "  episode %d of slice %d: %d steps, return %.3f, entropy %.2f",
+                   ev.value("episode", 0), ev.value("slice", 0) + 1, ev.value("steps", 0),
+                   ev.value("return", 0.0), ev.value("entropy", 0.0));
+      if (ev.value("updated", false)) {
+        std::fprintf(stderr, ", KL %.4f, losses %.3f/%.3f, update %.1f ms",
+                     ev.value("approx_kl", 0.0), ev.value("policy_loss", 0.0),
+                     ev.value("value_loss", 0.0), ev.value("update_ms", 0.0));
+      }
+      std::fprintf(stderr, "\n");
     } else if (kind == "fault") {
       std::fprintf(stderr, "FAULT %s: %s\n", ev.value("fault", std::string()).c_str(),
                    ev.value("description", std::string()).c_str());
@@ -209,17 +224,51 @@ void print_human(const std::string& cmd, const json& r) {
                 res["recording"].is_null() ? "no" : res["recording"].get<std::string>().c_str());
     if (!res["blackbox"].is_null())
       std::printf("black box  %s\n", res["blackbox"].get<std::string>().c_str());
+    if (res.contains("policy")) {
+      const auto& p = res["policy"];
+      if (!p.value("loaded", false)) {
+        std::printf("policy     no PPO model held%s\n",
+                    p.contains("error") ? (" (" + p.value("error", "") + ")").c_str() : "");
+      } else {
+        std::printf(
+            "policy     %s (%s knife, %lld episodes)%s, %lld updates, %lld saves\n",
+            p.value("file", "").c_str(), p.value("knife", "").c_str(),
+            p.value("trained_episodes", 0LL),
+            p.value("active", false) ? (p.value("learning", false) ? " learning" : " frozen") : "",
+            p.value("updates", 0LL), p.value("saves", 0LL));
+        if (p["last_episode"].is_object()) {
+          const auto& e = p["last_episode"];
+          std::printf(
+              "           last episode: return %.3f, entropy %.2f, KL %.4f, losses %.3f/%.3f, "
+              "update %.1f ms\n",
+              e.value("return", 0.0), e.value("entropy", 0.0), e.value("approx_kl", 0.0),
+              e.value("policy_loss", 0.0), e.value("value_loss", 0.0), e.value("update_ms", 0.0));
+        }
+      }
+    }
     return;
   }
   if (cmd == "cut" && res.contains("slices")) {
     std::printf(
-        "| slice | outcome | time [s] | energy [J] | peak |Fz| [N] | peak |Fx| [N] |\n"
-        "|---|---|---|---|---|---|\n");
+        "| slice | outcome | time [s] | energy [J] | peak |Fz| [N] | peak |Fx| [N] | R | CE "
+        "[(cm/s)/J] |\n"
+        "|---|---|---|---|---|---|---|---|\n");
     for (const auto& s : res["slices"]) {
-      std::printf("| %d | %s | %.2f | %.3f | %.1f | %.1f |\n", s.value("slice", 0) + 1,
-                  s.value("outcome", "").c_str(), s.value("time_s", 0.0), s.value("energy_j", 0.0),
-                  s.value("peak_fz_n", 0.0), s.value("peak_fx_n", 0.0));
+      std::printf("| %d | %s | %.2f | %.3f | %.1f | %.1f | %.3f | %.3f |\n",
+                  s.value("slice", 0) + 1, s.value("outcome", "").c_str(), s.value("time_s", 0.0),
+                  s.value("energy_j", 0.0), s.value("peak_fz_n", 0.0), s.value("peak_fx_n", 0.0),
+                  s.value("reward", 0.0), s.value("ce", 0.0));
     }
+    if (res.contains("episodes")) {
+      int updated = 0;
+      for (const auto& e : res["episodes"]) updated += e.value("updated", false) ? 1 : 0;
+      std::printf("policy: PPO, %zu episodes, %d updates; model %s\n", res["episodes"].size(),
+                  updated,
+                  res["model"].value("saved_to", json()).is_string()
+                      ? ("saved to " + res["model"]["saved_to"].get<std::string>()).c_str()
+                      : "not saved (frozen)");
+    }
+    if (res.contains("note")) std::fprintf(stderr, "note: %s\n", res.value("note", "").c_str());
     if (res.contains("log") && res["log"].is_object())
       std::printf("log: %s\n", res["log"].value("path", "").c_str());
     return;
@@ -262,6 +311,11 @@ void print_human(const std::string& cmd, const json& r) {
   }
   if (cmd == "record-stop") {
     std::printf("%s: %llu rows\n", res.value("path", "").c_str(), res.value("rows", 0ULL));
+    return;
+  }
+  if (cmd == "save-model") {
+    std::printf("%s knife model written to %s (%llu bytes)\n", res.value("knife", "").c_str(),
+                res.value("path", "").c_str(), res.value("bytes", 0ULL));
     return;
   }
   if (cmd == "record-start") {
@@ -317,11 +371,30 @@ int main(int argc, char** argv) {
   select->add_option("--label", label, "True class for the dataset row: fruit or serrated")
       ->check(CLI::IsMember({"fruit", "serrated"}));
   auto* sw = app.add_subcommand("switch-knife", "Turn wrist 3 by 180 degrees: the other knife");
-  auto* cut = app.add_subcommand("cut", "Cut slices with the fixed policy");
+  auto* cut = app.add_subcommand(
+      "cut", "Cut slices: the paper's fixed policy, or the PPO policy tuning the set-points");
   cut->add_option("-n,--slices", slices, "Number of slices")->capture_default_str();
   cut->add_option("--fz", fz, "Target force Fz~ [N] (default -30)");
   cut->add_option("--vs", vs,
                   "Sawing speed Vs~ [cm/s] (default: 0 with the fruit knife, 2 with the serrated)");
+  std::string policy = "fixed", model;
+  bool frozen = false;
+  cut->add_option("--policy", policy,
+                  "fixed: constant set-points; ppo: the PPO agent moves them, learning between "
+                  "episodes")
+      ->check(CLI::IsMember({"fixed", "ppo"}))
+      ->capture_default_str();
+  auto* model_opt = cut->add_option(
+      "--model", model,
+      "--policy ppo: start from this model file (default: the model held, or the knife's "
+      "pre-trained one)");
+  model_opt->check(CLI::ExistingFile);
+  auto* frozen_opt =
+      cut->add_flag("--frozen", frozen, "--policy ppo: run the policy without learning");
+  auto* save = app.add_subcommand(
+      "save-model", "Write the PPO model the daemon holds to a file in paths.model_dir");
+  save->add_option("file", path, "File name inside paths.model_dir (e.g. tomato.model)")
+      ->required();
   for (auto* s : {home, trial, select, sw, cut})
     s->add_flag("--no-wait", no_wait, "Return once the daemon accepted the request");
   for (auto* s : {trial, select, cut})
@@ -415,7 +488,13 @@ int main(int argc, char** argv) {
     name = "cut";
     motion("cut");
     req["slices"] = slices;
-    req["policy"] = "fixed";
+    req["policy"] = policy;
+    if ((model_opt->count() > 0 || frozen_opt->count() > 0) && policy != "ppo") {
+      std::fprintf(stderr, "robocutctl cut: --model and --frozen need --policy ppo\n");
+      return kExitUsage;
+    }
+    if (!model.empty()) req["model"] = std::filesystem::absolute(model).string();
+    if (frozen) req["frozen"] = true;
     if (fz) req["fz_n"] = *fz;
     if (vs) req["vs_cm_s"] = *vs;
     req["record"] = !no_record;
@@ -441,6 +520,9 @@ int main(int argc, char** argv) {
     name = "sim-fault";
     req = {{"cmd", "sim_fault"}, {"fault", fault}};
     if (sfault_force) req["force_n"] = *sfault_force;
+  } else if (save->parsed()) {
+    name = "save-model";
+    req = {{"cmd", "save_model"}, {"path", path}};
   } else if (shut->parsed()) {
     name = "shutdown";
     req = {{"cmd", "shutdown"}};

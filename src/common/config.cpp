@@ -243,6 +243,8 @@ Config read_all(const toml::table& root, const std::string& file) {
     s.boolean("log_rotate", p.log_rotate);
     s.string("command_group", p.command_group);
     s.string("knife_model", p.knife_model);
+    s.string("fruit_policy", p.fruit_policy);
+    s.string("serrated_policy", p.serrated_policy);
     s.finish();
     if (p.socket.size() >= 108) {
       errs.push_back(where_key(root, file, "paths.socket") + ": paths.socket is " +
@@ -400,7 +402,9 @@ std::string to_toml(const Config& c) {
                             {"log_cap_mb", c.paths.log_cap_mb},
                             {"log_rotate", c.paths.log_rotate},
                             {"command_group", c.paths.command_group},
-                            {"knife_model", c.paths.knife_model}}},
+                            {"knife_model", c.paths.knife_model},
+                            {"fruit_policy", c.paths.fruit_policy},
+                            {"serrated_policy", c.paths.serrated_policy}}},
   };
   std::ostringstream os;
   os << root << '\n';

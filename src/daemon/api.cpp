@@ -20,8 +20,8 @@ struct Spec {
   std::set<std::string_view> fields;  // besides cmd and id
 };
 
-const std::array<Spec, 15>& specs() {
-  static const std::array<Spec, 15> kSpecs{{
+const std::array<Spec, 16>& specs() {
+  static const std::array<Spec, 16> kSpecs{{
       {Command::kStatus, "status", {}},
       {Command::kVersion, "version", {}},
       {Command::kSubscribe, "subscribe", {}},
@@ -29,7 +29,9 @@ const std::array<Spec, 15>& specs() {
       {Command::kTrialCut, "trial_cut", {"wait", "fz_n", "vs_cm_s", "samples", "record", "food"}},
       {Command::kSelectKnife, "select_knife", {"wait", "record", "dataset", "food", "label"}},
       {Command::kSwitchKnife, "switch_knife", {"wait"}},
-      {Command::kCut, "cut", {"wait", "slices", "policy", "fz_n", "vs_cm_s", "record", "food"}},
+      {Command::kCut,
+       "cut",
+       {"wait", "slices", "policy", "fz_n", "vs_cm_s", "record", "food", "model", "frozen"}},
       {Command::kStop, "stop", {}},
       {Command::kReset, "reset", {"protective_stop"}},
       {Command::kRecordStart, "record_start", {"path"}},
@@ -37,6 +39,7 @@ const std::array<Spec, 15>& specs() {
       {Command::kLoadFood, "load_food", {"food", "seed"}},
       {Command::kSimFault, "sim_fault", {"fault", "force_n"}},
       {Command::kShutdown, "shutdown", {}},
+      {Command::kSaveModel, "save_model", {"path"}},
   }};
   return kSpecs;
 }
@@ -181,11 +184,21 @@ ParseResult parse_request(std::string_view line, const common::ControlConfig& bo
     if (j.contains("samples")) q.samples = integer(j, "samples", 1, 1000);
     if (j.contains("policy")) {
       q.policy = text(j, "policy", 64);
-      if (q.policy != "fixed") {
+      if (q.policy != "fixed" && q.policy != "ppo") {
         throw Bad{errc::kBadRequest, "policy = \"" + q.policy +
-                                         "\": only \"fixed\" is available (the learned policy "
-                                         "arrives with the PPO agent)"};
+                                         "\": \"fixed\" (constant set-points) or \"ppo\" (the "
+                                         "learned tuner)"};
       }
+    }
+    if (j.contains("model")) {
+      q.model = text(j, "model", 1024);
+      if (q.model.empty() || q.model.find('\0') != std::string::npos)
+        throw Bad{errc::kBadRequest, "model must name a file"};
+    }
+    if (j.contains("frozen")) q.frozen = boolean(j, "frozen");
+    if (q.policy != "ppo" && (j.contains("model") || j.contains("frozen"))) {
+      throw Bad{errc::kBadRequest, std::string(j.contains("model") ? "model" : "frozen") +
+                                       " belongs to the learned policy: add \"policy\": \"ppo\""};
     }
     if (j.contains("dataset")) {
       q.dataset = text(j, "dataset");
@@ -230,6 +243,8 @@ ParseResult parse_request(std::string_view line, const common::ControlConfig& bo
       q.path = text(j, "path", 200);
       plain_name(q.path, "path");
     }
+    if (q.cmd == Command::kSaveModel && q.path.empty())
+      throw Bad{errc::kBadRequest, "save_model needs \"path\": a file name in paths.model_dir"};
   } catch (const Bad& b) {
     r.error = {b.code, b.msg, q.id_json};
     return r;

@@ -11,7 +11,13 @@ using common::Phase;
 
 ControlLoop::ControlLoop(const common::Config& cfg, const control::SequencerConfig& sc,
                          control::ControlIo& io, double ft_rate_hz)
-    : io_(io), step_(cfg, sc, ft_rate_hz), seq_(step_.sequencer()) {
+    : io_(io),
+      step_(cfg, sc, ft_rate_hz),
+      seq_(step_.sequencer()),
+      mailbox_(cfg.learn),
+      agent_(cfg, mailbox_, &agent_events_, learn::AgentOptions{}),
+      meter_(learn::RewardParams::from_config(cfg)),
+      random_init_episodes_(cfg.learn.random_init_episodes) {
   const auto rows = static_cast<std::size_t>(
       std::max(1.0, std::ceil(cfg.safety.blackbox_seconds / (cfg.control.period_ms * 1e-3))));
   box_.resize(rows);
@@ -67,7 +73,17 @@ void ControlLoop::rt_handle(const ControlRequest& r) noexcept {
     case RequestKind::kCut: {
       control::SetPointSource src;
       src.fixed = {r.fz_n, r.vs_mps};
+      const bool idle = seq_.phase() == Phase::kIdle || seq_.phase() == Phase::kDone;
+      if (r.ppo && idle) {  // (busy: refused below; the running cut's agent is not touched)
+        learn::AgentOptions ao;
+        ao.learning = r.learning;
+        ao.random_init_episodes = random_init_episodes_;
+        ao.seed = r.seed;
+        agent_.rt_restart(ao);
+        src = agent_.source({r.fz_n, r.vs_mps});
+      }
       ok = seq_.request_cut(r.count, src);
+      if (ok) policy_active_.store(r.ppo, std::memory_order_relaxed);
       break;
     }
     case RequestKind::kSwitchKnife:
@@ -167,6 +183,10 @@ void ControlLoop::rt_tick(common::TimeNs now) noexcept {
   r.episode = out.episode;
   r.q6_rad = rs.q6_rad;
   r.motion_done = in.motion_done;
+  // The paper's metrics of every cut, and the agent's reward, from this tick's row.
+  r.t_s = common::ns_to_s(now);
+  if (policy_active_.load(std::memory_order_relaxed)) agent_.rt_on_row(r);
+  const bool slice_measured = meter_.rt_add(r);
   if (log::SessionRecorder* rec = rec_.load(std::memory_order_acquire)) {
     r.t_s = common::ns_to_s(now - rec_t0_.load(std::memory_order_relaxed));
     if (!rec->rt_push(r)) rows_dropped_.fetch_add(1, std::memory_order_relaxed);
@@ -223,6 +243,18 @@ void ControlLoop::rt_tick(common::TimeNs now) noexcept {
   }
   slot_.write(st);
   // Fault and job-end events last: whoever handles them sees this tick's status and black box.
+  if (slice_measured) {
+    ControlEvent e;
+    e.kind = EventKind::kSliceMetrics;
+    e.job = job_;
+    e.request = job_kind_;
+    e.phase = out.phase;
+    e.slice = meter_.last().slice;
+    e.metrics = meter_.last();
+    e.t_ns = now;
+    e.tick = tick_;
+    (void)events_.try_push(e);
+  }
   if (fault_now) rt_emit(EventKind::kFault, now, out.fault);
   if (job_active_) {
     const bool idle = out.phase == Phase::kIdle || out.phase == Phase::kDone;
@@ -230,6 +262,7 @@ void ControlLoop::rt_tick(common::TimeNs now) noexcept {
     if (out.phase == Phase::kFault || (job_started_ && idle)) {
       rt_emit(EventKind::kJobDone, now, out.fault);
       job_active_ = false;
+      policy_active_.store(false, std::memory_order_relaxed);
     }
   }
   last_phase_ = out.phase;

@@ -20,6 +20,7 @@
 #include "robocut/ft/gravity.hpp"
 #include "robocut/ft/netft_http.hpp"
 #include "robocut/ft/source_factory.hpp"
+#include "robocut/learn/model_file.hpp"
 #include "robocut/rt/rt_thread.hpp"
 #include "robocut/ur/command_map.hpp"
 
@@ -323,6 +324,7 @@ int Daemon::Impl::run() {
     ControlEvent e;
     while (loop->poll_event(e)) on_control_event(e);
     for (auto& r : learner->take_results()) finish_job(r.job, r.ok, r.code, r.message, r.result);
+    for (auto& ev : learner->take_policy_events()) broadcast(ev, ev.value("job", 0ULL));
     progress_events();
     robot->poll_messages([this](const std::string& text) {
       broadcast({{"event", "controller"}, {"level", "error"}, {"text", text}}, 0);
@@ -376,6 +378,14 @@ void check_configured_files(const common::Config& cfg) {
   });
   check("paths.knife_model", cfg.paths.knife_model,
         [](const std::string& p) { (void)knife::KnifeModel::load(p); });
+  for (const auto& [key, value] :
+       {std::pair{"paths.fruit_policy", &cfg.paths.fruit_policy},
+        std::pair{"paths.serrated_policy", &cfg.paths.serrated_policy}}) {
+    check(key, *value, [&cfg](const std::string& p) {
+      learn::Ppo ppo(cfg.learn, cfg.reward.gamma);
+      (void)learn::load_model(p, ppo);
+    });
+  }
   if (!cfg.sensor.gravity_file.empty()) {
     check("sensor.gravity_file", cfg.sensor.gravity_file,
           [](const std::string& p) { (void)ft::GravityModel::load(p); });

@@ -52,7 +52,8 @@ struct Pending {
   bool learner = false;  ///< finished by the learner's result, not by the control's job end
   bool accepted = false;
   json slices = json::array();
-  std::string recording;  ///< file recorded for this job
+  std::map<int, json> metrics;  ///< the paper's metrics of slices whose slice event is pending
+  std::string recording;        ///< file recorded for this job
   int slices_requested = 0;
   common::TimeNs last_progress = 0;
 };

@@ -85,7 +85,18 @@ void Daemon::Impl::finish_job(std::uint64_t job, bool ok, const std::string& cod
   Client* c = server.by_id(p.client);
   if (c == nullptr) return;
   if (ok) {
-    if (p.cmd == Command::kCut && !p.slices.empty()) result["slices"] = p.slices;
+    if (p.cmd == Command::kCut) {
+      result["slices"] = p.slices;
+      const int got = static_cast<int>(p.slices.size());
+      result["complete"] = got >= p.slices_requested;
+      if (got < p.slices_requested) {
+        // The one way a cut ends early without a fault: the approach met the board, not food.
+        result["note"] = "the food ended: no food under the knife at slice " +
+                         std::to_string(got + 1) + "; " + std::to_string(got) + " of " +
+                         std::to_string(p.slices_requested) +
+                         " slices cut (load the next item, or cut fewer slices)";
+      }
+    }
     reply_ok(*c, p.id_json, p.cmd, result);
   } else {
     reply_err(*c, p.id_json, code, msg);
@@ -139,7 +150,31 @@ void Daemon::Impl::on_control_event(const ControlEvent& e) {
         json sl = ev;
         sl.erase("event");
         sl.erase("job");
+        if (auto m = it->second.metrics.find(e.slice - 1); m != it->second.metrics.end()) {
+          sl.update(m->second);
+          it->second.metrics.erase(m);
+        }
         it->second.slices.push_back(sl);
+      }
+      break;
+    }
+    case EventKind::kSliceMetrics: {
+      // The paper's metrics (learn/metrics.hpp), measured on the control thread's rows.
+      const auto& m = e.metrics;
+      const json mj{{"reward", m.reward},   {"return", m.return_sum}, {"ce", m.ce},
+                    {"cr_cm_s", m.cr_cm_s}, {"steps", m.steps},       {"cut", m.cut}};
+      ev["event"] = "metrics";
+      ev["slice"] = m.slice;
+      ev.update(mj);
+      if (it != pending.end()) {
+        bool merged = false;
+        for (auto& sl : it->second.slices) {
+          if (sl.value("slice", -1) == m.slice) {
+            sl.update(mj);
+            merged = true;
+          }
+        }
+        if (!merged) it->second.metrics[m.slice] = mj;
       }
       break;
     }

@@ -207,6 +207,16 @@ LearnerResult Learner::select_knife(const LearnerJob& lj) {
                 {"switched", sel.switched},
                 {"fruit_knife_turned_down_for_trials", sel.fruit_turned_down_for_trials},
                 {"model", model.spec.to_string()}};
+  // The chosen knife's pre-trained PPO model: the next cut --policy ppo starts from it.
+  const std::string ppath = knife_policy_path(sel.knife);
+  try {
+    install_policy(read_policy(ppath));
+    res.result["policy_model"] = ppath;
+  } catch (const Error& e) {
+    res.result["policy_model_error"] = e.what();
+    spdlog::warn("select-knife: the {} knife's PPO model is not usable: {}",
+                 common::knife_name(sel.knife), e.what());
+  }
   if (!lj.req.dataset.empty()) {
     const std::string path = ctx_.cfg.paths.model_dir + "/" + lj.req.dataset;
     int rep = 0;
@@ -413,6 +423,9 @@ void Learner::main() {
           break;
         case LearnerJob::kRecover:
           r = recover(lj);
+          break;
+        case LearnerJob::kPolicyCut:
+          r = policy_cut(lj);
           break;
       }
     } catch (const FaultError& e) {

@@ -1,12 +1,14 @@
 // The learner thread (SCHED_OTHER, niced): the workflows that take many control ticks and may
 // think between them. Knife selection (knife::select_knife: trial cuts through the control loop,
-// the SVM here), a single trial cut, and the recovery after a fault (reconnects, the safety
-// state's own rule, the program sent again, the supervisor's reset). Motion goes through the
-// control loop's learner ring; the loop's events of the learner's job come back through
+// the SVM here), a single trial cut, a cut with the PPO policy (learn::Trainer: the PPO updates
+// between the control loop's episodes, policy.cpp) and the recovery after a fault (reconnects,
+// the safety state's own rule, the program sent again, the supervisor's reset). Motion goes through
+// the control loop's learner ring; the loop's events of the learner's job come back through
 // on_event(). Results go to the command thread through a queue and an eventfd.
 //
-// Thread contract: post()/on_event()/take_results()/current_job() from the command thread; the
-// jobs run on "rc-learner".
+// Thread contract: post()/on_event()/take_results()/current_job() and the policy_ functions from
+// the command thread; the jobs run on "rc-learner". The PPO model is the learner thread's; the
+// command thread reads or saves it under the policy lock (held by an update, tens of ms).
 #pragma once
 
 #include <sys/types.h>
@@ -18,6 +20,7 @@
 #include <cstdint>
 #include <deque>
 #include <initializer_list>
+#include <memory>
 #include <mutex>
 #include <string>
 #include <thread>
@@ -25,10 +28,13 @@
 #include "robocut/common/config.hpp"
 #include "robocut/common/error.hpp"
 #include "robocut/common/fault.hpp"
+#include "robocut/common/knife.hpp"
 #include "robocut/daemon/api.hpp"
 #include "robocut/daemon/control_loop.hpp"
 #include "robocut/ft/wrench_source.hpp"
 #include "robocut/knife/classifier.hpp"
+#include "robocut/learn/model_file.hpp"
+#include "robocut/learn/trainer.hpp"
 
 namespace robocut::daemon {
 
@@ -52,7 +58,7 @@ class RefusedError : public Error {
 };
 
 struct LearnerJob {
-  enum Kind { kSelectKnife, kTrialCut, kRecover };
+  enum Kind { kSelectKnife, kTrialCut, kRecover, kPolicyCut };
   std::uint64_t job = 0;
   Kind kind = kSelectKnife;
   Request req;
@@ -96,12 +102,34 @@ class Learner {
   [[nodiscard]] std::uint64_t current_job() const noexcept { return job_.load(); }
   [[nodiscard]] std::uint64_t busy_iterations() const noexcept { return busy_iterations_.load(); }
 
+  // ---- the PPO model (policy.cpp)
+  /// What the daemon holds: its file, knife, counters, the last episode's update (status).
+  [[nodiscard]] nlohmann::json policy_json() const;
+  /// Write the model (with its optimiser state) to `path`; the reply's fields. Throws Error.
+  nlohmann::json save_policy(const std::string& path);
+  /// Episode events of a PPO cut, for the subscribers, oldest first.
+  std::deque<nlohmann::json> take_policy_events();
+
  private:
   void main();
   void busy_work();
   LearnerResult select_knife(const LearnerJob& lj);
   LearnerResult trial_cut(const LearnerJob& lj);
   LearnerResult recover(const LearnerJob& lj);
+  LearnerResult policy_cut(const LearnerJob& lj);
+  /// A model file, parsed (learner thread). Throws what load_model throws.
+  struct LoadedPolicy {
+    std::unique_ptr<learn::Ppo> ppo;
+    learn::ModelInfo info;
+    std::string file;
+  };
+  [[nodiscard]] LoadedPolicy read_policy(const std::string& path) const;
+  /// Hold `p` from now on (learner thread).
+  void install_policy(LoadedPolicy p);
+  /// The pre-trained model of knife `k` (paths.fruit_policy / paths.serrated_policy).
+  [[nodiscard]] std::string knife_policy_path(common::Knife k) const;
+  /// One episode from the trainer: the status, a subscriber event, the save after a slice.
+  void on_episode(const LearnerJob& lj, const learn::EpisodeRecord& rec, nlohmann::json& curve);
   bool wait(std::uint64_t job, std::initializer_list<EventKind> kinds, ControlEvent& out,
             double timeout_s);
   void submit(std::uint64_t job, const ControlRequest& r, ControlEvent& accepted);
@@ -126,6 +154,18 @@ class Learner {
   int result_fd_ = -1;
   std::atomic<std::uint64_t> job_{0};
   std::atomic<std::uint64_t> busy_iterations_{0};
+
+  // The PPO model: written by the learner thread, read by the command thread, under policy_mu_.
+  mutable std::mutex policy_mu_;
+  std::unique_ptr<learn::Ppo> ppo_;
+  learn::ModelInfo info_;
+  std::string policy_file_, saved_file_, policy_error_;
+  std::int64_t policy_saves_ = 0, policy_updates_ = 0, policy_slices_ = 0;
+  bool policy_running_ = false, policy_learning_ = false;
+  std::uint64_t policy_job_ = 0;
+  learn::EpisodeRecord last_episode_;
+  bool have_episode_ = false;
+  std::deque<nlohmann::json> policy_events_;  // under mu_
 };
 
 }  // namespace robocut::daemon

@@ -76,7 +76,7 @@ void ControlThread::stop() {
 void ControlThread::body(ControlLoop& loop, common::TimeNs period_ns) noexcept {
   common::MonotonicClock c;
   rt::PeriodicTimer timer(c, period_ns);
-  rt::LatencyHistogram ft_lat;
+  rt::LatencyHistogram ft_lat, tick_lat;
   timer.start();
   // Every exit path commands a safe stop first (also when the loop is asked to end).
   struct Guard {
@@ -89,6 +89,7 @@ void ControlThread::body(ControlLoop& loop, common::TimeNs period_ns) noexcept {
     timer.rt_wait_next();
     const common::TimeNs now = c.now_ns();
     loop.rt_tick(now);
+    tick_lat.add(c.now_ns() - now);
     const Status st = loop.status();
     if (st.sensor_age_ms >= 0) {
       ft_lat.add(c.now_ns() - (now - static_cast<common::TimeNs>(st.sensor_age_ms * 1e6)));
@@ -102,6 +103,9 @@ void ControlThread::body(ControlLoop& loop, common::TimeNs period_ns) noexcept {
       ls.wake_p50_us = static_cast<double>(ts.latency.percentile_ns(0.5)) * 1e-3;
       ls.wake_p99_us = static_cast<double>(ts.latency.percentile_ns(0.99)) * 1e-3;
       ls.wake_max_us = static_cast<double>(ts.latency.max_ns()) * 1e-3;
+      ls.tick_p50_us = static_cast<double>(tick_lat.percentile_ns(0.5)) * 1e-3;
+      ls.tick_p99_us = static_cast<double>(tick_lat.percentile_ns(0.99)) * 1e-3;
+      ls.tick_max_us = static_cast<double>(tick_lat.max_ns()) * 1e-3;
       ls.ft_to_cmd_p50_us = static_cast<double>(ft_lat.percentile_ns(0.5)) * 1e-3;
       ls.ft_to_cmd_p99_us = static_cast<double>(ft_lat.percentile_ns(0.99)) * 1e-3;
       ls.ft_to_cmd_max_us = static_cast<double>(ft_lat.max_ns()) * 1e-3;

@@ -60,6 +60,7 @@ class LiveIo final : public control::ControlIo {
 struct LoopStats {
   std::uint64_t ticks = 0, overruns = 0, missed = 0;
   double wake_p50_us = 0, wake_p99_us = 0, wake_max_us = 0;
+  double tick_p50_us = 0, tick_p99_us = 0, tick_max_us = 0;  ///< rt_tick's own run time
   double ft_to_cmd_p50_us = 0, ft_to_cmd_p99_us = 0, ft_to_cmd_max_us = 0;
   std::uint64_t ft_to_cmd_count = 0;
 };

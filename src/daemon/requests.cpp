@@ -67,6 +67,15 @@ void Daemon::Impl::submit_motion(Client& c, const Request& q) {
     case Command::kCut: {
       r.kind = RequestKind::kCut;
       r.count = q.slices;
+      if (q.policy == "ppo") {
+        // The learner thread runs it: it holds the model and trains between the episodes.
+        p.learner = true;
+        policy = {{"policy", "ppo"},
+                  {"model", q.model.empty() ? json("the knife's model") : json(q.model)},
+                  {"frozen", q.frozen},
+                  {"slices", q.slices}};
+        break;
+      }
       // The paper's fixed policies: chop with the fruit knife, saw with the serrated knife.
       const auto fp =
           common::paper_fixed_policy(common::knife_down(st.q6_rad).value_or(common::Knife::kFruit));
@@ -103,7 +112,9 @@ void Daemon::Impl::submit_motion(Client& c, const Request& q) {
     LearnerJob lj;
     lj.job = job;
     lj.req = q;
-    lj.kind = q.cmd == Command::kTrialCut ? LearnerJob::kTrialCut : LearnerJob::kSelectKnife;
+    lj.kind = q.cmd == Command::kTrialCut ? LearnerJob::kTrialCut
+              : q.cmd == Command::kCut    ? LearnerJob::kPolicyCut
+                                          : LearnerJob::kSelectKnife;
     learner->post(lj);
     if (!q.wait) {
       pending[job].accepted = true;
@@ -279,6 +290,17 @@ void Daemon::Impl::handle_request(Client& c, const std::string& line) {
     case Command::kSimFault:
       sim_fault(c, q);
       return;
+    case Command::kSaveModel: {
+      const std::string file = cfg.paths.model_dir + "/" + q.path;
+      try {
+        reply_ok(c, q.id_json, q.cmd, learner->save_policy(file));
+      } catch (const RefusedError& e) {
+        reply_err(c, q.id_json, errc::kRefused, e.what());
+      } catch (const std::exception& e) {
+        reply_err(c, q.id_json, errc::kIo, "cannot write " + file + ": " + e.what());
+      }
+      return;
+    }
     case Command::kShutdown:
       reply_ok(c, q.id_json, q.cmd, {{"shutting_down", true}});
       shutdown = true;

@@ -67,6 +67,7 @@ json Daemon::Impl::status_json() {
            {"overruns", ls.overruns},
            {"wake_latency_us",
             {{"p50", ls.wake_p50_us}, {"p99", ls.wake_p99_us}, {"max", ls.wake_max_us}}},
+           {"tick_us", {{"p50", ls.tick_p50_us}, {"p99", ls.tick_p99_us}, {"max", ls.tick_max_us}}},
            {"ft_to_command_us",
             {{"p50", ls.ft_to_cmd_p50_us},
              {"p99", ls.ft_to_cmd_p99_us},
@@ -101,6 +102,16 @@ json Daemon::Impl::status_json() {
   j["sensor"]["resyncs"] = fs_.resyncs;
   j["sensor"]["start_requests"] = fs_.start_requests;
   j["sensor"]["rate_hz"] = fs_.rate_hz;
+  json pol = learner->policy_json();
+  const auto& ag = loop->agent_stats();
+  pol["active"] = loop->policy_active();
+  pol["agent"] = {{"steps", ag.steps.load()},
+                  {"episodes", ag.episodes.load()},
+                  {"policies_adopted", ag.adopted.load()},
+                  {"limited", ag.limited.load()},
+                  {"dropped", ag.dropped.load()},
+                  {"entropy", ag.last_entropy.load()}};
+  j["policy"] = pol;
   const auto rs = robot->rtde().stats();
   j["robot"]["packages"] = rs.packages;
   j["robot"]["deadline_faults"] = rs.deadline_faults;

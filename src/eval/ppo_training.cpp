@@ -41,16 +41,8 @@ TrainResult run_ppo(const sim::Lockstep& ls, learn::Ppo& ppo, const TrainSpec& s
   const learn::SetPointBox box = learn::SetPointBox::from_config(cfg);
 
   learn::PolicyMailbox mailbox(cfg.learn);
-  const bool warm = ppo.episodes >= cfg.learn.random_init_episodes;
-  {
-    // A pre-trained model starts from the critic's choice for a knife just in contact.
-    double fz = box.fz_min_n, vs = 0;
-    if (warm) {
-      const learn::Obs contact = learn::make_observation(0, -0.005, 0, -2.0, 0, 0);
-      std::tie(fz, vs) = ppo.best_initial(contact, box);
-    }
-    mailbox.publish_from(ppo, warm, fz, vs);
-  }
+  learn::Trainer trainer(cfg, ppo, mailbox, !spec.frozen);
+  trainer.publish_start();
   rt::SpscRing<learn::AgentEvent> ring(4096);
   learn::AgentOptions ao;
   ao.learning = true;  // frozen runs skip the update, not the statistics
@@ -63,9 +55,7 @@ TrainResult run_ppo(const sim::Lockstep& ls, learn::Ppo& ppo, const TrainSpec& s
     throw Error("the lockstep sequencer refused the cut (not idle)");
   learn::SliceMeter report(learn::RewardParams::from_config(cfg), height);
   TrainResult res;
-  learn::Episode ep;
-  ep.steps.reserve(256);
-  double ent_sum = 0, slice_ent_sum = 0;
+  double slice_ent_sum = 0;
   int slice_ent_n = 0;
   const double t0 = cell.time_s();
   const double max_s = spec.slices * (cfg.safety.slice_timeout_s + 30.0);
@@ -85,34 +75,10 @@ TrainResult run_ppo(const sim::Lockstep& ls, learn::Ppo& ppo, const TrainSpec& s
     learn::AgentEvent e;
     while (ring.try_pop(e)) {
       if (e.kind == learn::AgentEvent::Kind::kStep) {
-        ep.steps.push_back(e.step);
-        ent_sum += e.entropy;
         slice_ent_sum += e.entropy;
         ++slice_ent_n;
-        continue;
       }
-      EpisodeRecord rec;
-      rec.slice = e.slice;
-      rec.episode = e.episode;
-      rec.steps = static_cast<int>(ep.steps.size());
-      rec.terminal = e.terminal;
-      rec.entropy = ep.steps.empty() ? 0.0 : ent_sum / static_cast<double>(ep.steps.size());
-      for (const auto& s : ep.steps) rec.episode_return += s.reward;
-      if (!e.faulted && !spec.frozen && !ep.steps.empty()) {
-        ep.next_obs = e.next_obs;
-        ep.terminal = e.terminal;
-        rec.update = ppo.update(ep);
-        rec.updated = true;
-      }
-      const bool have = ppo.episodes >= cfg.learn.random_init_episodes;
-      double fz = box.fz_min_n, vs = 0;
-      if (have) std::tie(fz, vs) = ppo.best_initial(e.next_obs, box);
-      rec.next_fz_n = fz;
-      rec.next_vs_cm_s = vs;
-      mailbox.publish_from(ppo, have, fz, vs);
-      res.episodes.push_back(rec);
-      ep.steps.clear();
-      ent_sum = 0;
+      if (trainer.consume(e)) res.episodes.push_back(trainer.last());
     }
     const auto ph = o.seq.phase;
     if (ph == common::Phase::kFault) {

@@ -48,6 +48,23 @@ PolicyAgent::PolicyAgent(const common::Config& cfg, PolicyMailbox& box,
   box_in_.rt_acquire();  // the policy published before the run
 }
 
+void PolicyAgent::rt_restart(const AgentOptions& opt, double diameter_m) noexcept {
+  opt_ = opt;
+  meter_ = SliceMeter(meter_.params(), diameter_m);
+  rng_.reseed(opt.seed * 0xD1B54A32D192ED03ULL + 3);
+  have_pending_ = false;
+  reward_mark_ = 0;
+  steps_mark_ = 0;
+  last_obs_ = Obs{};
+  last_entropy_ = 0;
+  slice_ = 0;
+  episode_ = 0;
+  if (box_in_.rt_acquire()) {
+    stats_.adopted.fetch_add(1, std::memory_order_relaxed);
+    episodes_since_adopt_ = 0;
+  }
+}
+
 control::SetPointSource PolicyAgent::source(control::SetPoints start) noexcept {
   control::SetPointSource s;
   s.fixed = start;
@@ -67,12 +84,14 @@ void PolicyAgent::rt_emit(const AgentEvent& e) noexcept {
   if (!ring_->try_push(e)) stats_.dropped.fetch_add(1, std::memory_order_relaxed);
 }
 
-void PolicyAgent::rt_end_episode(const Obs& next, bool terminal, bool faulted) noexcept {
+void PolicyAgent::rt_end_episode(const Obs& next, bool terminal, bool faulted,
+                                 bool slice_end) noexcept {
   AgentEvent e;
   e.kind = AgentEvent::Kind::kEpisodeEnd;
   e.next_obs = next;
   e.terminal = terminal;
   e.faulted = faulted;
+  e.slice_end = slice_end;
   e.slice = slice_;
   e.episode = episode_;
   e.entropy = last_entropy_;
@@ -109,7 +128,7 @@ void PolicyAgent::rt_policy(const control::PolicyObservation& ob, control::SetPo
   Obs obs = make_observation(ob.vx_mps, ob.vz_mps, ob.fx_n, ob.fz_n, sp.fz_target_n, sp.vs_mps);
   if (ob.episode_start && !ob.slice_start) {
     // A stroke boundary: the episode is truncated, the cut goes on from `obs`.
-    rt_end_episode(obs, false, false);
+    rt_end_episode(obs, false, false, false);
   }
   if (ob.episode_start) {
     slice_ = ob.slice;
@@ -158,7 +177,7 @@ void PolicyAgent::rt_on_row(const log::LogRecord& r) noexcept {
     // episode ends at the board (terminal) or at the time-out (truncated).
     rt_close_pending(true);
     const SliceMetrics& m = meter_.last();
-    rt_end_episode(last_obs_, m.cut, m.faulted);
+    rt_end_episode(last_obs_, m.cut, m.faulted, true);
   }
   if (r.phase == common::Phase::kCutting) {
     last_obs_ = make_observation(r.tcp_speed[0], r.tcp_speed[2], r.wrench[0], r.wrench[2],

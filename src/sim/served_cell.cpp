@@ -124,8 +124,9 @@ common::Config ServedCell::live_config(const common::Config& base) const {
   }
   live.robot.control_script =
       std::filesystem::absolute(common::config_relative(base, base.robot.control_script)).string();
-  live.paths.knife_model =
-      std::filesystem::absolute(common::config_relative(base, base.paths.knife_model)).string();
+  for (std::string* f :
+       {&live.paths.knife_model, &live.paths.fruit_policy, &live.paths.serrated_policy})
+    *f = std::filesystem::absolute(common::config_relative(base, *f)).string();
   return live;
 }
 

@@ -53,12 +53,31 @@ TEST(Api, MalformedInputGetsANamedError) {
   EXPECT_EQ(code_of(R"({"cmd":"cut","slices":"3"})"), "bad_request");
   EXPECT_EQ(code_of(R"({"cmd":"cut","slices":2.5})"), "bad_request");
   EXPECT_EQ(code_of(R"({"cmd":"cut","wait":1})"), "bad_request");
-  EXPECT_EQ(code_of(R"({"cmd":"cut","policy":"ppo"})"), "bad_request");
+  EXPECT_EQ(code_of(R"({"cmd":"cut","policy":"magic"})"), "bad_request");
+  EXPECT_EQ(code_of(R"({"cmd":"cut","frozen":true})"), "bad_request");  // fixed has no model
+  EXPECT_EQ(code_of(R"({"cmd":"cut","policy":"ppo","model":""})"), "bad_request");
+  EXPECT_EQ(code_of(R"({"cmd":"cut","policy":"ppo","frozen":"yes"})"), "bad_request");
+  EXPECT_EQ(code_of(R"({"cmd":"save_model"})"), "bad_request");
+  EXPECT_EQ(code_of(R"({"cmd":"save_model","path":"../../etc/shadow"})"), "bad_request");
   EXPECT_EQ(code_of(R"({"cmd":"load_food"})"), "bad_request");
   EXPECT_EQ(code_of(R"({"cmd":"load_food","food":"Sweet Potato"})"), "bad_request");
   EXPECT_EQ(code_of(R"({"cmd":"record_start","path":"../etc/passwd"})"), "bad_request");
   EXPECT_EQ(code_of(R"({"cmd":"select_knife","dataset":"lab.csv"})"), "bad_request");
   EXPECT_EQ(code_of(R"({"cmd":"sim_fault","fault":"meteor"})"), "bad_request");
+}
+
+TEST(Api, APpoCutTakesItsModelAndTheFrozenFlag) {
+  const auto r = parse_request(
+      R"({"cmd":"cut","policy":"ppo","model":"/var/lib/robocut/models/a.model","frozen":true})",
+      kBounds);
+  ASSERT_TRUE(r.request) << r.error.message;
+  EXPECT_EQ(r.request->policy, "ppo");
+  EXPECT_EQ(r.request->model, "/var/lib/robocut/models/a.model");
+  EXPECT_TRUE(r.request->frozen);
+  const auto s = parse_request(R"({"cmd":"save_model","path":"mine.model"})", kBounds);
+  ASSERT_TRUE(s.request) << s.error.message;
+  EXPECT_EQ(s.request->path, "mine.model");
+  EXPECT_FALSE(daemon::is_read_only(Command::kSaveModel));  // it writes a file
 }
 
 TEST(Api, OutOfRangeValuesNameTheBounds) {

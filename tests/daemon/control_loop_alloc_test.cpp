@@ -4,6 +4,7 @@
 
 #include "../support/rtsan.hpp"
 #include "robocut/daemon/control_loop.hpp"
+#include "robocut/learn/trainer.hpp"
 #include "sim_io.hpp"
 
 using namespace robocut;
@@ -49,4 +50,52 @@ TEST(ControlLoopAlloc, AWholeSliceWithRecordingAllocatesNothingOnTheControlThrea
   EXPECT_TRUE(done);
   EXPECT_EQ(slices, 1);
   EXPECT_EQ(st.rows_written, static_cast<std::uint64_t>(ticks));
+}
+
+TEST(ControlLoopAlloc,
+     APpoCutWithTheLearnerUpdatingBetweenTicksAllocatesNothingOnTheControlThread) {
+  test::SimIo io("cucumber");
+  const common::Config cfg = test::config();
+  daemon::ControlLoop loop(cfg, io.sequencer_config(), io, 1000.0);
+  for (int i = 0; i < 100 && !loop.status().program_running; ++i) {
+    io.advance(0.01);
+    loop.rt_tick(io.now_ns());
+  }
+  ASSERT_TRUE(loop.status().program_running);
+  loop.arm();
+  // The learner's side as the daemon's learner thread runs it, here between the ticks.
+  learn::Ppo ppo(cfg.learn, cfg.reward.gamma);
+  learn::Trainer trainer(cfg, ppo, loop.policy_mailbox(), true);
+  trainer.publish_start();
+  daemon::ControlRequest r;
+  r.kind = daemon::RequestKind::kCut;
+  r.job = 1;
+  r.count = 1;
+  r.fz_n = -30;
+  r.ppo = true;
+  r.seed = 3;
+  ASSERT_TRUE(loop.submit(r));
+  bool done = false;
+  int episodes = 0, metrics = 0;
+  for (int ticks = 0; ticks < 4000 && !done; ++ticks) {
+    io.advance(0.01);
+    {
+      test::RtSection rt;
+      loop.rt_tick(io.now_ns());
+    }
+    learn::AgentEvent ae;
+    while (loop.poll_agent(ae))
+      if (trainer.consume(ae)) ++episodes;
+    daemon::ControlEvent e;
+    while (loop.poll_event(e)) {
+      if (e.kind == daemon::EventKind::kSliceMetrics) ++metrics;
+      if (e.kind == daemon::EventKind::kJobDone) done = true;
+    }
+  }
+  EXPECT_TRUE(done);
+  EXPECT_EQ(metrics, 1);
+  EXPECT_GE(episodes, 1);
+  EXPECT_EQ(trainer.updates(), episodes);  // every episode of a clean slice was trained on
+  EXPECT_GT(loop.agent_stats().adopted.load(), 0);
+  EXPECT_EQ(loop.agent_stats().dropped.load(), 0);
 }

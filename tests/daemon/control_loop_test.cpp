@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "robocut/daemon/control_loop.hpp"
+#include "robocut/learn/trainer.hpp"
 #include "robocut/sim/sensor.hpp"
 #include "sim_io.hpp"
 
@@ -96,6 +97,68 @@ TEST(ControlLoop, HomeThenTwoSlicesOfCucumberThroughTheRegisterMap) {
   EXPECT_EQ(st.fault, common::Fault::kNone);
   // Every tick sent one command package (the program's input watchdog is fed).
   EXPECT_EQ(st.commands_sent, st.ticks);
+}
+
+TEST(ControlLoop, EverySliceIsMeasuredWithThePapersMetricsUnderTheSliceEventsNumber) {
+  Rig rig("cucumber");
+  ASSERT_TRUE(rig.loop.submit(rig.req(RequestKind::kCut, 1, 2, -30.0, 0.0)));
+  ASSERT_TRUE(rig.run_until(EventKind::kJobDone, 1, 120));
+  std::vector<int> slice_numbers, metric_numbers;
+  for (const auto& e : rig.events) {
+    if (e.job != 1) continue;
+    if (e.kind == EventKind::kSliceFinished) slice_numbers.push_back(e.slice - 1);
+    if (e.kind == EventKind::kSliceMetrics) {
+      metric_numbers.push_back(e.metrics.slice);
+      EXPECT_TRUE(e.metrics.cut);
+      EXPECT_GT(e.metrics.steps, 0);
+      EXPECT_GT(e.metrics.ce, 0.0);
+      EXPECT_NE(e.metrics.reward, 0.0);
+    }
+  }
+  EXPECT_EQ(slice_numbers, (std::vector<int>{0, 1}));
+  EXPECT_EQ(metric_numbers, slice_numbers);
+}
+
+TEST(ControlLoop, APpoCutsTransitionsCarryTheRewardTheSliceWasMeasuredWith) {
+  Rig rig("cucumber");
+  const common::Config cfg = test::config();
+  learn::Ppo ppo(cfg.learn, cfg.reward.gamma);
+  learn::Trainer trainer(cfg, ppo, rig.loop.policy_mailbox(), false);  // frozen: no updates
+  trainer.publish_start();
+  ControlRequest r = rig.req(RequestKind::kCut, 1, 1, -30.0, 0.0);
+  r.ppo = true;
+  r.learning = true;
+  r.seed = 5;
+  ASSERT_TRUE(rig.loop.submit(r));
+  double reward_sum = 0;
+  int steps = 0, slice_ends = 0;
+  bool done = false;
+  for (int i = 0; i < 4000 && !done; ++i) {
+    rig.tick();
+    learn::AgentEvent ae;
+    while (rig.loop.poll_agent(ae)) {
+      if (ae.kind == learn::AgentEvent::Kind::kStep) {
+        reward_sum += ae.step.reward;
+        ++steps;
+      } else if (ae.slice_end) {
+        ++slice_ends;
+      }
+      (void)trainer.consume(ae);
+    }
+    done = rig.count(EventKind::kJobDone, 1) > 0;
+  }
+  ASSERT_TRUE(done);
+  EXPECT_FALSE(rig.loop.policy_active());  // the agent lets go at the job's end
+  EXPECT_EQ(slice_ends, 1);
+  EXPECT_EQ(trainer.updates(), 0);
+  const ControlEvent* m = nullptr;
+  for (const auto& e : rig.events)
+    if (e.job == 1 && e.kind == EventKind::kSliceMetrics) m = &e;
+  ASSERT_NE(m, nullptr);
+  EXPECT_EQ(steps, m->metrics.steps);
+  EXPECT_NEAR(reward_sum, m->metrics.return_sum, 1e-9);
+  // The agent moved the set-points: the random initial values of a model from scratch.
+  EXPECT_GT(rig.loop.agent_stats().episodes.load(), 0);
 }
 
 TEST(ControlLoop, AMotionRequestWhileCuttingIsRefusedAndTheCutGoesOn) {

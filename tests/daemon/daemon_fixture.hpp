@@ -62,6 +62,9 @@ inline std::string write_test_config(const std::string& dir, const std::string& 
   set("read_timeout_ms", "1000.0");
   set("control_script", "\"" ROBOCUT_SOURCE_DIR "/firmware_cfg/robocut_control.script\"");
   set("knife_model", "\"" ROBOCUT_SOURCE_DIR "/firmware_cfg/models/knife_default.model\"");
+  set("fruit_policy", "\"" ROBOCUT_SOURCE_DIR "/firmware_cfg/models/ppo_fruit_cucumber.model\"");
+  set("serrated_policy",
+      "\"" ROBOCUT_SOURCE_DIR "/firmware_cfg/models/ppo_serrated_baguette.model\"");
   set("model_dir", "\"" + dir + "/models\"");
   set("log_dir", "\"" + dir + "/logs\"");
   if (!log_cap_mb.empty()) set("log_cap_mb", log_cap_mb);

@@ -144,6 +144,10 @@ struct PathsConfig {
   bool log_rotate = true;
   std::string command_group = "robocut";  ///< group allowed to send motion commands
   std::string knife_model = "models/knife_default.model";  ///< relative to the config file
+  /// Pre-trained PPO models of the two knives (relative to the config file): select-knife loads
+  /// the chosen knife's, a PPO cut starts from the one of the knife that is down.
+  std::string fruit_policy = "models/ppo_fruit_cucumber.model";
+  std::string serrated_policy = "models/ppo_serrated_baguette.model";
 };
 
 /// The paper's per-step reward r = -k_e (|E^x| + |E^z|) + k_z dz (docs/metrics.md: values and

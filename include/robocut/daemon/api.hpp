@@ -39,6 +39,7 @@ enum class Command : std::uint8_t {
   kLoadFood,  ///< --sim only: another food in the vise
   kSimFault,  ///< --sim only: inject one of kSimFaults
   kShutdown,
+  kSaveModel,  ///< write the PPO model the daemon holds to a file in paths.model_dir
 };
 
 /// What `sim_fault` can inject (robocutd --sim): the sensor stream stops or resumes, the RTDE
@@ -108,7 +109,9 @@ struct Request {
   bool wait = false;    ///< stream progress events and reply when the motion has finished
   // cut
   int slices = 1;
-  std::string policy = "fixed";
+  std::string policy = "fixed";  ///< "fixed" or "ppo"
+  std::string model;    ///< cut with ppo: the model file to start from ("" = the knife's model)
+  bool frozen = false;  ///< cut with ppo: run the policy without learning
   std::optional<double> fz_n;     ///< fixed policy target force; default by knife
   std::optional<double> vs_cm_s;  ///< fixed policy sawing speed; default by knife
   // trial_cut
@@ -123,7 +126,7 @@ struct Request {
   std::optional<SimFault> fault;  ///< sim_fault
   double force_n = 100.0;         ///< sim_fault lateral_push: the push [N], |force_n| <= 1000
   bool protective_stop = false;   ///< reset: unlock a protective stop (root: a person checked)
-  std::string path;  ///< record_start: file name inside the log directory ("" = generated)
+  std::string path;  ///< record_start, save_model: a file name inside the log or model directory
 };
 
 /// Error codes of the API (stable strings).

@@ -17,6 +17,8 @@
 #include "robocut/control/control_step.hpp"
 #include "robocut/control/sequencer.hpp"
 #include "robocut/ft/wrench_source.hpp"
+#include "robocut/learn/agent.hpp"
+#include "robocut/learn/metrics.hpp"
 #include "robocut/log/session_log.hpp"
 #include "robocut/log/session_recorder.hpp"
 #include "robocut/rt/latest_slot.hpp"
@@ -39,6 +41,9 @@ struct ControlRequest {
   std::uint64_t job = 0;
   double fz_n = 0, vs_mps = 0;  ///< set-points (trial cut, fixed cut policy)
   int count = 0;                ///< slices, or trial samples
+  bool ppo = false;             ///< kCut: the PPO agent moves the set-points (from fz_n, vs_mps)
+  bool learning = true;         ///< kCut with ppo: transitions go to the learner
+  std::uint64_t seed = 1;       ///< kCut with ppo: the agent's action sampling
   double start_edge_m[3] = {};  ///< kSetCell: the edge's start above the food
   double board_z_m = 0;         ///< kSetCell: the board's top
 };
@@ -51,6 +56,7 @@ enum class EventKind : std::uint8_t {
   kTrialFinished,  ///< samples went to the trial ring
   kFault,          ///< a fault latched; the black box is frozen until release_blackbox()
   kJobDone,        ///< the job's motion ended (idle, done or fault)
+  kSliceMetrics,   ///< the paper's metrics of a slice that ended, in `metrics`
 };
 
 struct ControlEvent {
@@ -61,6 +67,7 @@ struct ControlEvent {
   common::Fault fault = common::Fault::kNone;
   std::int32_t slice = -1;
   control::SliceStats slice_stats{};
+  learn::SliceMetrics metrics{};  ///< kSliceMetrics
   common::TimeNs t_ns = 0;
   std::uint64_t tick = 0;  ///< the control tick that emitted it
 };
@@ -142,6 +149,16 @@ class ControlLoop {
   bool submit_learner(const ControlRequest& r) noexcept { return from_learner_.try_push(r); }
   bool poll_trial(TrialRecord& t) noexcept { return trials_.try_pop(t); }
 
+  // ---- learner thread: the PPO agent's hand-off (learn/agent.hpp)
+  learn::PolicyMailbox& policy_mailbox() noexcept { return mailbox_; }
+  bool poll_agent(learn::AgentEvent& e) noexcept { return agent_events_.try_pop(e); }
+  /// Read anywhere (relaxed atomics).
+  [[nodiscard]] const learn::AgentStats& agent_stats() const noexcept { return agent_.stats(); }
+  /// The agent is driving the running cut's set-points.
+  [[nodiscard]] bool policy_active() const noexcept {
+    return policy_active_.load(std::memory_order_relaxed);
+  }
+
   // ---- control thread
   void rt_tick(common::TimeNs now_ns) noexcept;
   /// Zero velocity now: every exit path of the control thread calls this.
@@ -161,6 +178,14 @@ class ControlLoop {
   rt::SpscRing<ControlEvent> events_{1024};
   rt::SpscRing<TrialRecord> trials_{4};
   rt::LatestSlot<Status> slot_;
+  // The PPO agent (one for the daemon's life, restarted per cut) and the reward meter every cut
+  // is measured with.
+  learn::PolicyMailbox mailbox_;
+  rt::SpscRing<learn::AgentEvent> agent_events_{4096};
+  learn::PolicyAgent agent_;
+  std::atomic<bool> policy_active_{false};
+  learn::SliceMeter meter_;
+  int random_init_episodes_;
   std::atomic<std::uint64_t> ticks_{0};
   std::atomic<bool> armed_{false};
   std::atomic<log::SessionRecorder*> rec_{nullptr};

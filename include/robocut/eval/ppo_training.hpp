@@ -11,6 +11,7 @@
 
 #include "robocut/learn/metrics.hpp"
 #include "robocut/learn/ppo.hpp"
+#include "robocut/learn/trainer.hpp"
 #include "robocut/sim/lockstep.hpp"
 
 namespace robocut::eval {
@@ -25,16 +26,7 @@ struct TrainSpec {
   bool greedy = false;  ///< take the most probable action (evaluation)
 };
 
-struct EpisodeRecord {
-  int slice = 0, episode = 0;
-  int steps = 0;
-  double episode_return = 0;
-  double entropy = 0;  ///< mean policy entropy over the episode's steps
-  bool terminal = false;
-  bool updated = false;  ///< a PPO update ran on it
-  learn::UpdateStats update;
-  double next_fz_n = 0, next_vs_cm_s = 0;  ///< initial set-points published for later episodes
-};
+using learn::EpisodeRecord;
 
 /// Converged at slice k (1-based) when over slices k-2..k the R values lie within 10 % (or
 /// 0.05) of their mean and the mean policy entropy of each is below 0.7 nats (ln 4 = 1.39

@@ -67,10 +67,11 @@ class PolicyMailbox {
 struct AgentEvent {
   enum class Kind : std::uint8_t { kStep, kEpisodeEnd };
   Kind kind = Kind::kStep;
-  Transition step;        ///< kStep
-  Obs next_obs{};         ///< kEpisodeEnd: the state after the last step
-  bool terminal = false;  ///< kEpisodeEnd: at the board
-  bool faulted = false;   ///< kEpisodeEnd: the slice ended in a fault (the learner drops it)
+  Transition step;         ///< kStep
+  Obs next_obs{};          ///< kEpisodeEnd: the state after the last step
+  bool terminal = false;   ///< kEpisodeEnd: at the board
+  bool faulted = false;    ///< kEpisodeEnd: the slice ended in a fault (the learner drops it)
+  bool slice_end = false;  ///< kEpisodeEnd: the last episode of its slice
   std::int32_t slice = 0, episode = 0;
   double entropy = 0;  ///< of the action distribution at the last step
 };
@@ -94,6 +95,9 @@ class PolicyAgent {
   PolicyAgent(const common::Config& cfg, PolicyMailbox& box, rt::SpscRing<AgentEvent>* ring,
               const AgentOptions& opt, double diameter_m = 0);
 
+  /// Start over for another cut (the daemon keeps one agent): options, a fresh reward meter and
+  /// generator, nothing pending, the newest published policy taken. RT-safe.
+  void rt_restart(const AgentOptions& opt, double diameter_m = 0) noexcept;
   /// The sequencer's set-point source; `start` = the set-points before the first policy tick.
   control::SetPointSource source(control::SetPoints start) noexcept;
   /// Every control tick's log row, after the tick. RT-safe.
@@ -109,7 +113,7 @@ class PolicyAgent {
   void rt_policy(const control::PolicyObservation& ob, control::SetPoints& sp) noexcept;
   void rt_emit(const AgentEvent& e) noexcept;
   void rt_close_pending(bool slice_end) noexcept;
-  void rt_end_episode(const Obs& next, bool terminal, bool faulted) noexcept;
+  void rt_end_episode(const Obs& next, bool terminal, bool faulted, bool slice_end) noexcept;
 
   PolicyMailbox& box_in_;
   rt::SpscRing<AgentEvent>* ring_;
