@@ -37,7 +37,6 @@ void SliceMeter::close_step() noexcept {
   ++ep_steps_;
   step_ = {};
   ++steps_closed_;
-  last_step_reward_ = r;
   rewards_total_ += r;
 }
 
@@ -57,7 +56,6 @@ void SliceMeter::close_slice(bool faulted) noexcept {
   if (!faulted && !cur_.cut) {
     // The time-out ends the episode with a penalty, on its last step.
     cur_.return_sum -= p_.timeout_penalty;
-    last_step_reward_ -= p_.timeout_penalty;
     rewards_total_ -= p_.timeout_penalty;
     if (ep_steps_ > 0) ep_return_ -= last_discount_ * p_.timeout_penalty;
   }

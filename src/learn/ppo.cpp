@@ -346,9 +346,7 @@ UpdateStats Ppo::update(const Episode& ep) {
       Eigen::MatrixXd dlog;
       const PolicyLoss pl_out =
           policy_loss(logits, acts, lpo, advb, cfg_.clip, cfg_.entropy_coef, dlog);
-      const double kl = pl_out.approx_kl, pl = pl_out.loss * static_cast<double>(b),
-                   hh = pl_out.entropy * static_cast<double>(b),
-                   cf = pl_out.clip_fraction * static_cast<double>(b);
+      const double kl = pl_out.approx_kl;
       if (kl > 1.5 * cfg_.target_kl) {
         // The policy moved too far from the one that collected the data: stop here, before
         // applying this minibatch.
@@ -372,10 +370,10 @@ UpdateStats Ppo::update(const Episode& ep) {
       actor_adam_.step(an.params(), ga, lr);
       critic_adam_.step(critic_.params(), gc, lr);
       kl_sum += kl;
-      pl_sum += pl * inv_b;
+      pl_sum += pl_out.loss;  // minibatch means
       vl_sum += vl * inv_b;
-      h_sum += hh * inv_b;
-      cf_sum += cf * inv_b;
+      h_sum += pl_out.entropy;
+      cf_sum += pl_out.clip_fraction;
       ++batches;
     }
     ++epochs_total;

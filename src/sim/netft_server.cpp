@@ -160,6 +160,7 @@ void NetFtServer::run() {
     sockaddr_in to;
   };
   std::deque<Pending> pending;
+  std::uint32_t missed = 0;  // periods the last wait overslept
   auto bump = [](std::atomic<std::uint64_t>& c, std::uint64_t by = 1) {
     c.fetch_add(by, std::memory_order_relaxed);
   };
@@ -225,7 +226,12 @@ void NetFtServer::run() {
         silent_.load() ||
         (opt_.silence_after_s >= 0 && streaming &&
          now - stream_t0 > static_cast<common::TimeNs>(opt_.silence_after_s * 1e9));
-    if (streaming && have_client && !silenced) {
+    // The sensor's own clock does not stop when this host stalls: the records of the periods the
+    // thread overslept were produced on time and go out now, late, as the receiving host would
+    // see them after a stall of its own (capped at 100 ms of them; beyond, a sequence gap).
+    std::uint32_t owed = 1 + std::min<std::uint32_t>(missed, 100);
+    if (missed > 100 && streaming) rdt_seq += missed - 100;
+    for (; owed > 0 && streaming && have_client && !silenced; --owed) {
       rdt::Record r;
       r.rdt_sequence = ++rdt_seq;
       if (!opt_.stuck) {
@@ -267,7 +273,7 @@ void NetFtServer::run() {
       }
       if (last_one) streaming = false;
     }
-    timer.rt_wait_next();
+    missed = timer.rt_wait_next().missed;
   }
 }
 

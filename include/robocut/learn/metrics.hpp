@@ -86,14 +86,11 @@ class SliceMeter {
   /// Close the running step now (a policy tick: the learner's steps are the policy's). The rows
   /// fed so far form the step; the next row starts a new one. No-op on an empty step.
   void rt_close_step() noexcept { close_step(); }
-  /// Steps closed since construction, and the reward of the last one (after a slice ended at the
-  /// time-out, its penalty included).
+  /// Steps closed since construction.
   [[nodiscard]] std::uint64_t steps_closed() const noexcept { return steps_closed_; }
-  [[nodiscard]] double last_step_reward() const noexcept { return last_step_reward_; }
   /// Sum of every closed step's reward since construction, penalties included: the reward
   /// between two instants is the difference of two readings.
   [[nodiscard]] double rewards_total() const noexcept { return rewards_total_; }
-  [[nodiscard]] bool cutting() const noexcept { return cutting_; }
 
  private:
   void close_step() noexcept;
@@ -109,7 +106,6 @@ class SliceMeter {
   double ep_return_ = 0, ep_discount_ = 1, last_discount_ = 1, disc_sum_ = 0;
   int ep_steps_ = 0;
   std::uint64_t steps_closed_ = 0;
-  double last_step_reward_ = 0;
   double rewards_total_ = 0;
 };
 
