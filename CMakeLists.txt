@@ -88,6 +88,7 @@ file(WRITE ${PROJECT_BINARY_DIR}/systemd/robocutd.service "${ROBOCUT_UNIT}")
 install(FILES ${PROJECT_BINARY_DIR}/systemd/robocutd.service
   DESTINATION ${CMAKE_INSTALL_PREFIX}/lib/systemd/system)
 install(FILES firmware_cfg/systemd/60-robocut.conf DESTINATION ${CMAKE_INSTALL_PREFIX}/lib/sysctl.d)
+install(FILES firmware_cfg/systemd/60-robocut.rules DESTINATION ${CMAKE_INSTALL_PREFIX}/lib/udev/rules.d)
 install(FILES firmware_cfg/systemd/robocut.sysusers DESTINATION ${CMAKE_INSTALL_PREFIX}/lib/sysusers.d
   RENAME robocut.conf)
 install(FILES docs/operations.md docs/architecture.md docs/protocols.md DESTINATION ${CMAKE_INSTALL_DOCDIR})

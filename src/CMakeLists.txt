@@ -16,7 +16,7 @@ robocut_module(common
 add_dependencies(robocut_common robocut_version)
 
 robocut_module(rt
-  SOURCES rt/rt_thread.cpp
+  SOURCES rt/rt_thread.cpp rt/cpu_latency.cpp
   DEPS robocut::common Threads::Threads)
 
 robocut_module(log

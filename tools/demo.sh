@@ -23,7 +23,8 @@ ppo_slices="${DEMO_PPO_SLICES:-5}"
 echo "== set-up"
 tools/setup-deps.sh
 if [ ! -f "$build/build.ninja" ]; then
-  cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release >/dev/null
+  # The project's default build type, as tools/test.sh configures it: one build for both.
+  cmake -S . -B "$build" -G Ninja >/dev/null
 fi
 cmake --build "$build" -j "$(nproc)" --target robocutd robocutctl robocut-sim robocut-replay >/dev/null
 bin="$build/bin"

@@ -231,6 +231,7 @@ Config read_all(const toml::table& root, const std::string& file) {
     read_thread(s.sub("sensor"), t.sensor);
     read_thread(s.sub("rtde"), t.rtde);
     s.integer("learner_nice", t.learner_nice, 0, 19);
+    s.integer("cpu_dma_latency_us", t.cpu_dma_latency_us, -1, 1000000);
     s.finish();
   }
   {
@@ -395,7 +396,8 @@ std::string to_toml(const Config& c) {
                               {"control", thread(c.threads.control)},
                               {"sensor", thread(c.threads.sensor)},
                               {"rtde", thread(c.threads.rtde)},
-                              {"learner_nice", c.threads.learner_nice}}},
+                              {"learner_nice", c.threads.learner_nice},
+                              {"cpu_dma_latency_us", c.threads.cpu_dma_latency_us}}},
       {"paths", toml::table{{"socket", c.paths.socket},
                             {"log_dir", c.paths.log_dir},
                             {"model_dir", c.paths.model_dir},

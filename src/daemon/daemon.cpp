@@ -239,6 +239,15 @@ void Daemon::Impl::start_control() {
                                 control::SensorMount::from_config(cfg.sensor));
   cell = sequencer_config();
   loop = std::make_unique<ControlLoop>(cfg, cell, *io, sensor->stats().rate_hz);
+  if (cfg.threads.cpu_dma_latency_us >= 0) {
+    latency_hold = std::make_unique<rt::CpuLatencyHold>(cfg.threads.cpu_dma_latency_us);
+    if (!latency_hold->held()) {
+      spdlog::warn(
+          "threads.cpu_dma_latency_us = {}: not held ({}); idle cores may wake late (root or "
+          "write access to the device is needed; -1 turns this off)",
+          cfg.threads.cpu_dma_latency_us, latency_hold->error());
+    }
+  }
   rt::RtThreadSpec spec;
   spec.name = "rc-control";
   spec.priority = cfg.threads.control.priority;
@@ -355,6 +364,7 @@ void Daemon::Impl::stop_all() {
     (void)recordings->end(*loop, control.running());
   if (learner) learner->stop();
   control.stop();
+  latency_hold.reset();  // the idle states are the system's again
   server.close();
   if (sensor) sensor->stop();
   if (robot) robot->disconnect();

@@ -36,6 +36,7 @@
 #include "robocut/daemon/daemon.hpp"
 #include "robocut/ft/wrench_source.hpp"
 #include "robocut/knife/classifier.hpp"
+#include "robocut/rt/cpu_latency.hpp"
 #include "robot_link.hpp"
 #include "sim_child.hpp"
 
@@ -78,6 +79,7 @@ struct Daemon::Impl {
   std::unique_ptr<ft::WrenchSource> sensor;
   std::unique_ptr<LiveIo> io;
   std::unique_ptr<ControlLoop> loop;
+  std::unique_ptr<rt::CpuLatencyHold> latency_hold;  ///< while the RT threads run
   ControlThread control;
   std::unique_ptr<knife::KnifeModel> model;
   std::string model_error;

@@ -74,6 +74,8 @@ json Daemon::Impl::status_json() {
              {"max", ls.ft_to_cmd_max_us},
              {"count", ls.ft_to_cmd_count}}},
            {"realtime", control.setup().fifo},
+           {"cpu_dma_latency_us",
+            latency_hold && latency_hold->held() ? json(latency_hold->value_us()) : json(nullptr)},
            {"commands_sent", s.commands_sent},
            {"send_failures", s.send_failures}}},
          {"job", motion_job},

@@ -148,7 +148,8 @@ void RtdeServer::run() {
             valid = false;
           }
           fields.push_back({n, t});
-          types += (types.empty() ? "" : ",") + std::string(rtde::field_type_name(t));
+          if (!types.empty()) types += ',';
+          types += rtde::field_type_name(t);
         }
         if (fields.empty()) valid = false;
         // The whole data package must fit one package (a controller refuses larger recipes; the
@@ -179,7 +180,8 @@ void RtdeServer::run() {
             valid = false;
           }
           fields.push_back({n, t});
-          types += (types.empty() ? "" : ",") + std::string(rtde::field_type_name(t));
+          if (!types.empty()) types += ',';
+          types += rtde::field_type_name(t);
         }
         std::size_t bytes = 0;
         for (const auto& fld : fields) bytes += rtde::field_size(fld.type);

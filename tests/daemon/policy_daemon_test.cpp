@@ -1,6 +1,8 @@
 // robocutd --sim with the PPO policy: the agent on the control thread, the updates on the learner
 // thread, the model saved after every slice, save_model, and model files that are refused.
 // Assertions are on replies, events, counters and files; waits are on those.
+#include <unistd.h>
+
 #include <gmock/gmock.h>
 
 #include <filesystem>
@@ -8,6 +10,7 @@
 
 #include "daemon_fixture.hpp"
 #include "robocut/learn/model_file.hpp"
+#include "robocut/rt/cpu_latency.hpp"
 
 using namespace robocut;
 using test::ApiClient;
@@ -93,8 +96,15 @@ TEST(DaemonPolicy, AFrozenCutRunsThePolicyWithoutLearningAndSaveModelWritesWhatI
   ASSERT_TRUE(r["ok"]) << r.dump();
   for (const auto& e : r["result"]["episodes"]) EXPECT_FALSE(e["updated"].get<bool>());
   EXPECT_FALSE(r["result"]["episodes"].empty());
-  const json st = c.request({{"cmd", "status"}})["result"]["policy"];
+  const json full = c.request({{"cmd", "status"}})["result"];
+  const json& st = full["policy"];
   EXPECT_EQ(st["updates"], 0);
+  // threads.cpu_dma_latency_us = 0 is held while the daemon runs, where the device can be written.
+  if (::access(rt::kCpuDmaLatencyPath, W_OK) == 0) {
+    EXPECT_EQ(full["loop"]["cpu_dma_latency_us"], 0);
+  } else {
+    EXPECT_TRUE(full["loop"]["cpu_dma_latency_us"].is_null());
+  }
   EXPECT_EQ(st["saves"], 0);  // nothing learnt, nothing saved
   EXPECT_GT(st["agent"]["steps"].get<int>(), 0);
 

@@ -1,13 +1,16 @@
 #include "robocut/rt/rt_thread.hpp"
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <pthread.h>
 #include <sched.h>
 #include <sys/resource.h>
 
 #include <atomic>
+#include <fstream>
 
 #include "robocut/common/error.hpp"
+#include "robocut/rt/cpu_latency.hpp"
 
 using namespace robocut::rt;
 
@@ -80,4 +83,32 @@ TEST(RtThread, BestEffortPolicyRunsAnywayAndWarns) {
   EXPECT_TRUE(ran);
   EXPECT_FALSE(rep.pinned);
   EXPECT_NE(rep.warnings.find("CPU 4096"), std::string::npos);
+}
+
+TEST(CpuLatencyHold, WritesTheBoundAsABinaryIntegerAndKeepsTheFileOpen) {
+  const std::string path = ::testing::TempDir() + "/cpu_dma_latency_stand_in";
+  { std::ofstream(path, std::ios::trunc); }
+  {
+    CpuLatencyHold h(0, path);
+    ASSERT_TRUE(h.held()) << h.error();
+    EXPECT_EQ(h.value_us(), 0);
+    std::ifstream in(path, std::ios::binary);
+    std::int32_t v = -1;
+    in.read(reinterpret_cast<char*>(&v), sizeof v);  // NOLINT
+    EXPECT_EQ(in.gcount(), 4);
+    EXPECT_EQ(v, 0);
+  }
+  CpuLatencyHold h7(7, path);
+  ASSERT_TRUE(h7.held());
+  std::ifstream in(path, std::ios::binary);
+  std::int32_t v = -1;
+  in.read(reinterpret_cast<char*>(&v), sizeof v);  // NOLINT
+  EXPECT_EQ(v, 7);
+}
+
+TEST(CpuLatencyHold, AFileThatCannotBeOpenedIsReportedWithItsNameAndTheReason) {
+  CpuLatencyHold h(0, "/nonexistent-dir/cpu_dma_latency");
+  EXPECT_FALSE(h.held());
+  EXPECT_THAT(h.error(), ::testing::HasSubstr("/nonexistent-dir/cpu_dma_latency"));
+  EXPECT_THAT(h.error(), ::testing::HasSubstr("No such file"));
 }

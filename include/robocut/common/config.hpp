@@ -132,6 +132,8 @@ struct ThreadsConfig {
   ThreadConfig sensor{85, -1};
   ThreadConfig rtde{84, -1};
   int learner_nice = 10;  ///< 0..19
+  /// Wake-up latency bound held on /dev/cpu_dma_latency while the daemon runs [us]; -1: none.
+  int cpu_dma_latency_us = 0;
 };
 
 struct PathsConfig {
