@@ -103,9 +103,11 @@ class Learner {
   [[nodiscard]] std::uint64_t busy_iterations() const noexcept { return busy_iterations_.load(); }
 
   // ---- the PPO model (policy.cpp)
-  /// What the daemon holds: its file, knife, counters, the last episode's update (status).
+  /// What the daemon holds: its file, knife, counters, the last episode's update (status). A
+  /// snapshot taken at every change: it never waits for an update in progress.
   [[nodiscard]] nlohmann::json policy_json() const;
   /// Write the model (with its optimiser state) to `path`; the reply's fields. Throws Error.
+  /// Waits for an update in progress (tens of ms: an explicit request, not the status path).
   nlohmann::json save_policy(const std::string& path);
   /// Episode events of a PPO cut, for the subscribers, oldest first.
   std::deque<nlohmann::json> take_policy_events();
@@ -130,6 +132,9 @@ class Learner {
   [[nodiscard]] std::string knife_policy_path(common::Knife k) const;
   /// One episode from the trainer: the status, a subscriber event, the save after a slice.
   void on_episode(const LearnerJob& lj, const learn::EpisodeRecord& rec, nlohmann::json& curve);
+  /// The status of the model held (policy_mu_ held), and its copy for policy_json().
+  [[nodiscard]] nlohmann::json policy_json_locked() const;
+  void snapshot_policy_locked();
   bool wait(std::uint64_t job, std::initializer_list<EventKind> kinds, ControlEvent& out,
             double timeout_s);
   void submit(std::uint64_t job, const ControlRequest& r, ControlEvent& accepted);
@@ -166,6 +171,8 @@ class Learner {
   learn::EpisodeRecord last_episode_;
   bool have_episode_ = false;
   std::deque<nlohmann::json> policy_events_;  // under mu_
+  mutable std::mutex snap_mu_;  // held only to copy the snapshot, never during an update
+  nlohmann::json policy_snapshot_ = {{"loaded", false}};
 };
 
 }  // namespace robocut::daemon

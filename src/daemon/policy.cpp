@@ -66,10 +66,21 @@ void Learner::install_policy(LoadedPolicy p) {
   policy_file_ = p.file;
   policy_error_.clear();
   have_episode_ = false;
+  snapshot_policy_locked();
 }
 
 json Learner::policy_json() const {
-  const std::lock_guard<std::mutex> l(policy_mu_);
+  const std::lock_guard<std::mutex> l(snap_mu_);
+  return policy_snapshot_;
+}
+
+void Learner::snapshot_policy_locked() {
+  json j = policy_json_locked();
+  const std::lock_guard<std::mutex> l(snap_mu_);
+  policy_snapshot_ = std::move(j);
+}
+
+json Learner::policy_json_locked() const {
   json j{{"loaded", ppo_ != nullptr}};
   if (!ppo_) {
     if (!policy_error_.empty()) j["error"] = policy_error_;
@@ -147,6 +158,7 @@ void Learner::on_episode(const LearnerJob& lj, const learn::EpisodeRecord& rec, 
         }
       }
     }
+    snapshot_policy_locked();
   }
   if (!save_error.empty()) spdlog::error("PPO model not saved: {}", save_error);
   {
@@ -203,12 +215,14 @@ LearnerResult Learner::policy_cut(const LearnerJob& lj) {
   policy_running_ = true;
   policy_learning_ = learning;
   policy_job_ = lj.job;
+  snapshot_policy_locked();
   const std::uint64_t seed = static_cast<std::uint64_t>(ctx_.cfg.learn.seed) * 7919 +
                              static_cast<std::uint64_t>(ppo_->episodes);
   pl.unlock();
   const auto end_session = [&] {
     const std::lock_guard<std::mutex> l(policy_mu_);
     policy_running_ = false;
+    snapshot_policy_locked();
   };
 
   ControlRequest r;
