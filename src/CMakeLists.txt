@@ -36,6 +36,7 @@ robocut_module(control
 
 robocut_module(learn
   SOURCES learn/metrics.cpp learn/mlp.cpp learn/ppo.cpp learn/model_file.cpp learn/agent.cpp learn/trainer.cpp
+          learn/tuner.cpp
   DEPS robocut::common robocut::log robocut::rt robocut::control NLopt::nlopt)
 
 robocut_module(ur
@@ -64,7 +65,7 @@ set_source_files_properties(sim/cutting_model.cpp sim/arm.cpp sim/sensor.cpp sim
 target_compile_options(robocut_sim PRIVATE -fno-math-errno)
 
 robocut_module(eval
-  SOURCES eval/knife_experiment.cpp eval/sweep.cpp eval/ppo_training.cpp
+  SOURCES eval/knife_experiment.cpp eval/sweep.cpp eval/ppo_training.cpp eval/tuning.cpp
   DEPS robocut::knife robocut::sim robocut::learn)
 
 robocut_module(replay
@@ -74,7 +75,7 @@ robocut_module(replay
 # robocutd's rooms (src/daemon/daemon_impl.hpp). No simulator: --sim starts robocut-sim serve.
 robocut_module(daemon
   SOURCES daemon/api.cpp daemon/control_loop.cpp daemon/daemon.cpp daemon/live_io.cpp
-          daemon/robot_link.cpp daemon/learner.cpp daemon/recordings.cpp
+          daemon/robot_link.cpp daemon/learner.cpp daemon/recordings.cpp daemon/tuned.cpp
           daemon/command_server.cpp daemon/sim_child.cpp daemon/requests.cpp daemon/jobs.cpp
           daemon/status.cpp daemon/policy.cpp
   DEPS robocut::control robocut::ft robocut::ur robocut::log robocut::knife robocut::replay

@@ -29,7 +29,8 @@ robocut_test(log_test
   SOURCES log/session_log_test.cpp log/session_recorder_test.cpp
   DEPS robocut::log)
 
-robocut_test(learn_test SOURCES learn/metrics_test.cpp learn/ppo_test.cpp DEPS robocut::learn)
+robocut_test(learn_test SOURCES learn/metrics_test.cpp learn/ppo_test.cpp learn/tuner_test.cpp
+  DEPS robocut::learn)
 
 # Real-time allocation checks: the RTSan runtime from libclang-rt-19-dev, linked whole into the
 # test binary (g++ has no -fsanitize=realtime; we bracket RT sections with __rtsan_realtime_enter
@@ -92,6 +93,7 @@ robocut_test(knife_test SOURCES knife/knife_test.cpp DEPS robocut::knife)
 robocut_test(knife_experiment_test SOURCES eval/knife_experiment_test.cpp DEPS robocut::eval)
 robocut_test(sweep_test SOURCES eval/sweep_test.cpp DEPS robocut::eval)
 robocut_test(ppo_training_test SOURCES eval/ppo_training_test.cpp DEPS robocut::eval)
+robocut_test(tuning_test SOURCES eval/tuning_test.cpp DEPS robocut::eval)
 robocut_test(ft_protocol_test SOURCES ft/rdt_test.cpp ft/can_test.cpp ft/netft_http_test.cpp
   DEPS robocut::ft)
 robocut_test(ft_loopback_test SOURCES ft/netft_loopback_test.cpp DEPS robocut::ft robocut::sim
@@ -156,6 +158,13 @@ robocut_test(daemon_integration_test SOURCES daemon/daemon_integration_test.cpp
   daemon/policy_daemon_test.cpp
   DEPS robocut::daemon robocut::sim robocut::learn LABELS integration)
 add_dependencies(daemon_integration_test robocutd robocutctl robocut-sim robocut-ft-calib)
+
+# robocut-eval paper: files, methods, the human column, refusals (tests/apps/check_eval.sh).
+add_test(NAME robocut_eval_paper_writes_the_table_and_refuses_bad_input
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/apps/check_eval.sh ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}
+          ${CMAKE_CURRENT_BINARY_DIR}/eval_check)
+set_tests_properties(robocut_eval_paper_writes_the_table_and_refuses_bad_input PROPERTIES
+  LABELS unit PASS_REGULAR_EXPRESSION "robocut-eval checks passed")
 
 # The systemd unit: systemd-analyze verify, the keys the daemon relies on.
 add_test(NAME systemd_unit_verifies

@@ -162,6 +162,17 @@ struct Ui {
                      ev.value("value_loss", 0.0), ev.value("update_ms", 0.0));
       }
       std::fprintf(stderr, "\n");
+    } else if (kind == "tuned") {
+      std::fprintf(stderr, "  tuner: slice %d at (%.1f N, %.2f cm/s)%s: R %.3f, peak %.1f N",
+                   ev.value("slice", 0) + 1, ev.value("fz_n", 0.0), ev.value("vs_cm_s", 0.0),
+                   ev.value("recommended", false) ? " (recommended)" : "", ev.value("reward", 0.0),
+                   ev.value("peak_fz_n", 0.0));
+      if (ev.contains("next_fz_n")) {
+        std::fprintf(stderr, "; next (%.1f N, %.2f cm/s)%s", ev.value("next_fz_n", 0.0),
+                     ev.value("next_vs_cm_s", 0.0),
+                     ev.value("next_is_recommendation", false) ? ", its recommendation" : "");
+      }
+      std::fprintf(stderr, "\n");
     } else if (kind == "fault") {
       std::fprintf(stderr, "FAULT %s: %s\n", ev.value("fault", std::string()).c_str(),
                    ev.value("description", std::string()).c_str());
@@ -267,6 +278,14 @@ void print_human(const std::string& cmd, const json& r) {
                   res["model"].value("saved_to", json()).is_string()
                       ? ("saved to " + res["model"]["saved_to"].get<std::string>()).c_str()
                       : "not saved (frozen)");
+    }
+    if (res.contains("recommendation")) {
+      const auto& b = res["recommendation"];
+      std::printf(
+          "policy: tuned, %d slices chosen by the tuner; recommendation (%.1f N, %.2f "
+          "cm/s), predicted R %.3f\n",
+          res.value("tune_slices", 0), b.value("fz_n", 0.0), b.value("vs_cm_s", 0.0),
+          b.value("predicted_reward", 0.0));
     }
     if (res.contains("note")) std::fprintf(stderr, "note: %s\n", res.value("note", "").c_str());
     if (res.contains("log") && res["log"].is_object())
@@ -381,8 +400,9 @@ int main(int argc, char** argv) {
   bool frozen = false;
   cut->add_option("--policy", policy,
                   "fixed: constant set-points; ppo: the PPO agent moves them, learning between "
-                  "episodes")
-      ->check(CLI::IsMember({"fixed", "ppo"}))
+                  "episodes; tuned: constant per slice, chosen between slices by the few-trial "
+                  "tuner (the last 3 at its recommendation)")
+      ->check(CLI::IsMember({"fixed", "ppo", "tuned"}))
       ->capture_default_str();
   auto* model_opt = cut->add_option(
       "--model", model,
@@ -391,6 +411,16 @@ int main(int argc, char** argv) {
   model_opt->check(CLI::ExistingFile);
   auto* frozen_opt =
       cut->add_flag("--frozen", frozen, "--policy ppo: run the policy without learning");
+  std::optional<int> tune_slices;
+  std::optional<double> peak_bound;
+  auto* tune_opt = cut->add_option("--tune-slices", tune_slices,
+                                   "--policy tuned: slices the tuner chooses (default: all but "
+                                   "the last 3)");
+  tune_opt->check(CLI::Range(1, 100));
+  auto* bound_opt = cut->add_option(
+      "--peak-bound", peak_bound,
+      "--policy tuned: safe mode, only points whose predicted peak |Fz| stays under this [N]");
+  bound_opt->check(CLI::Range(2.0, 200.0));
   auto* save = app.add_subcommand(
       "save-model", "Write the PPO model the daemon holds to a file in paths.model_dir");
   save->add_option("file", path, "File name inside paths.model_dir (e.g. tomato.model)")
@@ -493,6 +523,12 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "robocutctl cut: --model and --frozen need --policy ppo\n");
       return kExitUsage;
     }
+    if ((tune_opt->count() > 0 || bound_opt->count() > 0) && policy != "tuned") {
+      std::fprintf(stderr, "robocutctl cut: --tune-slices and --peak-bound need --policy tuned\n");
+      return kExitUsage;
+    }
+    if (tune_slices) req["tune_slices"] = *tune_slices;
+    if (peak_bound) req["peak_bound_n"] = *peak_bound;
     if (!model.empty()) req["model"] = std::filesystem::absolute(model).string();
     if (frozen) req["frozen"] = true;
     if (fz) req["fz_n"] = *fz;

@@ -31,7 +31,8 @@ const std::array<Spec, 16>& specs() {
       {Command::kSwitchKnife, "switch_knife", {"wait"}},
       {Command::kCut,
        "cut",
-       {"wait", "slices", "policy", "fz_n", "vs_cm_s", "record", "food", "model", "frozen"}},
+       {"wait", "slices", "policy", "fz_n", "vs_cm_s", "record", "food", "model", "frozen",
+        "peak_bound_n", "tune_slices"}},
       {Command::kStop, "stop", {}},
       {Command::kReset, "reset", {"protective_stop"}},
       {Command::kRecordStart, "record_start", {"path"}},
@@ -184,10 +185,11 @@ ParseResult parse_request(std::string_view line, const common::ControlConfig& bo
     if (j.contains("samples")) q.samples = integer(j, "samples", 1, 1000);
     if (j.contains("policy")) {
       q.policy = text(j, "policy", 64);
-      if (q.policy != "fixed" && q.policy != "ppo") {
-        throw Bad{errc::kBadRequest, "policy = \"" + q.policy +
-                                         "\": \"fixed\" (constant set-points) or \"ppo\" (the "
-                                         "learned tuner)"};
+      if (q.policy != "fixed" && q.policy != "ppo" && q.policy != "tuned") {
+        throw Bad{errc::kBadRequest,
+                  "policy = \"" + q.policy +
+                      "\": \"fixed\" (constant set-points), \"ppo\" (the learned policy) or "
+                      "\"tuned\" (constant set-points per slice, chosen by the few-trial tuner)"};
       }
     }
     if (j.contains("model")) {
@@ -199,6 +201,17 @@ ParseResult parse_request(std::string_view line, const common::ControlConfig& bo
     if (q.policy != "ppo" && (j.contains("model") || j.contains("frozen"))) {
       throw Bad{errc::kBadRequest, std::string(j.contains("model") ? "model" : "frozen") +
                                        " belongs to the learned policy: add \"policy\": \"ppo\""};
+    }
+    if (j.contains("peak_bound_n")) q.peak_bound_n = number(j, "peak_bound_n", 2.0, 200.0, "N");
+    if (j.contains("tune_slices")) q.tune_slices = integer(j, "tune_slices", 1, 100);
+    if (q.policy != "tuned" && (j.contains("peak_bound_n") || j.contains("tune_slices"))) {
+      throw Bad{errc::kBadRequest,
+                std::string(j.contains("peak_bound_n") ? "peak_bound_n" : "tune_slices") +
+                    " belongs to the tuner: add \"policy\": \"tuned\""};
+    }
+    if (q.tune_slices && q.slices > 0 && *q.tune_slices > q.slices) {
+      throw Bad{errc::kBadRequest, "tune_slices = " + std::to_string(*q.tune_slices) +
+                                       " is more than slices = " + std::to_string(q.slices)};
     }
     if (j.contains("dataset")) {
       q.dataset = text(j, "dataset");

@@ -49,7 +49,10 @@ void ControlLoop::rt_emit(EventKind k, common::TimeNs now, Fault f) noexcept {
   e.slice = seq_.slices_done();
   e.t_ns = now;
   e.tick = tick_;
-  if (k == EventKind::kSliceFinished) e.slice_stats = seq_.last_slice();
+  if (k == EventKind::kSliceFinished) {
+    e.slice_stats = seq_.last_slice();
+    e.tuned_point = tuned_.last_taken();  // the next slice has not started: this slice's point
+  }
   (void)events_.try_push(e);  // a full event ring (nobody listening) drops events, never blocks
 }
 
@@ -81,6 +84,8 @@ void ControlLoop::rt_handle(const ControlRequest& r) noexcept {
         ao.seed = r.seed;
         agent_.rt_restart(ao);
         src = agent_.source({r.fz_n, r.vs_mps});
+      } else if (r.tuned && idle) {
+        src = tuned_.source({r.fz_n, r.vs_mps * 100, 0});  // id 0: the start point
       }
       ok = seq_.request_cut(r.count, src);
       if (ok) policy_active_.store(r.ppo, std::memory_order_relaxed);

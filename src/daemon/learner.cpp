@@ -427,6 +427,9 @@ void Learner::main() {
         case LearnerJob::kPolicyCut:
           r = policy_cut(lj);
           break;
+        case LearnerJob::kTunedCut:
+          r = tuned_cut(lj);
+          break;
       }
     } catch (const FaultError& e) {
       r = {lj.job, false, errc::kFault, e.what(), nullptr};

@@ -58,7 +58,7 @@ class RefusedError : public Error {
 };
 
 struct LearnerJob {
-  enum Kind { kSelectKnife, kTrialCut, kRecover, kPolicyCut };
+  enum Kind { kSelectKnife, kTrialCut, kRecover, kPolicyCut, kTunedCut };
   std::uint64_t job = 0;
   Kind kind = kSelectKnife;
   Request req;
@@ -119,6 +119,7 @@ class Learner {
   LearnerResult trial_cut(const LearnerJob& lj);
   LearnerResult recover(const LearnerJob& lj);
   LearnerResult policy_cut(const LearnerJob& lj);
+  LearnerResult tuned_cut(const LearnerJob& lj);  // tuned.cpp
   /// A model file, parsed (learner thread). Throws what load_model throws.
   struct LoadedPolicy {
     std::unique_ptr<learn::Ppo> ppo;

@@ -67,6 +67,13 @@ void Daemon::Impl::submit_motion(Client& c, const Request& q) {
     case Command::kCut: {
       r.kind = RequestKind::kCut;
       r.count = q.slices;
+      if (q.policy == "tuned") {
+        p.learner = true;  // the tuner runs on the learner thread between the slices
+        policy = {{"policy", "tuned"}, {"slices", q.slices}};
+        if (q.tune_slices) policy["tune_slices"] = *q.tune_slices;
+        if (q.peak_bound_n) policy["peak_bound_n"] = *q.peak_bound_n;
+        break;
+      }
       if (q.policy == "ppo") {
         // The learner thread runs it: it holds the model and trains between the episodes.
         p.learner = true;
@@ -112,9 +119,10 @@ void Daemon::Impl::submit_motion(Client& c, const Request& q) {
     LearnerJob lj;
     lj.job = job;
     lj.req = q;
-    lj.kind = q.cmd == Command::kTrialCut ? LearnerJob::kTrialCut
-              : q.cmd == Command::kCut    ? LearnerJob::kPolicyCut
-                                          : LearnerJob::kSelectKnife;
+    lj.kind = q.cmd == Command::kTrialCut                     ? LearnerJob::kTrialCut
+              : q.cmd == Command::kCut && q.policy == "tuned" ? LearnerJob::kTunedCut
+              : q.cmd == Command::kCut                        ? LearnerJob::kPolicyCut
+                                                              : LearnerJob::kSelectKnife;
     learner->post(lj);
     if (!q.wait) {
       pending[job].accepted = true;

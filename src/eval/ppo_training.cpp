@@ -77,6 +77,9 @@ TrainResult run_ppo(const sim::Lockstep& ls, learn::Ppo& ppo, const TrainSpec& s
       if (e.kind == learn::AgentEvent::Kind::kStep) {
         slice_ent_sum += e.entropy;
         ++slice_ent_n;
+        const int step =
+            res.trace.empty() || res.trace.back().slice != e.slice ? 0 : res.trace.back().step + 1;
+        res.trace.push_back({e.slice, step, e.step.obs[4], e.step.obs[5]});
       }
       if (trainer.consume(e)) res.episodes.push_back(trainer.last());
     }

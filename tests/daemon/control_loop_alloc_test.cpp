@@ -99,3 +99,42 @@ TEST(ControlLoopAlloc,
   EXPECT_GT(loop.agent_stats().adopted.load(), 0);
   EXPECT_EQ(loop.agent_stats().dropped.load(), 0);
 }
+
+TEST(ControlLoopAlloc, ATunedCutTakingPublishedPointsAllocatesNothingOnTheControlThread) {
+  test::SimIo io("cheese");
+  const common::Config cfg = test::config();
+  daemon::ControlLoop loop(cfg, io.sequencer_config(), io, 1000.0);
+  for (int i = 0; i < 100 && !loop.status().program_running; ++i) {
+    io.advance(0.01);
+    loop.rt_tick(io.now_ns());
+  }
+  ASSERT_TRUE(loop.status().program_running);
+  loop.arm();
+  daemon::ControlRequest r;
+  r.kind = daemon::RequestKind::kCut;
+  r.job = 1;
+  r.count = 2;
+  r.fz_n = -30;
+  r.tuned = true;
+  ASSERT_TRUE(loop.submit(r));
+  bool done = false;
+  std::vector<std::uint64_t> points;
+  for (int ticks = 0; ticks < 8000 && !done; ++ticks) {
+    io.advance(0.01);
+    {
+      test::RtSection rt;
+      loop.rt_tick(io.now_ns());
+    }
+    daemon::ControlEvent e;
+    while (loop.poll_event(e)) {
+      if (e.kind == daemon::EventKind::kSliceFinished) {
+        points.push_back(e.tuned_point);
+        loop.tuned_source().publish({-12.0, 1.5, 7});  // the learner's next point
+      }
+      if (e.kind == daemon::EventKind::kJobDone) done = true;
+    }
+  }
+  EXPECT_TRUE(done);
+  // The first slice at the start (id 0), the second at the point published after it.
+  EXPECT_EQ(points, (std::vector<std::uint64_t>{0, 7}));
+}

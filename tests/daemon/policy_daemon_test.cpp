@@ -155,3 +155,60 @@ TEST(DaemonPolicy, AModelFileThatIsCorruptOrOfTheOtherKnifeIsRefusedBeforeAnyMot
   // The held model is still none: neither refused file was taken.
   EXPECT_EQ(st["policy"]["loaded"], false);
 }
+
+TEST(DaemonPolicy, ATunedCutCutsEachSliceAtTheTunersPointAndTheLastAtItsRecommendation) {
+  SimDaemon d("tuned_cut");
+  ApiClient c(d.socket());
+  ASSERT_TRUE(c.request({{"cmd", "home"}, {"wait", true}})["ok"]);
+  std::vector<json> ev;
+  const json r = c.request({{"cmd", "cut"},
+                            {"policy", "tuned"},
+                            {"slices", 3},
+                            {"tune_slices", 2},
+                            {"wait", true},
+                            {"food", "cheese"}},
+                           &ev);
+  ASSERT_TRUE(r["ok"]) << r.dump();
+  const json& res = r["result"];
+  EXPECT_EQ(res["policy"], "tuned");
+  ASSERT_EQ(res["slices"].size(), 3U);
+  const json& trials = res["trials"];
+  ASSERT_EQ(trials.size(), 3U);
+  // The first slice at the start (the fruit knife's fixed policy), each later one at the point
+  // published after the slice before it, the last at the recommendation.
+  EXPECT_DOUBLE_EQ(trials[0]["fz_n"].get<double>(), -30.0);
+  EXPECT_DOUBLE_EQ(trials[0]["vs_cm_s"].get<double>(), 0.0);
+  for (std::size_t i = 1; i < 3; ++i) {
+    EXPECT_DOUBLE_EQ(trials[i]["fz_n"].get<double>(), trials[i - 1]["next_fz_n"].get<double>());
+    EXPECT_DOUBLE_EQ(trials[i]["vs_cm_s"].get<double>(),
+                     trials[i - 1]["next_vs_cm_s"].get<double>());
+    // The rows say so too: the slice's peak force follows its target.
+    EXPECT_NEAR(res["slices"][i]["peak_fz_n"].get<double>(), -trials[i]["fz_n"].get<double>(),
+                0.35 * std::abs(trials[i]["fz_n"].get<double>()) + 2.0)
+        << trials[i].dump();
+  }
+  EXPECT_FALSE(trials[1]["recommended"].get<bool>());
+  EXPECT_TRUE(trials[2]["recommended"].get<bool>());
+  EXPECT_TRUE(trials[1]["next_is_recommendation"].get<bool>());
+  EXPECT_DOUBLE_EQ(trials[2]["fz_n"].get<double>(), res["recommendation"]["fz_n"].get<double>());
+  for (std::size_t i = 0; i < 3; ++i) {
+    EXPECT_DOUBLE_EQ(trials[i]["reward"].get<double>(), res["slices"][i]["reward"].get<double>());
+  }
+  int tuned_events = 0;
+  for (const auto& e : ev) tuned_events += e.value("event", "") == "tuned" ? 1 : 0;
+  EXPECT_EQ(tuned_events, 3);
+}
+
+TEST(DaemonPolicy, TunerOptionsWithoutTheTunedPolicyOrBeyondTheSlicesAreRefused) {
+  SimDaemon d("tuned_bad");
+  ApiClient c(d.socket());
+  json r = c.request({{"cmd", "cut"}, {"policy", "ppo"}, {"tune_slices", 2}});
+  EXPECT_FALSE(r["ok"]);
+  EXPECT_THAT(r["error"]["message"].get<std::string>(), HasSubstr("tune_slices"));
+  r = c.request({{"cmd", "cut"}, {"policy", "tuned"}, {"slices", 2}, {"tune_slices", 3}});
+  EXPECT_FALSE(r["ok"]);
+  EXPECT_THAT(r["error"]["message"].get<std::string>(), HasSubstr("more than slices"));
+  r = c.request({{"cmd", "cut"}, {"policy", "tuned"}, {"peak_bound_n", "high"}});
+  EXPECT_FALSE(r["ok"]);
+  EXPECT_THAT(r["error"]["message"].get<std::string>(), HasSubstr("peak_bound_n"));
+}

@@ -109,7 +109,11 @@ struct Request {
   bool wait = false;    ///< stream progress events and reply when the motion has finished
   // cut
   int slices = 1;
-  std::string policy = "fixed";  ///< "fixed" or "ppo"
+  std::string policy = "fixed";  ///< "fixed", "ppo" or "tuned"
+  /// cut with tuned: the slices the tuner chooses (default: all but the last 3, at least 1);
+  /// the rest are cut at its recommendation.
+  std::optional<int> tune_slices;
+  std::optional<double> peak_bound_n;  ///< cut with tuned: safe mode, peak |Fz| bound [N]
   std::string model;    ///< cut with ppo: the model file to start from ("" = the knife's model)
   bool frozen = false;  ///< cut with ppo: run the policy without learning
   std::optional<double> fz_n;     ///< fixed policy target force; default by knife

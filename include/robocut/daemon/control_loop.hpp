@@ -19,6 +19,7 @@
 #include "robocut/ft/wrench_source.hpp"
 #include "robocut/learn/agent.hpp"
 #include "robocut/learn/metrics.hpp"
+#include "robocut/learn/tuned_source.hpp"
 #include "robocut/log/session_log.hpp"
 #include "robocut/log/session_recorder.hpp"
 #include "robocut/rt/latest_slot.hpp"
@@ -42,8 +43,9 @@ struct ControlRequest {
   double fz_n = 0, vs_mps = 0;  ///< set-points (trial cut, fixed cut policy)
   int count = 0;                ///< slices, or trial samples
   bool ppo = false;             ///< kCut: the PPO agent moves the set-points (from fz_n, vs_mps)
-  bool learning = true;         ///< kCut with ppo: transitions go to the learner
-  std::uint64_t seed = 1;       ///< kCut with ppo: the agent's action sampling
+  bool tuned = false;      ///< kCut: per slice, the tuner's published point (from fz_n, vs_mps)
+  bool learning = true;    ///< kCut with ppo: transitions go to the learner
+  std::uint64_t seed = 1;  ///< kCut with ppo: the agent's action sampling
   double start_edge_m[3] = {};  ///< kSetCell: the edge's start above the food
   double board_z_m = 0;         ///< kSetCell: the board's top
 };
@@ -68,6 +70,7 @@ struct ControlEvent {
   std::int32_t slice = -1;
   control::SliceStats slice_stats{};
   learn::SliceMetrics metrics{};  ///< kSliceMetrics
+  std::uint64_t tuned_point = 0;  ///< kSliceFinished of a tuned cut: the id of the point cut
   common::TimeNs t_ns = 0;
   std::uint64_t tick = 0;  ///< the control tick that emitted it
 };
@@ -149,6 +152,8 @@ class ControlLoop {
   bool submit_learner(const ControlRequest& r) noexcept { return from_learner_.try_push(r); }
   bool poll_trial(TrialRecord& t) noexcept { return trials_.try_pop(t); }
 
+  // ---- learner thread: the tuner's hand-off (learn/tuned_source.hpp)
+  learn::TunedSource& tuned_source() noexcept { return tuned_; }
   // ---- learner thread: the PPO agent's hand-off (learn/agent.hpp)
   learn::PolicyMailbox& policy_mailbox() noexcept { return mailbox_; }
   bool poll_agent(learn::AgentEvent& e) noexcept { return agent_events_.try_pop(e); }
@@ -183,6 +188,7 @@ class ControlLoop {
   learn::PolicyMailbox mailbox_;
   rt::SpscRing<learn::AgentEvent> agent_events_{4096};
   learn::PolicyAgent agent_;
+  learn::TunedSource tuned_;
   std::atomic<bool> policy_active_{false};
   learn::SliceMeter meter_;
   int random_init_episodes_;

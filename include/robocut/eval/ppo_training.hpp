@@ -38,8 +38,15 @@ struct Convergence {
   static constexpr double kRewardBand = 0.10, kRewardAbs = 0.05, kEntropy = 0.7;
 };
 
+/// The set-points in force at one policy step (Fz~ [N], Vs~ [cm/s]).
+struct SetPointSample {
+  int slice = 0, step = 0;
+  double fz_n = 0, vs_cm_s = 0;
+};
+
 struct TrainResult {
   std::vector<learn::SliceMetrics> slices;
+  std::vector<SetPointSample> trace;  ///< every policy step's set-points, in order
   std::vector<double> slice_entropy;  ///< mean policy entropy per slice
   std::vector<EpisodeRecord> episodes;
   learn::MetricsSummary last3;

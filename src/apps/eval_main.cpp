@@ -1,0 +1,824 @@
+// robocut-eval: the paper's evaluation in one command (docs/results.md): per food, the knife the
+// trial cuts choose, the fixed policy, PPO from scratch and from the shipped pre-trained models,
+// the few-trial tuner, all through the daemon's control step in lockstep; the table beside the
+// paper's numbers, the figures' data, and the plots.
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <map>
+#include <mutex>
+#include <sstream>
+#include <thread>
+
+#include "robocut/common/config.hpp"
+#include "robocut/common/error.hpp"
+#include "robocut/common/files.hpp"
+#include "robocut/common/knife.hpp"
+#include "robocut/common/version.hpp"
+#include "robocut/eval/ppo_training.hpp"
+#include "robocut/eval/sweep.hpp"
+#include "robocut/eval/tuning.hpp"
+#include "robocut/knife/selection.hpp"
+#include "robocut/learn/model_file.hpp"
+#include "robocut/sim/cell_knife_motion.hpp"
+#include "robocut/sim/food.hpp"
+
+using namespace robocut;
+using nlohmann::json;
+
+namespace {
+
+constexpr int kExitOk = 0;
+constexpr int kExitError = 1;
+constexpr int kExitUsage = 2;
+
+// The paper's table (paper-spec.md): R, CE, CR for RL / FP / human, mean and std.
+struct PaperRow {
+  const char* food;
+  const char* knife;
+  double r[3], r_sd[3], ce[3], ce_sd[3], cr[3], cr_sd[3];
+};
+constexpr double kNa = std::numeric_limits<double>::quiet_NaN();
+constexpr double kInf = std::numeric_limits<double>::infinity();
+const PaperRow kPaper[] = {
+    {"cucumber",
+     "fruit",
+     {2.4, 1.8, 1.0},
+     {0.0, kNa, 0.1},
+     {3.3, 2.3, 3.5},
+     {0.1, kNa, 0.3},
+     {1.5, 1.5, 2.6},
+     {0.0, kNa, 0.3}},
+    {"tofu",
+     "fruit",
+     {2.3, 1.5, 0.9},
+     {0.1, kNa, 0.2},
+     {2.9, 3.2, 4.5},
+     {0.1, kNa, 0.6},
+     {1.4, 1.0, 2.0},
+     {0.2, kNa, 0.7}},
+    {"butter",
+     "fruit",
+     {2.3, 1.7, 0.7},
+     {0.1, kNa, 0.2},
+     {3.3, 3.8, 3.4},
+     {0.1, kNa, 0.5},
+     {1.4, 1.1, 1.7},
+     {0.1, kNa, 0.6}},
+    {"cheese",
+     "fruit",
+     {2.2, 1.4, 0.3},
+     {0.1, kNa, 0.2},
+     {3.3, 3.6, 2.1},
+     {0.1, kNa, 0.5},
+     {1.0, 0.9, 1.2},
+     {0.4, kNa, 0.5}},
+    {"sausage",
+     "fruit",
+     {2.3, 1.4, 0.9},
+     {0.2, kNa, 0.3},
+     {3.8, 3.5, 3.7},
+     {0.3, kNa, 0.6},
+     {1.4, 0.9, 1.7},
+     {0.0, kNa, 0.2}},
+    {"baguette",
+     "serrated",
+     {2.0, 1.2, 0.5},
+     {0.1, kNa, 0.1},
+     {1.9, 3.6, 2.0},
+     {0.1, kNa, 0.4},
+     {1.3, 0.7, 1.7},
+     {0.2, kNa, 0.0}},
+    {"potato",
+     "serrated",
+     {2.0, 0.9, 1.0},
+     {0.0, kNa, 0.1},
+     {4.1, 2.5, 3.5},
+     {0.3, kNa, 0.3},
+     {0.8, 0.7, 2.2},
+     {0.0, kNa, 0.2}},
+    {"lemon",
+     "serrated",
+     {2.0, 1.4, 1.3},
+     {0.1, kNa, 0.3},
+     {3.6, 3.6, 3.0},
+     {0.0, kNa, 0.2},
+     {1.0, 0.9, 3.3},
+     {0.0, kNa, 1.0}},
+    {"carrot",
+     "serrated",
+     {1.8, 1.8, 0.8},
+     {0.2, kNa, 0.1},
+     {2.4, 2.2, 3.1},
+     {0.1, kNa, 0.3},
+     {1.1, 1.1, 1.5},
+     {0.2, kNa, 0.3}},
+    {"sweet_potato",
+     "serrated",
+     {0.3, 0.2, 1.0},
+     {0.1, kNa, 0.2},
+     {1.3, 1.4, 2.3},
+     {0.1, kNa, 0.1},
+     {0.7, 0.4, 1.8},
+     {0.3, kNa, 0.4}},
+};
+
+const PaperRow* paper_row(const std::string& food) {
+  for (const auto& r : kPaper)
+    if (food == r.food) return &r;
+  return nullptr;
+}
+
+json num(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
+
+struct Options {
+  int runs = 5;
+  int seed = 1;
+  int max_slices = 30;         // PPO from scratch: slices per run (convergence sought within)
+  int pretrained_slices = 12;  // PPO pre-trained: slices per run
+  int fp_slices = 6;
+  int budget = 12;  // tuner
+  int sweep_seeds = 2;
+  double peak_bound_n = 20;  // safe tuner
+  double peak_weight = 0.5;  // peak-aware reward variant
+  std::string human;
+  std::string out = "eval-results";
+  bool json_out = false;
+  bool plots = true;
+  int jobs = 2;
+  std::vector<std::string> foods;
+  std::string knife_model, fruit_model, serrated_model;
+};
+
+// Metrics over a set of slices (pooled over runs): mean and std of R and CR, CE = mean speed /
+// mean energy (the paper's definition).
+json summary_json(const std::vector<learn::SliceMetrics>& s) {
+  const auto m = learn::summarise(s, static_cast<int>(s.size()));
+  double ce_sd = 0;
+  if (s.size() > 1) {
+    double mean = 0;
+    for (const auto& x : s) mean += x.ce;
+    mean /= static_cast<double>(s.size());
+    for (const auto& x : s) ce_sd += (x.ce - mean) * (x.ce - mean);
+    ce_sd = std::sqrt(ce_sd / static_cast<double>(s.size() - 1));
+  }
+  int cut = 0;
+  for (const auto& x : s) cut += x.cut ? 1 : 0;
+  return {{"slices", m.slices}, {"r", m.r},   {"r_std", m.r_std},   {"ce", m.ce},
+          {"ce_std", ce_sd},    {"cr", m.cr}, {"cr_std", m.cr_std}, {"cut", cut}};
+}
+
+// The window the paper measures: the 3 slices after convergence (slices c+1..c+3), or the last 3
+// when the run did not converge.
+std::pair<int, int> window(int converged, int n) {
+  if (converged > 0 && converged + 3 <= n) return {converged, converged + 3};
+  return {std::max(0, n - 3), n};
+}
+
+class Progress {
+ public:
+  explicit Progress(bool quiet) : quiet_(quiet), t0_(std::chrono::steady_clock::now()) {}
+  void say(const std::string& food, const std::string& what) {
+    if (quiet_) return;
+    std::lock_guard<std::mutex> l(mu_);
+    const double t = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0_).count();
+    std::fprintf(stderr, "[%6.1f s] %-12s %s\n", t, food.c_str(), what.c_str());
+  }
+
+ private:
+  bool quiet_;
+  std::chrono::steady_clock::time_point t0_;
+  std::mutex mu_;
+};
+
+struct FoodOut {
+  json j;
+  std::string curves_csv, slices_csv, trace_csv;
+  std::string error;
+};
+
+learn::TunerOptions tuner_box(const common::Config& cfg, sim::KnifeId knife) {
+  const auto box = learn::SetPointBox::from_config(cfg);
+  learn::TunerOptions o;
+  o.fz_min_n = box.fz_min_n;
+  o.fz_max_n = std::min(box.fz_max_n, -2.0);
+  o.vs_min_cm_s = 0;
+  o.vs_max_cm_s = box.vs_max_cm_s;
+  const auto fp = common::paper_fixed_policy(
+      knife == sim::KnifeId::kSerrated ? common::Knife::kSerrated : common::Knife::kFruit);
+  o.start_fz_n = std::clamp(fp.fz_n, o.fz_min_n, o.fz_max_n);
+  o.start_vs_cm_s = std::clamp(fp.vs_cm_s, o.vs_min_cm_s, o.vs_max_cm_s);
+  return o;
+}
+
+FoodOut evaluate_food(const std::string& food, const Options& opt, const sim::FoodLibrary& foods,
+                      const sim::KnifeLibrary& knives, const common::Config& cfg,
+                      const knife::KnifeModel& kmodel, Progress& pr) {
+  FoodOut out;
+  json& j = out.j;
+  j["food"] = food;
+  const sim::Lockstep ls(foods, knives, cfg);
+  const auto seed0 = static_cast<std::uint64_t>(opt.seed);
+  std::ostringstream curves, slices, trace;
+
+  // 1. The knife: home, the model's trial cuts, the SVM (knife::select_knife, as robocutd does).
+  pr.say(food, "trial cuts and knife selection");
+  sim::LockstepCell kcell(foods, knives, cfg, food, seed0, sim::KnifeId::kFruit);
+  sim::CellKnifeMotion motion(kcell);
+  if (!kcell.sequencer().request_home()) throw Error("home refused in lockstep");
+  motion.run(30);
+  const auto sel = knife::select_knife(motion, kmodel);
+  const bool serrated = sel.knife == common::Knife::kSerrated;
+  const auto knife = serrated ? sim::KnifeId::kSerrated : sim::KnifeId::kFruit;
+  const std::string kname = serrated ? "serrated" : "fruit";
+  j["knife"] = {{"chosen", kname},
+                {"library_label", foods.get(food).label},
+                {"decision", sel.prediction.decision},
+                {"features", sel.features}};
+  if (const auto* p = paper_row(food)) j["knife"]["paper"] = p->knife;
+
+  // 2. Constant set-points over a grid: the best constant setting (the tuner's target) and the
+  // peak-aware reward's optimum.
+  pr.say(food, "set-point sweep (" + std::to_string(opt.sweep_seeds) + " samples per cell)");
+  eval::SweepSpec ss;
+  ss.food = food;
+  ss.knife = knife;
+  ss.fz_n = eval::default_sweep_forces();
+  ss.vs_cm_s = eval::default_sweep_speeds();
+  ss.seeds = opt.sweep_seeds;
+  ss.seed0 = seed0 + 1000;
+  const auto sw = eval::run_sweep(ls, ss);
+  double best_r = kNa;
+  if (sw.best >= 0) {
+    const auto& b = sw.cells[static_cast<std::size_t>(sw.best)];
+    best_r = b.reward;
+    j["best_constant"] = {{"fz_n", b.fz_n},
+                          {"vs_cm_s", b.vs_cm_s},
+                          {"r", b.reward},
+                          {"peak_fz_n", std::abs(b.peak_fz_n)}};
+  } else {
+    j["best_constant"] = nullptr;
+  }
+  {
+    int bi = -1;
+    double bv = -1e300;
+    for (std::size_t i = 0; i < sw.cells.size(); ++i) {
+      const auto& c = sw.cells[i];
+      if (c.cuts < c.runs) continue;
+      const double v = eval::peak_aware_reward(c.reward, c.peak_fz_n, opt.peak_weight);
+      if (v > bv) {
+        bv = v;
+        bi = static_cast<int>(i);
+      }
+    }
+    if (bi >= 0) {
+      const auto& c = sw.cells[static_cast<std::size_t>(bi)];
+      j["peak_aware_optimum"] = {{"weight", opt.peak_weight}, {"fz_n", c.fz_n},
+                                 {"vs_cm_s", c.vs_cm_s},      {"r", c.reward},
+                                 {"r_peak_aware", bv},        {"peak_fz_n", std::abs(c.peak_fz_n)}};
+    }
+  }
+
+  // 3. The fixed policy.
+  pr.say(food, "fixed policy");
+  const auto fpp = common::paper_fixed_policy(sel.knife);
+  const auto fp = eval::run_constant(ls, food, knife, fpp.fz_n, fpp.vs_cm_s, opt.fp_slices, seed0);
+  {
+    std::vector<learn::SliceMetrics> last;
+    for (std::size_t i = fp.slices.size() >= 3 ? fp.slices.size() - 3 : 0; i < fp.slices.size();
+         ++i)
+      last.push_back(fp.slices[i].metrics);
+    j["fp"] = summary_json(last);
+    j["fp"]["fz_n"] = fpp.fz_n;
+    j["fp"]["vs_cm_s"] = fpp.vs_cm_s;
+    for (std::size_t i = 0; i < fp.slices.size(); ++i)
+      slices << food << ",fp,0," << i + 1 << ',' << fp.slices[i].metrics.reward << ',' << fpp.fz_n
+             << ',' << fpp.vs_cm_s << ',' << fp.slices[i].peak_fz_n << '\n';
+  }
+
+  // 4. PPO from scratch and from the shipped pre-trained model.
+  const std::string pre_path = serrated ? opt.serrated_model : opt.fruit_model;
+  for (const bool pre : {false, true}) {
+    const std::string method = pre ? "ppo_pretrained" : "ppo_scratch";
+    json runs = json::array();
+    std::vector<learn::SliceMetrics> pooled;
+    std::vector<double> conv_slices;
+    for (int run = 0; run < opt.runs; ++run) {
+      pr.say(food, method + " run " + std::to_string(run + 1) + "/" + std::to_string(opt.runs));
+      common::LearnConfig lc = cfg.learn;
+      lc.seed = opt.seed * 100 + run;
+      learn::Ppo ppo(lc, cfg.reward.gamma);
+      if (pre) {
+        (void)learn::load_model(pre_path, ppo);
+        ppo.restart_schedule();
+      }
+      eval::TrainSpec ts;
+      ts.food = food;
+      ts.knife = knife;
+      ts.slices = pre ? opt.pretrained_slices : opt.max_slices;
+      ts.seed = seed0 + 10 * static_cast<std::uint64_t>(run) + (pre ? 5 : 0);
+      const auto r = eval::run_ppo(ls, ppo, ts);
+      const int n = static_cast<int>(r.slices.size());
+      const auto [w0, w1] = window(r.convergence.slice, n);
+      std::vector<learn::SliceMetrics> win(r.slices.begin() + w0, r.slices.begin() + w1);
+      pooled.insert(pooled.end(), win.begin(), win.end());
+      std::vector<double> rs;
+      for (const auto& m : r.slices) rs.push_back(m.cut ? m.reward : -kInf);  // stuck: no success
+      // The converged set-points: the mean over the window's policy steps.
+      double fz = 0, vs = 0;
+      int ns = 0;
+      for (const auto& t : r.trace) {
+        if (t.slice > w0 && t.slice <= w1) {
+          fz += t.fz_n;
+          vs += t.vs_cm_s;
+          ++ns;
+        }
+      }
+      json rj = summary_json(win);
+      rj["converged_at_slice"] =
+          r.convergence.slice > 0 ? json(r.convergence.slice) : json(nullptr);
+      rj["window"] = {w0 + 1, w1};
+      rj["slices_run"] = n;
+      rj["slices_to_5pct"] =
+          std::isfinite(best_r) ? json(eval::slices_to_reach(rs, best_r)) : json(nullptr);
+      rj["fz_n"] = ns > 0 ? json(fz / ns) : json(nullptr);
+      rj["vs_cm_s"] = ns > 0 ? json(vs / ns) : json(nullptr);
+      rj["wall_s"] = r.wall_s;
+      rj["dropped_transitions"] = r.dropped;
+      if (r.fault != common::Fault::kNone) rj["fault"] = common::fault_name(r.fault);
+      runs.push_back(rj);
+      if (r.convergence.slice > 0) conv_slices.push_back(r.convergence.slice);
+      for (const auto& e : r.episodes)
+        curves << food << ',' << method << ',' << run << ',' << e.episode << ',' << e.slice << ','
+               << e.episode_return << ',' << e.entropy << '\n';
+      for (std::size_t i = 0; i < r.slices.size(); ++i)
+        slices << food << ',' << method << ',' << run << ',' << i + 1 << ',' << r.slices[i].reward
+               << ",,,\n";
+      if (run == 0) {
+        for (const auto& t : r.trace)
+          trace << food << ',' << method << ',' << t.slice << ',' << t.step << ',' << t.fz_n << ','
+                << t.vs_cm_s << '\n';
+      }
+    }
+    json m = summary_json(pooled);
+    m["runs"] = runs;
+    m["converged_runs"] = conv_slices.size();
+    double cmean = 0;
+    for (const double c : conv_slices) cmean += c;
+    m["mean_converged_at_slice"] =
+        conv_slices.empty() ? json(nullptr) : json(cmean / static_cast<double>(conv_slices.size()));
+    j[method] = m;
+  }
+
+  // 5. The few-trial tuner (plain, safe, and on the peak-aware reward).
+  struct Variant {
+    const char* name;
+    double bound, weight;
+  };
+  for (const Variant v : {Variant{"tuner", 0, 0}, Variant{"tuner_safe", opt.peak_bound_n, 0},
+                          Variant{"tuner_peak_aware", 0, opt.peak_weight}}) {
+    json runs = json::array();
+    std::vector<learn::SliceMetrics> pooled;
+    double peak_sum = 0;
+    int peak_n = 0;
+    for (int run = 0; run < opt.runs; ++run) {
+      pr.say(food, std::string(v.name) + " run " + std::to_string(run + 1) + "/" +
+                       std::to_string(opt.runs));
+      eval::TuneSpec ts;
+      ts.food = food;
+      ts.knife = knife;
+      ts.budget = opt.budget;
+      ts.final_slices = 3;
+      ts.seed = seed0 + 10 * static_cast<std::uint64_t>(run) + 7;
+      ts.tuner = tuner_box(cfg, knife);
+      ts.tuner.peak_bound_n = v.bound;
+      if (v.bound > 0) ts.tuner.start_fz_n = std::max(ts.tuner.fz_min_n, -0.8 * v.bound);
+      ts.peak_weight = v.weight;
+      const auto r = eval::run_tuned(ls, ts);
+      std::vector<learn::SliceMetrics> fin;
+      std::vector<double> rs;
+      double max_peak = 0;
+      for (const auto& s : r.slices) {
+        if (s.recommended) {
+          fin.push_back(s.metrics);
+          peak_sum += s.peak_fz_n;
+          ++peak_n;
+        } else {
+          rs.push_back(s.metrics.cut ? s.metrics.reward : -kInf);
+        }
+        max_peak = std::max(max_peak, s.peak_fz_n);
+      }
+      pooled.insert(pooled.end(), fin.begin(), fin.end());
+      json rj = summary_json(fin);
+      rj["fz_n"] = r.best.fz_n;
+      rj["vs_cm_s"] = r.best.vs_cm_s;
+      rj["slices_to_5pct"] =
+          std::isfinite(best_r) ? json(eval::slices_to_reach(rs, best_r)) : json(nullptr);
+      rj["max_peak_fz_n"] = max_peak;
+      rj["slices_run"] = opt.budget;
+      rj["wall_s"] = r.wall_s;
+      if (r.fault != common::Fault::kNone) rj["fault"] = common::fault_name(r.fault);
+      runs.push_back(rj);
+      for (std::size_t i = 0; i < r.slices.size(); ++i)
+        slices << food << ',' << v.name << ',' << run << ',' << i + 1 << ','
+               << r.slices[i].metrics.reward << ',' << r.slices[i].fz_n << ','
+               << r.slices[i].vs_cm_s << ',' << r.slices[i].peak_fz_n << '\n';
+    }
+    json m = summary_json(pooled);
+    m["runs"] = runs;
+    m["mean_peak_fz_n"] = peak_n > 0 ? json(peak_sum / peak_n) : json(nullptr);
+    if (v.bound > 0) m["peak_bound_n"] = v.bound;
+    if (v.weight > 0) m["peak_weight"] = v.weight;
+    j[v.name] = m;
+  }
+  out.curves_csv = curves.str();
+  out.slices_csv = slices.str();
+  out.trace_csv = trace.str();
+  pr.say(food, "done");
+  return out;
+}
+
+// The human-evaluation results (docs/results.md, "Human results file").
+json load_human(const std::string& path) {
+  if (path.empty()) return nullptr;
+  std::ifstream f(path);
+  if (!f) throw IoError("cannot read the human results " + path);
+  json h;
+  try {
+    h = json::parse(f);
+  } catch (const json::exception& e) {
+    throw ConfigError(path + ": not JSON: " + e.what());
+  }
+  if (!h.is_object() || h.value("format", "") != "robocut-human-results/1")
+    throw ConfigError(path + ": key 'format' must be \"robocut-human-results/1\"");
+  if (!h.contains("foods") || !h["foods"].is_object())
+    throw ConfigError(path + ": key 'foods' must be an object of food -> metrics");
+  for (const auto& [food, m] : h["foods"].items()) {
+    for (const char* k : {"r", "ce", "cr"}) {
+      if (!m.contains(k) || !m[k].is_number())
+        throw ConfigError(path + ": foods." + food + "." + k + " must be a number");
+    }
+  }
+  return h;
+}
+
+std::string pm(const json& m, const char* key, const char* sd_key, int prec = 2) {
+  if (m.is_null() || !m.contains(key) || m[key].is_null()) return "not measured";
+  char b[64];
+  const double v = m[key].get<double>();
+  if (sd_key != nullptr && m.contains(sd_key) && m[sd_key].is_number()) {
+    std::snprintf(b, sizeof b, "%.*f +- %.*f", prec, v, prec, m[sd_key].get<double>());
+  } else {
+    std::snprintf(b, sizeof b, "%.*f", prec, v);
+  }
+  return b;
+}
+
+std::string paper_cell(const PaperRow* p, const double* v, const double* sd, int i) {
+  if (p == nullptr) return "-";
+  char b[48];
+  if (std::isfinite(sd[i])) {
+    std::snprintf(b, sizeof b, "%.1f +- %.1f", v[i], sd[i]);
+  } else {
+    std::snprintf(b, sizeof b, "%.1f", v[i]);
+  }
+  return b;
+}
+
+std::string results_md(const json& all) {
+  std::ostringstream md;
+  md << "# robocut-eval paper\n\n"
+     << "Generated by `" << all["command"].get<std::string>() << "` ("
+     << all["version"].get<std::string>() << "), " << all["wall_s"].get<double>() << " s on "
+     << all["jobs"].get<int>()
+     << " worker(s). Metrics over the 3 slices after convergence (the last 3 when a run did not "
+        "converge), pooled over "
+     << all["runs"].get<int>()
+     << " runs: mean +- std over those slices. FP: the last 3 of its slices. Human: "
+     << (all["human_source"].is_null() ? "not measured (no human results file)"
+                                       : all["human_source"].get<std::string>())
+     << ".\n\n";
+  const auto& foods = all["foods"];
+  auto knife_of = [](const json& f) {
+    return std::string(f["knife"]["chosen"].get<std::string>() == "serrated" ? "SK" : "FK");
+  };
+  for (const auto* metric : {"r", "ce", "cr"}) {
+    const std::string sd = std::string(metric) + "_std";
+    const char* title = std::string(metric) == "r"    ? "R (mean step reward)"
+                        : std::string(metric) == "ce" ? "CE [(cm/s)/J]"
+                                                      : "CR [cm/s]";
+    md << "## " << title << "\n\n"
+       << "| food (knife) | PPO scratch | PPO pre-trained | FP | tuner | human | paper RL | paper "
+          "FP | paper human |\n|---|---|---|---|---|---|---|---|---|\n";
+    for (const auto& f : foods) {
+      const std::string food = f["food"];
+      const PaperRow* p = paper_row(food);
+      const double* pv = std::string(metric) == "r"    ? (p ? p->r : nullptr)
+                         : std::string(metric) == "ce" ? (p ? p->ce : nullptr)
+                                                       : (p ? p->cr : nullptr);
+      const double* ps = std::string(metric) == "r"    ? (p ? p->r_sd : nullptr)
+                         : std::string(metric) == "ce" ? (p ? p->ce_sd : nullptr)
+                                                       : (p ? p->cr_sd : nullptr);
+      md << "| " << food << " (" << knife_of(f) << ") | "
+         << pm(f["ppo_scratch"], metric, sd.c_str()) << " | "
+         << pm(f["ppo_pretrained"], metric, sd.c_str()) << " | " << pm(f["fp"], metric, nullptr)
+         << " | " << pm(f["tuner"], metric, sd.c_str()) << " | "
+         << pm(f.value("human", json()), metric, sd.c_str()) << " | " << paper_cell(p, pv, ps, 0)
+         << " | " << paper_cell(p, pv, ps, 1) << " | " << paper_cell(p, pv, ps, 2) << " |\n";
+    }
+    md << "\n";
+  }
+  md << "## Convergence, slices needed, set-points\n\n"
+     << "| food | knife chosen (paper) | PPO scratch: converged runs, mean slice | PPO "
+        "pre-trained: "
+        "converged runs, mean slice | best constant (Fz~, Vs~) R | slices to 5 % of it: scratch / "
+        "pre-trained / tuner (median) | PPO scratch (Fz~, Vs~) | tuner (Fz~, Vs~) |\n"
+     << "|---|---|---|---|---|---|---|---|\n";
+  auto median_reach = [](const json& m) {
+    std::vector<int> v;
+    for (const auto& r : m["runs"]) {
+      const int s = r["slices_to_5pct"].is_null() ? -1 : r["slices_to_5pct"].get<int>();
+      v.push_back(s < 0 ? 1000 : s);
+    }
+    if (v.empty()) return std::string("-");
+    std::sort(v.begin(), v.end());
+    const int x = v[v.size() / 2];
+    return x >= 1000 ? std::string("never") : std::to_string(x);
+  };
+  auto mean_sp = [](const json& m) {
+    double fz = 0, vs = 0;
+    int n = 0;
+    for (const auto& r : m["runs"]) {
+      if (r["fz_n"].is_null()) continue;
+      fz += r["fz_n"].get<double>();
+      vs += r["vs_cm_s"].get<double>();
+      ++n;
+    }
+    if (n == 0) return std::string("-");
+    char b[48];
+    std::snprintf(b, sizeof b, "(%.1f, %.2f)", fz / n, vs / n);
+    return std::string(b);
+  };
+  for (const auto& f : foods) {
+    const auto& k = f["knife"];
+    char best[80] = "-";
+    if (!f["best_constant"].is_null()) {
+      std::snprintf(
+          best, sizeof best, "(%.1f, %.2f) %.3f", f["best_constant"]["fz_n"].get<double>(),
+          f["best_constant"]["vs_cm_s"].get<double>(), f["best_constant"]["r"].get<double>());
+    }
+    auto conv = [&](const json& m) {
+      char b[48];
+      if (m["mean_converged_at_slice"].is_null()) {
+        std::snprintf(b, sizeof b, "0/%zu", m["runs"].size());
+      } else {
+        std::snprintf(b, sizeof b, "%d/%zu, %.1f", m["converged_runs"].get<int>(), m["runs"].size(),
+                      m["mean_converged_at_slice"].get<double>());
+      }
+      return std::string(b);
+    };
+    md << "| " << f["food"].get<std::string>() << " | " << k["chosen"].get<std::string>() << " ("
+       << k.value("paper", "-") << ") | " << conv(f["ppo_scratch"]) << " | "
+       << conv(f["ppo_pretrained"]) << " | " << best << " | " << median_reach(f["ppo_scratch"])
+       << " / " << median_reach(f["ppo_pretrained"]) << " / " << median_reach(f["tuner"]) << " | "
+       << mean_sp(f["ppo_scratch"]) << " | " << mean_sp(f["tuner"]) << " |\n";
+  }
+  md << "\n## Peak force: the safe tuner and the peak-aware reward\n\n"
+     << "| food | best constant: (Fz~, Vs~), peak | peak-aware optimum: (Fz~, Vs~), peak, R | "
+        "tuner: R, peak | safe tuner (bound "
+     << all["peak_bound_n"].get<double>()
+     << " N): R, peak, max peak | peak-aware tuner: R, peak |\n|---|---|---|---|---|---|\n";
+  for (const auto& f : foods) {
+    char a[96] = "-", b[96] = "-", c[96], d[128], e[96];
+    if (!f["best_constant"].is_null())
+      std::snprintf(a, sizeof a, "(%.1f, %.2f), %.1f N", f["best_constant"]["fz_n"].get<double>(),
+                    f["best_constant"]["vs_cm_s"].get<double>(),
+                    f["best_constant"]["peak_fz_n"].get<double>());
+    if (f.contains("peak_aware_optimum"))
+      std::snprintf(b, sizeof b, "(%.1f, %.2f), %.1f N, %.3f",
+                    f["peak_aware_optimum"]["fz_n"].get<double>(),
+                    f["peak_aware_optimum"]["vs_cm_s"].get<double>(),
+                    f["peak_aware_optimum"]["peak_fz_n"].get<double>(),
+                    f["peak_aware_optimum"]["r"].get<double>());
+    auto rp = [](const json& m, char* buf, std::size_t n) {
+      std::snprintf(buf, n, "%.3f, %.1f N", m["r"].get<double>(),
+                    m["mean_peak_fz_n"].is_null() ? 0.0 : m["mean_peak_fz_n"].get<double>());
+    };
+    rp(f["tuner"], c, sizeof c);
+    double maxp = 0;
+    for (const auto& r : f["tuner_safe"]["runs"])
+      maxp = std::max(maxp, r["max_peak_fz_n"].get<double>());
+    std::snprintf(d, sizeof d, "%.3f, %.1f N, %.1f N", f["tuner_safe"]["r"].get<double>(),
+                  f["tuner_safe"]["mean_peak_fz_n"].is_null()
+                      ? 0.0
+                      : f["tuner_safe"]["mean_peak_fz_n"].get<double>(),
+                  maxp);
+    rp(f["tuner_peak_aware"], e, sizeof e);
+    md << "| " << f["food"].get<std::string>() << " | " << a << " | " << b << " | " << c << " | "
+       << d << " | " << e << " |\n";
+  }
+  return md.str();
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"robocut-eval: the paper's evaluation in lockstep simulation (docs/results.md)"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", std::string("robocut-eval ") + version_string());
+  std::string cfg_path = sim::firmware_path("robocut.toml");
+  std::string foods_path = sim::firmware_path("foods.toml");
+  std::string knives_path = sim::firmware_path("knives.toml");
+  app.add_option("--config", cfg_path, "robocut.toml")->capture_default_str();
+  app.add_option("--foods", foods_path, "Food library")->capture_default_str();
+  app.add_option("--knives", knives_path, "Knife library")->capture_default_str();
+  Options opt;
+  opt.knife_model = sim::firmware_path("models/knife_default.model");
+  opt.fruit_model = sim::firmware_path("models/ppo_fruit_cucumber.model");
+  opt.serrated_model = sim::firmware_path("models/ppo_serrated_baguette.model");
+  auto* paper = app.add_subcommand(
+      "paper", "The results table: fixed policy, PPO (scratch, pre-trained), tuner, per food");
+  paper->add_option("--runs", opt.runs, "Runs per method and food")
+      ->check(CLI::Range(1, 50))
+      ->capture_default_str();
+  paper->add_option("--seed", opt.seed, "Base seed (0..2^20)")
+      ->check(CLI::Range(0, 1 << 20))
+      ->capture_default_str();
+  paper->add_option("--out", opt.out, "Output directory (results.md, results.json, CSVs, img/)")
+      ->capture_default_str();
+  paper->add_flag("--json", opt.json_out, "Print results.json on stdout too");
+  paper->add_option("--only", opt.foods, "Foods to evaluate (default: the paper's ten)")
+      ->delimiter(',');
+  paper->add_option("--max-slices", opt.max_slices, "PPO from scratch: slices per run")
+      ->check(CLI::Range(4, 500))
+      ->capture_default_str();
+  paper
+      ->add_option("--pretrained-slices", opt.pretrained_slices,
+                   "PPO from a pre-trained model: slices per run")
+      ->check(CLI::Range(4, 500))
+      ->capture_default_str();
+  paper->add_option("--budget", opt.budget, "Tuner: slices it chooses before its recommendation")
+      ->check(CLI::Range(1, 100))
+      ->capture_default_str();
+  paper->add_option("--sweep-seeds", opt.sweep_seeds, "Samples per cell of the constant sweep")
+      ->check(CLI::Range(1, 20))
+      ->capture_default_str();
+  paper->add_option("--peak-bound", opt.peak_bound_n, "Safe tuner: peak |Fz| bound [N]")
+      ->check(CLI::Range(2.0, 100.0))
+      ->capture_default_str();
+  paper
+      ->add_option("--peak-weight", opt.peak_weight,
+                   "Peak-aware reward: R - w (peak |Fz| / 30 N)^2")
+      ->check(CLI::Range(0.0, 10.0))
+      ->capture_default_str();
+  paper
+      ->add_option("--human", opt.human,
+                   "Human results (format robocut-human-results/1, docs/results.md)")
+      ->check(CLI::ExistingFile);
+  paper->add_option("--jobs", opt.jobs, "Foods evaluated in parallel")
+      ->check(CLI::Range(1, 64))
+      ->capture_default_str();
+  paper->add_flag("!--no-plots", opt.plots, "Do not draw the figures (tools/plot_results.py)");
+  paper->add_option("--knife-model", opt.knife_model, "Knife SVM")->capture_default_str();
+  paper->add_option("--fruit-model", opt.fruit_model, "Pre-trained PPO, fruit knife")
+      ->capture_default_str();
+  paper->add_option("--serrated-model", opt.serrated_model, "Pre-trained PPO, serrated knife")
+      ->capture_default_str();
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? kExitOk : kExitUsage;
+  }
+  std::string command = "robocut-eval";
+  for (int i = 1; i < argc; ++i) command += std::string(" ") + argv[i];
+
+  try {
+    const auto t0 = std::chrono::steady_clock::now();
+    const auto cfg = common::load_config(cfg_path);
+    const auto foods = sim::FoodLibrary::load(foods_path);
+    const auto knives = sim::KnifeLibrary::load(knives_path);
+    const auto kmodel = knife::KnifeModel::load(opt.knife_model);
+    {
+      learn::Ppo probe(cfg.learn, cfg.reward.gamma);  // refuse a bad model before hours of work
+      (void)learn::load_model(opt.fruit_model, probe);
+      (void)learn::load_model(opt.serrated_model, probe);
+    }
+    const json human = load_human(opt.human);
+    if (opt.foods.empty()) {
+      for (const auto& r : kPaper) opt.foods.push_back(r.food);
+    }
+    for (const auto& f : opt.foods) (void)foods.get(f);  // unknown food: an error naming it
+    std::filesystem::create_directories(opt.out);
+
+    Progress pr(false);
+    std::vector<FoodOut> outs(opt.foods.size());
+    std::atomic<std::size_t> next{0};
+    auto worker = [&] {
+      for (std::size_t i = next++; i < opt.foods.size(); i = next++) {
+        try {
+          outs[i] = evaluate_food(opt.foods[i], opt, foods, knives, cfg, kmodel, pr);
+        } catch (const std::exception& e) {
+          outs[i].error = e.what();
+          pr.say(opt.foods[i], std::string("failed: ") + e.what());
+        }
+      }
+    };
+    std::vector<std::thread> pool;
+    const int jobs = std::min<int>(opt.jobs, static_cast<int>(opt.foods.size()));
+    for (int i = 0; i < jobs; ++i) pool.emplace_back(worker);
+    for (auto& t : pool) t.join();
+    for (std::size_t i = 0; i < outs.size(); ++i) {
+      if (!outs[i].error.empty())
+        throw Error("evaluating " + opt.foods[i] + " failed: " + outs[i].error);
+    }
+
+    json all;
+    all["format"] = "robocut-eval-paper/1";
+    all["command"] = command;
+    all["version"] = version_string();
+    all["config_digest"] = common::config_digest(cfg);
+    all["runs"] = opt.runs;
+    all["seed"] = opt.seed;
+    all["jobs"] = jobs;
+    all["peak_bound_n"] = opt.peak_bound_n;
+    all["peak_weight"] = opt.peak_weight;
+    all["budget"] = opt.budget;
+    all["max_slices"] = opt.max_slices;
+    all["pretrained_slices"] = opt.pretrained_slices;
+    all["human_source"] = opt.human.empty() ? json(nullptr) : json(opt.human);
+    all["foods"] = json::array();
+    std::string curves = "food,method,run,episode,slice,return,entropy\n";
+    std::string slices = "food,method,run,slice,reward,fz_n,vs_cm_s,peak_fz_n\n";
+    std::string trace = "food,method,slice,step,fz_n,vs_cm_s\n";
+    for (auto& o : outs) {
+      const std::string food = o.j["food"];
+      if (!human.is_null() && human["foods"].contains(food)) o.j["human"] = human["foods"][food];
+      if (const auto* p = paper_row(food)) {
+        json pj;
+        const char* names[] = {"rl", "fp", "human"};
+        for (int i = 0; i < 3; ++i) {
+          pj[names[i]] = {{"r", num(p->r[i])},   {"r_std", num(p->r_sd[i])},
+                          {"ce", num(p->ce[i])}, {"ce_std", num(p->ce_sd[i])},
+                          {"cr", num(p->cr[i])}, {"cr_std", num(p->cr_sd[i])}};
+        }
+        pj["knife"] = p->knife;
+        o.j["paper"] = pj;
+      }
+      all["foods"].push_back(o.j);
+      curves += o.curves_csv;
+      slices += o.slices_csv;
+      trace += o.trace_csv;
+    }
+    all["wall_s"] =
+        std::round(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() *
+                   10) /
+        10;
+    // Shape checks the paper states (docs/results.md discusses them).
+    int rl_best = 0, fp_ce = 0;
+    for (const auto& f : all["foods"]) {
+      const double rl =
+          std::max(f["ppo_scratch"]["r"].get<double>(), f["ppo_pretrained"]["r"].get<double>());
+      if (rl > f["fp"]["r"].get<double>()) ++rl_best;
+      if (f["fp"]["ce"].get<double>() >= 0.9 * f["ppo_scratch"]["ce"].get<double>()) ++fp_ce;
+    }
+    all["shape"] = {{"rl_above_fp_on_r", rl_best},
+                    {"fp_ce_within_10pct_of_rl", fp_ce},
+                    {"foods", all["foods"].size()}};
+    const std::string dir = opt.out;
+    common::write_file_atomic(dir + "/results.json", all.dump(2) + "\n");
+    common::write_file_atomic(dir + "/results.md", results_md(all));
+    common::write_file_atomic(dir + "/curves.csv", curves);
+    common::write_file_atomic(dir + "/slices.csv", slices);
+    common::write_file_atomic(dir + "/setpoints.csv", trace);
+    std::fprintf(stderr, "robocut-eval: %zu foods in %.1f s: %s/results.md, results.json\n",
+                 opt.foods.size(), all["wall_s"].get<double>(), dir.c_str());
+    if (opt.plots) {
+      const char* py = std::getenv("ROBOCUT_PYTHON");
+      const std::string cmd = std::string(py != nullptr ? py : "python3") + " '" +
+                              std::string(ROBOCUT_TOOLS_DIR) + "/plot_results.py' '" + dir + "'";
+      if (std::system(cmd.c_str()) != 0) {
+        std::fprintf(stderr,
+                     "robocut-eval: warning: drawing the figures failed (needs "
+                     "python3-matplotlib: apt-get install python3-matplotlib; or set "
+                     "ROBOCUT_PYTHON); the data is in %s, draw later with tools/plot_results.py "
+                     "%s\n",
+                     dir.c_str(), dir.c_str());
+      }
+    }
+    if (opt.json_out) std::cout << all.dump(2) << "\n";
+    return kExitOk;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "robocut-eval: %s\n", e.what());
+    return kExitError;
+  }
+}

@@ -1,0 +1,62 @@
+#!/bin/bash
+# robocut-eval paper on two foods (one per knife), one run each, short budgets: the files it
+# writes, the methods in its JSON, the human column (absent: "not measured"; a file: its
+# numbers; a bad file: refused with the key named), an unknown food refused.
+# usage: check_eval.sh BIN_DIR WORK_DIR
+set -u
+bin=$1
+work=$2
+rm -rf "$work"
+mkdir -p "$work"
+fail() { echo "FAIL: $*"; exit 1; }
+small=(--runs 1 --max-slices 6 --pretrained-slices 4 --budget 3 --sweep-seeds 1 --no-plots)
+
+"$bin/robocut-eval" paper --only tofu,potato "${small[@]}" --out "$work/a" 2> "$work/a.log" ||
+  fail "robocut-eval paper failed: $(tail -3 "$work/a.log")"
+for f in results.md results.json curves.csv slices.csv setpoints.csv; do
+  [ -s "$work/a/$f" ] || fail "$f not written"
+done
+grep -q "tofu *ppo_scratch run 1/1" "$work/a.log" || fail "no progress on stderr"
+python3 - "$work/a/results.json" <<'PY' || fail "results.json is not what it should be"
+import json, sys
+j = json.load(open(sys.argv[1]))
+assert j["format"] == "robocut-eval-paper/1", j["format"]
+foods = {f["food"]: f for f in j["foods"]}
+assert set(foods) == {"tofu", "potato"}, foods.keys()
+assert foods["tofu"]["knife"]["chosen"] == "fruit"
+assert foods["potato"]["knife"]["chosen"] == "serrated"
+for f in foods.values():
+    for m in ("fp", "ppo_scratch", "ppo_pretrained", "tuner", "tuner_safe", "tuner_peak_aware"):
+        assert isinstance(f[m]["r"], float), (f["food"], m)
+        if m != "fp":
+            assert len(f[m]["runs"]) == 1, (f["food"], m)
+    assert f["fp"]["slices"] == 3
+    assert f["ppo_scratch"]["runs"][0]["slices_run"] == 6
+    assert f["tuner"]["runs"][0]["slices_run"] == 3
+    assert f["paper"]["rl"]["r"] > 0
+    assert "human" not in f
+PY
+grep -q "| tofu (FK) |.*| not measured |" "$work/a/results.md" || fail "human column is not 'not measured'"
+
+cat > "$work/human.json" <<'JSON'
+{"format": "robocut-human-results/1",
+ "foods": {"tofu": {"r": 0.42, "r_std": 0.1, "ce": 3.3, "ce_std": 0.2, "cr": 2.5, "cr_std": 0.4,
+                    "slices": 9, "subjects": 3}}}
+JSON
+"$bin/robocut-eval" paper --only tofu "${small[@]}" --human "$work/human.json" --out "$work/b" \
+  2> "$work/b.log" || fail "with a human file: $(tail -3 "$work/b.log")"
+grep -q "| tofu (FK) |.*| 0.42 +- 0.10 |" "$work/b/results.md" || fail "human R not in the table"
+
+echo '{"format": "something-else", "foods": {}}' > "$work/bad.json"
+"$bin/robocut-eval" paper --only tofu "${small[@]}" --human "$work/bad.json" --out "$work/c" \
+  2> "$work/c.log"
+rc=$?
+[ $rc -eq 1 ] || fail "a bad human file: exit $rc, expected 1"
+grep -q "key 'format'" "$work/c.log" || fail "a bad human file: $(cat "$work/c.log")"
+[ ! -e "$work/c/results.json" ] || fail "a refused run wrote results"
+
+"$bin/robocut-eval" paper --only durian "${small[@]}" --out "$work/d" 2> "$work/d.log"
+rc=$?
+[ $rc -eq 1 ] || fail "an unknown food: exit $rc, expected 1"
+grep -q "durian" "$work/d.log" || fail "an unknown food is not named: $(cat "$work/d.log")"
+echo "robocut-eval checks passed"
