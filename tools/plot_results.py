@@ -89,7 +89,7 @@ def setpoints_within_slice(res, trace, out):
         for k, s in enumerate(picks):
             pts = by[food][s]
             ax.plot([p[0] for p in pts], [p[1] for p in pts], color="C%d" % k, lw=1,
-                    label="slice %d" % s)
+                    label="slice %d" % (s + 1))
             ax2.plot([p[0] for p in pts], [p[2] for p in pts], color="C%d" % k, lw=1, ls="--")
         ax.set_ylim(-31, 1)
         ax2.set_ylim(-0.05, 2.1)
@@ -176,9 +176,10 @@ def metrics_bars(res, out):
 def tuner_comparison(res, out):
     foods = [f["food"] for f in res["foods"]]
     methods = [("ppo_scratch", "PPO scratch"), ("ppo_pretrained", "PPO pre-trained"),
-               ("tuner", "tuner (GP-EI)")]
+               ("tuner", "tuner (GP-EI), FP start"), ("tuner_centre", "tuner, centre start")]
+    methods = [m for m in methods if m[0] in res["foods"][0]]
     fig, axes = plt.subplots(2, 1, figsize=(11, 6.5), sharex=True)
-    w = 0.25
+    w = 0.2
     never = 0
     for mi, (m, label) in enumerate(methods):
         for i, f in enumerate(res["foods"]):
@@ -186,18 +187,18 @@ def tuner_comparison(res, out):
             limit = max(1, max(r["slices_run"] if "slices_run" in r else 15 for r in f[m]["runs"]))
             ys = [x if (x is not None and x > 0) else limit + 1 for x in v]
             never = max(never, limit + 1)
-            xs = [i + (mi - 1) * w] * len(ys)
+            xs = [i + (mi - 1.5) * w] * len(ys)
             axes[0].scatter(xs, ys, s=14, color="C%d" % mi, label=label if i == 0 else None,
                             alpha=0.8)
             rs = [r["r"] for r in f[m]["runs"]]
             mean = sum(rs) / len(rs)
             sd = math.sqrt(sum((x - mean) ** 2 for x in rs) / max(1, len(rs) - 1)) if len(rs) > 1 else 0
-            axes[1].bar(i + (mi - 1) * w, mean, w, yerr=sd, color="C%d" % mi, capsize=2,
+            axes[1].bar(i + (mi - 1.5) * w, mean, w, yerr=sd, color="C%d" % mi, capsize=2,
                         label=label if i == 0 else None)
         for i, f in enumerate(res["foods"]):
             b = f.get("best_constant")
             if b:
-                axes[1].plot([i - 1.5 * w, i + 1.5 * w], [b["r"]] * 2, color="k", lw=0.8)
+                axes[1].plot([i - 2 * w, i + 2 * w], [b["r"]] * 2, color="k", lw=0.8)
     axes[0].set_ylabel("slices to within 5 %\nof the best constant R")
     axes[0].set_title("Per seed (%d each); points at the top never got there" % res["runs"],
                       fontsize=9)

@@ -288,21 +288,32 @@ FoodOut evaluate_food(const std::string& food, const Options& opt, const sim::Fo
     }
   }
 
-  // 3. The fixed policy.
-  pr.say(food, "fixed policy");
+  // 3. The fixed policy: the same items as PPO's runs (a food sample varies more than the
+  // methods differ on hard foods), the last 3 of its slices per run, pooled.
   const auto fpp = common::paper_fixed_policy(sel.knife);
-  const auto fp = eval::run_constant(ls, food, knife, fpp.fz_n, fpp.vs_cm_s, opt.fp_slices, seed0);
   {
     std::vector<learn::SliceMetrics> last;
-    for (std::size_t i = fp.slices.size() >= 3 ? fp.slices.size() - 3 : 0; i < fp.slices.size();
-         ++i)
-      last.push_back(fp.slices[i].metrics);
+    json runs = json::array();
+    for (int run = 0; run < opt.runs; ++run) {
+      pr.say(food, "fixed policy run " + std::to_string(run + 1) + "/" + std::to_string(opt.runs));
+      const auto fp = eval::run_constant(ls, food, knife, fpp.fz_n, fpp.vs_cm_s, opt.fp_slices,
+                                         seed0 + 10 * static_cast<std::uint64_t>(run));
+      std::vector<learn::SliceMetrics> mine;
+      for (std::size_t i = fp.slices.size() >= 3 ? fp.slices.size() - 3 : 0; i < fp.slices.size();
+           ++i)
+        mine.push_back(fp.slices[i].metrics);
+      last.insert(last.end(), mine.begin(), mine.end());
+      json rj = summary_json(mine);
+      if (fp.fault != common::Fault::kNone) rj["fault"] = common::fault_name(fp.fault);
+      runs.push_back(rj);
+      for (std::size_t i = 0; i < fp.slices.size(); ++i)
+        slices << food << ",fp," << run << ',' << i + 1 << ',' << fp.slices[i].metrics.reward << ','
+               << fpp.fz_n << ',' << fpp.vs_cm_s << ',' << fp.slices[i].peak_fz_n << '\n';
+    }
     j["fp"] = summary_json(last);
     j["fp"]["fz_n"] = fpp.fz_n;
     j["fp"]["vs_cm_s"] = fpp.vs_cm_s;
-    for (std::size_t i = 0; i < fp.slices.size(); ++i)
-      slices << food << ",fp,0," << i + 1 << ',' << fp.slices[i].metrics.reward << ',' << fpp.fz_n
-             << ',' << fpp.vs_cm_s << ',' << fp.slices[i].peak_fz_n << '\n';
+    j["fp"]["runs"] = runs;
   }
 
   // 4. PPO from scratch and from the shipped pre-trained model.
@@ -380,12 +391,16 @@ FoodOut evaluate_food(const std::string& food, const Options& opt, const sim::Fo
   }
 
   // 5. The few-trial tuner (plain, safe, and on the peak-aware reward).
+  // tuner_centre starts in the middle of the box instead of at the fixed policy: how many slices
+  // it needs when the start is not already good.
   struct Variant {
     const char* name;
     double bound, weight;
+    bool centre;
   };
-  for (const Variant v : {Variant{"tuner", 0, 0}, Variant{"tuner_safe", opt.peak_bound_n, 0},
-                          Variant{"tuner_peak_aware", 0, opt.peak_weight}}) {
+  for (const Variant v : {Variant{"tuner", 0, 0, false}, Variant{"tuner_centre", 0, 0, true},
+                          Variant{"tuner_safe", opt.peak_bound_n, 0, false},
+                          Variant{"tuner_peak_aware", 0, opt.peak_weight, false}}) {
     json runs = json::array();
     std::vector<learn::SliceMetrics> pooled;
     double peak_sum = 0;
@@ -402,6 +417,10 @@ FoodOut evaluate_food(const std::string& food, const Options& opt, const sim::Fo
       ts.tuner = tuner_box(cfg, knife);
       ts.tuner.peak_bound_n = v.bound;
       if (v.bound > 0) ts.tuner.start_fz_n = std::max(ts.tuner.fz_min_n, -0.8 * v.bound);
+      if (v.centre) {
+        ts.tuner.start_fz_n = 0.5 * (ts.tuner.fz_min_n + ts.tuner.fz_max_n);
+        ts.tuner.start_vs_cm_s = 0.5 * (ts.tuner.vs_min_cm_s + ts.tuner.vs_max_cm_s);
+      }
       ts.peak_weight = v.weight;
       const auto r = eval::run_tuned(ls, ts);
       std::vector<learn::SliceMetrics> fin;
@@ -503,7 +522,8 @@ std::string results_md(const json& all) {
      << " worker(s). Metrics over the 3 slices after convergence (the last 3 when a run did not "
         "converge), pooled over "
      << all["runs"].get<int>()
-     << " runs: mean +- std over those slices. FP: the last 3 of its slices. Human: "
+     << " runs (items): mean +- std over those slices. FP: the last 3 of its slices on the same "
+        "items. Human: "
      << (all["human_source"].is_null() ? "not measured (no human results file)"
                                        : all["human_source"].get<std::string>())
      << ".\n\n";
@@ -530,7 +550,7 @@ std::string results_md(const json& all) {
                                                        : (p ? p->cr_sd : nullptr);
       md << "| " << food << " (" << knife_of(f) << ") | "
          << pm(f["ppo_scratch"], metric, sd.c_str()) << " | "
-         << pm(f["ppo_pretrained"], metric, sd.c_str()) << " | " << pm(f["fp"], metric, nullptr)
+         << pm(f["ppo_pretrained"], metric, sd.c_str()) << " | " << pm(f["fp"], metric, sd.c_str())
          << " | " << pm(f["tuner"], metric, sd.c_str()) << " | "
          << pm(f.value("human", json()), metric, sd.c_str()) << " | " << paper_cell(p, pv, ps, 0)
          << " | " << paper_cell(p, pv, ps, 1) << " | " << paper_cell(p, pv, ps, 2) << " |\n";
@@ -541,7 +561,8 @@ std::string results_md(const json& all) {
      << "| food | knife chosen (paper) | PPO scratch: converged runs, mean slice | PPO "
         "pre-trained: "
         "converged runs, mean slice | best constant (Fz~, Vs~) R | slices to 5 % of it: scratch / "
-        "pre-trained / tuner (median) | PPO scratch (Fz~, Vs~) | tuner (Fz~, Vs~) |\n"
+        "pre-trained / tuner / tuner from the centre (median) | PPO scratch (Fz~, Vs~) | tuner "
+        "(Fz~, Vs~) |\n"
      << "|---|---|---|---|---|---|---|---|\n";
   auto median_reach = [](const json& m) {
     std::vector<int> v;
@@ -589,8 +610,9 @@ std::string results_md(const json& all) {
     md << "| " << f["food"].get<std::string>() << " | " << k["chosen"].get<std::string>() << " ("
        << k.value("paper", "-") << ") | " << conv(f["ppo_scratch"]) << " | "
        << conv(f["ppo_pretrained"]) << " | " << best << " | " << median_reach(f["ppo_scratch"])
-       << " / " << median_reach(f["ppo_pretrained"]) << " / " << median_reach(f["tuner"]) << " | "
-       << mean_sp(f["ppo_scratch"]) << " | " << mean_sp(f["tuner"]) << " |\n";
+       << " / " << median_reach(f["ppo_pretrained"]) << " / " << median_reach(f["tuner"]) << " / "
+       << median_reach(f["tuner_centre"]) << " | " << mean_sp(f["ppo_scratch"]) << " | "
+       << mean_sp(f["tuner"]) << " |\n";
   }
   md << "\n## Peak force: the safe tuner and the peak-aware reward\n\n"
      << "| food | best constant: (Fz~, Vs~), peak | peak-aware optimum: (Fz~, Vs~), peak, R | "

@@ -26,11 +26,11 @@ assert set(foods) == {"tofu", "potato"}, foods.keys()
 assert foods["tofu"]["knife"]["chosen"] == "fruit"
 assert foods["potato"]["knife"]["chosen"] == "serrated"
 for f in foods.values():
-    for m in ("fp", "ppo_scratch", "ppo_pretrained", "tuner", "tuner_safe", "tuner_peak_aware"):
+    for m in ("fp", "ppo_scratch", "ppo_pretrained", "tuner", "tuner_centre", "tuner_safe", "tuner_peak_aware"):
         assert isinstance(f[m]["r"], float), (f["food"], m)
         if m != "fp":
             assert len(f[m]["runs"]) == 1, (f["food"], m)
-    assert f["fp"]["slices"] == 3
+    assert f["fp"]["slices"] == 3 and len(f["fp"]["runs"]) == 1
     assert f["ppo_scratch"]["runs"][0]["slices_run"] == 6
     assert f["tuner"]["runs"][0]["slices_run"] == 3
     assert f["paper"]["rl"]["r"] > 0
