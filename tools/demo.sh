@@ -7,9 +7,10 @@
 # a knife switch when it says so); three slices with the paper's fixed policy for that knife;
 # the same for a hard food; then a third food with the PPO policy (select-knife loads the chosen
 # knife's pre-trained model; the fixed policy first for comparison, then slices with PPO learning
-# between episodes), its learning curve printed and plotted. Prints a per-slice table, writes the
+# between episodes), its learning curve printed and plotted; then the few-trial tuner on a fresh
+# item (constant set-points per slice, chosen between slices). Prints a per-slice table, writes the
 # session logs and plots, shuts the daemon down cleanly. Safe to run twice. Output: out/demo/
-# (override with DEMO_OUT=DIR; DEMO_SOFT, DEMO_HARD, DEMO_PPO, DEMO_PPO_SLICES pick the foods).
+# (override with DEMO_OUT=DIR; DEMO_SOFT, DEMO_HARD, DEMO_PPO, DEMO_PPO_SLICES, DEMO_TUNED_SLICES pick the foods).
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$here"
@@ -19,6 +20,7 @@ soft="${DEMO_SOFT:-cucumber}"
 hard="${DEMO_HARD:-potato}"
 ppo_food="${DEMO_PPO:-cheese}"
 ppo_slices="${DEMO_PPO_SLICES:-5}"
+tuned_slices="${DEMO_TUNED_SLICES:-8}"
 
 echo "== set-up"
 tools/setup-deps.sh
@@ -150,6 +152,25 @@ try:
     print(f"plot: {sys.argv[5]}")
 except ImportError:
     print("(no matplotlib: apt-get install python3-matplotlib for the plot)")
+PY
+
+echo
+echo "== $ppo_food with the few-trial tuner: a fresh item, $tuned_slices slices, constant set-points per slice (the last 3 at its recommendation)"
+ctl load-food "$ppo_food" --seed 3 >/dev/null
+ctl home >/dev/null
+ctl --json cut --policy tuned --slices "$tuned_slices" --food "$ppo_food" > "$out/cut_tuned.json"
+/usr/bin/python3 - "$out/cut_tuned.json" <<'PY' | tee "$out/tuned.md"
+import json, sys
+r = json.load(open(sys.argv[1]))["result"]
+print("| slice | Fz~ [N] | Vs~ [cm/s] | outcome | R | peak |Fz| [N] | chosen by |")
+print("|---|---|---|---|---|---|---|")
+for t, s in zip(r["trials"], r["slices"]):
+    print(f"| {t['slice'] + 1} | {t['fz_n']:.1f} | {t['vs_cm_s']:.2f} | {s['outcome']} | "
+          f"{t['reward']:.3f} | {t['peak_fz_n']:.1f} | "
+          f"{'recommendation' if t['recommended'] else 'tuner'} |")
+b = r["recommendation"]
+print(f"\nrecommendation after {r['tune_slices']} slices: ({b['fz_n']:.1f} N, {b['vs_cm_s']:.2f} cm/s), "
+      f"predicted R {b['predicted_reward']:.3f}")
 PY
 
 echo
