@@ -25,7 +25,7 @@ robocut_module(log
 
 robocut_module(ft
   SOURCES ft/rdt.cpp ft/status.cpp ft/sequence.cpp ft/gravity.cpp ft/conditioner.cpp ft/netft_udp.cpp ft/netft_http.cpp
-          ft/can.cpp ft/file_source.cpp ft/source_factory.cpp
+          ft/can.cpp ft/file_source.cpp ft/file_player.cpp ft/source_factory.cpp
   DEPS robocut::common robocut::rt robocut::log)
 robocut_module(ft_calib SOURCES ft/gravity_calibration.cpp DEPS robocut::ft Ceres::ceres)
 
@@ -69,8 +69,8 @@ robocut_module(eval
   DEPS robocut::knife robocut::sim robocut::learn)
 
 robocut_module(replay
-  SOURCES replay/replay.cpp replay/cell_metadata.cpp
-  DEPS robocut::control robocut::log)
+  SOURCES replay/replay.cpp replay/cell_metadata.cpp replay/ft_replay.cpp
+  DEPS robocut::control robocut::log robocut::learn)
 
 # robocutd's rooms (src/daemon/daemon_impl.hpp). No simulator: --sim starts robocut-sim serve.
 robocut_module(daemon

@@ -99,6 +99,8 @@ robocut_test(ft_protocol_test SOURCES ft/rdt_test.cpp ft/can_test.cpp ft/netft_h
 robocut_test(ft_loopback_test SOURCES ft/netft_loopback_test.cpp DEPS robocut::ft robocut::sim
   LABELS integration)
 robocut_test(ft_replay_calib_test SOURCES ft/file_gravity_test.cpp DEPS robocut::ft_calib robocut::sim)
+robocut_test(ft_file_player_test SOURCES ft/file_player_test.cpp DEPS robocut::ft
+  LABELS integration)
 add_dependencies(ft_replay_calib_test robocut-ft-calib)
 robocut_test(sim_serve_test SOURCES ft/sim_serve_test.cpp DEPS robocut::ft nlohmann_json::nlohmann_json
   LABELS integration)
@@ -187,6 +189,15 @@ add_test(NAME robocut_replay_measures_the_reward_and_metrics_of_a_recorded_sessi
   COMMAND robocut-replay ${PROJECT_SOURCE_DIR}/tests/data/sessions/tofu_fruit_saw.csv --metrics --json)
 set_tests_properties(robocut_replay_measures_the_reward_and_metrics_of_a_recorded_session PROPERTIES
   LABELS unit PASS_REGULAR_EXPRESSION "\"CR_cm_s\": [0-9.]+.*\"outcome\": \"cut\"")
+# --ft: a recorded force stream with its motion; a session log has its own.
+add_test(NAME robocut_replay_ft_cuts_a_session_log_into_its_slices
+  COMMAND robocut-replay --ft ${PROJECT_SOURCE_DIR}/tests/data/sessions/tofu_fruit_saw.csv --json)
+set_tests_properties(robocut_replay_ft_cuts_a_session_log_into_its_slices PROPERTIES LABELS unit
+  PASS_REGULAR_EXPRESSION "\"cuts\": \\[.*\"CR_cm_s\".*\"CR_cm_s\".*\"touches\": 2")
+add_test(NAME robocut_replay_ft_without_a_file_is_a_usage_error
+  COMMAND sh -c "${CMAKE_RUNTIME_OUTPUT_DIRECTORY}/robocut-replay; echo exit=$?")
+set_tests_properties(robocut_replay_ft_without_a_file_is_a_usage_error PROPERTIES LABELS unit
+  PASS_REGULAR_EXPRESSION "a session log or --ft FILE is required.*exit=64")
 add_test(NAME robocut_replay_rejects_a_missing_log
   COMMAND robocut-replay ${PROJECT_SOURCE_DIR}/tests/data/sessions/no_such.csv)
 set_tests_properties(robocut_replay_rejects_a_missing_log PROPERTIES LABELS unit WILL_FAIL TRUE)

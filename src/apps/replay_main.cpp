@@ -12,6 +12,7 @@
 #include "robocut/common/config.hpp"
 #include "robocut/common/error.hpp"
 #include "robocut/learn/metrics.hpp"
+#include "robocut/replay/ft_replay.hpp"
 #include "robocut/replay/replay.hpp"
 
 using nlohmann::json;
@@ -21,9 +22,26 @@ int main(int argc, char** argv) {
   std::string log_path, config_path = std::string(ROBOCUT_FIRMWARE_DIR) + "/robocut.toml";
   bool json_out = false;
   robocut::replay::ReplayOptions opt;
-  app.add_option("log", log_path, "Session log (CSV, format v1 to v3)")
-      ->required()
+  auto* log_opt = app.add_option("log", log_path, "Session log (CSV, format v1 to v3)")
+                      ->check(CLI::ExistingFile);
+  std::string ft_path, pose_path;
+  std::vector<double> rpy;
+  bool no_tare = false;
+  auto* ft_opt = app.add_option(
+      "--ft", ft_path,
+      "Instead of a session replay: a recorded force stream (robocut session log, or ROS "
+      "rostopic echo -p of WrenchStamped) through the measurement path and the metrics");
+  ft_opt->check(CLI::ExistingFile);
+  app.add_option("--pose", pose_path,
+                 "With --ft: the TCP positions (ROS PoseStamped export, or plain t,x,y,z in s "
+                 "and m from the F/T recording's first sample)")
       ->check(CLI::ExistingFile);
+  app.add_option("--sensor-rpy", rpy,
+                 "With --ft: sensor-to-base rotation of a sensor-frame recording, roll,pitch,yaw "
+                 "[deg] (default 180,0,0: sensor z down along the tool)")
+      ->delimiter(',')
+      ->expected(3);
+  app.add_flag("--no-tare", no_tare, "With --ft: do not zero over the first samples");
   app.add_option("-c,--config", config_path,
                  "Configuration whose controller, safety and cell settings replay the log")
       ->capture_default_str();
@@ -42,9 +60,110 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0.0, 100.0));
   try {
     app.parse(argc, argv);
+    if (ft_opt->count() == 0 && log_opt->count() == 0)
+      throw CLI::RequiredError("a session log or --ft FILE");
+    if (ft_opt->count() > 0 && log_opt->count() > 0)
+      throw CLI::ValidationError("--ft", "give either a session log or --ft FILE, not both");
   } catch (const CLI::ParseError& e) {
     const int rc = app.exit(e);
     return rc == 0 ? 0 : 64;
+  }
+  if (!ft_path.empty()) {
+    try {
+      const auto cfg = robocut::common::load_config(config_path);
+      robocut::replay::FtReplayOptions fo;
+      if (rpy.size() == 3) std::copy(rpy.begin(), rpy.end(), fo.sensor_rpy_deg);
+      fo.tare = !no_tare;
+      fo.diameter_m = diameter_cm * 0.01;
+      const auto r = robocut::replay::replay_ft(ft_path, pose_path, cfg, fo);
+      json j{{"ft",
+              {{"path", r.ft_path},
+               {"format", r.ft_format},
+               {"samples", r.ft_samples},
+               {"malformed_rows", r.ft_rejected_rows},
+               {"out_of_order", r.ft_out_of_order},
+               {"rate_hz", r.ft_rate_hz},
+               {"median_dt_ms", r.ft_median_dt_ms},
+               {"max_dt_ms", r.ft_max_dt_ms},
+               {"gaps", r.ft_gaps},
+               {"span_s", r.span_s}}},
+             {"pose", r.have_motion ? json{{"path", r.pose_path},
+                                           {"format", r.pose_format},
+                                           {"points", r.pose_points},
+                                           {"malformed_rows", r.pose_rejected_rows},
+                                           {"gaps", r.pose_gaps},
+                                           {"ticks_without_pose", r.ticks_without_pose}}
+                                    : json(nullptr)},
+             {"ticks", r.ticks},
+             {"control_rate_hz", 1000.0 / cfg.control.period_ms},
+             {"filter_hz", r.filter_hz},
+             {"peak_fz_n", r.peak_fz_n},
+             {"peak_fx_n", r.peak_fx_n},
+             {"touches", r.touches},
+             {"cuts", json::array()}};
+      for (const auto& c : r.cuts) {
+        json cj{{"start_s", c.start_s},
+                {"end_s", c.end_s},
+                {"mean_fz_n", c.mean_fz_n},
+                {"peak_fz_n", c.peak_fz_n}};
+        if (r.have_motion) {
+          const auto& s = c.metrics;
+          cj["metrics"] = {{"R", s.reward},      {"return", s.return_sum}, {"steps", s.steps},
+                           {"time_s", s.time_s}, {"depth_m", s.depth_m},   {"energy_j", s.energy_j},
+                           {"CE", s.ce},         {"CR_cm_s", s.cr_cm_s},   {"cut", s.cut}};
+        }
+        j["cuts"].push_back(cj);
+      }
+      if (r.cuts.empty()) {
+        j["note"] = "no contact: the push never exceeded control.contact_force_n";
+      } else if (!r.have_motion) {
+        j["note"] = "no motion: give --pose FILE for the reward and metrics";
+      }
+      if (json_out) {
+        std::cout << j.dump(2) << '\n';
+      } else {
+        std::printf(
+            "%s (%s): %zu samples, %.1f Hz from the stamps (median %.2f ms, max %.2f ms, "
+            "%llu gaps > 3x median), %llu malformed rows, %llu out of order\n",
+            r.ft_path.c_str(), r.ft_format.c_str(), r.ft_samples, r.ft_rate_hz, r.ft_median_dt_ms,
+            r.ft_max_dt_ms, static_cast<unsigned long long>(r.ft_gaps),
+            static_cast<unsigned long long>(r.ft_rejected_rows),
+            static_cast<unsigned long long>(r.ft_out_of_order));
+        if (r.have_motion)
+          std::printf(
+              "pose %s (%s): %zu points, %llu malformed rows, %llu gaps; %llu ticks "
+              "outside it\n",
+              r.pose_path.c_str(), r.pose_format.c_str(), r.pose_points,
+              static_cast<unsigned long long>(r.pose_rejected_rows),
+              static_cast<unsigned long long>(r.pose_gaps),
+              static_cast<unsigned long long>(r.ticks_without_pose));
+        std::printf(
+            "%llu control ticks at %.0f Hz, filter %.1f Hz; peak |Fz| %.2f N, |Fx| %.2f N\n",
+            static_cast<unsigned long long>(r.ticks), 1000.0 / cfg.control.period_ms, r.filter_hz,
+            r.peak_fz_n, r.peak_fx_n);
+        for (std::size_t i = 0; i < r.cuts.size(); ++i) {
+          const auto& c = r.cuts[i];
+          std::printf("cut %zu: %.2f .. %.2f s, mean Fz %.2f N, peak %.2f N", i + 1, c.start_s,
+                      c.end_s, c.mean_fz_n, c.peak_fz_n);
+          if (r.have_motion) {
+            const auto& s = c.metrics;
+            std::printf(
+                "; R %.3f (%d steps), %.2f s, %.1f mm, %.3f J, CE %.2f (cm/s)/J, CR %.2f "
+                "cm/s",
+                s.reward, s.steps, s.time_s, s.depth_m * 1e3, s.energy_j, s.ce, s.cr_cm_s);
+          }
+          std::printf("\n");
+        }
+        if (r.touches > 0)
+          std::printf("(%llu shorter contacts or contacts without descent: touches, not cuts)\n",
+                      static_cast<unsigned long long>(r.touches));
+        if (j.contains("note")) std::printf("%s\n", j["note"].get<std::string>().c_str());
+      }
+      return 0;
+    } catch (const robocut::Error& e) {
+      std::fprintf(stderr, "robocut-replay: %s\n", e.what());
+      return 2;
+    }
   }
   if (metrics) {
     try {

@@ -55,7 +55,7 @@ Config read_all(const toml::table& root, const std::string& file) {
   {
     Section s = top.sub("sensor");
     auto& f = c.sensor;
-    s.string("transport", f.transport, {"netft_udp", "can"});
+    s.string("transport", f.transport, {"netft_udp", "can", "file"});
     s.number("filter_cutoff_hz", f.filter_cutoff_hz, 0.5, 500.0);
     s.string("gravity_file", f.gravity_file);
     s.vec3("mount_rpy_deg", f.mount_rpy_deg, -360.0, 360.0);
@@ -76,6 +76,17 @@ Config read_all(const toml::table& root, const std::string& file) {
       n.string("calibration", f.netft.calibration, {"device", "config"});
       n.integer("http_port", f.netft.http_port, 0, 65535);
       n.finish();
+    }
+    {
+      Section n = s.sub("file");
+      n.string("path", f.file.path);
+      n.string("end", f.file.end, {"stop", "loop"});
+      n.finish();
+    }
+    if (f.transport == "file" && f.file.path.empty()) {
+      errs.push_back(where_key(root, file, "sensor.transport") +
+                     ": sensor.transport = \"file\" needs sensor.file.path (the recorded F/T "
+                     "file to play: a robocut session log or a ROS WrenchStamped CSV)");
     }
     {
       Section n = s.sub("can");
@@ -324,6 +335,7 @@ std::string to_toml(const Config& c) {
                                          {"family", c.sensor.netft.family},
                                          {"calibration", c.sensor.netft.calibration},
                                          {"http_port", c.sensor.netft.http_port}}},
+                   {"file", toml::table{{"path", c.sensor.file.path}, {"end", c.sensor.file.end}}},
                    {"can", toml::table{{"interface", c.sensor.can.interface},
                                        {"protocol", c.sensor.can.protocol},
                                        {"base_id", c.sensor.can.base_id},

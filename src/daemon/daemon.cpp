@@ -17,6 +17,7 @@
 #include "daemon_impl.hpp"
 #include "robocut/common/error.hpp"
 #include "robocut/common/files.hpp"
+#include "robocut/ft/file_player.hpp"
 #include "robocut/ft/gravity.hpp"
 #include "robocut/ft/netft_http.hpp"
 #include "robocut/ft/source_factory.hpp"
@@ -79,6 +80,16 @@ void Daemon::Impl::start_sim() {
   so.netft_rate_hz = cfg.sensor.netft.rate_hz;
   so.sensor_mount_rpy_deg = opt.sim_sensor_mount_rpy_deg.value_or(cfg.sensor.mount_rpy_deg);
   sim = std::make_unique<SimChild>(so);
+  if (cfg.sensor.transport == "file") {
+    // A recorded F/T file replaces the simulated sensor: the arm moves in the simulated cell,
+    // the forces come from the file.
+    spdlog::info(
+        "simulated cell: {} in the vise; RTDE :{}, dashboard :{}, primary :{}; F/T from "
+        "the file {}",
+        sim->food(), sim->rtde_port(), sim->dashboard_port(), sim->primary_port(),
+        cfg.sensor.file.path);
+    return;
+  }
   cfg.sensor.transport = "netft_udp";
   cfg.sensor.netft.host = "127.0.0.1";
   cfg.sensor.netft.port = sim->netft_port();
@@ -129,13 +140,18 @@ void Daemon::Impl::connect_sensor() {
   t.policy = rt::parse_rt_policy(cfg.threads.rt_policy);
   // Net F/T or CAN; a gravity model compensates at the orientation the control loop publishes
   // (nothing is compensated, and no tare taken, before it has published one).
-  sensor = ft::make_wrench_source(cfg.sensor, &t, &sensor_orientation);
+  common::SensorConfig sc = cfg.sensor;
+  if (sc.transport == "file") sc.file.path = common::config_relative(cfg, sc.file.path);
+  if (!sc.gravity_file.empty()) sc.gravity_file = common::config_relative(cfg, sc.gravity_file);
+  sensor = ft::make_wrench_source(sc, &t, &sensor_orientation);
   sensor->start();
   // The filter is designed at the rate the sensor really streams at: measure it first, over a
   // whole second (the second estimate; the first covers 0.25 s, which a burst at the start of
   // the stream or a scheduling hiccup on a loaded machine moves by more than 10 %).
-  const double want =
-      cfg.sensor.transport == "can" ? cfg.sensor.can.rate_hz : cfg.sensor.netft.rate_hz;
+  // (A recorded file: the rate of its stamps.)
+  const double want = cfg.sensor.transport == "can"    ? cfg.sensor.can.rate_hz
+                      : cfg.sensor.transport == "file" ? sensor->rate_hz()
+                                                       : cfg.sensor.netft.rate_hz;
   const auto t0 = clock.now_ns();
   while (sensor->stats().rate_estimates < 2 || sensor->stats().rate_hz <= 0) {
     if (clock.now_ns() - t0 > 4 * common::kNsPerS) {
@@ -151,7 +167,10 @@ void Daemon::Impl::connect_sensor() {
         "the F/T sensor streams at {:.0f} Hz, the configuration says {:.0f} Hz (sensor.{}.rate_hz; "
         "more than sensor.rate_tolerance = {:.0f} % apart): set the rate on the sensor's web page "
         "or in robocut.toml so that they agree; the filter and the staleness checks depend on it",
-        got, want, cfg.sensor.transport == "can" ? "can" : "netft",
+        got, want,
+        cfg.sensor.transport == "can"    ? "can"
+        : cfg.sensor.transport == "file" ? "file (the recording's own stamps)"
+                                         : "netft",
         cfg.sensor.rate_tolerance * 100));
   }
   const auto st = sensor->stats();
@@ -399,6 +418,11 @@ void check_configured_files(const common::Config& cfg) {
   if (!cfg.sensor.gravity_file.empty()) {
     check("sensor.gravity_file", cfg.sensor.gravity_file,
           [](const std::string& p) { (void)ft::GravityModel::load(p); });
+  }
+  if (cfg.sensor.transport == "file") {
+    check("sensor.file.path", cfg.sensor.file.path, [](const std::string& p) {
+      ft::FilePlayerSource probe(ft::RecordedWrenches::load(p), false);  // refuses an empty one
+    });
   }
   if (errs.empty()) return;
   std::string msg = cfg.source + ": " + std::to_string(errs.size()) + " configured file" +

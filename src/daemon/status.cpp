@@ -104,6 +104,8 @@ json Daemon::Impl::status_json() {
   j["sensor"]["resyncs"] = fs_.resyncs;
   j["sensor"]["start_requests"] = fs_.start_requests;
   j["sensor"]["rate_hz"] = fs_.rate_hz;
+  j["sensor"]["rejected"] = fs_.rejected;  // NaN, impossible values, unusable recorded rows
+  j["sensor"]["transport"] = cfg.sensor.transport;
   json pol = learner->policy_json();
   const auto& ag = loop->agent_stats();
   pol["active"] = loop->policy_active();

@@ -106,6 +106,7 @@ RecordedWrenches load_ros(std::ifstream& in, const std::string& path, const std:
     if (!have_first) {
       first = t;
       have_first = true;
+      r.t0_ns = t;
     }
     s.t_ns = t - first;
     std::copy(s.raw, s.raw + 6, s.comp);

@@ -1,5 +1,7 @@
 #include "robocut/ft/source_factory.hpp"
 
+#include "robocut/ft/file_player.hpp"
+
 #include "robocut/common/error.hpp"
 #include "robocut/ft/netft_udp.hpp"
 #include "robocut/ft/status.hpp"
@@ -146,6 +148,13 @@ std::unique_ptr<WrenchSource> make_wrench_source(const common::SensorConfig& cfg
     auto src =
         std::make_unique<CanWrenchSource>(std::move(t), cfg.can.base_id, cfg.can.rate_hz,
                                           static_cast<int>(cfg.can.receive_timeout_ms), thread);
+    if (!cfg.gravity_file.empty())
+      src->set_gravity(GravityModel::load(cfg.gravity_file), orientation);
+    return src;
+  }
+  if (cfg.transport == "file") {
+    auto src = std::make_unique<FilePlayerSource>(RecordedWrenches::load(cfg.file.path),
+                                                  cfg.file.end == "loop", thread);
     if (!cfg.gravity_file.empty())
       src->set_gravity(GravityModel::load(cfg.gravity_file), orientation);
     return src;

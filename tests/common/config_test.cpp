@@ -131,3 +131,17 @@ TEST(Config, EffectiveConfigRoundTrips) {
   EXPECT_EQ(robocut::common::to_toml(a), robocut::common::to_toml(b));
   EXPECT_EQ(b.robot.host, "10.0.0.2");
 }
+
+TEST(Config, AFileSensorNeedsAPathAndAKnownEnd) {
+  EXPECT_THAT(error_of("[sensor]\ntransport = \"file\"\n"),
+              HasSubstr("sensor.transport = \"file\" needs sensor.file.path"));
+  EXPECT_THAT(error_of("[sensor]\ntransport = \"file\"\n[sensor.file]\npath = \"a.csv\"\n"
+                       "end = \"rewind\"\n"),
+              HasSubstr("sensor.file.end"));
+  const Config c = parse_config(
+      "[sensor]\ntransport = \"file\"\n[sensor.file]\npath = \"a.csv\"\nend = "
+      "\"loop\"\n",
+      "t.toml");
+  EXPECT_EQ(c.sensor.file.path, "a.csv");
+  EXPECT_EQ(c.sensor.file.end, "loop");
+}

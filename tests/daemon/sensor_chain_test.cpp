@@ -203,3 +203,36 @@ TEST(SensorChain, RecordTakesAPoseAtEveryFreedriveTiltAndTheFitFindsTheMountsMas
   const double m_fit = toml_mass(dir + "/fitted.toml"), m_true = toml_mass(truth);
   EXPECT_NEAR(m_fit, m_true, 0.02 * m_true) << slurp(dir + "/fit.out");
 }
+
+// [sensor] transport = "file": a recorded ROS WrenchStamped file is the daemon's sensor (the arm
+// in the simulated cell). It starts at the recording's own rate, streams its samples, and when
+// the file ends (end = "stop") the daemon sees what it would see of a sensor that stopped
+// sending: sensor_stale.
+TEST(SensorChain, ARecordedFileIsTheSensorUntilItEndsThenTheSensorIsStale) {
+  const std::string file = test::fresh_dir("file_sensor_data") + "/wrench.csv";
+  {
+    std::ofstream f(file);
+    f << "%time,field.header.seq,field.header.stamp,field.header.frame_id,field.wrench.force.x,"
+         "field.wrench.force.y,field.wrench.force.z,field.wrench.torque.x,field.wrench.torque.y,"
+         "field.wrench.torque.z\n";
+    const long long t0 = 1'600'000'000'000'000'000LL;
+    for (int i = 0; i < 2000; ++i) {  // 4 s at 500 Hz, a resting load of 0.3 N
+      const long long t = t0 + i * 2'000'000LL;
+      f << t << ',' << i << ',' << t << ",ft,0.01,0.02,0.3,0,0,0\n";
+      if (i == 10) f << "garbage\n";
+    }
+  }
+  test::SimDaemon d("file_sensor", "cucumber", "", "", "",
+                    {{"transport", "\"file\""}, {"path", "\"" + file + "\""}});
+  ApiClient c(d.socket()), sub(d.socket());
+  ASSERT_TRUE(sub.request({{"cmd", "subscribe"}})["ok"]);
+  const json st = c.request({{"cmd", "status"}})["result"];
+  EXPECT_NEAR(st["sensor"]["rate_hz"].get<double>(), 500.0, 50.0) << st["sensor"].dump();
+  EXPECT_EQ(st["sensor"]["transport"], "file");
+  EXPECT_GT(st["sensor"]["samples"].get<double>(), 0);
+  EXPECT_EQ(st["sensor"]["rejected"], 1);  // the garbage row
+  // The tare took the resting load: the idle vertical force reads about zero.
+  EXPECT_NEAR(st["wrench"]["fz_n"].get<double>(), 0.0, 0.05);
+  const json f = sub.wait_event("fault", 30);
+  EXPECT_EQ(f["fault"], "sensor_stale") << f.dump();
+}

@@ -5,11 +5,17 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
+#include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <iterator>
 
 #include "../sim/sim_fixture.hpp"
 #include "robocut/common/error.hpp"
+#include "robocut/common/random.hpp"
+#include "robocut/replay/ft_replay.hpp"
 #include "robocut/replay/replay.hpp"
 
 using namespace robocut;
@@ -154,4 +160,146 @@ TEST(Replay, BadLogsAreErrorsNamingTheProblem) {
   std::ofstream(dir + "/junk.csv") << "hello\n";
   EXPECT_THROW((void)replay::replay_session(dir + "/junk.csv", test::config()), FormatError);
   EXPECT_THROW((void)replay::replay_session(dir + "/missing.csv", test::config()), IoError);
+}
+
+// ---- robocut-replay --ft: a recorded force stream with its motion (replay/ft_replay.hpp)
+
+namespace {
+
+std::string ft_temp(const std::string& name) {
+  const auto dir =
+      std::filesystem::temp_directory_path() / ("robocut_ft_replay_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  return (dir / name).string();
+}
+
+// A 4 s cut recorded by another lab's ROS bag: F/T at about 200 Hz with jitter (sensor frame,
+// z down along the tool), nothing for 1 s, then -10 N (task frame) while the knife descends
+// 2 cm in 2 s, then lifted; the pose topic at 100 Hz starts 0.25 s before the F/T topic.
+void write_cut(const std::string& ft, const std::string& pose, bool plain_pose) {
+  const std::int64_t t0 = 1'589'000'000'000'000'000LL;
+  auto z_at = [](double t) {
+    return t < 1 ? 0.05 : (t < 3 ? 0.05 - 0.01 * (t - 1) : 0.03 + 0.01 * (t - 3));
+  };
+  {
+    std::ofstream f(ft);
+    f << "%time,field.header.seq,field.header.stamp,field.header.frame_id,field.wrench.force.x,"
+         "field.wrench.force.y,field.wrench.force.z,field.wrench.torque.x,field.wrench.torque.y,"
+         "field.wrench.torque.z\n";
+    common::Rng rng(3);
+    double t = 0;
+    int i = 0;
+    while (t < 4.0) {
+      const double push = t >= 1 && t < 3 ? 10.0 : 0.0;
+      // Sensor frame (R_bs = Rx(180)): task Fz = sensor Fz, task Fx = -sensor Fx. Offset 1.5 N.
+      f << t0 + static_cast<std::int64_t>(t * 1e9) << ',' << i << ','
+        << t0 + static_cast<std::int64_t>(t * 1e9) << ",ft," << -0.5 * push / 10 << ",0,"
+        << 1.5 - push << ",0,0,0\n";
+      if (i == 50) f << "1,2,3\n";  // malformed
+      t += 0.005 + rng.uniform(-0.0015, 0.0015);
+      ++i;
+    }
+  }
+  std::ofstream p(pose);
+  if (plain_pose) {
+    p << "t,x,y,z\n";
+    for (int k = 0; k <= 400; ++k) p << k * 0.01 << ",0.1,-0.4," << z_at(k * 0.01) << "\n";
+  } else {
+    p << "%time,field.header.seq,field.header.stamp,field.header.frame_id,field.pose.position.x,"
+         "field.pose.position.y,field.pose.position.z,field.pose.orientation.x,"
+         "field.pose.orientation.y,field.pose.orientation.z,field.pose.orientation.w\n";
+    for (int k = -25; k <= 400; ++k) {
+      const double t = k * 0.01;
+      p << t0 + static_cast<std::int64_t>(std::llround(t * 1e9)) << ',' << k << ','
+        << t0 + static_cast<std::int64_t>(std::llround(t * 1e9)) << ",base,0.1,-0.4,"
+        << z_at(std::max(0.0, t)) << ",0,0,0,1\n";
+    }
+  }
+}
+
+}  // namespace
+
+TEST(FtReplay, ARosCutWithItsPoseGivesTheContactTheEnergyAndTheMetrics) {
+  for (const bool plain : {false, true}) {
+    const std::string ft = ft_temp("cut_ft.csv"), pose = ft_temp("cut_pose.csv");
+    write_cut(ft, pose, plain);
+    const auto r = replay::replay_ft(ft, pose, test::config());
+    EXPECT_EQ(r.ft_format, "ros-wrenchstamped");
+    EXPECT_EQ(r.pose_format, plain ? "plain" : "ros-posestamped");
+    EXPECT_EQ(r.ft_rejected_rows, 1U);
+    EXPECT_NEAR(r.ft_rate_hz, 200, 10);
+    EXPECT_EQ(r.ticks, static_cast<std::uint64_t>(std::floor(r.span_s / 0.01)) + 1);
+    ASSERT_EQ(r.cuts.size(), 1U);
+    const auto& c = r.cuts[0];
+    EXPECT_NEAR(c.start_s, 1.0, 0.03);  // the filter's lag, a tick
+    EXPECT_NEAR(c.end_s, 3.0, 0.03);
+    EXPECT_NEAR(c.mean_fz_n, -10.0, 0.5);  // tared: the 1.5 N offset is gone
+    ASSERT_TRUE(r.have_motion);
+    EXPECT_NEAR(c.metrics.depth_m, 0.02, 0.001);
+    EXPECT_NEAR(c.metrics.energy_j, 0.2, 0.015);  // 10 N over 2 cm
+    EXPECT_NEAR(c.metrics.time_s, 2.0, 0.05);
+    EXPECT_GT(c.metrics.steps, 15);
+    EXPECT_EQ(r.ticks_without_pose, 0U) << (plain ? "plain" : "ros");
+  }
+}
+
+TEST(FtReplay, AForceStreamWithoutMotionGivesForcesButNoMetrics) {
+  const std::string ft = ft_temp("alone_ft.csv"), pose = ft_temp("alone_pose.csv");
+  write_cut(ft, pose, false);
+  const auto r = replay::replay_ft(ft, "", test::config());
+  EXPECT_FALSE(r.have_motion);
+  ASSERT_EQ(r.cuts.size(), 1U);
+  EXPECT_NEAR(r.peak_fz_n, 10.0, 0.8);  // the filter overshoots a step by a few per cent
+  EXPECT_EQ(r.cuts[0].metrics.steps, 0);
+}
+
+TEST(FtReplay, ASessionLogThroughFtGivesOneCutPerSliceWithTheSlicesDescent) {
+  const std::string log = ROBOCUT_SOURCE_DIR "/tests/data/sessions/tofu_fruit_saw.csv";
+  const auto r = replay::replay_ft(log, "", test::config());
+  EXPECT_EQ(r.ft_format, "robocut-session");
+  EXPECT_TRUE(r.have_motion);  // the log's own TCP pose
+  EXPECT_EQ(r.touches, 2U);    // the tare transient and the drag on the way up
+  const auto recorded =
+      learn::metrics_from_log(log, learn::RewardParams::from_config(test::config()));
+  ASSERT_EQ(r.cuts.size(), recorded.size());
+  for (std::size_t i = 0; i < r.cuts.size(); ++i) {
+    // Contact-delimited cuts against the sequencer's cutting phase: the same descent; the
+    // contact lasts a little longer than the phase (it starts before the detection's 3 ticks
+    // and ends when the knife leaves the board).
+    EXPECT_NEAR(r.cuts[i].metrics.depth_m, recorded[i].depth_m, 0.002) << i;
+    EXPECT_GE(r.cuts[i].metrics.time_s, recorded[i].time_s - 0.05) << i;
+    EXPECT_LE(r.cuts[i].metrics.time_s, recorded[i].time_s + 0.5) << i;
+  }
+}
+
+TEST(FtReplay, RefusesFilesWithNoUsableRowsNamingThem) {
+  const std::string ft = ft_temp("bad_ft.csv"), pose = ft_temp("bad_pose.csv");
+  {
+    std::ofstream f(ft);
+    f << "%time,field.header.stamp,field.wrench.force.x,field.wrench.force.y,field.wrench.force.z,"
+         "field.wrench.torque.x,field.wrench.torque.y,field.wrench.torque.z\n1,2,3\nx,y,z\n";
+  }
+  try {
+    (void)replay::replay_ft(ft, "", test::config());
+    FAIL() << "accepted";
+  } catch (const FormatError& e) {
+    EXPECT_THAT(e.what(), ::testing::HasSubstr("0 usable F/T rows (2 malformed"));
+  }
+  const std::string good = ft_temp("good_ft.csv");
+  write_cut(good, pose, true);
+  {
+    std::ofstream p(pose);
+    p << "t,x,y,z\n0,nan,0,0\n";
+  }
+  try {
+    (void)replay::replay_ft(good, pose, test::config());
+    FAIL() << "accepted";
+  } catch (const FormatError& e) {
+    EXPECT_THAT(e.what(), ::testing::HasSubstr("0 usable pose rows (1 malformed"));
+  }
+  {
+    std::ofstream p(pose);
+    p << "time;x;y;z\n";
+  }
+  EXPECT_THROW((void)replay::replay_ft(good, pose, test::config()), FormatError);
 }

@@ -40,8 +40,15 @@ struct CanConfig {
   double rate_hz = 1000.0;  ///< gauge polling rate; the measured rate must agree
 };
 
+/// A recorded F/T file played as the sensor (transport = "file").
+struct FileSensorConfig {
+  std::string path;          ///< robocut session log or ROS rostopic echo -p WrenchStamped CSV
+  std::string end = "stop";  ///< at the end of the file: "stop" (the sensor goes quiet) or "loop"
+};
+
 struct SensorConfig {
-  std::string transport = "netft_udp";  ///< "netft_udp" or "can"
+  std::string transport = "netft_udp";  ///< "netft_udp", "can" or "file"
+  FileSensorConfig file;
   NetFtConfig netft;
   CanConfig can;
   double filter_cutoff_hz = 30.0;  ///< 2nd-order Butterworth low-pass before decimation
