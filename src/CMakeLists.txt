@@ -64,6 +64,10 @@ set_source_files_properties(sim/cutting_model.cpp sim/arm.cpp sim/sensor.cpp sim
 # The plant never relies on errno from libm: let sqrt compile to one instruction.
 target_compile_options(robocut_sim PRIVATE -fno-math-errno)
 
+robocut_module(fit
+  SOURCES fit/food_fit.cpp
+  DEPS robocut::sim robocut::log Ceres::ceres)
+
 robocut_module(eval
   SOURCES eval/knife_experiment.cpp eval/sweep.cpp eval/ppo_training.cpp eval/tuning.cpp
   DEPS robocut::knife robocut::sim robocut::learn)

@@ -89,6 +89,7 @@ robocut_test(sim_test
           sim/program_model_test.cpp sim/sim_robot_test.cpp
   DEPS robocut::sim)
 robocut_test(sim_behaviour_test SOURCES sim/behaviour_test.cpp DEPS robocut::sim)
+robocut_test(fit_test SOURCES sim/fit_test.cpp DEPS robocut::fit robocut::sim)
 robocut_test(knife_test SOURCES knife/knife_test.cpp DEPS robocut::knife)
 robocut_test(knife_experiment_test SOURCES eval/knife_experiment_test.cpp DEPS robocut::eval)
 robocut_test(sweep_test SOURCES eval/sweep_test.cpp DEPS robocut::eval)
@@ -145,6 +146,17 @@ set_tests_properties(robocut_sim_session_finds_and_cuts_soft_tofu PROPERTIES LAB
   PASS_REGULAR_EXPRESSION "fruit knife \\(library: fruit\\).*\\| 2 \\| cut \\|")
 add_test(NAME robocut_sim_session_rejects_an_unknown_food COMMAND robocut-sim session --food durian)
 set_tests_properties(robocut_sim_session_rejects_an_unknown_food PROPERTIES LABELS unit WILL_FAIL TRUE)
+
+# robocut-sim fit on a recorded robocutd session (its metadata: board height, edge offsets).
+add_test(NAME robocut_sim_fit_fits_a_recorded_session_and_writes_a_food_entry
+  COMMAND robocut-sim fit --food tofu --log ${PROJECT_SOURCE_DIR}/tests/data/sessions/tofu_fruit_saw.csv
+          --free r_j_m2,mu --out ${CMAKE_CURRENT_BINARY_DIR}/tofu_fit.toml --json)
+set_tests_properties(robocut_sim_fit_fits_a_recorded_session_and_writes_a_food_entry PROPERTIES
+  LABELS unit PASS_REGULAR_EXPRESSION "\"converged\": true.*\"slices\": 2")
+add_test(NAME robocut_sim_fit_names_an_unknown_parameter
+  COMMAND sh -c "${CMAKE_RUNTIME_OUTPUT_DIRECTORY}/robocut-sim fit --food tofu --log ${PROJECT_SOURCE_DIR}/tests/data/sessions/tofu_fruit_saw.csv --free colour --out ${CMAKE_CURRENT_BINARY_DIR}/never.toml; echo exit=$?; test -e ${CMAKE_CURRENT_BINARY_DIR}/never.toml && echo WROTE")
+set_tests_properties(robocut_sim_fit_names_an_unknown_parameter PROPERTIES LABELS unit
+  PASS_REGULAR_EXPRESSION "cannot fit 'colour'.*exit=2" FAIL_REGULAR_EXPRESSION "WROTE")
 
 # A log that cannot be written (disk full: /dev/full) fails the command instead of passing silently.
 add_test(NAME robocut_sim_cut_fails_when_the_log_cannot_be_written

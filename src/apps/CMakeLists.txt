@@ -11,8 +11,8 @@ target_compile_definitions(robocutd PRIVATE ROBOCUT_FIRMWARE_DIR="${ROBOCUT_FIRM
   ROBOCUT_SYSCONF_DIR="${ROBOCUT_SYSCONF_DIR}")
 robocut_app(robocut-jitter SOURCES jitter_main.cpp
   DEPS robocut::common robocut::rt CLI11::CLI11 nlohmann_json::nlohmann_json)
-robocut_app(robocut-sim SOURCES sim_main.cpp
-  DEPS robocut::sim robocut::knife robocut::eval CLI11::CLI11 nlohmann_json::nlohmann_json)
+robocut_app(robocut-sim SOURCES sim_main.cpp sim_fit.cpp
+  DEPS robocut::sim robocut::knife robocut::eval robocut::fit CLI11::CLI11 nlohmann_json::nlohmann_json)
 target_compile_definitions(robocut-sim PRIVATE ROBOCUT_TOOLS_DIR="${PROJECT_SOURCE_DIR}/tools")
 # robocutd --sim starts robocut-sim serve: build it with the daemon.
 add_dependencies(robocutd robocut-sim)

@@ -35,6 +35,7 @@
 #include "robocut/sim/rtde_server.hpp"
 #include "robocut/sim/served_cell.hpp"
 #include "robocut/sim/sim_robot.hpp"
+#include "sim_fit.hpp"
 
 using namespace robocut;
 using nlohmann::json;
@@ -304,6 +305,10 @@ int main(int argc, char** argv) {
   bool minf_json = false;
   minf->add_flag("--json", minf_json, "Print as JSON");
 
+  // fit (sim_fit.cpp)
+  apps::FitArgs fit_args;
+  auto* fitc = apps::add_fit_command(app, fit_args);
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -315,6 +320,8 @@ int main(int argc, char** argv) {
     const auto foods = sim::FoodLibrary::load(c.foods);
     const auto knives = sim::KnifeLibrary::load(c.knives);
     sim::Lockstep ls(foods, knives, cfg);
+
+    if (*fitc) return apps::run_fit(fit_args, cfg, foods, knives);
 
     if (*cut) {
       (void)foods.get(spec.food);  // unknown food: a clear error before anything runs
