@@ -180,6 +180,12 @@ add_test(NAME robocut_eval_paper_writes_the_table_and_refuses_bad_input
 set_tests_properties(robocut_eval_paper_writes_the_table_and_refuses_bad_input PROPERTIES
   LABELS unit PASS_REGULAR_EXPRESSION "robocut-eval checks passed")
 
+# robocutctl's global options before and after every subcommand.
+add_test(NAME robocutctl_takes_global_options_before_and_after_every_subcommand
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/apps/check_ctl_options.sh ${CMAKE_RUNTIME_OUTPUT_DIRECTORY})
+set_tests_properties(robocutctl_takes_global_options_before_and_after_every_subcommand PROPERTIES
+  LABELS unit PASS_REGULAR_EXPRESSION "all accepted")
+
 # The systemd unit: systemd-analyze verify, the keys the daemon relies on.
 add_test(NAME systemd_unit_verifies
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/apps/verify_unit.sh

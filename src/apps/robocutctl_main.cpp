@@ -349,6 +349,9 @@ void print_human(const std::string& cmd, const json& r) {
 int main(int argc, char** argv) {
   CLI::App app{"robocutctl: command the robocutd daemon over its Unix socket"};
   app.require_subcommand(1);
+  // The global options (--json, --socket, --config) before or after the subcommand, as in
+  // systemctl or ip: a subcommand hands the options it does not know to the top level.
+  app.fallthrough();
   std::string socket_path = "/run/robocut/robocutd.sock";
   if (const char* env = std::getenv("ROBOCUT_SOCKET")) socket_path = env;
   Ui ui;

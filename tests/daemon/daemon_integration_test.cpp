@@ -614,3 +614,31 @@ TEST(Robocutctl, ExitCodesAndOutputThatScriptsCanUse) {
   EXPECT_EQ(rc, 2);
   EXPECT_THAT(out, ::testing::HasSubstr("is robocutd running?"));
 }
+
+// The global options work after the subcommand too (as in systemctl): --json and --config
+// against the running daemon here; every subcommand and --socket in
+// tests/apps/check_ctl_options.sh.
+TEST(Robocutctl, GlobalOptionsWorkBeforeAndAfterTheSubcommand) {
+  SimDaemon d("ctl_opts");
+  const std::string s = d.socket();
+  for (const std::string args :
+       {"--json status", "status --json", "--json version", "version --json"}) {
+    auto [rc, out] = ctl(s, args);
+    EXPECT_EQ(rc, 0) << args << ": " << out;
+    const json j = json::parse(out);  // JSON in both positions
+    EXPECT_TRUE(j["ok"].get<bool>()) << args;
+  }
+  const std::string cfgp = d.dir() + "/ctl.toml";
+  std::ofstream(cfgp) << "[paths]\nsocket = \"" << s << "\"\n";
+  for (const std::string& args :
+       {"--config " + cfgp + " --json status", "status --json --config " + cfgp}) {
+    const std::string cmd = std::string(ROBOCUT_BIN_DIR "/robocutctl ") + args + " 2>&1";
+    FILE* p = ::popen(cmd.c_str(), "r");
+    std::string out;
+    char b[4096];
+    std::size_t n;
+    while ((n = std::fread(b, 1, sizeof b, p)) > 0) out.append(b, n);
+    EXPECT_EQ(::pclose(p), 0) << args << ": " << out;
+    EXPECT_EQ(json::parse(out)["result"]["phase"], "idle") << args;
+  }
+}
