@@ -80,6 +80,7 @@ robocut_module(replay
 robocut_module(daemon
   SOURCES daemon/api.cpp daemon/control_loop.cpp daemon/daemon.cpp daemon/live_io.cpp
           daemon/robot_link.cpp daemon/learner.cpp daemon/recordings.cpp daemon/tuned.cpp
+          daemon/telemetry.cpp
           daemon/command_server.cpp daemon/sim_child.cpp daemon/requests.cpp daemon/jobs.cpp
           daemon/status.cpp daemon/policy.cpp
   DEPS robocut::control robocut::ft robocut::ur robocut::log robocut::knife robocut::replay

@@ -1,5 +1,7 @@
 #include "robocut/common/config.hpp"
 
+#include <arpa/inet.h>
+#include <netinet/in.h>
 #include <sys/stat.h>
 #include <toml++/toml.h>
 
@@ -246,6 +248,20 @@ Config read_all(const toml::table& root, const std::string& file) {
     s.finish();
   }
   {
+    Section s = top.sub("telemetry");
+    auto& t = c.telemetry;
+    s.boolean("enabled", t.enabled);
+    s.string("udp_host", t.udp_host);
+    s.integer("udp_port", t.udp_port, 1, 65535);
+    s.number("rate_hz", t.rate_hz, 1.0, 500.0);
+    s.finish();
+    in_addr a{};
+    if (::inet_pton(AF_INET, t.udp_host.c_str(), &a) != 1) {
+      errs.push_back(where_key(root, file, "telemetry.udp_host") + ": telemetry.udp_host = \"" +
+                     t.udp_host + "\": an IPv4 address is expected (e.g. 127.0.0.1)");
+    }
+  }
+  {
     Section s = top.sub("paths");
     auto& p = c.paths;
     s.string("socket", p.socket);
@@ -410,6 +426,10 @@ std::string to_toml(const Config& c) {
                               {"rtde", thread(c.threads.rtde)},
                               {"learner_nice", c.threads.learner_nice},
                               {"cpu_dma_latency_us", c.threads.cpu_dma_latency_us}}},
+      {"telemetry", toml::table{{"enabled", c.telemetry.enabled},
+                                {"udp_host", c.telemetry.udp_host},
+                                {"udp_port", c.telemetry.udp_port},
+                                {"rate_hz", c.telemetry.rate_hz}}},
       {"paths", toml::table{{"socket", c.paths.socket},
                             {"log_dir", c.paths.log_dir},
                             {"model_dir", c.paths.model_dir},

@@ -314,6 +314,12 @@ void Daemon::Impl::start() {
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
   }
+  if (cfg.telemetry.enabled) {
+    telemetry = std::make_unique<Telemetry>(cfg.telemetry, *loop);
+    telemetry->start();
+    spdlog::info("telemetry: the status as JSON over UDP to {} at {:.0f} Hz", telemetry->target(),
+                 cfg.telemetry.rate_hz);
+  }
   std::uint64_t usec = 0;
   if (sd_watchdog_enabled(0, &usec) > 0) watchdog_usec = usec;
   is_ready = true;
@@ -368,6 +374,7 @@ void Daemon::Impl::stop_all() {
   if (stopped) return;  // run() and the destructor both call it
   stopped = true;
   if (is_ready.load()) sd_notify(0, "STOPPING=1");
+  if (telemetry) telemetry->stop();
   if (loop && control.running()) {
     // Safe stop first: the operator stop latches, the knife stops, then the loop ends (its guard
     // sends one more stop).

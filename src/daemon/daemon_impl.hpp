@@ -27,6 +27,7 @@
 
 #include "command_server.hpp"
 #include "learner.hpp"
+#include "telemetry.hpp"
 #include "live_io.hpp"
 #include "recordings.hpp"
 #include "robocut/common/clock.hpp"
@@ -84,6 +85,7 @@ struct Daemon::Impl {
   std::unique_ptr<knife::KnifeModel> model;
   std::string model_error;
   std::unique_ptr<Learner> learner;
+  std::unique_ptr<Telemetry> telemetry;  ///< [telemetry] enabled: the status over UDP
   std::unique_ptr<Recordings> recordings;
   CommandServer server;
 

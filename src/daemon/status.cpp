@@ -106,6 +106,12 @@ json Daemon::Impl::status_json() {
   j["sensor"]["rate_hz"] = fs_.rate_hz;
   j["sensor"]["rejected"] = fs_.rejected;  // NaN, impossible values, unusable recorded rows
   j["sensor"]["transport"] = cfg.sensor.transport;
+  j["telemetry"] = telemetry ? json{{"enabled", true},
+                                    {"target", telemetry->target()},
+                                    {"rate_hz", cfg.telemetry.rate_hz},
+                                    {"sent", telemetry->sent()},
+                                    {"failed", telemetry->failed()}}
+                             : json{{"enabled", false}};
   json pol = learner->policy_json();
   const auto& ag = loop->agent_stats();
   pol["active"] = loop->policy_active();

@@ -145,3 +145,14 @@ TEST(Config, AFileSensorNeedsAPathAndAKnownEnd) {
   EXPECT_EQ(c.sensor.file.path, "a.csv");
   EXPECT_EQ(c.sensor.file.end, "loop");
 }
+
+TEST(Config, TelemetryNeedsAnIpv4AddressAndAPortAndRateInRange) {
+  EXPECT_THAT(error_of("[telemetry]\nudp_host = \"plotter.local\"\n"),
+              HasSubstr("telemetry.udp_host = \"plotter.local\": an IPv4 address is expected"));
+  EXPECT_THAT(error_of("[telemetry]\nudp_port = 0\n"), HasSubstr("telemetry.udp_port"));
+  EXPECT_THAT(error_of("[telemetry]\nrate_hz = 1000.0\n"), HasSubstr("telemetry.rate_hz"));
+  const Config c =
+      parse_config("[telemetry]\nenabled = true\nudp_host = \"192.168.1.20\"\n", "t.toml");
+  EXPECT_TRUE(c.telemetry.enabled);
+  EXPECT_EQ(c.telemetry.udp_port, 9870);
+}

@@ -1,8 +1,12 @@
 // robocutd --sim driven through its command socket: the whole system (control thread, learner,
 // recorder, RTDE and Net F/T over loopback against the in-process simulator). Assertions are on
 // replies, events, states and logged forces; waits are on those, never on elapsed time.
+#include <arpa/inet.h>
 #include <grp.h>
+#include <netinet/in.h>
+#include <poll.h>
 #include <signal.h>
+#include <sys/socket.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
 
@@ -641,4 +645,48 @@ TEST(Robocutctl, GlobalOptionsWorkBeforeAndAfterTheSubcommand) {
     EXPECT_EQ(::pclose(p), 0) << args << ": " << out;
     EXPECT_EQ(json::parse(out)["result"]["phase"], "idle") << args;
   }
+}
+
+// [telemetry]: the status snapshot as one JSON object per UDP datagram, to a kernel-assigned
+// loopback port here; counted in status.
+TEST(Daemon, TelemetryStreamsTheStatusAsJsonDatagramsThatDecode) {
+  const int rx = ::socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0);
+  ASSERT_GE(rx, 0);
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  ASSERT_EQ(::bind(rx, reinterpret_cast<sockaddr*>(&a), sizeof a), 0);
+  socklen_t len = sizeof a;
+  ASSERT_EQ(::getsockname(rx, reinterpret_cast<sockaddr*>(&a), &len), 0);
+  const int port = ntohs(a.sin_port);
+  SimDaemon d("telemetry", "cucumber", "", "", "",
+              {{"enabled", "true"}, {"udp_port", std::to_string(port)}});
+  std::vector<json> got;
+  while (got.size() < 20) {
+    pollfd p{rx, POLLIN, 0};
+    ASSERT_GT(::poll(&p, 1, 10000), 0) << "no telemetry datagram within 10 s";
+    char b[4096];
+    const ssize_t n = ::recv(rx, b, sizeof b, 0);
+    ASSERT_GT(n, 0);
+    got.push_back(json::parse(std::string(b, static_cast<std::size_t>(n))));  // one object each
+  }
+  ::close(rx);
+  for (std::size_t i = 0; i < got.size(); ++i) {
+    const json& j = got[i];
+    for (const char* k : {"timestamp", "t_s", "seq", "tick", "phase", "fz_n", "fx_n", "tcp_z_m",
+                          "target_fz_n", "target_vs_cm_s", "sensor_age_ms"})
+      ASSERT_TRUE(j.contains(k)) << k << " in " << j.dump();
+    EXPECT_EQ(j["phase"], "idle");
+    if (i > 0) {
+      EXPECT_GT(j["seq"].get<std::uint64_t>(), got[i - 1]["seq"].get<std::uint64_t>());
+      EXPECT_GE(j["tick"].get<std::uint64_t>(), got[i - 1]["tick"].get<std::uint64_t>());
+      EXPECT_GE(j["t_s"].get<double>(), got[i - 1]["t_s"].get<double>());
+    }
+  }
+  EXPECT_GT(got.back()["tick"].get<std::uint64_t>(), got.front()["tick"].get<std::uint64_t>());
+  ApiClient c(d.socket());
+  const json t = c.request({{"cmd", "status"}})["result"]["telemetry"];
+  EXPECT_TRUE(t["enabled"].get<bool>());
+  EXPECT_GE(t["sent"].get<std::uint64_t>(), 20U);
+  EXPECT_EQ(t["target"], "127.0.0.1:" + std::to_string(port));
 }

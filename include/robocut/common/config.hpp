@@ -190,8 +190,17 @@ struct LearnConfig {
   int seed = 1;                  ///< initial weights and action sampling
 };
 
+/// Live telemetry: the status snapshot as JSON over UDP (PlotJuggler's UDP JSON source).
+struct TelemetryConfig {
+  bool enabled = false;
+  std::string udp_host = "127.0.0.1";  ///< IPv4 address to send to (loopback or the LAN)
+  int udp_port = 9870;
+  double rate_hz = 50.0;  ///< datagrams per second (1..500)
+};
+
 struct Config {
   std::string source;  ///< file the configuration came from ("" for built-in defaults)
+  TelemetryConfig telemetry;
   RobotConfig robot;
   SensorConfig sensor;
   ControlConfig control;
