@@ -6,7 +6,7 @@ function(robocut_module name)
   target_include_directories(robocut_${name} PUBLIC
     $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
     $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/src>)
-  target_link_libraries(robocut_${name} PUBLIC ${M_DEPS} PRIVATE robocut_flags)
+  target_link_libraries(robocut_${name} PUBLIC ${M_DEPS} PRIVATE $<BUILD_INTERFACE:robocut_flags>)
 endfunction()
 
 robocut_module(common
@@ -88,3 +88,34 @@ robocut_module(daemon
        nlohmann_json::nlohmann_json spdlog::spdlog PkgConfig::SYSTEMD)
 
 add_subdirectory(apps)
+
+# The protocol and driver libraries as a CMake package (docs/operations.md, "Using the drivers
+# in your own code"): find_package(robocut) gives robocut::ur (RTDE, dashboard and primary
+# clients, the RTDE codec), robocut::ft (Net F/T RDT, ATI CAN, recorded files, the conditioning)
+# and what they need (robocut::common, robocut::rt, robocut::log).
+include(CMakePackageConfigHelpers)
+set(ROBOCUT_EXPORTED common rt log ft ur)
+foreach(m IN LISTS ROBOCUT_EXPORTED)
+  set_target_properties(robocut_${m} PROPERTIES EXPORT_NAME ${m})
+  target_include_directories(robocut_${m} PUBLIC $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+  list(APPEND ROBOCUT_EXPORTED_TARGETS robocut_${m})
+  install(DIRECTORY ${PROJECT_SOURCE_DIR}/include/robocut/${m}
+          DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/robocut)
+endforeach()
+install(TARGETS ${ROBOCUT_EXPORTED_TARGETS} EXPORT robocutTargets
+        ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(EXPORT robocutTargets NAMESPACE robocut::
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/robocut)
+file(WRITE ${PROJECT_BINARY_DIR}/robocutConfig.cmake
+"# robocut's protocol and driver libraries: robocut::ur, robocut::ft (and robocut::common,
+# robocut::rt, robocut::log, which they link).
+include(CMakeFindDependencyMacro)
+find_dependency(Eigen3 3.4 NO_MODULE)
+find_dependency(tomlplusplus)
+find_dependency(Threads)
+include(\"\${CMAKE_CURRENT_LIST_DIR}/robocutTargets.cmake\")
+")
+write_basic_package_version_file(${PROJECT_BINARY_DIR}/robocutConfigVersion.cmake
+  VERSION ${PROJECT_VERSION} COMPATIBILITY SameMinorVersion)
+install(FILES ${PROJECT_BINARY_DIR}/robocutConfig.cmake ${PROJECT_BINARY_DIR}/robocutConfigVersion.cmake
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/robocut)

@@ -186,6 +186,16 @@ add_test(NAME robocutctl_takes_global_options_before_and_after_every_subcommand
 set_tests_properties(robocutctl_takes_global_options_before_and_after_every_subcommand PROPERTIES
   LABELS unit PASS_REGULAR_EXPRESSION "all accepted")
 
+# find_package(robocut): a consumer project builds against the installed package (not in the
+# sanitizer builds: their libraries need the sanitizer runtime the consumer does not link).
+if(NOT ROBOCUT_SANITIZE)
+  add_test(NAME find_package_robocut_builds_a_consumer_against_the_installed_drivers
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/apps/check_package_consumer.sh ${PROJECT_BINARY_DIR}
+            ${CMAKE_CURRENT_BINARY_DIR}/package_consumer)
+  set_tests_properties(find_package_robocut_builds_a_consumer_against_the_installed_drivers
+    PROPERTIES LABELS unit PASS_REGULAR_EXPRESSION "consumer ok.*package consumer checks passed")
+endif()
+
 # The systemd unit: systemd-analyze verify, the keys the daemon relies on.
 add_test(NAME systemd_unit_verifies
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/apps/verify_unit.sh
