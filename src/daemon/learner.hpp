@@ -22,6 +22,7 @@
 #include <initializer_list>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <thread>
 
@@ -120,6 +121,8 @@ class Learner {
   LearnerResult recover(const LearnerJob& lj);
   LearnerResult policy_cut(const LearnerJob& lj);
   LearnerResult tuned_cut(const LearnerJob& lj);  // tuned.cpp
+  /// The knife that is down, or nothing with `res` set to the refusal (a cut needs one down).
+  std::optional<common::Knife> knife_down_for_cut(LearnerResult& res) const;
   /// A model file, parsed (learner thread). Throws what load_model throws.
   struct LoadedPolicy {
     std::unique_ptr<learn::Ppo> ppo;

@@ -170,16 +170,21 @@ void Learner::on_episode(const LearnerJob& lj, const learn::EpisodeRecord& rec, 
   (void)!::write(result_fd_, &one, sizeof one);  // wake the command loop
 }
 
+std::optional<common::Knife> Learner::knife_down_for_cut(LearnerResult& res) const {
+  const auto down = common::knife_down(ctx_.loop.status().q6_rad);
+  if (!down) {
+    res.code = errc::kRefused;
+    res.message = "no knife is down (wrist 3 is between the knives): switch-knife or home first";
+  }
+  return down;
+}
+
 LearnerResult Learner::policy_cut(const LearnerJob& lj) {
   LearnerResult res;
   res.job = lj.job;
   auto& loop = ctx_.loop;
-  const auto down = common::knife_down(loop.status().q6_rad);
-  if (!down) {
-    res.code = errc::kRefused;
-    res.message = "no knife is down (wrist 3 is between the knives): switch-knife or home first";
-    return res;
-  }
+  const auto down = knife_down_for_cut(res);
+  if (!down) return res;
   const std::string knife(common::knife_name(*down));
   // A file is parsed and checked before it replaces the held model: a refused one changes nothing.
   try {

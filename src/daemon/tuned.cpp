@@ -22,12 +22,8 @@ LearnerResult Learner::tuned_cut(const LearnerJob& lj) {
   LearnerResult res;
   res.job = lj.job;
   auto& loop = ctx_.loop;
-  const auto down = common::knife_down(loop.status().q6_rad);
-  if (!down) {
-    res.code = errc::kRefused;
-    res.message = "no knife is down (wrist 3 is between the knives): switch-knife or home first";
-    return res;
-  }
+  const auto down = knife_down_for_cut(res);
+  if (!down) return res;
   const auto box = learn::SetPointBox::from_config(ctx_.cfg);
   const auto fp = common::paper_fixed_policy(*down);
   learn::TunerOptions o;

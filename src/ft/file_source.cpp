@@ -8,39 +8,14 @@
 #include <fstream>
 #include <sstream>
 
+#include "robocut/common/csv_fields.hpp"
 #include "robocut/common/error.hpp"
 #include "robocut/log/session_log.hpp"
 
 namespace robocut::ft {
 namespace {
 
-std::vector<std::string> split_csv(const std::string& line) {
-  std::vector<std::string> out;
-  std::string cur;
-  std::stringstream ss(line);
-  while (std::getline(ss, cur, ',')) out.push_back(cur);
-  if (!line.empty() && line.back() == ',') out.emplace_back();
-  return out;
-}
-
-bool num(const std::string& s, double& v) {
-  auto r = std::from_chars(s.data(), s.data() + s.size(), v);
-  return !s.empty() && r.ec == std::errc{} && r.ptr == s.data() + s.size() && std::isfinite(v);
-}
-
-/// A ROS time: integer nanoseconds (what rostopic echo -p prints), or seconds with a fraction.
-bool stamp_ns(const std::string& s, std::int64_t& ns) {
-  std::int64_t v = 0;
-  auto r = std::from_chars(s.data(), s.data() + s.size(), v);
-  if (!s.empty() && r.ec == std::errc{} && r.ptr == s.data() + s.size()) {
-    ns = v;
-    return true;
-  }
-  double d = 0;
-  if (!num(s, d)) return false;
-  ns = static_cast<std::int64_t>(std::llround(d * 1e9));
-  return true;
-}
+using common::split_csv;
 
 bool plausible(const common::Wrench& w, double max_f) {
   return w.all_finite() && w.force_n.cwiseAbs().maxCoeff() <= max_f &&
@@ -83,7 +58,7 @@ RecordedWrenches load_ros(std::ifstream& in, const std::string& path, const std:
     }
     std::int64_t t = 0;
     // Re-time from the header stamp (when the sensor sampled), not %time (when rostopic printed).
-    if (!stamp_ns(f[static_cast<std::size_t>(stamp >= 0 ? stamp : time)], t)) {
+    if (!common::parse_stamp_ns(f[static_cast<std::size_t>(stamp >= 0 ? stamp : time)], t)) {
       ++r.rejected_rows;
       continue;
     }
@@ -91,7 +66,7 @@ RecordedWrenches load_ros(std::ifstream& in, const std::string& path, const std:
     bool ok = true;
     for (int i = 0; i < 6; ++i) {
       double v = 0;
-      ok = ok && num(f[static_cast<std::size_t>(idx[i])], v);
+      ok = ok && common::parse_finite(f[static_cast<std::size_t>(idx[i])], v);
       s.raw[i] = ok ? v : 0;
     }
     if (!ok || !plausible(s.raw_wrench(), max_f)) {

@@ -9,6 +9,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "robocut/common/csv_fields.hpp"
 #include "robocut/common/error.hpp"
 #include "robocut/control/measurement.hpp"
 #include "robocut/ft/file_player.hpp"
@@ -16,33 +17,6 @@
 
 namespace robocut::replay {
 namespace {
-
-std::vector<std::string> split(const std::string& line) {
-  std::vector<std::string> out;
-  std::string cur;
-  std::stringstream ss(line);
-  while (std::getline(ss, cur, ',')) out.push_back(cur);
-  if (!line.empty() && line.back() == ',') out.emplace_back();
-  return out;
-}
-
-bool num(const std::string& s, double& v) {
-  auto r = std::from_chars(s.data(), s.data() + s.size(), v);
-  return !s.empty() && r.ec == std::errc{} && r.ptr == s.data() + s.size() && std::isfinite(v);
-}
-
-bool stamp(const std::string& s, std::int64_t& ns) {
-  std::int64_t v = 0;
-  auto r = std::from_chars(s.data(), s.data() + s.size(), v);
-  if (!s.empty() && r.ec == std::errc{} && r.ptr == s.data() + s.size()) {
-    ns = v;
-    return true;
-  }
-  double d = 0;
-  if (!num(s, d)) return false;
-  ns = static_cast<std::int64_t>(std::llround(d * 1e9));
-  return true;
-}
 
 void finish_timing(PoseTrack& p) {
   std::vector<double> dt;
@@ -65,7 +39,7 @@ PoseTrack PoseTrack::load(const std::string& path) {
   std::string header;
   if (!std::getline(in, header)) throw FormatError(path + ":1: empty pose file");
   if (!header.empty() && header.back() == '\r') header.pop_back();
-  const auto cols = split(header);
+  const auto cols = common::split_csv(header);
   auto find = [&](const std::string& n) -> int {
     for (std::size_t i = 0; i < cols.size(); ++i)
       if (cols[i] == n) return static_cast<int>(i);
@@ -103,13 +77,14 @@ PoseTrack PoseTrack::load(const std::string& path) {
   while (std::getline(in, line)) {
     if (!line.empty() && line.back() == '\r') line.pop_back();
     if (line.empty()) continue;
-    const auto f = split(line);
+    const auto f = common::split_csv(line);
     std::int64_t tns = 0;
     double x = 0, y = 0, z = 0;
-    if (f.size() != cols.size() || !stamp(f[static_cast<std::size_t>(it)], tns) ||
-        !num(f[static_cast<std::size_t>(ix)], x) || !num(f[static_cast<std::size_t>(iy)], y) ||
-        !num(f[static_cast<std::size_t>(iz)], z) || std::abs(x) > 10 || std::abs(y) > 10 ||
-        std::abs(z) > 10) {
+    if (f.size() != cols.size() || !common::parse_stamp_ns(f[static_cast<std::size_t>(it)], tns) ||
+        !common::parse_finite(f[static_cast<std::size_t>(ix)], x) ||
+        !common::parse_finite(f[static_cast<std::size_t>(iy)], y) ||
+        !common::parse_finite(f[static_cast<std::size_t>(iz)], z) || std::abs(x) > 10 ||
+        std::abs(y) > 10 || std::abs(z) > 10) {
       ++p.rejected_rows;
       continue;
     }
