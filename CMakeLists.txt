@@ -66,6 +66,9 @@ add_custom_target(robocut_version
 
 set(ROBOCUT_FIRMWARE_DIR ${PROJECT_SOURCE_DIR}/firmware_cfg)
 include(GNUInstallDirs)
+# Two install components: `runtime` (the programs, configuration, unit, docs: package robocut)
+# and `dev` (headers, static driver libraries, the CMake package: robocut-dev).
+set(CMAKE_INSTALL_DEFAULT_COMPONENT_NAME runtime)
 set(ROBOCUT_SYSCONF_DIR ${CMAKE_INSTALL_FULL_SYSCONFDIR}/robocut)
 
 add_subdirectory(src)
@@ -76,7 +79,15 @@ if(ROBOCUT_BUILD_TESTS)
   add_subdirectory(tests)
 endif()
 
-install(DIRECTORY firmware_cfg/ DESTINATION ${CMAKE_INSTALL_SYSCONFDIR}/robocut
+# Installed layout. With the prefix /usr (the Debian package, tools/package.sh) the configuration
+# goes to /etc/robocut; under any other prefix it stays inside the prefix (<prefix>/etc/robocut),
+# so `cmake --install --prefix DIR` and DESTDIR never write outside DIR.
+if(CMAKE_INSTALL_PREFIX STREQUAL "/usr")
+  set(ROBOCUT_ETC_DEST ${CMAKE_INSTALL_FULL_SYSCONFDIR}/robocut)
+else()
+  set(ROBOCUT_ETC_DEST ${CMAKE_INSTALL_SYSCONFDIR}/robocut)
+endif()
+install(DIRECTORY firmware_cfg/ DESTINATION ${ROBOCUT_ETC_DEST}
   PATTERN "systemd" EXCLUDE)
 # The unit with this prefix's paths (the shipped file names the default /usr/local prefix).
 file(READ firmware_cfg/systemd/robocutd.service ROBOCUT_UNIT)
@@ -84,11 +95,22 @@ string(REPLACE "/usr/local/bin" "${CMAKE_INSTALL_FULL_BINDIR}" ROBOCUT_UNIT "${R
 string(REPLACE "/usr/local/etc" "${CMAKE_INSTALL_FULL_SYSCONFDIR}" ROBOCUT_UNIT "${ROBOCUT_UNIT}")
 string(REPLACE "/usr/local/share/doc/robocut" "${CMAKE_INSTALL_FULL_DOCDIR}" ROBOCUT_UNIT
   "${ROBOCUT_UNIT}")
+string(REPLACE "# Installed by `cmake --install` with the paths of the install prefix substituted.\n" ""
+  ROBOCUT_UNIT "${ROBOCUT_UNIT}")
 file(WRITE ${PROJECT_BINARY_DIR}/systemd/robocutd.service "${ROBOCUT_UNIT}")
-install(FILES ${PROJECT_BINARY_DIR}/systemd/robocutd.service
-  DESTINATION ${CMAKE_INSTALL_PREFIX}/lib/systemd/system)
-install(FILES firmware_cfg/systemd/60-robocut.conf DESTINATION ${CMAKE_INSTALL_PREFIX}/lib/sysctl.d)
-install(FILES firmware_cfg/systemd/60-robocut.rules DESTINATION ${CMAKE_INSTALL_PREFIX}/lib/udev/rules.d)
-install(FILES firmware_cfg/systemd/robocut.sysusers DESTINATION ${CMAKE_INSTALL_PREFIX}/lib/sysusers.d
-  RENAME robocut.conf)
-install(FILES docs/operations.md docs/architecture.md docs/protocols.md DESTINATION ${CMAKE_INSTALL_DOCDIR})
+install(FILES ${PROJECT_BINARY_DIR}/systemd/robocutd.service DESTINATION lib/systemd/system)
+install(FILES firmware_cfg/systemd/60-robocut.conf DESTINATION lib/sysctl.d)
+install(FILES firmware_cfg/systemd/60-robocut.rules DESTINATION lib/udev/rules.d)
+install(FILES firmware_cfg/systemd/robocut.sysusers DESTINATION lib/sysusers.d RENAME robocut.conf)
+install(FILES firmware_cfg/systemd/robocut.tmpfiles DESTINATION lib/tmpfiles.d RENAME robocut.conf)
+install(FILES README.md docs/operations.md docs/architecture.md docs/protocols.md docs/simulator.md
+  docs/learning.md docs/metrics.md docs/results.md docs/log-format.md docs/performance.md
+  DESTINATION ${CMAKE_INSTALL_DOCDIR})
+install(DIRECTORY docs/img DESTINATION ${CMAKE_INSTALL_DOCDIR})
+# The plotting scripts the programs call (robocut-sim sweep --png, robocut-eval, robocut-sim fit
+# --plot) and the session plot; found here when the source tree's tools/ is not there.
+install(PROGRAMS tools/plot_session.py tools/plot_sweep.py tools/plot_results.py tools/plot_fit.py
+  DESTINATION ${CMAKE_INSTALL_DATADIR}/robocut/tools)
+
+# The Debian package: tools/package.sh (docs/operations.md, "Install").
+include(tools/package.cmake)

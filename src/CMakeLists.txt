@@ -100,12 +100,12 @@ foreach(m IN LISTS ROBOCUT_EXPORTED)
   target_include_directories(robocut_${m} PUBLIC $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
   list(APPEND ROBOCUT_EXPORTED_TARGETS robocut_${m})
   install(DIRECTORY ${PROJECT_SOURCE_DIR}/include/robocut/${m}
-          DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/robocut)
+          DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/robocut COMPONENT dev)
 endforeach()
 install(TARGETS ${ROBOCUT_EXPORTED_TARGETS} EXPORT robocutTargets
-        ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+        ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} COMPONENT dev)
 install(EXPORT robocutTargets NAMESPACE robocut::
-        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/robocut)
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/robocut COMPONENT dev)
 file(WRITE ${PROJECT_BINARY_DIR}/robocutConfig.cmake
 "# robocut's protocol and driver libraries: robocut::ur, robocut::ft (and robocut::common,
 # robocut::rt, robocut::log, which they link).
@@ -118,4 +118,4 @@ include(\"\${CMAKE_CURRENT_LIST_DIR}/robocutTargets.cmake\")
 write_basic_package_version_file(${PROJECT_BINARY_DIR}/robocutConfigVersion.cmake
   VERSION ${PROJECT_VERSION} COMPATIBILITY SameMinorVersion)
 install(FILES ${PROJECT_BINARY_DIR}/robocutConfig.cmake ${PROJECT_BINARY_DIR}/robocutConfigVersion.cmake
-        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/robocut)
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/robocut COMPONENT dev)

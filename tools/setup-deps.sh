@@ -7,6 +7,8 @@ set -euo pipefail
 PACKAGES=(
   build-essential          # g++ 12, make
   cmake                    # >= 3.25
+  dpkg-dev                 # dpkg-buildflags, dpkg-shlibdeps (tools/package.sh)
+  help2man                 # man pages from --help (tools/package.sh)
   libbenchmark-dev         # Google Benchmark
   libboost-dev             # header-only helpers (lockfree is not used, see docs/architecture.md)
   libceres-dev             # gravity-compensation calibration
@@ -20,6 +22,7 @@ PACKAGES=(
   libsvm-dev               # knife classifier
   libsystemd-dev           # sd_notify / watchdog
   libtomlplusplus-dev      # configuration
+  lintian                  # checks the Debian packages (tools/package.sh --check)
   ninja-build              # build tool used by tools/test.sh
   nlohmann-json3-dev       # JSON for the command API and --json outputs
   pkg-config

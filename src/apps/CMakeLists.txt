@@ -2,7 +2,7 @@ function(robocut_app name)
   cmake_parse_arguments(A "" "" "SOURCES;DEPS" ${ARGN})
   add_executable(${name} ${A_SOURCES})
   target_link_libraries(${name} PRIVATE ${A_DEPS} robocut_flags)
-  install(TARGETS ${name} RUNTIME DESTINATION bin)
+  install(TARGETS ${name} RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 endfunction()
 
 robocut_app(robocutd SOURCES robocutd_main.cpp
@@ -13,7 +13,8 @@ robocut_app(robocut-jitter SOURCES jitter_main.cpp
   DEPS robocut::common robocut::rt CLI11::CLI11 nlohmann_json::nlohmann_json)
 robocut_app(robocut-sim SOURCES sim_main.cpp sim_fit.cpp
   DEPS robocut::sim robocut::knife robocut::eval robocut::fit CLI11::CLI11 nlohmann_json::nlohmann_json)
-target_compile_definitions(robocut-sim PRIVATE ROBOCUT_TOOLS_DIR="${PROJECT_SOURCE_DIR}/tools")
+target_compile_definitions(robocut-sim PRIVATE ROBOCUT_TOOLS_DIR="${PROJECT_SOURCE_DIR}/tools"
+  ROBOCUT_INSTALLED_TOOLS_DIR="${CMAKE_INSTALL_FULL_DATADIR}/robocut/tools")
 # robocutd --sim starts robocut-sim serve: build it with the daemon.
 add_dependencies(robocutd robocut-sim)
 robocut_app(robocut-learn SOURCES learn_main.cpp
@@ -29,4 +30,5 @@ robocut_app(robocut-replay SOURCES replay_main.cpp
 target_compile_definitions(robocut-replay PRIVATE ROBOCUT_FIRMWARE_DIR="${ROBOCUT_FIRMWARE_DIR}")
 robocut_app(robocut-eval SOURCES eval_main.cpp
   DEPS robocut::eval CLI11::CLI11 nlohmann_json::nlohmann_json)
-target_compile_definitions(robocut-eval PRIVATE ROBOCUT_TOOLS_DIR="${PROJECT_SOURCE_DIR}/tools")
+target_compile_definitions(robocut-eval PRIVATE ROBOCUT_TOOLS_DIR="${PROJECT_SOURCE_DIR}/tools"
+  ROBOCUT_INSTALLED_TOOLS_DIR="${CMAKE_INSTALL_FULL_DATADIR}/robocut/tools")

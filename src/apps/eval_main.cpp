@@ -19,6 +19,7 @@
 #include <sstream>
 #include <thread>
 
+#include "plot_script.hpp"
 #include "robocut/common/config.hpp"
 #include "robocut/common/error.hpp"
 #include "robocut/common/files.hpp"
@@ -825,9 +826,7 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "robocut-eval: %zu foods in %.1f s: %s/results.md, results.json\n",
                  opt.foods.size(), all["wall_s"].get<double>(), dir.c_str());
     if (opt.plots) {
-      const char* py = std::getenv("ROBOCUT_PYTHON");
-      const std::string cmd = std::string(py != nullptr ? py : "python3") + " '" +
-                              std::string(ROBOCUT_TOOLS_DIR) + "/plot_results.py' '" + dir + "'";
+      const std::string cmd = apps::plot_command("plot_results.py", "'" + dir + "'");
       if (std::system(cmd.c_str()) != 0) {
         std::fprintf(stderr,
                      "robocut-eval: warning: drawing the figures failed (needs "

@@ -9,6 +9,7 @@
 #include <iostream>
 #include <sstream>
 
+#include "plot_script.hpp"
 #include "robocut/common/error.hpp"
 #include "robocut/common/files.hpp"
 #include "robocut/fit/food_fit.hpp"
@@ -142,10 +143,7 @@ int run_fit(const FitArgs& a, const common::Config& cfg, const sim::FoodLibrary&
     for (const auto& t : held) add(t, true);
     const std::string data = a.plot + ".json";
     common::write_file_atomic(data, pj.dump());
-    const char* py = std::getenv("ROBOCUT_PYTHON");
-    const std::string cmd = std::string(py != nullptr ? py : "python3") + " '" +
-                            std::string(ROBOCUT_TOOLS_DIR) + "/plot_fit.py' '" + data + "' -o '" +
-                            a.plot + "'";
+    const std::string cmd = apps::plot_command("plot_fit.py", "'" + data + "' -o '" + a.plot + "'");
     if (std::system(cmd.c_str()) != 0) {
       std::fprintf(stderr,
                    "robocut-sim fit: drawing %s failed (needs python3-matplotlib, or set "

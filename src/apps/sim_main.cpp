@@ -16,6 +16,7 @@
 #include <memory>
 #include <thread>
 
+#include "plot_script.hpp"
 #include "robocut/common/config.hpp"
 #include "robocut/common/error.hpp"
 #include "robocut/common/files.hpp"
@@ -635,12 +636,12 @@ int main(int argc, char** argv) {
       if (!sw_png.empty()) {
         const std::string tmp = sw_png + ".json";
         common::write_file_atomic(tmp, j.dump());
-        const std::string cmd = "python3 '" + std::string(ROBOCUT_TOOLS_DIR) + "/plot_sweep.py' '" +
-                                tmp + "' -o '" + sw_png + "'";
+        const std::string cmd =
+            apps::plot_command("plot_sweep.py", "'" + tmp + "' -o '" + sw_png + "'");
         if (std::system(cmd.c_str()) != 0) {
           std::fprintf(stderr,
                        "robocut-sim: drawing %s failed (needs python3-matplotlib: apt-get install "
-                       "python3-matplotlib); the grid is in %s\n",
+                       "python3-matplotlib, or set ROBOCUT_PYTHON); the grid is in %s\n",
                        sw_png.c_str(), tmp.c_str());
           return kExitError;
         }

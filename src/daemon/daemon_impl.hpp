@@ -27,7 +27,6 @@
 
 #include "command_server.hpp"
 #include "learner.hpp"
-#include "telemetry.hpp"
 #include "live_io.hpp"
 #include "recordings.hpp"
 #include "robocut/common/clock.hpp"
@@ -40,6 +39,7 @@
 #include "robocut/rt/cpu_latency.hpp"
 #include "robot_link.hpp"
 #include "sim_child.hpp"
+#include "telemetry.hpp"
 
 namespace robocut::daemon {
 

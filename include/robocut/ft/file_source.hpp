@@ -16,7 +16,7 @@ struct RecordedWrenches {
   std::vector<FtSample> samples;  ///< t_ns from 0 at the first sample, in file order
   std::uint64_t rejected_rows = 0;
   std::uint64_t out_of_order = 0;  ///< stamps going backwards (dropped)
-  std::int64_t t0_ns = 0;  ///< the first sample's own stamp (ROS: epoch ns; session log: 0)
+  std::int64_t t0_ns = 0;          ///< the first sample's own stamp (ROS: epoch ns; session log: 0)
 
   /// Throws IoError or FormatError naming the file and line.
   static RecordedWrenches load(const std::string& path, double max_force_n = 10000);
