@@ -202,6 +202,15 @@ add_test(NAME systemd_unit_verifies
           ${PROJECT_SOURCE_DIR}/firmware_cfg/systemd/robocutd.service
           ${CMAKE_RUNTIME_OUTPUT_DIRECTORY} ${CMAKE_CURRENT_BINARY_DIR}/unit_check)
 set_tests_properties(systemd_unit_verifies PROPERTIES LABELS unit)
+# The unit's SystemCallFilter= allows every system call robocutd makes (robocutd --sim under
+# strace through start-up, home, a cut and shutdown).
+add_test(NAME systemd_unit_allows_every_system_call_robocutd_makes
+  COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/apps/check_unit_syscalls.py
+          ${PROJECT_SOURCE_DIR}/firmware_cfg/systemd/robocutd.service
+          ${CMAKE_RUNTIME_OUTPUT_DIRECTORY} ${PROJECT_SOURCE_DIR}/firmware_cfg
+          ${CMAKE_CURRENT_BINARY_DIR}/unit_syscalls)
+set_tests_properties(systemd_unit_allows_every_system_call_robocutd_makes PROPERTIES
+  LABELS integration PASS_REGULAR_EXPRESSION "every system call is allowed" TIMEOUT 600)
 
 # cmake --install into a staging prefix: binaries, configuration, control program, unit.
 add_test(NAME cmake_install_stages_everything

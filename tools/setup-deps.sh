@@ -27,6 +27,7 @@ PACKAGES=(
   nlohmann-json3-dev       # JSON for the command API and --json outputs
   pkg-config
   python3-matplotlib       # tools/plot_session.py (run with /usr/bin/python3)
+  strace                   # the unit's system-call filter test
   systemd                  # systemd-analyze verify in the unit test
 )
 
