@@ -133,12 +133,19 @@ TEST(Recovery, AProtectiveStopIsReportedOverRtdeAndRecoveredThroughTheDashboard)
   ASSERT_TRUE(wait_until([&] { return cell.robot.program_running(); }));
   ur::RtdeClientOptions o;
   o.port = cell.rtde.port();
+  // The recovery waits out the 5 s rule. With the default 50 ms read deadline one scheduling
+  // stall of the simulated controller's thread on a loaded machine ended this client's stream
+  // (its reader stops on a deadline fault), so it never saw NORMAL and the test failed by the
+  // machine's load (issue 16, item 12). The deadline is not what this test is about.
+  o.read_timeout_ms = 20000;
   ur::RtdeClient c(o);
   c.connect();
   cell.robot.protective_stop_at(0.0);
   ur::RobotState s;
   ASSERT_TRUE(
       wait_until([&] { return c.rt_latest(s) && s.safety_mode == ur::kSafetyProtectiveStop; }));
+  // A 0.3 s pause of the stream, as a loaded machine produces: the client must ride it out.
+  cell.rtde.skip_cycles(150);
   ur::DashboardClient d("127.0.0.1", cell.dash.dashboard_port());
   // Inside the 5 s rule the unlock is refused, as on the robot.
   EXPECT_EQ(d.unlock_protective_stop(), ur::UnlockResult::kTooEarly);
@@ -151,6 +158,8 @@ TEST(Recovery, AProtectiveStopIsReportedOverRtdeAndRecoveredThroughTheDashboard)
   ASSERT_TRUE(wait_until([&] { return c.rt_latest(s) && s.safety_mode == ur::kSafetyNormal; }));
   EXPECT_TRUE(d.program_running());
   EXPECT_GE(cell.robot.time_s() - cell.robot.protective_stop_time(), 5.0);
+  EXPECT_TRUE(c.connected());
+  EXPECT_EQ(c.stats().deadline_faults, 0U);
   // Without a protective stop there is nothing to recover.
   EXPECT_THROW(ur::recover_from_protective_stop(d, clock), robocut::UsageError);
 }
