@@ -8,6 +8,8 @@
 
 #include <unistd.h>
 
+#include <malloc.h>
+
 #include <csignal>
 #include <cstdio>
 #include <cstdlib>
@@ -18,6 +20,7 @@
 #include "robocut/common/error.hpp"
 #include "robocut/common/version.hpp"
 #include "robocut/daemon/daemon.hpp"
+#include "robocut/rt/rt_thread.hpp"
 
 namespace {
 constexpr int kExitOk = 0;
@@ -112,6 +115,15 @@ int main(int argc, char** argv) {
   spdlog::set_default_logger(spdlog::stderr_color_mt("robocutd"));
   if (std::getenv("JOURNAL_STREAM") != nullptr) spdlog::set_pattern("[%l] %v");
   std::signal(SIGPIPE, SIG_IGN);
+  // mlockall locks every thread's whole stack: 1 MiB each instead of glibc's 8 MiB; and one
+  // malloc arena, not one 64 MiB reservation per allocating thread (the real-time threads do not
+  // allocate, so nothing contends for it). docs/performance.md, "Memory".
+  ::mallopt(M_ARENA_MAX, 1);
+  try {
+    robocut::rt::set_default_thread_stack(robocut::rt::kDaemonThreadStackBytes);
+  } catch (const robocut::Error& e) {
+    spdlog::warn("{}; the threads keep glibc's default stack", e.what());
+  }
   robocut::daemon::Daemon d(o);
   g_daemon = &d;
   std::signal(SIGINT, on_signal);

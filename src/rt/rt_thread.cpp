@@ -8,6 +8,7 @@
 #include <cerrno>
 #include <cstring>
 #include <future>
+#include <string>
 
 #include "robocut/common/error.hpp"
 
@@ -111,6 +112,28 @@ std::thread start_rt_thread(const RtThreadSpec& spec, std::function<void()> body
     throw;
   }
   return th;
+}
+
+void set_default_thread_stack(std::size_t bytes) {
+  pthread_attr_t a;
+  int e = pthread_attr_init(&a);
+  if (e == 0) e = pthread_attr_setstacksize(&a, bytes);
+  if (e == 0) e = pthread_setattr_default_np(&a);
+  pthread_attr_destroy(&a);
+  if (e != 0) {
+    throw RealtimeError("cannot set the threads' stack to " + std::to_string(bytes) +
+                        " bytes: " + errno_text(e));
+  }
+}
+
+std::size_t default_thread_stack() {
+  pthread_attr_t a;
+  std::size_t bytes = 0;
+  if (pthread_getattr_default_np(&a) == 0) {
+    pthread_attr_getstacksize(&a, &bytes);
+    pthread_attr_destroy(&a);
+  }
+  return bytes;
 }
 
 }  // namespace robocut::rt

@@ -8,6 +8,7 @@
 
 #include <atomic>
 #include <fstream>
+#include <thread>
 
 #include "robocut/common/error.hpp"
 #include "robocut/rt/cpu_latency.hpp"
@@ -83,6 +84,30 @@ TEST(RtThread, BestEffortPolicyRunsAnywayAndWarns) {
   EXPECT_TRUE(ran);
   EXPECT_FALSE(rep.pinned);
   EXPECT_NE(rep.warnings.find("CPU 4096"), std::string::npos);
+}
+
+TEST(RtThread, ThreadsStartedAfterSettingTheDefaultStackGetThatStackStdThreadIncluded) {
+  // robocutd sets 1 MiB before its first thread: under mlockall each thread's whole stack is
+  // locked, and glibc's default is RLIMIT_STACK (8 MiB).
+  const std::size_t before = default_thread_stack();
+  set_default_thread_stack(kDaemonThreadStackBytes);
+  EXPECT_EQ(default_thread_stack(), kDaemonThreadStackBytes);
+  std::size_t got = 0;
+  std::thread([&] {
+    pthread_attr_t a;
+    ASSERT_EQ(pthread_getattr_np(pthread_self(), &a), 0);
+    pthread_attr_getstacksize(&a, &got);
+    pthread_attr_destroy(&a);
+  }).join();
+  EXPECT_EQ(got, kDaemonThreadStackBytes);
+  // A size glibc refuses is an error naming it, not a silent default.
+  EXPECT_THROW(set_default_thread_stack(1), robocut::RealtimeError);
+  // Put back what the other tests of this binary had (glibc's default: RLIMIT_STACK).
+  rlimit rl{};
+  getrlimit(RLIMIT_STACK, &rl);
+  set_default_thread_stack(before != 0                    ? before
+                           : rl.rlim_cur != RLIM_INFINITY ? rl.rlim_cur
+                                                          : 8 * 1024 * 1024);
 }
 
 TEST(CpuLatencyHold, WritesTheBoundAsABinaryIntegerAndKeepsTheFileOpen) {
