@@ -268,6 +268,7 @@ Config read_all(const toml::table& root, const std::string& file) {
     s.string("log_dir", p.log_dir);
     s.string("model_dir", p.model_dir);
     s.number("log_cap_mb", p.log_cap_mb, 1.0, 1e7);
+    s.number("log_min_free_mb", p.log_min_free_mb, 0.0, 1e9);
     s.boolean("log_rotate", p.log_rotate);
     s.string("command_group", p.command_group);
     s.string("knife_model", p.knife_model);
@@ -434,6 +435,7 @@ std::string to_toml(const Config& c) {
                             {"log_dir", c.paths.log_dir},
                             {"model_dir", c.paths.model_dir},
                             {"log_cap_mb", c.paths.log_cap_mb},
+                            {"log_min_free_mb", c.paths.log_min_free_mb},
                             {"log_rotate", c.paths.log_rotate},
                             {"command_group", c.paths.command_group},
                             {"knife_model", c.paths.knife_model},

@@ -1,9 +1,11 @@
 #include "recordings.hpp"
 
 #include <spdlog/spdlog.h>
+#include <sys/statvfs.h>
 
 #include <algorithm>
 #include <chrono>
+#include <cstdio>
 #include <ctime>
 #include <filesystem>
 #include <thread>
@@ -90,6 +92,20 @@ std::string Recordings::begin(const std::string& file, const log::Metadata& meta
                                                 "deleted automatically)")
                                   : std::string(", log_rotate is off")) +
            ": archive or delete old logs, or raise the cap";
+  }
+  // Free space: with less than the floor the recording would hit ENOSPC mid-cut; refuse it
+  // before anything moves (issue 16, item 8).
+  if (struct statvfs fs_st{};
+      cfg_.paths.log_min_free_mb > 0 && ::statvfs(dir_.c_str(), &fs_st) == 0) {
+    const double free_mb =
+        static_cast<double>(fs_st.f_bavail) * static_cast<double>(fs_st.f_frsize) / 1e6;
+    if (free_mb < cfg_.paths.log_min_free_mb) {
+      char b[64];
+      std::snprintf(b, sizeof b, "%.1f MB", free_mb);
+      return "only " + std::string(b) + " free on the file system of the log directory " + dir_ +
+             ", below paths.log_min_free_mb = " + std::to_string(cfg_.paths.log_min_free_mb) +
+             ": free space (archive or delete old logs) or lower the floor";
+    }
   }
   const std::string path = dir_ + "/" + file;
   try {

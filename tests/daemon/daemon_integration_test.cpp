@@ -419,6 +419,26 @@ TEST(Daemon, SelectKnifeRunsTwoTrialCutsClassifiesSwitchesAndAppendsTheDataset) 
             "bad_request");
 }
 
+TEST(Daemon, RecordingWithLessFreeDiskThanTheFloorIsRefusedBeforeAnythingMoves) {
+  // A floor above any disk's free space stands in for a full disk (issue 16, item 8: a recorded
+  // cut and record_start were accepted with 0 bytes free and hit ENOSPC only later).
+  SimDaemon d("nofree", "cucumber", "", "", "", {{"log_min_free_mb", "1e9"}});
+  ApiClient c(d.socket());
+  const json r = c.request({{"cmd", "cut"}, {"slices", 1}, {"wait", true}});
+  ASSERT_FALSE(r["ok"]) << r.dump();
+  EXPECT_EQ(r["error"]["code"], "io_error");
+  const std::string msg = r["error"]["message"].get<std::string>();
+  EXPECT_THAT(msg, ::testing::HasSubstr("paths.log_min_free_mb"));
+  EXPECT_THAT(msg, ::testing::HasSubstr(d.log_dir()));
+  const json rs = c.request({{"cmd", "record_start"}});
+  EXPECT_EQ(rs["error"]["code"], "io_error") << rs.dump();
+  EXPECT_EQ(c.request({{"cmd", "status"}})["result"]["phase"], "idle");
+  EXPECT_TRUE(std::filesystem::is_empty(d.log_dir()));
+  // Without recording the cut is allowed.
+  const json ok = c.request({{"cmd", "cut"}, {"slices", 1}, {"wait", true}, {"record", false}});
+  EXPECT_TRUE(ok["ok"]) << ok.dump();
+}
+
 TEST(Daemon, RecordingBeyondTheLogCapIsRefusedWithAnErrorNamingTheCap) {
   SimDaemon d("cap", "cucumber", "", "1.0", "false");
   {

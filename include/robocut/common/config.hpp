@@ -148,6 +148,9 @@ struct PathsConfig {
   std::string log_dir = "/var/lib/robocut/logs";
   std::string model_dir = "/var/lib/robocut/models";
   double log_cap_mb = 2048.0;  ///< total size of the logs (*.csv) in log_dir
+  /// A recording is refused when the log directory's file system has less free space than
+  /// this (it would hit ENOSPC mid-cut); 0 = no floor.
+  double log_min_free_mb = 64.0;
   /// At the cap, delete the oldest session logs (never black boxes, never the one being
   /// written) down to 90 % of it; false: refuse new recordings and stop a running one instead.
   bool log_rotate = true;
