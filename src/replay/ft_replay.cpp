@@ -60,6 +60,10 @@ PoseTrack PoseTrack::load(const std::string& path) {
       throw FormatError(path +
                         ":1: ROS export lacks field.pose.position.x/y/z (a PoseStamped topic "
                         "exported with rostopic echo -p is expected)");
+    // A header that starts with "%time" but has no such column (found by recorded_csv_fuzz:
+    // the stamp index was -1 and every row read before its fields).
+    if (it < 0)
+      throw FormatError(path + ":1: ROS export has neither field.header.stamp nor a %time column");
   } else {
     p.format = "plain";
     it = find("t") >= 0 ? find("t") : find("t_s");

@@ -26,27 +26,159 @@ using rtde::FieldType;
 
 namespace {
 
-struct Field {
-  std::string name;
-  FieldType type;
-};
-
 struct Conn {
   int fd = -1;
-  int id = 0;
   rtde::Reassembler rx;
-  std::vector<Field> outputs;
-  int divisor = 1;
-  bool started = false;
-  std::vector<std::vector<Field>> input_recipes;  // recipe id = index + 1
   common::TimeNs blocked_since = 0;
-  std::vector<std::uint8_t> tx;  // bytes not yet written
   bool dead = false;
+  RtdeServerProtocol::Connection st;
 };
 
 void set_nonblocking(int fd) { ::fcntl(fd, F_SETFL, ::fcntl(fd, F_GETFL, 0) | O_NONBLOCK); }
 
 }  // namespace
+
+void RtdeServerProtocol::release(const Connection& c) {
+  for (auto it = owner_.begin(); it != owner_.end();) {
+    it = it->second == c.id ? owner_.erase(it) : std::next(it);
+  }
+}
+
+template <class Lookup>
+bool RtdeServerProtocol::recipe(std::string_view names, Lookup lookup, std::vector<Field>& fields,
+                                std::string& types) const {
+  bool valid = true;
+  for (const auto& n : rtde::split_names(names)) {
+    FieldType t = FieldType::kNotFound;
+    if (!lookup(n, t)) valid = false;
+    fields.push_back({std::string(n), t});
+    if (!types.empty()) types += ',';
+    types += rtde::field_type_name(t);
+  }
+  // The whole data package must fit one package (a controller refuses larger recipes; the bytes
+  // would not fit the 16-bit size either).
+  std::size_t bytes = 0;
+  for (const auto& fld : fields) bytes += rtde::field_size(fld.type);
+  return valid && bytes + rtde::kHeaderSize + 1 <= rtde::kMaxPackage;
+}
+
+void RtdeServerProtocol::handle(Connection& c, const rtde::Package& p) {
+  auto queue = [&](std::size_t n) { c.tx.insert(c.tx.end(), out_, out_ + n); };
+  switch (p.type) {
+    case rtde::Type::kRequestProtocolVersion: {
+      std::uint16_t v = 0;
+      const bool ok = rtde::decode_request_protocol_version(p, v) && (v == 1 || v == 2);
+      queue(rtde::encode_accepted(p.type, ok, out_));
+      break;
+    }
+    case rtde::Type::kGetUrcontrolVersion:
+      queue(rtde::encode_urcontrol_version(opt_.version, out_));
+      break;
+    case rtde::Type::kSetupOutputs: {
+      double f = 0;
+      std::string_view names;
+      if (!rtde::decode_setup_outputs_request(p, f, names)) {
+        ++malformed_;
+        break;
+      }
+      std::vector<Field> fields;
+      std::string types;
+      bool valid = recipe(
+          names,
+          [&](std::string_view n, FieldType& t) {
+            if (backend_.output_type(n, t)) return true;
+            t = FieldType::kNotFound;
+            return false;
+          },
+          fields, types);
+      valid = valid && f > 0 && f <= 500 && !fields.empty();
+      if (valid) {
+        c.outputs = fields;
+        c.divisor = std::max(1, static_cast<int>(std::floor(500.0 / f)));
+      }
+      queue(rtde::encode_setup_reply(p.type, valid ? 1 : 0, types, out_));
+      break;
+    }
+    case rtde::Type::kSetupInputs: {
+      const std::string_view names(reinterpret_cast<const char*>(p.payload.data()),
+                                   p.payload.size());
+      std::vector<Field> fields;
+      std::string types;
+      const bool valid = recipe(
+          names,
+          [&](std::string_view n, FieldType& t) {
+            if (!backend_.input_type(n, t)) {
+              t = FieldType::kNotFound;
+              return false;
+            }
+            if (auto it = owner_.find(n); it != owner_.end() && it->second != c.id) {
+              t = FieldType::kInUse;
+              return false;
+            }
+            return true;
+          },
+          fields, types);
+      std::uint8_t id = 0;
+      if (valid && !fields.empty() && c.input_recipes.size() < 255) {
+        c.input_recipes.push_back(fields);
+        id = static_cast<std::uint8_t>(c.input_recipes.size());
+        for (const auto& fld : fields) owner_[fld.name] = c.id;
+      }
+      queue(rtde::encode_setup_reply(p.type, id, types, out_));
+      break;
+    }
+    case rtde::Type::kStart: {
+      const bool ok = !c.outputs.empty();  // the controller needs an output recipe to sync
+      c.started = ok;
+      queue(rtde::encode_accepted(p.type, ok, out_));
+      break;
+    }
+    case rtde::Type::kPause:
+      c.started = false;
+      queue(rtde::encode_accepted(p.type, true, out_));
+      break;
+    case rtde::Type::kDataPackage: {
+      if (p.payload.empty() || p.payload[0] == 0 || p.payload[0] > c.input_recipes.size()) {
+        ++malformed_;
+        break;
+      }
+      const auto& rec = c.input_recipes[p.payload[0] - 1];
+      std::size_t need = 0;
+      for (const auto& fld : rec) need += rtde::field_size(fld.type);
+      if (p.payload.size() != need + 1) {
+        ++malformed_;
+        break;
+      }
+      std::size_t off = 1;
+      for (const auto& fld : rec) {
+        backend_.input_value(fld.name, p.payload.data() + off);
+        off += rtde::field_size(fld.type);
+      }
+      ++inputs_;
+      inputs_seen_ = true;
+      break;
+    }
+    case rtde::Type::kTextMessage:
+      break;  // logged by a real controller; nothing to do here
+  }
+}
+
+bool RtdeServerProtocol::emit_data(Connection& c, std::uint64_t cycle, double t_s) {
+  if (!c.started || cycle % static_cast<std::uint64_t>(c.divisor) != 0) return false;
+  std::uint8_t data[rtde::kMaxPackage];
+  std::size_t off = 0;
+  for (const auto& f : c.outputs) {
+    if (f.name == "timestamp") {
+      rtde::put_f64(data + off, t_s);
+    } else {
+      backend_.output_value(f.name, data + off);
+    }
+    off += rtde::field_size(f.type);
+  }
+  const std::size_t n = rtde::encode_data_package(1, {data, off}, out_);
+  c.tx.insert(c.tx.end(), out_, out_ + n);
+  return true;
+}
 
 RtdeServer::RtdeServer(RtdeServerOptions opt, RtdeBackend& backend)
     : opt_(opt), backend_(backend) {}
@@ -102,133 +234,13 @@ void RtdeServer::run() {
   rt::PeriodicTimer timer(clock, 2'000'000);  // the e-Series 500 Hz cycle
   timer.start();
   std::vector<std::unique_ptr<Conn>> conns;
-  std::map<std::string, int> owner;  // input field -> connection id
-  int next_id = 1;
-  std::uint64_t cycle = 0;
-  bool inputs_seen = false;
-  std::uint8_t out[rtde::kMaxPackage];
-
-  auto queue = [&](Conn& c, const std::uint8_t* p, std::size_t n) {
-    c.tx.insert(c.tx.end(), p, p + n);
-  };
+  RtdeServerProtocol proto(opt_, backend_);
+  std::uint64_t cycle = 0, stream_errors = 0;
   auto kill = [&](Conn& c) {
     if (c.dead) return;
     c.dead = true;
     ::close(c.fd);
-    for (auto it = owner.begin(); it != owner.end();) {
-      it = it->second == c.id ? owner.erase(it) : std::next(it);
-    }
-  };
-
-  auto handle = [&](Conn& c, const rtde::Package& p) {
-    switch (p.type) {
-      case rtde::Type::kRequestProtocolVersion: {
-        std::uint16_t v = 0;
-        const bool ok = rtde::decode_request_protocol_version(p, v) && (v == 1 || v == 2);
-        queue(c, out, rtde::encode_accepted(p.type, ok, out));
-        break;
-      }
-      case rtde::Type::kGetUrcontrolVersion:
-        queue(c, out, rtde::encode_urcontrol_version(opt_.version, out));
-        break;
-      case rtde::Type::kSetupOutputs: {
-        double f = 0;
-        std::string_view names;
-        if (!rtde::decode_setup_outputs_request(p, f, names)) {
-          ++malformed_;
-          break;
-        }
-        std::vector<Field> fields;
-        std::string types;
-        bool valid = f > 0 && f <= 500;
-        for (const auto& n : rtde::split_names(names)) {
-          FieldType t;
-          if (!backend_.output_type(n, t)) {
-            t = FieldType::kNotFound;
-            valid = false;
-          }
-          fields.push_back({n, t});
-          if (!types.empty()) types += ',';
-          types += rtde::field_type_name(t);
-        }
-        if (fields.empty()) valid = false;
-        // The whole data package must fit one package (a controller refuses larger recipes; the
-        // bytes would not fit the 16-bit size either).
-        std::size_t bytes = 0;
-        for (const auto& fld : fields) bytes += rtde::field_size(fld.type);
-        if (bytes + rtde::kHeaderSize + 1 > rtde::kMaxPackage) valid = false;
-        if (valid) {
-          c.outputs = fields;
-          c.divisor = std::max(1, static_cast<int>(std::floor(500.0 / f)));
-        }
-        queue(c, out, rtde::encode_setup_reply(p.type, valid ? 1 : 0, types, out));
-        break;
-      }
-      case rtde::Type::kSetupInputs: {
-        const std::string_view names(reinterpret_cast<const char*>(p.payload.data()),
-                                     p.payload.size());
-        std::vector<Field> fields;
-        std::string types;
-        bool valid = true;
-        for (const auto& n : rtde::split_names(names)) {
-          FieldType t;
-          if (!backend_.input_type(n, t)) {
-            t = FieldType::kNotFound;
-            valid = false;
-          } else if (auto it = owner.find(n); it != owner.end() && it->second != c.id) {
-            t = FieldType::kInUse;
-            valid = false;
-          }
-          fields.push_back({n, t});
-          if (!types.empty()) types += ',';
-          types += rtde::field_type_name(t);
-        }
-        std::size_t bytes = 0;
-        for (const auto& fld : fields) bytes += rtde::field_size(fld.type);
-        if (bytes + rtde::kHeaderSize + 1 > rtde::kMaxPackage) valid = false;
-        std::uint8_t id = 0;
-        if (valid && !fields.empty() && c.input_recipes.size() < 255) {
-          c.input_recipes.push_back(fields);
-          id = static_cast<std::uint8_t>(c.input_recipes.size());
-          for (const auto& f : fields) owner[f.name] = c.id;
-        }
-        queue(c, out, rtde::encode_setup_reply(p.type, id, types, out));
-        break;
-      }
-      case rtde::Type::kStart: {
-        const bool ok = !c.outputs.empty();  // the controller needs an output recipe to sync
-        c.started = ok;
-        queue(c, out, rtde::encode_accepted(p.type, ok, out));
-        break;
-      }
-      case rtde::Type::kPause:
-        c.started = false;
-        queue(c, out, rtde::encode_accepted(p.type, true, out));
-        break;
-      case rtde::Type::kDataPackage: {
-        if (p.payload.empty() || p.payload[0] == 0 || p.payload[0] > c.input_recipes.size()) {
-          ++malformed_;
-          break;
-        }
-        const auto& rec = c.input_recipes[p.payload[0] - 1];
-        std::size_t need = 0;
-        for (const auto& f : rec) need += rtde::field_size(f.type);
-        if (p.payload.size() != need + 1) {
-          ++malformed_;
-          break;
-        }
-        std::size_t off = 1;
-        for (const auto& f : rec) {
-          backend_.input_value(f.name, p.payload.data() + off);
-          off += rtde::field_size(f.type);
-        }
-        ++inputs_;
-        inputs_seen = true;
-        break;
-      }
-      case rtde::Type::kTextMessage:
-        break;  // logged by a real controller; nothing to do here
-    }
+    proto.release(c.st);
   };
 
   while (running_.load(std::memory_order_acquire)) {
@@ -241,7 +253,7 @@ void RtdeServer::run() {
       ::setsockopt(fd, SOL_SOCKET, SO_SNDBUF, &opt_.send_buffer, sizeof opt_.send_buffer);
       auto c = std::make_unique<Conn>();
       c->fd = fd;
-      c->id = next_id++;
+      c->st = proto.open();
       conns.push_back(std::move(c));
       ++connections_;
     }
@@ -266,9 +278,9 @@ void RtdeServer::run() {
       // What arrived before the client closed still counts (its last stop, for one).
       rtde::Package p;
       rtde::Reassembler::Error err;
-      while (!c.dead && c.rx.next(p, err)) handle(c, p);
+      while (!c.dead && c.rx.next(p, err)) proto.handle(c.st, p);
       if (err != rtde::Reassembler::Error::kNone) {
-        ++malformed_;
+        ++stream_errors;
         kill(c);  // a broken stream cannot be resynchronised
       }
       if (closed) kill(c);
@@ -277,43 +289,33 @@ void RtdeServer::run() {
     ++cycle;
     ++cycles_;
     const double t = static_cast<double>(cycle) * 0.002;
-    backend_.cycle(t, inputs_seen);
-    inputs_seen = false;
+    backend_.cycle(t, proto.take_inputs_seen());
+    malformed_.store(proto.malformed() + stream_errors);
+    inputs_.store(proto.inputs());
     const bool skip = skip_.load() > 0;
     if (skip) skip_.fetch_sub(1);
     for (auto& cp : conns) {
       Conn& c = *cp;
-      if (c.dead || !c.started || skip || cycle % static_cast<std::uint64_t>(c.divisor) != 0)
-        continue;
-      std::uint8_t data[rtde::kMaxPackage];
-      std::size_t off = 0;
-      for (const auto& f : c.outputs) {
-        if (f.name == "timestamp") {
-          rtde::put_f64(data + off, t);
-        } else {
-          backend_.output_value(f.name, data + off);
-        }
-        off += rtde::field_size(f.type);
-      }
-      queue(c, out, rtde::encode_data_package(1, {data, off}, out));
-      ++sent_;
+      if (c.dead || skip) continue;
+      if (proto.emit_data(c.st, cycle, t)) ++sent_;
     }
     // Write; a client that does not read is closed, as the controller does.
     const common::TimeNs now = clock.now_ns();
     for (auto& cp : conns) {
       Conn& c = *cp;
-      if (c.dead || c.tx.empty()) continue;
-      const ssize_t n = ::send(c.fd, c.tx.data(), c.tx.size(), MSG_NOSIGNAL);
-      if (n > 0) c.tx.erase(c.tx.begin(), c.tx.begin() + n);
+      auto& tx = c.st.tx;
+      if (c.dead || tx.empty()) continue;
+      const ssize_t n = ::send(c.fd, tx.data(), tx.size(), MSG_NOSIGNAL);
+      if (n > 0) tx.erase(tx.begin(), tx.begin() + n);
       if (n < 0 && errno != EAGAIN && errno != EWOULDBLOCK) {
         kill(c);
         continue;
       }
-      if (!c.tx.empty()) {
+      if (!tx.empty()) {
         if (c.blocked_since == 0) c.blocked_since = now;
         if (now - c.blocked_since >
                 static_cast<common::TimeNs>(opt_.stall_close_ms) * common::kNsPerMs ||
-            c.tx.size() > 4 * 1024 * 1024) {
+            tx.size() > 4 * 1024 * 1024) {
           kill(c);
           ++closed_;  // counted once the socket is closed, so a reader of the stat sees the close
         }

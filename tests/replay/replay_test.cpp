@@ -303,3 +303,21 @@ TEST(FtReplay, RefusesFilesWithNoUsableRowsNamingThem) {
   }
   EXPECT_THROW((void)replay::replay_ft(good, pose, test::config()), FormatError);
 }
+
+TEST(FtReplay, ARosPoseHeaderWithoutAStampColumnIsRefusedNotReadBeforeItsFields) {
+  // Found by recorded_csv_fuzz: "%time" only as the start of a longer name, no
+  // field.header.stamp: the stamp's column index was -1 and every row was read out of bounds.
+  const std::string pose = ft_temp("nostamp_pose.csv");
+  {
+    std::ofstream p(pose);
+    p << "%time3,field.header.seq,field.pose.position.x,field.pose.position.y,"
+         "field.pose.position.z\n1,1,0.1,0.2,0.3\n2,2,0.1,0.2,0.29\n";
+  }
+  try {
+    (void)replay::PoseTrack::load(pose);
+    FAIL() << "accepted";
+  } catch (const FormatError& e) {
+    EXPECT_THAT(e.what(), ::testing::HasSubstr("neither field.header.stamp nor a %time column"));
+    EXPECT_THAT(e.what(), ::testing::HasSubstr(pose + ":1:"));
+  }
+}

@@ -12,9 +12,13 @@
 
 #include <atomic>
 #include <cstdint>
+#include <functional>
+#include <map>
 #include <string>
 #include <string_view>
 #include <thread>
+#include <utility>
+#include <vector>
 
 #include "robocut/ur/rtde_codec.hpp"
 
@@ -46,6 +50,59 @@ struct RtdeServerStats {
   std::uint64_t connections = 0, closed_not_reading = 0, data_packages_sent = 0,
                 inputs_received = 0;
   std::uint64_t cycles = 0, malformed = 0;
+};
+
+/// The controller's side of the RTDE protocol without sockets: the recipes, replies and data
+/// packages of every connection, and who owns which input field. RtdeServer runs it on its
+/// thread for each package that arrives and each 2 ms cycle; the fuzz target
+/// (tests/fuzz/rtde_server_fuzz.cpp) drives it with arbitrary packages. Thread contract: one
+/// thread calls everything.
+class RtdeServerProtocol {
+ public:
+  struct Field {
+    std::string name;
+    ur::rtde::FieldType type;
+  };
+  /// One client connection's protocol state.
+  struct Connection {
+    int id = 0;
+    std::vector<Field> outputs;  ///< the output recipe (id 1); empty until one is accepted
+    int divisor = 1;             ///< a data package every `divisor` cycles
+    bool started = false;
+    std::vector<std::vector<Field>> input_recipes;  ///< recipe id = index + 1
+    std::vector<std::uint8_t> tx;                   ///< reply bytes for the socket
+  };
+
+  RtdeServerProtocol(const RtdeServerOptions& opt, RtdeBackend& backend)
+      : opt_(opt), backend_(backend) {}
+  /// A new connection's state (ids 1, 2, ...).
+  Connection open() { return Connection{next_id_++, {}, 1, false, {}, {}}; }
+  /// The connection is gone: the input fields it owned are free again.
+  void release(const Connection& c);
+  /// One package from `c`: its reply (if the controller sends one) appended to c.tx; a
+  /// malformed package is counted and answered as the controller does (not at all).
+  void handle(Connection& c, const ur::rtde::Package& p);
+  /// Cycle `cycle` at controller time `t_s`: a data package on c.tx if `c` is started and its
+  /// divisor is due. Returns whether one was queued.
+  bool emit_data(Connection& c, std::uint64_t cycle, double t_s);
+  /// Whether an input package arrived since the last call (the program's watchdog).
+  bool take_inputs_seen() noexcept { return std::exchange(inputs_seen_, false); }
+  [[nodiscard]] std::uint64_t malformed() const noexcept { return malformed_; }
+  [[nodiscard]] std::uint64_t inputs() const noexcept { return inputs_; }
+
+ private:
+  /// Fields of `names` typed by `lookup`; false when one is unknown or the recipe does not fit
+  /// one package.
+  template <class Lookup>
+  bool recipe(std::string_view names, Lookup lookup, std::vector<Field>& fields,
+              std::string& types) const;
+  RtdeServerOptions opt_;
+  RtdeBackend& backend_;
+  std::map<std::string, int, std::less<>> owner_;  ///< input field -> connection id
+  int next_id_ = 1;
+  bool inputs_seen_ = false;
+  std::uint64_t malformed_ = 0, inputs_ = 0;
+  std::uint8_t out_[ur::rtde::kMaxPackage];
 };
 
 class RtdeServer {
