@@ -115,15 +115,19 @@ int main(int argc, char** argv) {
   spdlog::set_default_logger(spdlog::stderr_color_mt("robocutd"));
   if (std::getenv("JOURNAL_STREAM") != nullptr) spdlog::set_pattern("[%l] %v");
   std::signal(SIGPIPE, SIG_IGN);
-  // mlockall locks every thread's whole stack: 1 MiB each instead of glibc's 8 MiB; and one
+  // mlockall locks every thread's whole stack: 2 MiB each instead of glibc's 8 MiB; and one
   // malloc arena, not one 64 MiB reservation per allocating thread (the real-time threads do not
-  // allocate, so nothing contends for it). docs/performance.md, "Memory".
+  // allocate, so nothing contends for it). docs/performance.md, "Memory". Sanitizer builds keep
+  // glibc's stacks: their instrumentation needs several times the stack (a TSan robocutd
+  // overflowed 1 MiB starting its threads).
   ::mallopt(M_ARENA_MAX, 1);
+#if !defined(__SANITIZE_THREAD__) && !defined(__SANITIZE_ADDRESS__)
   try {
     robocut::rt::set_default_thread_stack(robocut::rt::kDaemonThreadStackBytes);
   } catch (const robocut::Error& e) {
     spdlog::warn("{}; the threads keep glibc's default stack", e.what());
   }
+#endif
   robocut::daemon::Daemon d(o);
   g_daemon = &d;
   std::signal(SIGINT, on_signal);

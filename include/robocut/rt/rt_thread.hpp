@@ -44,11 +44,11 @@ std::thread start_rt_thread(const RtThreadSpec& spec, std::function<void()> body
 
 /// The stack of every thread this process starts from now on (std::thread included), instead
 /// of glibc's default of RLIMIT_STACK (8 MiB here). Under mlockall(MCL_FUTURE) each thread's
-/// whole stack is locked, so the default costs 8 MiB of RAM per thread. 1 MiB is four times the
-/// prefault of the real-time threads (RtThreadSpec::stack_prefault_bytes); no thread of robocutd
-/// recurses or keeps large arrays on its stack. Call before the first thread starts; throws
-/// RealtimeError naming errno when glibc refuses.
-inline constexpr std::size_t kDaemonThreadStackBytes = 1024 * 1024;
+/// whole stack is locked, so the default costs 8 MiB of RAM per thread. robocutd uses 2 MiB,
+/// eight times the prefault of the real-time threads (RtThreadSpec::stack_prefault_bytes), and
+/// keeps glibc's default in sanitizer builds (a ThreadSanitizer robocutd overflowed 1 MiB).
+/// Call before the first thread starts; throws RealtimeError naming errno when glibc refuses.
+inline constexpr std::size_t kDaemonThreadStackBytes = 2 * 1024 * 1024;
 void set_default_thread_stack(std::size_t bytes);
 /// The stack size new threads get now (for tests and the memory report).
 std::size_t default_thread_stack();
