@@ -187,8 +187,7 @@ void Daemon::Impl::on_control_event(const ControlEvent& e) {
       ev["tick"] = e.tick;
       ev["description"] = common::fault_description(e.fault);
       ++fault_count;
-      recordings->dump_blackbox(e.fault, cell_metadata(), *loop);
-      ev["blackbox"] = recordings->last_blackbox();
+      ev.update(recordings->dump_blackbox(e.fault, cell_metadata(), *loop));
       sd_notifyf(0, "STATUS=fault %s: robocutctl reset after fixing the cause",
                  common::fault_name(e.fault).data());
       break;

@@ -27,6 +27,18 @@ std::string now_stamp() {
   return b;
 }
 
+bool discard_empty_log(const std::string& path, bool no_rows) {
+  std::error_code ec;
+  if (!fs::is_regular_file(fs::symlink_status(path, ec))) return false;
+  const auto bytes = fs::file_size(path, ec);
+  if (ec || (bytes > 0 && !no_rows)) return false;
+  if (!fs::remove(path, ec) || ec) {
+    spdlog::error("cannot delete the empty log {}: {}", path, ec.message());
+    return false;
+  }
+  return true;
+}
+
 Recordings::Recordings(const common::Config& cfg, std::string log_dir, Notify notify)
     : cfg_(cfg), dir_(std::move(log_dir)), notify_(std::move(notify)) {}
 
@@ -111,6 +123,7 @@ std::string Recordings::begin(const std::string& file, const log::Metadata& meta
   try {
     recorder_.start(path, meta, cfg_.sensor.log_raw);
   } catch (const Error& e) {
+    discard_empty_log(path, true);  // created, but its header could not be written
     return e.what();
   }
   loop.attach_recorder(&recorder_, t0_ns);
@@ -133,7 +146,16 @@ json Recordings::end(ControlLoop& loop, bool control_running) {
          {"rows", st.rows_written},
          {"rows_dropped", st.rows_dropped},
          {"bytes", st.bytes}};
-  if (st.failed) j["error"] = recorder_.error();
+  if (st.failed) {
+    j["error"] = recorder_.error();
+    // A recording that failed before its first row reached the disk leaves nothing to read: no
+    // 0-byte (or header-only) files behind (issue 16, item 8).
+    if (discard_empty_log(path_, st.rows_written == 0)) {
+      j["deleted"] = true;
+      spdlog::warn("recording {} failed before any row was written; the empty file was deleted",
+                   path_);
+    }
+  }
   path_.clear();
   manual_ = false;
   job_ = 0;
@@ -158,35 +180,45 @@ void Recordings::check(ControlLoop& loop, bool control_running) {
   }
 }
 
-void Recordings::dump_blackbox(common::Fault f, log::Metadata meta, ControlLoop& loop) {
+json Recordings::dump_blackbox(common::Fault f, log::Metadata meta, ControlLoop& loop) {
   const auto rows = loop.blackbox();
   if (rows.empty()) {
     loop.release_blackbox();
-    return;
+    return {{"blackbox", nullptr}};
   }
   const std::string path =
       dir_ + "/blackbox-" + now_stamp() + "-" + std::string(common::fault_name(f)) + ".csv";
+  json out;
   try {
     meta["policy"] = "black box";
     meta["fault"] = std::string(common::fault_name(f));
     meta["source"] = "robocutd black box: the last seconds before the fault";
     log::add_standard_metadata(meta);
-    log::SessionLogWriter w(path, meta, cfg_.sensor.log_raw);
-    const double t_last = rows.back().t_s;
-    for (auto r : rows) {
-      r.t_s -= t_last;  // seconds before the last row (negative)
-      w.write(r);
+    {
+      log::SessionLogWriter w(path, meta, cfg_.sensor.log_raw);
+      const double t_last = rows.back().t_s;
+      for (auto r : rows) {
+        r.t_s -= t_last;  // seconds before the last row (negative)
+        w.write(r);
+      }
+      w.close();
     }
-    w.close();
     last_blackbox_ = path;
+    blackbox_error_.clear();
     ++blackbox_dumps_;
+    out = {{"blackbox", path}};
     spdlog::warn("fault {}: black box ({} rows) written to {}", common::fault_name(f), rows.size(),
                  path);
   } catch (const Error& e) {
+    // Keep what reached the disk (a partial black box is still evidence); an empty file is not.
+    const bool deleted = discard_empty_log(path, false);
+    blackbox_error_ = std::string(e.what()) + (deleted ? " (the empty file was deleted)" : "");
+    out = {{"blackbox", nullptr}, {"blackbox_error", blackbox_error_}};
     spdlog::error("fault {}: the black box could not be written: {}", common::fault_name(f),
-                  e.what());
+                  blackbox_error_);
   }
   loop.release_blackbox();
+  return out;
 }
 
 }  // namespace robocut::daemon

@@ -34,8 +34,9 @@ class Recordings {
   /// Once per command-loop pass: a recording over the cap (after rotation) or failing is
   /// stopped and announced.
   void check(ControlLoop& loop, bool control_running);
-  /// Write the frozen black box of `f` with `meta` and release it.
-  void dump_blackbox(common::Fault f, log::Metadata meta, ControlLoop& loop);
+  /// Write the frozen black box of `f` with `meta` and release it. Returns what the fault event
+  /// tells: {"blackbox": path or null} and, when it could not be written, "blackbox_error".
+  nlohmann::json dump_blackbox(common::Fault f, log::Metadata meta, ControlLoop& loop);
 
   [[nodiscard]] bool recording() const noexcept { return !path_.empty(); }
   [[nodiscard]] const std::string& path() const noexcept { return path_; }
@@ -43,6 +44,8 @@ class Recordings {
   [[nodiscard]] std::uint64_t job() const noexcept { return job_; }
   [[nodiscard]] const std::string& last_blackbox() const noexcept { return last_blackbox_; }
   [[nodiscard]] std::uint64_t blackbox_dumps() const noexcept { return blackbox_dumps_; }
+  /// Why the last black box could not be written; "" when it was (or none was due).
+  [[nodiscard]] const std::string& blackbox_error() const noexcept { return blackbox_error_; }
   [[nodiscard]] const std::string& dir() const noexcept { return dir_; }
 
  private:
@@ -57,8 +60,14 @@ class Recordings {
   bool manual_ = false;
   std::uint64_t job_ = 0;
   std::string last_blackbox_;
+  std::string blackbox_error_;
   std::uint64_t blackbox_dumps_ = 0;
 };
+
+/// Delete `path` when it is a regular file holding nothing worth keeping: 0 bytes on disk, or
+/// `no_rows` (a write failed before any data row). Symbolic links and devices are never touched.
+/// True if it was deleted.
+bool discard_empty_log(const std::string& path, bool no_rows);
 
 /// "YYYYMMDD-HHMMSS" in local time (log and black-box file names).
 std::string now_stamp();

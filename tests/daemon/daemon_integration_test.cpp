@@ -6,6 +6,7 @@
 #include <netinet/in.h>
 #include <poll.h>
 #include <signal.h>
+#include <sys/mount.h>
 #include <sys/socket.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
@@ -437,6 +438,73 @@ TEST(Daemon, RecordingWithLessFreeDiskThanTheFloorIsRefusedBeforeAnythingMoves) 
   // Without recording the cut is allowed.
   const json ok = c.request({{"cmd", "cut"}, {"slices", 1}, {"wait", true}, {"record", false}});
   EXPECT_TRUE(ok["ok"]) << ok.dump();
+}
+
+namespace {
+
+/// A 64 kB tmpfs, filled to the last byte: a disk that accepts a new file and fails its writes
+/// with ENOSPC, as a full robot-PC disk does. Needs root (mount(2)); the tests run as root in CI.
+class FullDisk {
+ public:
+  explicit FullDisk(const std::string& name) : dir_(test::fresh_dir(name) + "/full") {
+    std::filesystem::create_directories(dir_);
+    mounted_ = ::mount("tmpfs", dir_.c_str(), "tmpfs", 0, "size=64k") == 0;
+    if (!mounted_) return;
+    std::ofstream fill(dir_ + "/filler");
+    const std::string block(4096, 'f');
+    for (int i = 0; i < 64 && fill.good(); ++i) fill << block << std::flush;
+  }
+  ~FullDisk() {
+    if (mounted_) ::umount2(dir_.c_str(), MNT_DETACH);
+  }
+  FullDisk(const FullDisk&) = delete;
+  FullDisk& operator=(const FullDisk&) = delete;
+  [[nodiscard]] bool mounted() const { return mounted_; }
+  [[nodiscard]] const std::string& dir() const { return dir_; }
+  [[nodiscard]] std::vector<std::string> files() const {
+    std::vector<std::string> out;
+    for (const auto& e : std::filesystem::directory_iterator(dir_))
+      out.push_back(e.path().filename().string());
+    return out;
+  }
+
+ private:
+  std::string dir_;
+  bool mounted_ = false;
+};
+
+}  // namespace
+
+TEST(Daemon, OnAFullDiskAFailedRecordingLeavesNoEmptyFileAndTheUnwrittenBlackBoxIsInStatus) {
+  // Issue 16, item 8: with the free-space floor off, a recording on a full disk used to leave a
+  // 0-byte CSV behind, and a black box that could not be written showed as "blackbox": "".
+  FullDisk disk("fulldisk-mnt");
+  if (!disk.mounted()) GTEST_SKIP() << "mounting a tmpfs needs root: " << std::strerror(errno);
+  ASSERT_EQ(disk.files(), std::vector<std::string>{"filler"});
+  SimDaemon d("fulldisk", "cucumber", "", "", "", {{"log_min_free_mb", "0"}},
+              [&](daemon::DaemonOptions& o) { o.log_dir = disk.dir(); });
+  ApiClient c(d.socket()), sub(d.socket());
+  ASSERT_TRUE(sub.request({{"cmd", "subscribe"}})["ok"]);
+  const json r = c.request({{"cmd", "record_start"}, {"path", "manual.csv"}});
+  ASSERT_TRUE(r["ok"]) << r.dump();  // creating a file needs no data block
+  const json stopped = sub.wait_event("recording_stopped");
+  EXPECT_EQ(stopped["reason"], "write failed");
+  EXPECT_THAT(stopped["log"]["error"].get<std::string>(), ::testing::HasSubstr("ENOSPC"));
+  EXPECT_EQ(stopped["log"]["deleted"], true) << stopped.dump();
+  EXPECT_EQ(c.request({{"cmd", "status"}})["result"]["recording"], nullptr);
+  EXPECT_EQ(disk.files(), std::vector<std::string>{"filler"});
+  // A fault now: its black box cannot be written. The event and status say why, and no empty
+  // file is left.
+  ASSERT_TRUE(c.request({{"cmd", "sim_fault"}, {"fault", "sensor_silent"}})["ok"]);
+  const json f = sub.wait_event("fault");
+  EXPECT_EQ(f["fault"], "sensor_stale");
+  EXPECT_EQ(f["blackbox"], nullptr) << f.dump();
+  ASSERT_TRUE(f["blackbox_error"].is_string()) << f.dump();
+  EXPECT_THAT(f["blackbox_error"].get<std::string>(), ::testing::HasSubstr("ENOSPC"));
+  const json s = c.request({{"cmd", "status"}})["result"];
+  EXPECT_EQ(s["blackbox"], nullptr);
+  EXPECT_EQ(s["blackbox_error"], f["blackbox_error"]);
+  EXPECT_EQ(disk.files(), std::vector<std::string>{"filler"});
 }
 
 TEST(Daemon, RecordingBeyondTheLogCapIsRefusedWithAnErrorNamingTheCap) {
