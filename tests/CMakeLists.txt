@@ -21,7 +21,7 @@ robocut_test(common_test
   DEPS robocut::common)
 
 robocut_test(rt_test
-  SOURCES rt/spsc_ring_test.cpp rt/latest_slot_test.cpp rt/periodic_timer_test.cpp
+  SOURCES rt/spsc_ring_test.cpp rt/latest_slot_test.cpp rt/periodic_timer_test.cpp rt/phase_lock_test.cpp
           rt/rt_thread_test.cpp
   DEPS robocut::rt)
 

@@ -28,6 +28,7 @@ PACKAGES=(
   pkg-config
   python3-matplotlib       # tools/plot_session.py (run with /usr/bin/python3)
   strace                   # the unit's system-call filter test
+  rt-tests                 # cyclictest: tools/bench-jitter.sh compares robocut-jitter with it
   systemd                  # systemd-analyze verify in the unit test
 )
 

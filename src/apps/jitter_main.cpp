@@ -5,10 +5,13 @@
 #include <atomic>
 #include <cstdio>
 #include <iostream>
+#include <memory>
+#include <string>
 #include <thread>
 
 #include "robocut/common/clock.hpp"
 #include "robocut/common/error.hpp"
+#include "robocut/rt/cpu_latency.hpp"
 #include "robocut/rt/periodic_timer.hpp"
 #include "robocut/rt/rt_thread.hpp"
 
@@ -21,6 +24,7 @@ int main(int argc, char** argv) {
   int priority = 80;
   int cpu = -1;
   int busy_cpu = -2;
+  int dma_latency_us = 0;
   bool json = false;
   app.add_option("--rate", rate_hz, "Timer rate [Hz]")->check(CLI::Range(1.0, 10000.0));
   app.add_option("--seconds", seconds, "Duration [s]")->check(CLI::Range(0.1, 86400.0));
@@ -29,8 +33,25 @@ int main(int argc, char** argv) {
   app.add_option("--cpu", cpu, "Pin the timer thread to this CPU (-1 = no pinning)");
   app.add_option("--busy-cpu", busy_cpu,
                  "Run a CPU-bound SCHED_OTHER load pinned to this CPU (-1 = unpinned)");
+  app.add_option("--dma-latency", dma_latency_us,
+                 "Hold /dev/cpu_dma_latency at this many us while measuring, as robocutd "
+                 "(threads.cpu_dma_latency_us) and cyclictest do (-1 = do not hold)")
+      ->check(CLI::Range(-1, 1000000));
   app.add_flag("--json", json, "Print the result as one JSON object");
+  app.footer(
+      "Exit codes: 0 measured, 1 the real-time thread could not be started, 100-114 bad "
+      "arguments (the message says which).\nCompare with cyclictest: tools/bench-jitter.sh runs "
+      "both interleaved.");
   CLI11_PARSE(app, argc, argv);
+
+  std::unique_ptr<robocut::rt::CpuLatencyHold> hold;
+  if (dma_latency_us >= 0) {
+    hold = std::make_unique<robocut::rt::CpuLatencyHold>(dma_latency_us);
+    if (!hold->held())
+      std::cerr << "robocut-jitter: warning: /dev/cpu_dma_latency not held: " << hold->error()
+                << '\n';
+  }
+  const bool held = hold && hold->held();
 
   std::atomic<bool> stop{false};
   std::thread busy;
@@ -91,26 +112,29 @@ int main(int argc, char** argv) {
   const auto& h = stats.latency;
   auto us = [](std::int64_t ns) { return static_cast<double>(ns) / 1000.0; };
   if (json) {
-    nlohmann::json j{{"rate_hz", rate_hz},
-                     {"seconds", seconds},
-                     {"priority", priority},
-                     {"fifo", report.fifo},
-                     {"cpu", cpu},
-                     {"busy_cpu", busy_cpu},
-                     {"ticks", stats.ticks},
-                     {"overruns", stats.overruns},
-                     {"missed", stats.missed},
-                     {"min_us", us(h.min_ns())},
-                     {"mean_us", h.mean_ns() / 1000.0},
-                     {"p50_us", us(h.percentile_ns(0.5))},
-                     {"p99_us", us(h.percentile_ns(0.99))},
-                     {"p999_us", us(h.percentile_ns(0.999))},
-                     {"max_us", us(h.max_ns())}};
+    nlohmann::json j{
+        {"rate_hz", rate_hz},
+        {"seconds", seconds},
+        {"priority", priority},
+        {"fifo", report.fifo},
+        {"cpu", cpu},
+        {"busy_cpu", busy_cpu},
+        {"cpu_dma_latency_us", held ? nlohmann::json(dma_latency_us) : nlohmann::json(nullptr)},
+        {"ticks", stats.ticks},
+        {"overruns", stats.overruns},
+        {"missed", stats.missed},
+        {"min_us", us(h.min_ns())},
+        {"mean_us", h.mean_ns() / 1000.0},
+        {"p50_us", us(h.percentile_ns(0.5))},
+        {"p99_us", us(h.percentile_ns(0.99))},
+        {"p999_us", us(h.percentile_ns(0.999))},
+        {"max_us", us(h.max_ns())}};
     std::cout << j.dump() << '\n';
   } else {
-    std::printf("rate %.0f Hz, %llu wake-ups, SCHED_FIFO %s, busy load %s\n", rate_hz,
-                static_cast<unsigned long long>(stats.ticks), report.fifo ? "yes" : "no",
-                busy_cpu >= -1 ? "on" : "off");
+    std::printf("rate %.0f Hz, %llu wake-ups, SCHED_FIFO %s, busy load %s, cpu_dma_latency %s\n",
+                rate_hz, static_cast<unsigned long long>(stats.ticks), report.fifo ? "yes" : "no",
+                busy_cpu >= -1 ? "on" : "off",
+                held ? (std::to_string(dma_latency_us) + " us held").c_str() : "not held");
     std::printf("latency [us]: min %.1f  p50 %.1f  p99 %.1f  p99.9 %.1f  max %.1f\n",
                 us(h.min_ns()), us(h.percentile_ns(0.5)), us(h.percentile_ns(0.99)),
                 us(h.percentile_ns(0.999)), us(h.max_ns()));

@@ -245,7 +245,19 @@ Config read_all(const toml::table& root, const std::string& file) {
     read_thread(s.sub("rtde"), t.rtde);
     s.integer("learner_nice", t.learner_nice, 0, 19);
     s.integer("cpu_dma_latency_us", t.cpu_dma_latency_us, -1, 1000000);
+    s.integer("sensor_phase_us", t.sensor_phase_us, -1, 100000);
     s.finish();
+    // The offset is a point inside one sample period of the stream it locks to.
+    const double rate = c.sensor.transport == "can"         ? c.sensor.can.rate_hz
+                        : c.sensor.transport == "netft_udp" ? c.sensor.netft.rate_hz
+                                                            : 0.0;
+    if (t.sensor_phase_us >= 0 && rate > 0 && t.sensor_phase_us >= 1e6 / rate) {
+      errs.push_back(where_key(root, file, "threads.sensor_phase_us") +
+                     ": threads.sensor_phase_us = " + std::to_string(t.sensor_phase_us) +
+                     " is not inside one sample period of the sensor stream (" +
+                     fmt_num(1e6 / rate) + " us at " + fmt_num(rate) +
+                     " Hz): use less, or -1 for a free-running control timer");
+    }
   }
   {
     Section s = top.sub("telemetry");
@@ -426,7 +438,8 @@ std::string to_toml(const Config& c) {
                               {"sensor", thread(c.threads.sensor)},
                               {"rtde", thread(c.threads.rtde)},
                               {"learner_nice", c.threads.learner_nice},
-                              {"cpu_dma_latency_us", c.threads.cpu_dma_latency_us}}},
+                              {"cpu_dma_latency_us", c.threads.cpu_dma_latency_us},
+                              {"sensor_phase_us", c.threads.sensor_phase_us}}},
       {"telemetry", toml::table{{"enabled", c.telemetry.enabled},
                                 {"udp_host", c.telemetry.udp_host},
                                 {"udp_port", c.telemetry.udp_port},

@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <thread>
 #include <vector>
@@ -252,6 +253,42 @@ void Daemon::Impl::check_static_load_and_tare() {
     std::this_thread::sleep_for(std::chrono::milliseconds(2));
 }
 
+/// The control tick's timing: the period, and its phase lock to the F/T stream where the stream
+/// has one sample period to lock to (threads.sensor_phase_us; issue 16, item 11).
+ControlTiming Daemon::Impl::control_timing() const {
+  ControlTiming t;
+  t.period_ns = static_cast<common::TimeNs>(cfg.control.period_ms * 1e6);
+  if (cfg.threads.sensor_phase_us < 0) return t;
+  const auto off = [&](const std::string& why) {
+    spdlog::warn("threads.sensor_phase_us = {}: the control tick runs on a free-running timer: {}",
+                 cfg.threads.sensor_phase_us, why);
+    return t;
+  };
+  if (cfg.sensor.transport == "file") return off("a recorded sensor has no live stream to lock to");
+  if (cfg.sensor.transport == "netft_udp" && cfg.sensor.netft.mode == "buffered")
+    return off("in buffered RDT mode samples arrive in bursts, not one per sample period");
+  double rate = sensor->stats().rate_hz;  // measured at start-up, within sensor.rate_tolerance
+  if (!(rate > 0))
+    rate = cfg.sensor.transport == "can" ? cfg.sensor.can.rate_hz : cfg.sensor.netft.rate_hz;
+  const double per_tick = cfg.control.period_ms * 1e-3 * rate;
+  if (std::abs(per_tick - std::round(per_tick)) > 0.02 * per_tick || std::round(per_tick) < 1) {
+    char why[128];
+    std::snprintf(why, sizeof why,
+                  "control.period_ms = %g is not a whole number of sample periods at %.1f Hz",
+                  cfg.control.period_ms, rate);
+    return off(why);
+  }
+  t.phase_lock = true;
+  t.lock.stream_period_ns = static_cast<common::TimeNs>(1e9 / rate);
+  t.lock.offset_ns = static_cast<common::TimeNs>(cfg.threads.sensor_phase_us) * 1000;
+  // At most 2 % of a control period, a quarter sample period, per tick.
+  t.lock.max_step_ns = std::min(t.lock.stream_period_ns / 4, t.period_ns / 50);
+  t.lock.lock_window_ns = std::max<common::TimeNs>(t.lock.stream_period_ns / 8, 50'000);
+  spdlog::info("control tick phase-locked to the F/T stream: {} us after a sample ({:.1f} Hz)",
+               cfg.threads.sensor_phase_us, rate);
+  return t;
+}
+
 void Daemon::Impl::start_control() {
   io = std::make_unique<LiveIo>(robot->rtde(), *sensor, &sensor_orientation,
                                 cfg.control.stop_decel_mps2,
@@ -272,7 +309,7 @@ void Daemon::Impl::start_control() {
   spec.priority = cfg.threads.control.priority;
   spec.cpu = cfg.threads.control.cpu;
   spec.policy = rt::parse_rt_policy(cfg.threads.rt_policy);
-  control.start(*loop, spec, static_cast<common::TimeNs>(cfg.control.period_ms * 1e6));
+  control.start(*loop, spec, control_timing());
   if (!control.setup().warnings.empty()) {
     spdlog::warn(
         "control thread runs without full real-time set-up (threads.rt_policy = "

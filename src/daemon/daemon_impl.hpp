@@ -119,6 +119,7 @@ struct Daemon::Impl {
   void connect_sensor();
   void check_static_load_and_tare();
   void start_control();
+  [[nodiscard]] ControlTiming control_timing() const;
   void start();
   int run();
   void feed_watchdog();

@@ -61,10 +61,10 @@ void LiveIo::pause(const std::function<std::uint64_t()>& heartbeat) {
 }
 
 void ControlThread::start(ControlLoop& loop, const rt::RtThreadSpec& spec,
-                          common::TimeNs period_ns) {
+                          const ControlTiming& timing) {
   run_ = true;
   th_ = rt::start_rt_thread(
-      spec, [this, &loop, period_ns] { body(loop, period_ns); }, &report_);
+      spec, [this, &loop, timing] { body(loop, timing); }, &report_);
 }
 
 void ControlThread::stop() {
@@ -73,10 +73,11 @@ void ControlThread::stop() {
   if (th_.joinable()) th_.join();
 }
 
-void ControlThread::body(ControlLoop& loop, common::TimeNs period_ns) noexcept {
+void ControlThread::body(ControlLoop& loop, const ControlTiming& timing) noexcept {
   common::MonotonicClock c;
-  rt::PeriodicTimer timer(c, period_ns);
-  rt::LatencyHistogram ft_lat, tick_lat;
+  rt::PeriodicTimer timer(c, timing.period_ns);
+  rt::PhaseLock lock(timing.lock);
+  rt::LatencyHistogram ft_lat, tick_lat, sensor_age, robot_age;
   timer.start();
   // Every exit path commands a safe stop first (also when the loop is asked to end).
   struct Guard {
@@ -91,9 +92,14 @@ void ControlThread::body(ControlLoop& loop, common::TimeNs period_ns) noexcept {
     loop.rt_tick(now);
     tick_lat.add(c.now_ns() - now);
     const Status st = loop.status();
+    const auto age_ns = static_cast<common::TimeNs>(st.sensor_age_ms * 1e6);
     if (st.sensor_age_ms >= 0) {
-      ft_lat.add(c.now_ns() - (now - static_cast<common::TimeNs>(st.sensor_age_ms * 1e6)));
+      ft_lat.add(c.now_ns() - (now - age_ns));
+      sensor_age.add(age_ns);
     }
+    if (st.robot_age_ms >= 0) robot_age.add(static_cast<common::TimeNs>(st.robot_age_ms * 1e6));
+    // Phase-lock the next wake-up to the sensor stream: `offset` after a sample.
+    if (timing.phase_lock) timer.rt_shift(lock.rt_update(st.sensor_age_ms >= 0 ? age_ns : -1));
     if (++n % 50 == 0) {
       const auto& ts = timer.stats();
       LoopStats ls;
@@ -110,6 +116,17 @@ void ControlThread::body(ControlLoop& loop, common::TimeNs period_ns) noexcept {
       ls.ft_to_cmd_p99_us = static_cast<double>(ft_lat.percentile_ns(0.99)) * 1e-3;
       ls.ft_to_cmd_max_us = static_cast<double>(ft_lat.max_ns()) * 1e-3;
       ls.ft_to_cmd_count = ft_lat.count();
+      const auto ms = [](common::TimeNs ns) { return static_cast<double>(ns) * 1e-6; };
+      ls.sensor_age_p50_ms = ms(sensor_age.percentile_ns(0.5));
+      ls.sensor_age_p99_ms = ms(sensor_age.percentile_ns(0.99));
+      ls.sensor_age_max_ms = ms(sensor_age.max_ns());
+      ls.robot_age_p50_ms = ms(robot_age.percentile_ns(0.5));
+      ls.robot_age_p99_ms = ms(robot_age.percentile_ns(0.99));
+      ls.robot_age_max_ms = ms(robot_age.max_ns());
+      ls.phase_lock = timing.phase_lock;
+      ls.phase_locked = timing.phase_lock && lock.locked();
+      ls.phase_error_us = static_cast<double>(lock.error_ns()) * 1e-3;
+      ls.phase_adjustments = lock.adjustments();
       stats_.write(ls);
     }
   }

@@ -20,6 +20,7 @@
 #include "robocut/ft/gravity.hpp"
 #include "robocut/ft/wrench_source.hpp"
 #include "robocut/rt/latest_slot.hpp"
+#include "robocut/rt/phase_lock.hpp"
 #include "robocut/rt/rt_thread.hpp"
 #include "robocut/ur/command_map.hpp"
 #include "robocut/ur/rtde_client.hpp"
@@ -63,6 +64,21 @@ struct LoopStats {
   double tick_p50_us = 0, tick_p99_us = 0, tick_max_us = 0;  ///< rt_tick's own run time
   double ft_to_cmd_p50_us = 0, ft_to_cmd_p99_us = 0, ft_to_cmd_max_us = 0;
   std::uint64_t ft_to_cmd_count = 0;
+  /// The data ages each tick saw [ms] (the margin to safety.*_max_age_ms; issue 16, item 9).
+  double sensor_age_p50_ms = 0, sensor_age_p99_ms = 0, sensor_age_max_ms = 0;
+  double robot_age_p50_ms = 0, robot_age_p99_ms = 0, robot_age_max_ms = 0;
+  bool phase_lock = false;    ///< the tick is phase-locked to the sensor stream
+  bool phase_locked = false;  ///< ... and wakes within the lock window of its offset
+  double phase_error_us = 0;  ///< last wrapped error (age at wake-up minus the offset)
+  std::uint64_t phase_adjustments = 0;
+};
+
+/// When the control thread ticks: every `period_ns`, and (phase_lock) `lock.offset_ns` after an
+/// F/T sample of a stream with period `lock.stream_period_ns` (rt::PhaseLock).
+struct ControlTiming {
+  common::TimeNs period_ns = 10'000'000;
+  bool phase_lock = false;
+  rt::PhaseLockConfig lock;
 };
 
 class ControlThread {
@@ -72,9 +88,9 @@ class ControlThread {
   ControlThread(const ControlThread&) = delete;
   ControlThread& operator=(const ControlThread&) = delete;
 
-  /// Start ticking `loop` every `period_ns` on a thread set up by `spec`. Throws RealtimeError
+  /// Start ticking `loop` as `timing` says on a thread set up by `spec`. Throws RealtimeError
   /// under threads.rt_policy = "enforce" when the set-up fails.
-  void start(ControlLoop& loop, const rt::RtThreadSpec& spec, common::TimeNs period_ns);
+  void start(ControlLoop& loop, const rt::RtThreadSpec& spec, const ControlTiming& timing);
   /// End the thread (its last act is a safe stop). Idempotent.
   void stop();
   [[nodiscard]] bool running() const noexcept { return run_.load(); }
@@ -94,7 +110,7 @@ class ControlThread {
   [[nodiscard]] const rt::RtSetupReport& setup() const noexcept { return report_; }
 
  private:
-  void body(ControlLoop& loop, common::TimeNs period_ns) noexcept;
+  void body(ControlLoop& loop, const ControlTiming& timing) noexcept;
   std::thread th_;
   std::atomic<bool> run_{false};
   std::atomic<bool> hold_{false};

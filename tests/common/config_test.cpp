@@ -156,3 +156,22 @@ TEST(Config, TelemetryNeedsAnIpv4AddressAndAPortAndRateInRange) {
   EXPECT_TRUE(c.telemetry.enabled);
   EXPECT_EQ(c.telemetry.udp_port, 9870);
 }
+
+TEST(Config, TheSensorPhaseOffsetMustLieInsideOneSamplePeriodOfTheStream) {
+  EXPECT_EQ(parse_config("", "t.toml").threads.sensor_phase_us, 100);
+  // 1 kHz RDT: 1000 us per sample.
+  EXPECT_THAT(error_of("[threads]\nsensor_phase_us = 1000\n"),
+              HasSubstr("t.toml:2: threads.sensor_phase_us = 1000 is not inside one sample period "
+                        "of the sensor stream (1000 us at 1000 Hz)"));
+  EXPECT_EQ(error_of("[threads]\nsensor_phase_us = 999\n"), "");
+  EXPECT_THAT(error_of("[sensor]\ntransport = \"can\"\n[sensor.can]\nrate_hz = 2000\n"
+                       "[threads]\nsensor_phase_us = 600\n"),
+              HasSubstr("(500 us at 2000 Hz)"));
+  EXPECT_EQ(parse_config("[threads]\nsensor_phase_us = -1\n", "t.toml").threads.sensor_phase_us,
+            -1);
+  EXPECT_THAT(error_of("[threads]\nsensor_phase_us = -2\n"), HasSubstr("[-1, 100000]"));
+  // A recorded sensor has no stream period: any offset passes (the daemon runs the timer free).
+  EXPECT_EQ(error_of("[sensor]\ntransport = \"file\"\n[sensor.file]\npath = \"x.csv\"\n"
+                     "[threads]\nsensor_phase_us = 5000\n"),
+            "");
+}

@@ -778,3 +778,32 @@ TEST(Daemon, TelemetryStreamsTheStatusAsJsonDatagramsThatDecode) {
   EXPECT_GE(t["sent"].get<std::uint64_t>(), 20U);
   EXPECT_EQ(t["target"], "127.0.0.1:" + std::to_string(port));
 }
+
+TEST(Daemon, TheControlTickPhaseLocksToTheSensorStreamUnlessTurnedOff) {
+  // Issue 16, item 11: the tick wakes threads.sensor_phase_us after an F/T sample instead of
+  // wherever its free-running timer falls in the sample period.
+  {
+    SimDaemon d("phase", "cucumber");
+    ApiClient c(d.socket());
+    ASSERT_TRUE(wait_until(
+        [&] {
+          return c.request({{"cmd", "status"}})["result"]["loop"]["sensor_phase"]["locked"] == true;
+        },
+        60))
+        << c.request({{"cmd", "status"}})["result"]["loop"].dump();
+    const json ph = c.request({{"cmd", "status"}})["result"]["loop"]["sensor_phase"];
+    EXPECT_EQ(ph["lock"], true);
+    EXPECT_EQ(ph["offset_us"], 100);
+    EXPECT_LT(std::abs(ph["error_us"].get<double>()), 500.0);  // within half a sample period
+  }
+  {
+    SimDaemon d("phasefree", "cucumber", "", "", "", {{"sensor_phase_us", "-1"}});
+    ApiClient c(d.socket());
+    let_ticks_pass(c, 100);
+    const json ph = c.request({{"cmd", "status"}})["result"]["loop"]["sensor_phase"];
+    EXPECT_EQ(ph["lock"], false) << ph.dump();
+    EXPECT_EQ(ph["locked"], false);
+    EXPECT_EQ(ph["offset_us"], nullptr);
+    EXPECT_EQ(ph["adjustments"], 0);
+  }
+}

@@ -141,6 +141,9 @@ struct ThreadsConfig {
   int learner_nice = 10;  ///< 0..19
   /// Wake-up latency bound held on /dev/cpu_dma_latency while the daemon runs [us]; -1: none.
   int cpu_dma_latency_us = 0;
+  /// The control tick wakes this long after an F/T sample: its timer phase-locks to the sensor
+  /// stream (rt::PhaseLock) [us]; -1: a free-running timer.
+  int sensor_phase_us = 100;
 };
 
 struct PathsConfig {

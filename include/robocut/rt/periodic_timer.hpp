@@ -64,6 +64,10 @@ class PeriodicTimer {
     return info;
   }
 
+  /// Move the time line by `delta_ns` (negative = earlier) from the next deadline on: a phase
+  /// correction (PhaseLock). The caller bounds it; a shift into the past is an overrun as usual.
+  void rt_shift(common::TimeNs delta_ns) noexcept { next_ns_ += delta_ns; }
+
   [[nodiscard]] const TimerStats& stats() const noexcept { return stats_; }
   void reset_stats() noexcept { stats_ = TimerStats{}; }
   [[nodiscard]] common::TimeNs period_ns() const noexcept { return period_ns_; }
