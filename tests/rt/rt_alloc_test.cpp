@@ -9,6 +9,7 @@
 #include "robocut/log/session_recorder.hpp"
 #include "robocut/rt/latest_slot.hpp"
 #include "robocut/rt/periodic_timer.hpp"
+#include "robocut/rt/phase_lock.hpp"
 #include "robocut/rt/spsc_ring.hpp"
 
 using robocut::test::RtSection;
@@ -71,4 +72,26 @@ TEST(RtAlloc, RecorderPushDoesNotAllocate) {
   const auto st = rec.stop();
   EXPECT_EQ(ok, 32);
   EXPECT_EQ(st.rows_written, 32U);
+}
+
+TEST(RtAlloc, ThePhaseLockAndATimerShiftDoNotAllocate) {
+  robocut::common::VirtualClock clock;
+  robocut::rt::PeriodicTimer timer(clock, 10'000'000);
+  robocut::rt::PhaseLock lock;
+  timer.start();
+  std::uint64_t locked = 0;
+  {
+    RtSection rt;
+    for (int i = 0; i < 1000; ++i) {
+      timer.rt_wait_next();
+      // Ages cycling through the sample period, a stale one and none: every branch.
+      const std::int64_t age = i % 50 == 0 ? -1 : i % 37 == 0 ? 9'000'000 : (i * 7919) % 1'000'000;
+      timer.rt_shift(lock.rt_update(age));
+      locked += lock.locked() ? 1 : 0;
+      (void)lock.median_abs_error_ns();
+    }
+  }
+  EXPECT_GT(lock.adjustments(), 0U);
+  EXPECT_GT(lock.ignored(), 0U);
+  EXPECT_LE(locked, 1000U);
 }
