@@ -16,6 +16,11 @@ option(ROBOCUT_BUILD_TESTS "Build the tests" ON)
 option(ROBOCUT_BUILD_BENCHMARKS "Build the benchmarks" ON)
 option(ROBOCUT_RTSAN_TESTS "Link the RTSan runtime into the real-time allocation tests" ON)
 option(ROBOCUT_FUZZ "Build libFuzzer targets (needs clang: CXX=clang++-19)" OFF)
+# The CPU the binaries are built for. Empty: the compiler's portable x86-64 baseline (SSE2; the
+# Debian package). "x86-64-v3" (AVX2, FMA; any robot PC since about 2015) makes the PPO update
+# about 1.8x faster (docs/learning.md); such binaries die with SIGILL on an older CPU: check the
+# target with `/lib64/ld-linux-x86-64.so.2 --help | grep x86-64-v3` ("supported").
+set(ROBOCUT_ARCH "" CACHE STRING "-march for every target (e.g. x86-64-v3); empty = portable baseline")
 
 # Every executable lands in build/bin/.
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
@@ -42,6 +47,12 @@ target_compile_options(robocut_flags INTERFACE -Wall -Wextra -Wpedantic -Wshadow
   -Wno-sign-conversion)
 if(ROBOCUT_STRICT)
   target_compile_options(robocut_flags INTERFACE -Werror)
+endif()
+if(ROBOCUT_ARCH)
+  # Every translation unit alike (not only robocut_flags' users): Eigen's alignment and
+  # vectorisation depend on it, and objects built for two CPUs must not meet in one binary.
+  string(APPEND CMAKE_CXX_FLAGS " -march=${ROBOCUT_ARCH}")
+  message(STATUS "robocut: built for -march=${ROBOCUT_ARCH} (not portable to older CPUs)")
 endif()
 if(ROBOCUT_SANITIZE)
   target_compile_options(robocut_flags INTERFACE -fsanitize=${ROBOCUT_SANITIZE} -fno-omit-frame-pointer

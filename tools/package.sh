@@ -81,7 +81,7 @@ trap cleanup EXIT
 step "dpkg -i"
 dpkg -i "${debs[@]}" > "$work/dpkg-i.log" 2>&1 || { cat "$work/dpkg-i.log"; fail "dpkg -i"; }
 we_installed=1
-cat "$work/dpkg-i.log" | grep "^robocut:" || true
+grep -A2 "^robocut: installed" "$work/dpkg-i.log" || true  # postinst's three-line hint
 dpkg -L robocut robocut-dev | sort -u > "$work/files"
 grep -q "^/usr/bin/robocutd$" "$work/files" || fail "/usr/bin/robocutd is not in the package"
 

@@ -25,10 +25,13 @@ def fail(msg):
     sys.exit(1)
 
 
-def expand(group, cache={}):
+_GROUPS = {}  # group -> its system calls, filled by expand()
+
+
+def expand(group):
     """The system calls of a systemd syscall group (nested groups expanded)."""
-    if group in cache:
-        return cache[group]
+    if group in _GROUPS:
+        return _GROUPS[group]
     out = subprocess.run(["systemd-analyze", "syscall-filter", group], capture_output=True,
                          text=True, check=True).stdout
     calls = set()
@@ -37,7 +40,7 @@ def expand(group, cache={}):
         if not item or item.startswith("#"):
             continue
         calls |= expand(item) if item.startswith("@") else {item}
-    cache[group] = calls
+    _GROUPS[group] = calls
     return calls
 
 
