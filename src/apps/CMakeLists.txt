@@ -28,7 +28,7 @@ robocut_app(robocutctl SOURCES robocutctl_main.cpp
 robocut_app(robocut-replay SOURCES replay_main.cpp
   DEPS robocut::replay robocut::learn CLI11::CLI11 nlohmann_json::nlohmann_json)
 target_compile_definitions(robocut-replay PRIVATE ROBOCUT_FIRMWARE_DIR="${ROBOCUT_FIRMWARE_DIR}")
-robocut_app(robocut-eval SOURCES eval_main.cpp
+robocut_app(robocut-eval SOURCES eval_main.cpp eval_report.cpp
   DEPS robocut::eval CLI11::CLI11 nlohmann_json::nlohmann_json)
 target_compile_definitions(robocut-eval PRIVATE ROBOCUT_TOOLS_DIR="${PROJECT_SOURCE_DIR}/tools"
   ROBOCUT_INSTALLED_TOOLS_DIR="${CMAKE_INSTALL_FULL_DATADIR}/robocut/tools")
