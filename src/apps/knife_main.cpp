@@ -4,6 +4,8 @@
 
 #include <unistd.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <iostream>
 #include <sstream>
@@ -112,13 +114,16 @@ int main(int argc, char** argv) {
   auto* exp = app.add_subcommand("experiment",
                                  "The paper's knife experiments and the 1001 hold-out splits");
   eval::ExperimentOptions eo;
-  bool x_json = false, x_no_holdout = false;
+  bool x_json = false, x_no_holdout = false, x_no_descent = false;
   std::string x_data;
   exp->add_option("--reps", eo.reps, "Trials per food and parameter set (paper: 5)")
       ->capture_default_str();
   exp->add_option("--seed", eo.seed, "Seed")->capture_default_str();
   exp->add_option("--data", x_data, "Use this dataset instead of collecting one");
   exp->add_flag("--no-holdout", x_no_holdout, "Skip the 1001 hold-out splits");
+  exp->add_flag("--no-descent", x_no_descent,
+                "Only the paper's features: skip (2)-(4) with the knife's descent as a third "
+                "feature per trial");
   exp->add_flag("--json", x_json, "Print the results as one JSON object");
 
   try {
@@ -156,6 +161,7 @@ int main(int argc, char** argv) {
       x_data = "";
       (void)d;
       eo.holdout = !x_no_holdout;
+      eo.descent = !x_no_descent;
       const auto r = eval::run_experiment(rows, eo, [&](const std::string& s) {
         if (x_json) return;
         if (isatty(fileno(stderr)) != 0) {
@@ -189,6 +195,17 @@ int main(int argc, char** argv) {
                        {"worst", r.holdout.worst},
                        {"worst_split", r.holdout.worst_split},
                        {"hardest_foods", hard}};
+      if (r.descent) {
+        j["descent"] = {{"pair_accuracy", r.pair_descent_accuracy},
+                        {"unseen_split_accuracy", r.unseen_split_descent_accuracy},
+                        {"holdout4",
+                         {{"splits", r.holdout_descent.splits},
+                          {"mean", r.holdout_descent.mean},
+                          {"worst", r.holdout_descent.worst},
+                          {"worst_split", r.holdout_descent.worst_split}}}};
+      } else {
+        j["descent"] = nullptr;
+      }
       j["trials"] = r.trials;
       if (x_json) {
         std::cout << j.dump(2) << '\n';
@@ -224,14 +241,35 @@ int main(int argc, char** argv) {
                       pct(f.error_rate).c_str(), f.mean_margin, f.min_margin);
         }
       }
+      if (r.descent) {
+        std::printf(
+            "\nWith the knife's descent as a third feature per trial (not in the paper; "
+            "--no-descent skips):\n(2) the pair: accuracy %s\n(3) unseen %s: accuracy %s\n",
+            pct(r.pair_descent_accuracy).c_str(), uf.c_str(),
+            pct(r.unseen_split_descent_accuracy).c_str());
+        if (eo.holdout) {
+          std::string ws;
+          for (const auto& f : r.holdout_descent.worst_split) ws += (ws.empty() ? "" : ", ") + f;
+          std::printf("(4) %d hold-out splits: mean accuracy %s, worst %s (held out: %s)\n",
+                      r.holdout_descent.splits, pct(r.holdout_descent.mean).c_str(),
+                      pct(r.holdout_descent.worst).c_str(), ws.c_str());
+        }
+      }
       return kExitOk;
     }
     if (*exp) {
       const auto d = knife::Dataset::load(x_data);
       eo.holdout = !x_no_holdout;
+      // A dataset recorded before the descent feature has none: the paper's features only.
+      eo.descent = !x_no_descent && std::all_of(d.rows.begin(), d.rows.end(), [](const auto& row) {
+        return std::isfinite(row.descent_mm);
+      });
       const auto r = eval::run_experiment(d.rows, eo);
       json j{{"pair_accuracy", r.pair_accuracy},
-             {"unseen_split_accuracy", r.unseen_split_accuracy}};
+             {"unseen_split_accuracy", r.unseen_split_accuracy},
+             {"pair_descent_accuracy", r.descent ? json(r.pair_descent_accuracy) : json(nullptr)},
+             {"unseen_split_descent_accuracy",
+              r.descent ? json(r.unseen_split_descent_accuracy) : json(nullptr)}};
       std::cout << j.dump(2) << '\n';
       return kExitOk;
     }

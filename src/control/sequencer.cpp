@@ -249,6 +249,7 @@ SequencerOutput Sequencer::rt_tick(const SequencerInput& in) noexcept {
       out.cmd.accel = cfg_.move_accel_mps2;
       trial_.fx[static_cast<std::size_t>(trial_.samples)] = in.fx_n;
       trial_.fz[static_cast<std::size_t>(trial_.samples)] = in.fz_n;
+      trial_.z[static_cast<std::size_t>(trial_.samples)] = in.tcp_m[2];
       if (++trial_.samples >= trial_target_) {
         out.trial_finished = true;
         out.cmd = stop_cmd();

@@ -44,10 +44,11 @@ class LoopKnifeMotion final : public knife::KnifeMotion {
     l_.motion(job_, r, 60);
   }
   void trial_cut(double fz_n, double vs_cm_s, int samples, std::vector<double>& fx,
-                 std::vector<double>& fz) override {
+                 std::vector<double>& fz, std::vector<double>& z) override {
     const TrialRecord t = l_.trial(job_, fz_n, vs_cm_s, samples);
     fx.assign(t.result.fx.begin(), t.result.fx.begin() + t.result.samples);
     fz.assign(t.result.fz.begin(), t.result.fz.begin() + t.result.samples);
+    z.assign(t.result.z.begin(), t.result.z.begin() + t.result.samples);
   }
 
  private:
@@ -235,6 +236,7 @@ LearnerResult Learner::select_knife(const LearnerJob& lj) {
       r.vs_cm_s = t.set.vs_cm_s;
       r.fx_mean_n = t.features.fx_n;
       r.fz_mean_n = t.features.fz_n;
+      r.descent_mm = t.features.descent_mm;
       rows.push_back(r);
     }
     fs::create_directories(ctx_.cfg.paths.model_dir);

@@ -45,7 +45,8 @@ TrialFeatures run_trial(sim::Lockstep& ls, const std::string& food, const TrialC
   const auto r = ls.run_trial(s);
   const std::vector<double> fx(r.fx.begin(), r.fx.begin() + r.samples);
   const std::vector<double> fz(r.fz.begin(), r.fz.begin() + r.samples);
-  return trial_features(fx, fz, spec);
+  const std::vector<double> z(r.z.begin(), r.z.begin() + r.samples);
+  return trial_features(fx, fz, z, spec);
 }
 
 std::vector<TrialRow> collect(sim::Lockstep& ls, const sim::FoodLibrary& foods,
@@ -65,8 +66,8 @@ std::vector<TrialRow> collect(sim::Lockstep& ls, const sim::FoodLibrary& foods,
           seed * 1000003ULL + fi * 1009ULL + static_cast<std::uint64_t>(rep);
       for (std::size_t t = 0; t < sets.size(); ++t) {
         const auto f = run_trial(ls, id, sets[t], sample_seed, static_cast<int>(t) + 1, spec);
-        rows.push_back(
-            {id, label, rep, sample_seed, sets[t].fz_n, sets[t].vs_cm_s, f.fx_n, f.fz_n});
+        rows.push_back({id, label, rep, sample_seed, sets[t].fz_n, sets[t].vs_cm_s, f.fx_n, f.fz_n,
+                        f.descent_mm});
         if (progress) progress(++done, total);
       }
     }
@@ -109,6 +110,91 @@ std::vector<Sample> of_foods(const std::vector<Sample>& s, const std::set<std::s
 
 }  // namespace
 
+namespace {
+
+/// (4): every way of holding out 4 of the foods in `all`, trained on the others with `spec`.
+HoldoutResult holdout_splits(const std::vector<Sample>& all, const FeatureSpec& spec,
+                             const ExperimentOptions& opt,
+                             const std::function<void(const std::string&)>& say) {
+  HoldoutResult h;
+
+  std::vector<std::string> foods;
+  std::map<std::string, std::string> label;
+  for (const auto& s : all) {
+    if (label.count(s.food) == 0) foods.push_back(s.food);
+    label[s.food] = label_name(s.y);
+  }
+  const int n = static_cast<int>(foods.size());
+  if (n < 5)
+    throw UsageError("holding out 4 foods needs at least 5 foods, the dataset has " +
+                     std::to_string(n));
+  std::map<std::string, FoodHoldoutStat> st;
+  for (const auto& f : foods) st[f] = {f, label[f], 0, 0, 0, 1e300};
+  std::map<std::string, int> wrong, count;
+  std::map<std::string, double> margin_sum;
+  double sum = 0;
+  int splits = 0;
+  for (int a = 0; a < n; ++a)
+    for (int b = a + 1; b < n; ++b)
+      for (int c = b + 1; c < n; ++c)
+        for (int e = c + 1; e < n; ++e) {
+          const std::set<std::string> out{
+              foods[static_cast<std::size_t>(a)], foods[static_cast<std::size_t>(b)],
+              foods[static_cast<std::size_t>(c)], foods[static_cast<std::size_t>(e)]};
+          const auto tr = of_foods(all, out, false);
+          const auto te = of_foods(all, out, true);
+          int pos = 0;
+          for (const auto& s : tr) pos += s.y > 0 ? 1 : 0;
+          double acc;
+          if (pos == 0 || pos == static_cast<int>(tr.size())) {
+            // Training foods of one class only: the only possible classifier says that class.
+            int ok = 0;
+            for (const auto& s : te) ok += (s.y == tr.front().y) ? 1 : 0;
+            acc = static_cast<double>(ok) / static_cast<double>(te.size());
+            for (const auto& s : te) {
+              ++count[s.food];
+              if (s.y != tr.front().y) ++wrong[s.food];
+            }
+          } else {
+            const auto m = train_model(tr, spec, opt.holdout_grid);
+            int ok = 0;
+            for (const auto& s : te) {
+              const auto p = m.predict(s.x);
+              ok += p.y == s.y ? 1 : 0;
+              ++count[s.food];
+              if (p.y != s.y) ++wrong[s.food];
+              const double mg = s.y * p.decision;
+              margin_sum[s.food] += mg;
+              st[s.food].min_margin = std::min(st[s.food].min_margin, mg);
+            }
+            acc = static_cast<double>(ok) / static_cast<double>(te.size());
+          }
+          for (const auto& f : out) ++st[f].held_out;
+          sum += acc;
+          ++splits;
+          if (acc < h.worst) {
+            h.worst = acc;
+            h.worst_split.assign(out.begin(), out.end());
+          }
+          if (splits % 100 == 0) say("hold-out: " + std::to_string(splits) + " splits done");
+        }
+  h.splits = splits;
+  h.mean = sum / splits;
+  for (auto& [f, s] : st) {
+    s.error_rate = count[f] ? static_cast<double>(wrong[f]) / count[f] : 0;
+    s.mean_margin = count[f] ? margin_sum[f] / count[f] : 0;
+    if (s.min_margin > 1e299) s.min_margin = 0;
+    h.foods.push_back(s);
+  }
+  std::sort(h.foods.begin(), h.foods.end(), [](const auto& x, const auto& y) {
+    return x.error_rate != y.error_rate ? x.error_rate > y.error_rate
+                                        : x.mean_margin < y.mean_margin;
+  });
+  return h;
+}
+
+}  // namespace
+
 ExperimentResult run_experiment(const std::vector<TrialRow>& rows, const ExperimentOptions& opt,
                                 const std::function<void(const std::string&)>& progress) {
   ExperimentResult res;
@@ -135,12 +221,13 @@ ExperimentResult run_experiment(const std::vector<TrialRow>& rows, const Experim
   FeatureSpec pair;
   pair.trials = {{-5.0, 0.0}, {-10.0, 0.5}};
   const auto all = d.samples(pair);
-  {
+  const auto split_accuracy = [&](const std::vector<Sample>& samples, const FeatureSpec& spec) {
     std::vector<Sample> tr, va;
-    stratified_split(all, opt.train_fraction, opt.seed, tr, va);
-    res.pair_accuracy = accuracy(train_model(tr, pair, opt.grid), va);
-    say("pair done");
-  }
+    stratified_split(samples, opt.train_fraction, opt.seed, tr, va);
+    return accuracy(train_model(tr, spec, opt.grid), va);
+  };
+  res.pair_accuracy = split_accuracy(all, pair);
+  say("pair done");
 
   // (3) unseen foods: train on the others, test on these.
   std::set<std::string> unseen(opt.unseen.begin(), opt.unseen.end());
@@ -152,82 +239,24 @@ ExperimentResult run_experiment(const std::vector<TrialRow>& rows, const Experim
     res.unseen_split_accuracy = accuracy(train_model(tr, pair, opt.grid), te);
     say("unseen split done");
   }
-
-  // (4) every way of holding out 4 foods.
-  if (opt.holdout) {
-    std::vector<std::string> foods;
-    std::map<std::string, std::string> label;
-    for (const auto& s : all) {
-      if (label.count(s.food) == 0) foods.push_back(s.food);
-      label[s.food] = label_name(s.y);
-    }
-    const int n = static_cast<int>(foods.size());
-    if (n < 5)
-      throw UsageError("holding out 4 foods needs at least 5 foods, the dataset has " +
-                       std::to_string(n));
-    std::map<std::string, FoodHoldoutStat> st;
-    for (const auto& f : foods) st[f] = {f, label[f], 0, 0, 0, 1e300};
-    std::map<std::string, int> wrong, count;
-    std::map<std::string, double> margin_sum;
-    double sum = 0;
-    int splits = 0;
-    for (int a = 0; a < n; ++a)
-      for (int b = a + 1; b < n; ++b)
-        for (int c = b + 1; c < n; ++c)
-          for (int e = c + 1; e < n; ++e) {
-            const std::set<std::string> out{
-                foods[static_cast<std::size_t>(a)], foods[static_cast<std::size_t>(b)],
-                foods[static_cast<std::size_t>(c)], foods[static_cast<std::size_t>(e)]};
-            const auto tr = of_foods(all, out, false);
-            const auto te = of_foods(all, out, true);
-            int pos = 0;
-            for (const auto& s : tr) pos += s.y > 0 ? 1 : 0;
-            double acc;
-            if (pos == 0 || pos == static_cast<int>(tr.size())) {
-              // Training foods of one class only: the only possible classifier says that class.
-              int ok = 0;
-              for (const auto& s : te) ok += (s.y == tr.front().y) ? 1 : 0;
-              acc = static_cast<double>(ok) / static_cast<double>(te.size());
-              for (const auto& s : te) {
-                ++count[s.food];
-                if (s.y != tr.front().y) ++wrong[s.food];
-              }
-            } else {
-              const auto m = train_model(tr, pair, opt.holdout_grid);
-              int ok = 0;
-              for (const auto& s : te) {
-                const auto p = m.predict(s.x);
-                ok += p.y == s.y ? 1 : 0;
-                ++count[s.food];
-                if (p.y != s.y) ++wrong[s.food];
-                const double mg = s.y * p.decision;
-                margin_sum[s.food] += mg;
-                st[s.food].min_margin = std::min(st[s.food].min_margin, mg);
-              }
-              acc = static_cast<double>(ok) / static_cast<double>(te.size());
-            }
-            for (const auto& f : out) ++st[f].held_out;
-            sum += acc;
-            ++splits;
-            if (acc < res.holdout.worst) {
-              res.holdout.worst = acc;
-              res.holdout.worst_split.assign(out.begin(), out.end());
-            }
-            if (splits % 100 == 0) say("hold-out: " + std::to_string(splits) + " splits done");
-          }
-    res.holdout.splits = splits;
-    res.holdout.mean = sum / splits;
-    for (auto& [f, s] : st) {
-      s.error_rate = count[f] ? static_cast<double>(wrong[f]) / count[f] : 0;
-      s.mean_margin = count[f] ? margin_sum[f] / count[f] : 0;
-      if (s.min_margin > 1e299) s.min_margin = 0;
-      res.holdout.foods.push_back(s);
-    }
-    std::sort(res.holdout.foods.begin(), res.holdout.foods.end(), [](const auto& x, const auto& y) {
-      return x.error_rate != y.error_rate ? x.error_rate > y.error_rate
-                                          : x.mean_margin < y.mean_margin;
-    });
+  // (2)-(4) again with the descent as a third feature per trial.
+  FeatureSpec pair_d = pair;
+  pair_d.descent = true;
+  std::vector<Sample> all_d;
+  if (opt.descent) {
+    all_d = d.samples(pair_d);  // throws naming a row recorded without the descent
+    res.descent = true;
+    res.pair_descent_accuracy = split_accuracy(all_d, pair_d);
+    res.unseen_split_descent_accuracy =
+        accuracy(train_model(of_foods(all_d, unseen, false), pair_d, opt.grid),
+                 of_foods(all_d, unseen, true));
+    say("pair and unseen split with the descent done");
   }
+  if (opt.holdout) {
+    res.holdout = holdout_splits(all, pair, opt, say);
+    if (opt.descent) res.holdout_descent = holdout_splits(all_d, pair_d, opt, say);
+  }
+
   return res;
 }
 

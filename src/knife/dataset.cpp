@@ -20,10 +20,22 @@ std::string fmt(double v) {
   return std::string(buf, r.ptr);
 }
 
-std::string row_text(const TrialRow& r) {
-  return r.food + "," + r.label + "," + std::to_string(r.rep) + "," + std::to_string(r.seed) + "," +
-         fmt(r.fz_n) + "," + fmt(r.vs_cm_s) + "," + fmt(r.fx_mean_n) + "," + fmt(r.fz_mean_n) +
-         "\n";
+/// One CSV line; `v1`: without the descent column (appending to an older dataset).
+std::string row_text(const TrialRow& r, bool v1 = false) {
+  std::string t = r.food + "," + r.label + "," + std::to_string(r.rep) + "," +
+                  std::to_string(r.seed) + "," + fmt(r.fz_n) + "," + fmt(r.vs_cm_s) + "," +
+                  fmt(r.fx_mean_n) + "," + fmt(r.fz_mean_n);
+  if (!v1) t += "," + (std::isfinite(r.descent_mm) ? fmt(r.descent_mm) : std::string());
+  return t + "\n";
+}
+
+/// The header line of an existing dataset ("" if it cannot be read).
+std::string header_of(const std::string& path) {
+  std::ifstream in(path);
+  std::string line;
+  std::getline(in, line);
+  if (!line.empty() && line.back() == '\r') line.pop_back();
+  return line;
 }
 
 bool near(double a, double b) { return std::abs(a - b) < 1e-9; }
@@ -49,9 +61,12 @@ Dataset Dataset::load(const std::string& path) {
                       "'");
   ++n;
   if (!line.empty() && line.back() == '\r') line.pop_back();
-  if (line != kDatasetHeader) {
-    throw FormatError(path + ":1: header '" + line + "' differs from '" + kDatasetHeader + "'");
+  const bool v1 = line == kDatasetHeaderV1;
+  if (line != kDatasetHeader && !v1) {
+    throw FormatError(path + ":1: header '" + line + "' differs from '" + kDatasetHeader +
+                      "' (or the older '" + kDatasetHeaderV1 + "')");
   }
+  const std::size_t cols = v1 ? 8 : 9;
   while (std::getline(in, line)) {
     ++n;
     if (!line.empty() && line.back() == '\r') line.pop_back();
@@ -61,9 +76,10 @@ Dataset Dataset::load(const std::string& path) {
     std::string cell;
     while (std::getline(ss, cell, ',')) f.push_back(cell);
     if (!line.empty() && line.back() == ',') f.push_back("");
-    if (f.size() != 8) {
+    if (f.size() != cols) {
       throw FormatError(path + ":" + std::to_string(n) + ": " + std::to_string(f.size()) +
-                        " columns, expected 8 (" + kDatasetHeader + ")");
+                        " columns, expected " + std::to_string(cols) + " (" +
+                        (v1 ? kDatasetHeaderV1 : kDatasetHeader) + ")");
     }
     TrialRow r;
     r.food = f[0];
@@ -90,6 +106,7 @@ Dataset Dataset::load(const std::string& path) {
     num(f[5], "vs_cm_s", r.vs_cm_s);
     num(f[6], "fx_mean_n", r.fx_mean_n);
     num(f[7], "fz_mean_n", r.fz_mean_n);
+    if (!v1 && !f[8].empty()) num(f[8], "descent_mm", r.descent_mm);
     if (r.food.empty()) throw FormatError(path + ":" + std::to_string(n) + ": empty food");
     d.rows.push_back(r);
   }
@@ -106,10 +123,12 @@ void Dataset::append(const std::string& path, const std::vector<TrialRow>& rows)
   struct stat st {};
   const bool exists = ::stat(path.c_str(), &st) == 0 && st.st_size > 0;
   if (exists) (void)Dataset::load(path);  // refuse to append to a file that is not a dataset
+  // An older dataset keeps its columns: its rows go on without the descent.
+  const bool v1 = exists && header_of(path) == kDatasetHeaderV1;
   std::ofstream out(path, std::ios::app);
   if (!out) throw IoError("cannot append to dataset '" + path + "': " + errno_text(errno));
   if (!exists) out << kDatasetHeader << "\n";
-  for (const auto& r : rows) out << row_text(r);
+  for (const auto& r : rows) out << row_text(r, v1);
   out.flush();
   if (!out) throw IoError("writing dataset '" + path + "' failed: " + errno_text(errno));
 }
@@ -147,6 +166,15 @@ std::vector<Sample> Dataset::samples(const FeatureSpec& spec) const {
       }
       s.x.push_back(g[t]->fx_mean_n);
       s.x.push_back(g[t]->fz_mean_n);
+      if (spec.descent) {
+        if (!std::isfinite(g[t]->descent_mm)) {
+          throw UsageError("food '" + key.first + "' rep " + std::to_string(key.second) +
+                           ": the trial cut at Fz~ = " + fmt(spec.trials[t].fz_n) +
+                           " N has no descent recorded (a dataset written before the descent "
+                           "feature): record its trial cuts again or train without descent");
+        }
+        s.x.push_back(g[t]->descent_mm);
+      }
       s.y = label_sign(g[t]->label);
     }
     out.push_back(std::move(s));

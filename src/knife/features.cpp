@@ -49,7 +49,7 @@ std::string FeatureSpec::to_string() const {
   for (const auto& tc : trials) t += (t.empty() ? "" : ",") + num(tc.fz_n) + ":" + num(tc.vs_cm_s);
   return "trials=" + t + ";samples=" + std::to_string(samples) +
          ";drop=" + std::to_string(drop_first) + "," + std::to_string(drop_last) +
-         ";fx=" + (fx_abs ? "abs" : "signed");
+         ";fx=" + (fx_abs ? "abs" : "signed") + (descent ? ";descent=on" : "");
 }
 
 FeatureSpec FeatureSpec::parse(const std::string& s) {
@@ -82,6 +82,9 @@ FeatureSpec FeatureSpec::parse(const std::string& s) {
       if (v != "abs" && v != "signed") throw FormatError("feature spec: fx must be abs or signed");
       f.fx_abs = v == "abs";
       have[3] = true;
+    } else if (k == "descent") {
+      if (v != "on" && v != "off") throw FormatError("feature spec: descent must be on or off");
+      f.descent = v == "on";
     } else {
       throw FormatError("feature spec: unknown key '" + k + "'");
     }
@@ -128,6 +131,22 @@ TrialFeatures trial_features(const std::vector<double>& fx, const std::vector<do
   }
   f.fx_n /= (b - a);
   f.fz_n /= (b - a);
+  return f;
+}
+
+TrialFeatures trial_features(const std::vector<double>& fx, const std::vector<double>& fz,
+                             const std::vector<double>& z, const FeatureSpec& spec) {
+  TrialFeatures f = trial_features(fx, fz, spec);
+  if (static_cast<int>(z.size()) < spec.samples) {
+    throw UsageError("trial cut has " + std::to_string(z.size()) +
+                     " TCP heights, the feature spec needs " + std::to_string(spec.samples));
+  }
+  const double z0 = z[static_cast<std::size_t>(spec.drop_first)];
+  const double z1 = z[static_cast<std::size_t>(spec.samples - spec.drop_last - 1)];
+  if (!std::isfinite(z0) || !std::isfinite(z1)) {
+    throw UsageError("trial cut TCP height is not finite");
+  }
+  f.descent_mm = (z0 - z1) * 1000.0;
   return f;
 }
 

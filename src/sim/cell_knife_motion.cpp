@@ -32,13 +32,14 @@ void CellKnifeMotion::switch_knife() {
 }
 
 void CellKnifeMotion::trial_cut(double fz_n, double vs_cm_s, int samples, std::vector<double>& fx,
-                                std::vector<double>& fz) {
+                                std::vector<double>& fz, std::vector<double>& z) {
   if (!cell_.sequencer().request_trial_cut({fz_n, vs_cm_s * 0.01}, samples))
     throw Error("trial cut refused: not idle");
   run(60);
   const auto& t = cell_.sequencer().trial();
   fx.assign(t.fx.begin(), t.fx.begin() + t.samples);
   fz.assign(t.fz.begin(), t.fz.begin() + t.samples);
+  z.assign(t.z.begin(), t.z.begin() + t.samples);
 }
 
 }  // namespace robocut::sim

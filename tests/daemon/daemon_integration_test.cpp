@@ -404,9 +404,15 @@ TEST(Daemon, SelectKnifeRunsTwoTrialCutsClassifiesSwitchesAndAppendsTheDataset) 
   std::getline(in, header);
   std::getline(in, a);
   std::getline(in, b);
-  EXPECT_EQ(header, "food,label,rep,seed,fz_n,vs_cm_s,fx_mean_n,fz_mean_n");
+  EXPECT_EQ(header, "food,label,rep,seed,fz_n,vs_cm_s,fx_mean_n,fz_mean_n,descent_mm");
   EXPECT_EQ(a.rfind("potato,serrated,0,", 0), 0U) << a;
   EXPECT_EQ(b.rfind("potato,serrated,0,", 0), 0U) << b;
+  // The knife's descent over each trial is recorded beside the paper's two features.
+  for (const std::string* row : {&a, &b}) {
+    const std::string last = row->substr(row->rfind(',') + 1);
+    EXPECT_FALSE(last.empty()) << *row;
+    EXPECT_TRUE(std::isfinite(std::stod(last))) << *row;
+  }
   // The serrated knife is down now: the trial cuts turn the fruit knife down first.
   const json r2 = c.request({{"cmd", "select_knife"},
                              {"wait", true},

@@ -7,6 +7,12 @@
 
 #include "../sim/sim_fixture.hpp"
 #include "robocut/eval/knife_experiment.hpp"
+#include "robocut/knife/classifier.hpp"
+#include "robocut/knife/selection.hpp"
+#include "robocut/sim/cell_knife_motion.hpp"
+
+#include <cmath>
+#include <utility>
 
 using namespace robocut;
 
@@ -53,6 +59,14 @@ TEST(KnifeExperiment, ReproducesThePapersAccuraciesWithinMeasuredBands) {
   EXPECT_GE(r.pair_accuracy, 0.9);          // measured 0.98; paper 1.00
   EXPECT_GE(r.unseen_split_accuracy, 0.7);  // measured 1.00; paper 1.00
   EXPECT_LE(r.unseen_split_accuracy, 1.0);
+  // With the knife's descent as a third feature per trial (issue 11): the pair reaches the
+  // paper's 1.00; the hold-outs stay where they are (tofu's problem is its force, not its
+  // compliance).
+  ASSERT_TRUE(r.descent);
+  EXPECT_GE(r.pair_descent_accuracy, r.pair_accuracy);  // measured 1.00 against 0.98
+  EXPECT_GE(r.unseen_split_descent_accuracy, 0.7);      // measured 1.00
+  EXPECT_EQ(r.holdout_descent.splits, 1001);
+  EXPECT_GE(r.holdout_descent.mean, 0.8);  // measured 0.88
   EXPECT_EQ(r.holdout.splits, 1001);
   EXPECT_GE(r.holdout.mean, 0.8);   // measured 0.88
   EXPECT_LE(r.holdout.mean, 0.98);  // perfection here would mean the simulator became trivial
@@ -66,4 +80,28 @@ TEST(KnifeExperiment, ReproducesThePapersAccuraciesWithinMeasuredBands) {
   EXPECT_TRUE(hardest == "tofu" || hardest == "zucchini" || hardest == "tomato" ||
               hardest == "baguette" || hardest == "bread")
       << hardest;
+}
+
+TEST(KnifeExperiment, AModelWithTheDescentFeatureSelectsTheKnifeThroughTheControlStep) {
+  // The option beside the paper's four features, end to end: trained on the collected trial
+  // cuts with the descent, it makes the model's trial cuts on a lockstep cell (as robocutd's
+  // select-knife does) and classifies on six features.
+  knife::Dataset d;
+  d.rows = data();
+  knife::FeatureSpec spec;
+  spec.descent = true;
+  const auto model = knife::train_model(d.samples(spec), spec, knife::GridOptions{});
+  EXPECT_EQ(knife::FeatureSpec::parse(model.spec.to_string()), spec);
+  for (const auto& [food, want] :
+       {std::pair{"potato", common::Knife::kSerrated}, std::pair{"tofu", common::Knife::kFruit}}) {
+    sim::LockstepCell cell(test::foods(), test::knives(), test::config(), food, 7,
+                           sim::KnifeId::kFruit);
+    sim::CellKnifeMotion motion(cell);
+    ASSERT_TRUE(cell.sequencer().request_home());
+    motion.run(30);
+    const auto sel = knife::select_knife(motion, model);
+    ASSERT_EQ(sel.features.size(), 6U) << food;
+    EXPECT_TRUE(std::isfinite(sel.features[2]) && std::isfinite(sel.features[5])) << food;
+    EXPECT_EQ(sel.knife, want) << food;
+  }
 }

@@ -113,7 +113,8 @@ TEST(Dataset, RejectsBadFilesNamingTheLine) {
     std::ofstream(tmp("bad.csv")) << text;
     return tmp("bad.csv");
   };
-  const std::string h = std::string(kDatasetHeader) + "\n";
+  // A dataset of the older format (no descent column) is read as such.
+  const std::string h = std::string(kDatasetHeaderV1) + "\n";
   EXPECT_THAT(error_of([&] { Dataset::load(write("food,label\n")); }),
               HasSubstr("bad.csv:1: header"));
   EXPECT_THAT(error_of([&] { Dataset::load(write(h + "tofu,fruit,0,1,-5,0,nan,-1\n")); }),
@@ -123,6 +124,89 @@ TEST(Dataset, RejectsBadFilesNamingTheLine) {
   EXPECT_THAT(error_of([&] { Dataset::load(write(h + "tofu,spoon,0,1,-5,0,0,-1\n")); }),
               HasSubstr("unknown knife label 'spoon'"));
   EXPECT_THAT(error_of([&] { Dataset::load(tmp("missing.csv")); }), HasSubstr("ENOENT"));
+  // The current format: nine columns, the descent empty or a finite number.
+  const std::string h2 = std::string(kDatasetHeader) + "\n";
+  EXPECT_THAT(error_of([&] { Dataset::load(write(h2 + "tofu,fruit,0,1,-5,0,0,-1\n")); }),
+              HasSubstr("bad.csv:2: 8 columns, expected 9"));
+  EXPECT_THAT(error_of([&] { Dataset::load(write(h2 + "tofu,fruit,0,1,-5,0,0,-1,deep\n")); }),
+              HasSubstr("bad.csv:2: column descent_mm: 'deep'"));
+  const Dataset ok =
+      Dataset::load(write(h2 + "tofu,fruit,0,1,-5,0,0,-1,\ntofu,fruit,0,1,-10,0.5,0,-1,2.5\n"));
+  ASSERT_EQ(ok.rows.size(), 2U);
+  EXPECT_TRUE(std::isnan(ok.rows[0].descent_mm));
+  EXPECT_DOUBLE_EQ(ok.rows[1].descent_mm, 2.5);
+}
+
+TEST(Dataset, TheDescentRoundTripsAndBecomesAThirdFeaturePerTrial) {
+  Dataset d;
+  d.rows.push_back({"potato", "serrated", 0, 1, -5, 0, 0.4, -5.0, 0.25});
+  d.rows.push_back({"potato", "serrated", 0, 1, -10, 0.5, 3.0, -10.0, 0.5});
+  d.save(tmp("descent.csv"));
+  const Dataset back = Dataset::load(tmp("descent.csv"));
+  ASSERT_EQ(back.rows.size(), 2U);
+  EXPECT_DOUBLE_EQ(back.rows[1].descent_mm, 0.5);
+  FeatureSpec spec;
+  spec.descent = true;
+  const auto s = back.samples(spec);
+  ASSERT_EQ(s.size(), 1U);
+  EXPECT_EQ(s[0].x, (std::vector<double>{0.4, -5.0, 0.25, 3.0, -10.0, 0.5}));
+  EXPECT_EQ(back.samples(FeatureSpec{})[0].x, (std::vector<double>{0.4, -5.0, 3.0, -10.0}));
+}
+
+TEST(Dataset, AnOlderDatasetIsAppendedToInItsOwnColumnsAndRefusedForTheDescent) {
+  const std::string path = tmp("v1.csv");
+  std::ofstream(path) << kDatasetHeaderV1 << "\npotato,serrated,0,1,-5,0,0.4,-5\n";
+  Dataset::append(path, {{"potato", "serrated", 0, 1, -10, 0.5, 3.0, -10.0, 0.5}});
+  std::ifstream in(path);
+  std::string header, r1, r2;
+  std::getline(in, header);
+  std::getline(in, r1);
+  std::getline(in, r2);
+  EXPECT_EQ(header, kDatasetHeaderV1);
+  EXPECT_EQ(r2, "potato,serrated,0,1,-10,0.5,3,-10");
+  const Dataset d = Dataset::load(path);
+  EXPECT_EQ(d.samples(FeatureSpec{}).size(), 1U);
+  FeatureSpec spec;
+  spec.descent = true;
+  EXPECT_THAT(error_of([&] { (void)d.samples(spec); }), HasSubstr("has no descent recorded"));
+  // A new file gets the current header.
+  std::filesystem::remove(tmp("v2.csv"));
+  Dataset::append(tmp("v2.csv"), {{"potato", "serrated", 0, 1, -10, 0.5, 3.0, -10.0, 0.5}});
+  std::ifstream in2(tmp("v2.csv"));
+  std::getline(in2, header);
+  std::getline(in2, r1);
+  EXPECT_EQ(header, kDatasetHeader);
+  EXPECT_EQ(r1, "potato,serrated,0,1,-10,0.5,3,-10,0.5");
+}
+
+TEST(FeatureSpec, TheDescentOptionRoundTripsAndOlderSpecsReadWithoutIt) {
+  FeatureSpec s;
+  s.descent = true;
+  EXPECT_EQ(s.to_string(), "trials=-5:0,-10:0.5;samples=200;drop=50,50;fx=abs;descent=on");
+  EXPECT_EQ(FeatureSpec::parse(s.to_string()), s);
+  EXPECT_EQ(s.feature_count(), 6);
+  const FeatureSpec old = FeatureSpec::parse("trials=-5:0,-10:0.5;samples=200;drop=50,50;fx=abs");
+  EXPECT_FALSE(old.descent);
+  EXPECT_EQ(old.feature_count(), 4);
+  EXPECT_THAT(
+      error_of([] { FeatureSpec::parse("trials=-5:0;samples=200;drop=50,50;fx=abs;descent=yes"); }),
+      HasSubstr("descent must be on or off"));
+}
+
+TEST(FeatureSpec, TheDescentIsTheHeightLostOverTheAveragedSamples) {
+  FeatureSpec spec;
+  spec.trials = {{-10, 0.5}};
+  spec.samples = 10;
+  spec.drop_first = 2;
+  spec.drop_last = 3;
+  std::vector<double> fx(10, 1.0), fz(10, -10.0), z(10);
+  for (int i = 0; i < 10; ++i) z[static_cast<std::size_t>(i)] = 0.100 - 0.0005 * i;  // 0.5 mm/tick
+  const auto f = trial_features(fx, fz, z, spec);
+  EXPECT_NEAR(f.descent_mm, 0.5 * (6 - 2), 1e-9);  // samples 2..6 averaged
+  EXPECT_DOUBLE_EQ(f.fz_n, -10.0);
+  EXPECT_TRUE(std::isnan(trial_features(fx, fz, spec).descent_mm));
+  z.resize(5);
+  EXPECT_THAT(error_of([&] { (void)trial_features(fx, fz, z, spec); }), HasSubstr("TCP heights"));
 }
 
 TEST(Dataset, MissingTrialAndUntrainableSetsAreErrors) {

@@ -85,6 +85,7 @@ struct TrialResult {
   static constexpr int kMaxSamples = 1000;
   int samples = 0;
   std::array<double, kMaxSamples> fx{}, fz{};
+  std::array<double, kMaxSamples> z{};  ///< TCP height at each sample, base frame [m]
 };
 
 struct SequencerOutput {

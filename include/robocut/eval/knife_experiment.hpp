@@ -66,6 +66,9 @@ struct ExperimentOptions {
   double train_fraction = 0.3;  ///< the paper's 3:7 split
   std::vector<std::string> unseen{"bread", "apple", "tomato", "zucchini"};
   bool holdout = true;  ///< all C(n, 4) splits
+  /// Also the pair with the knife's descent as a third feature per trial (issue 11): (2), (3)
+  /// and (4) again with it, reported beside the paper's features.
+  bool descent = true;
   GridOptions grid;
   GridOptions holdout_grid;  ///< grid for the 1001 splits (coarser by default)
   ExperimentOptions();
@@ -77,6 +80,11 @@ struct ExperimentResult {
   std::vector<std::string> unseen;
   double unseen_split_accuracy = 0;
   HoldoutResult holdout;
+  /// The same with the descent feature (ExperimentOptions::descent; otherwise unset).
+  bool descent = false;
+  double pair_descent_accuracy = 0;
+  double unseen_split_descent_accuracy = 0;
+  HoldoutResult holdout_descent;
   int trials = 0;
 };
 

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cstdint>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -11,7 +12,11 @@
 
 namespace robocut::knife {
 
+/// The header of a dataset written now; descent_mm is empty for a trial recorded without it.
 inline constexpr const char* kDatasetHeader =
+    "food,label,rep,seed,fz_n,vs_cm_s,fx_mean_n,fz_mean_n,descent_mm";
+/// The header of datasets written before the descent feature: still read (and appended to).
+inline constexpr const char* kDatasetHeaderV1 =
     "food,label,rep,seed,fz_n,vs_cm_s,fx_mean_n,fz_mean_n";
 
 struct TrialRow {
@@ -19,8 +24,9 @@ struct TrialRow {
   std::string label;  ///< "fruit" or "serrated"
   int rep = 0;        ///< repetition (sample) index: rows of one rep form one sample
   std::uint64_t seed = 0;
-  double fz_n = 0, vs_cm_s = 0;         ///< the trial cut's set-points
-  double fx_mean_n = 0, fz_mean_n = 0;  ///< its features
+  double fz_n = 0, vs_cm_s = 0;                                  ///< the trial cut's set-points
+  double fx_mean_n = 0, fz_mean_n = 0;                           ///< its features
+  double descent_mm = std::numeric_limits<double>::quiet_NaN();  ///< NaN: not recorded
 };
 
 /// Class encoding of the classifier: +1 switch to the serrated knife, -1 keep the fruit knife.
@@ -47,7 +53,8 @@ class Dataset {
   static void append(const std::string& path, const std::vector<TrialRow>& rows);
 
   /// Classifier samples for `spec`: for every (food, rep) the rows of each trial cut in spec
-  /// order. Throws UsageError if a (food, rep) lacks one of the trials, or if no row matches.
+  /// order. Throws UsageError if a (food, rep) lacks one of the trials, or if no row matches,
+  /// or (spec.descent) a row has no descent recorded.
   [[nodiscard]] std::vector<Sample> samples(const FeatureSpec& spec) const;
 };
 

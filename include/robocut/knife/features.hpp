@@ -1,6 +1,7 @@
 // Trial cuts and their force features (the paper's knife-selection module).
 #pragma once
 
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -24,9 +25,15 @@ struct FeatureSpec {
   /// Average |Fx| rather than Fx: the sign of Fx follows the stroke direction, which says
   /// nothing about the food (default true; the paper does not say which it used).
   bool fx_abs = true;
+  /// A third feature per trial beside the paper's two: how far the knife went down over the
+  /// averaged samples [mm] (with the admittance force loop: the food's compliance at the trial's
+  /// force). Off by default: the paper's four features.
+  bool descent = false;
 
-  [[nodiscard]] int feature_count() const { return 2 * static_cast<int>(trials.size()); }
-  /// Canonical text, e.g. "trials=-5:0,-10:0.5;samples=200;drop=50,50;fx=abs". Stored in models.
+  [[nodiscard]] int per_trial() const { return descent ? 3 : 2; }
+  [[nodiscard]] int feature_count() const { return per_trial() * static_cast<int>(trials.size()); }
+  /// Canonical text, e.g. "trials=-5:0,-10:0.5;samples=200;drop=50,50;fx=abs", with
+  /// ";descent=on" appended when the descent is a feature. Stored in models.
   [[nodiscard]] std::string to_string() const;
   /// Inverse of to_string(); throws FormatError naming what is wrong.
   static FeatureSpec parse(const std::string& s);
@@ -41,8 +48,15 @@ struct FeatureSpec {
 struct TrialFeatures {
   double fx_n = 0;
   double fz_n = 0;
+  /// TCP height at the first averaged sample minus at the last [mm] (> 0: went down); NaN when
+  /// the heights were not given.
+  double descent_mm = std::numeric_limits<double>::quiet_NaN();
 };
 TrialFeatures trial_features(const std::vector<double>& fx, const std::vector<double>& fz,
                              const FeatureSpec& spec);
+/// The same, with the TCP height [m] of every sample (`z`, at least spec.samples long): also
+/// the descent. Throws UsageError if too short or a value is not finite.
+TrialFeatures trial_features(const std::vector<double>& fx, const std::vector<double>& fz,
+                             const std::vector<double>& z, const FeatureSpec& spec);
 
 }  // namespace robocut::knife

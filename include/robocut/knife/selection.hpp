@@ -29,9 +29,10 @@ class KnifeMotion {
   /// Turn wrist 3 by pi: the other knife down.
   virtual void switch_knife() = 0;
   /// One trial cut with fixed set-points: approach, contact, `samples` control ticks, retract.
-  /// The measured Fx and Fz of those ticks (task frame) into `fx`, `fz`.
+  /// The measured Fx and Fz of those ticks (task frame) into `fx`, `fz`, the TCP height (base
+  /// frame) into `z`.
   virtual void trial_cut(double fz_n, double vs_cm_s, int samples, std::vector<double>& fx,
-                         std::vector<double>& fz) = 0;
+                         std::vector<double>& fz, std::vector<double>& z) = 0;
 };
 
 struct TrialOutcome {
@@ -42,7 +43,7 @@ struct TrialOutcome {
 
 struct Selection {
   std::vector<TrialOutcome> trials;
-  std::vector<double> features;  ///< fx, fz of each trial, in the model's order
+  std::vector<double> features;  ///< fx, fz (and descent) of each trial, in the model's order
   Prediction prediction;
   common::Knife knife = common::Knife::kFruit;  ///< the knife chosen (now down)
   bool switched = false;                        ///< a switch after the trials

@@ -16,7 +16,7 @@ class CellKnifeMotion final : public knife::KnifeMotion {
   common::Knife knife_down() override;
   void switch_knife() override;
   void trial_cut(double fz_n, double vs_cm_s, int samples, std::vector<double>& fx,
-                 std::vector<double>& fz) override;
+                 std::vector<double>& fz, std::vector<double>& z) override;
   /// Tick until the sequencer settles again (at most `max_s`); throws on a fault or time-out.
   void run(double max_s);
 
