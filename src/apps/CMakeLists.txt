@@ -11,7 +11,7 @@ target_compile_definitions(robocutd PRIVATE ROBOCUT_FIRMWARE_DIR="${ROBOCUT_FIRM
   ROBOCUT_SYSCONF_DIR="${ROBOCUT_SYSCONF_DIR}")
 robocut_app(robocut-jitter SOURCES jitter_main.cpp
   DEPS robocut::common robocut::rt CLI11::CLI11 nlohmann_json::nlohmann_json)
-robocut_app(robocut-sim SOURCES sim_main.cpp sim_fit.cpp
+robocut_app(robocut-sim SOURCES sim_main.cpp sim_fit.cpp sim_sweep.cpp
   DEPS robocut::sim robocut::knife robocut::eval robocut::fit CLI11::CLI11 nlohmann_json::nlohmann_json)
 target_compile_definitions(robocut-sim PRIVATE ROBOCUT_TOOLS_DIR="${PROJECT_SOURCE_DIR}/tools"
   ROBOCUT_INSTALLED_TOOLS_DIR="${CMAKE_INSTALL_FULL_DATADIR}/robocut/tools")
