@@ -30,6 +30,8 @@ for run in ${BENCH_RUNS:-10:idle:locked 10:idle:free 10:busy:locked 10:ppo:locke
     IFS=: read -r period busy timing <<< "$run"
     sed "s/^period_ms = 10.0 /period_ms = $period.0 /" firmware_cfg/robocut.toml > "$work/robocut.toml"
     [ "$timing" = free ] && sed -i "s/^sensor_phase_us = 100 /sensor_phase_us = -1 /" "$work/robocut.toml"
+    # Models the PPO runs save go to the scratch directory, never to the system's state directory.
+    sed -i "s|^model_dir = .*|model_dir = \"$work/models\"|" "$work/robocut.toml"
     sed -i "s|^control_script = \"robocut_control.script\"|control_script = \"$here/firmware_cfg/robocut_control.script\"|; s|^knife_model = \"models/knife_default.model\"|knife_model = \"$here/firmware_cfg/models/knife_default.model\"|; s|^fruit_policy = \"models/|fruit_policy = \"$here/firmware_cfg/models/|; s|^serrated_policy = \"models/|serrated_policy = \"$here/firmware_cfg/models/|" "$work/robocut.toml"
     if ! uname -v | grep -q PREEMPT_RT; then
       # Not a real-time kernel: stalls of tens of ms happen (robocut-jitter shows them), and the
@@ -45,7 +47,12 @@ for run in ${BENCH_RUNS:-10:idle:locked 10:idle:free 10:busy:locked 10:ppo:locke
     d=$!
     for _ in $(seq 200); do "$bin/robocutctl" -s "$sock" status >/dev/null 2>&1 && break; sleep 0.05; done
     start=$(date +%s)
-    "$bin/robocutctl" -s "$sock" home >/dev/null 2>&1
+    if ! "$bin/robocutctl" -s "$sock" home > "$work/home.txt" 2>&1; then
+      echo "bench-daemon: run $run: home failed:" >&2
+      cat "$work/home.txt" >&2
+      tail -20 "$work/d.log" >&2
+      exit 3
+    fi
     policy=fixed
     [ "$busy" = ppo ] && policy=ppo
     "$bin/robocutctl" -s "$sock" cut -n 2 --policy $policy --no-record > "$work/cut.txt" 2>&1 ||

@@ -66,6 +66,17 @@ for p in robocut robocut-dev; do
   fi
 done
 
+# The purge check below asserts that nothing of robocut stays; state a robocutd (or a benchmark
+# run with the shipped paths) left on this machine would make it fail for the wrong reason.
+for d in /etc/robocut /var/lib/robocut /usr/share/robocut; do
+  if [ -e "$d" ]; then
+    echo "package.sh: $d exists on this machine before the package is installed (left by an" \
+         "earlier install or a robocutd run with the shipped paths: $(ls -A "$d" | head -3 | tr '\n' ' '))." \
+         "--check's purge test needs it absent: archive and remove it first." >&2
+    exit 2
+  fi
+done
+
 step "lintian"
 lintian --fail-on error,warning --display-info --tag-display-limit 0 "${debs[@]}" \
   || fail "lintian reports errors or warnings (above): mend them or explain them in tools/package/lintian-overrides"
