@@ -248,9 +248,7 @@ Config read_all(const toml::table& root, const std::string& file) {
     s.integer("sensor_phase_us", t.sensor_phase_us, -1, 100000);
     s.finish();
     // The offset is a point inside one sample period of the stream it locks to.
-    const double rate = c.sensor.transport == "can"         ? c.sensor.can.rate_hz
-                        : c.sensor.transport == "netft_udp" ? c.sensor.netft.rate_hz
-                                                            : 0.0;
+    const double rate = c.sensor.stream_rate_hz();
     if (t.sensor_phase_us >= 0 && rate > 0 && t.sensor_phase_us >= 1e6 / rate) {
       errs.push_back(where_key(root, file, "threads.sensor_phase_us") +
                      ": threads.sensor_phase_us = " + std::to_string(t.sensor_phase_us) +

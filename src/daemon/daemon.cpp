@@ -268,8 +268,7 @@ ControlTiming Daemon::Impl::control_timing() const {
   if (cfg.sensor.transport == "netft_udp" && cfg.sensor.netft.mode == "buffered")
     return off("in buffered RDT mode samples arrive in bursts, not one per sample period");
   double rate = sensor->stats().rate_hz;  // measured at start-up, within sensor.rate_tolerance
-  if (!(rate > 0))
-    rate = cfg.sensor.transport == "can" ? cfg.sensor.can.rate_hz : cfg.sensor.netft.rate_hz;
+  if (!(rate > 0)) rate = cfg.sensor.stream_rate_hz();
   const double per_tick = cfg.control.period_ms * 1e-3 * rate;
   if (std::abs(per_tick - std::round(per_tick)) > 0.02 * per_tick || std::round(per_tick) < 1) {
     char why[128];

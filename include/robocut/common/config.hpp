@@ -62,6 +62,11 @@ struct SensorConfig {
   double static_check_n = 3.0;   ///< with gravity_file: start-up refuses a compensated static
                                  ///< force beyond this, or a load not along gravity
   bool log_raw = false;          ///< session logs also carry the raw sensor-frame wrench
+  /// The configured sample rate of the live transport (netft.rate_hz or can.rate_hz), 0 for a
+  /// recorded ("file") sensor.
+  [[nodiscard]] double stream_rate_hz() const {
+    return transport == "can" ? can.rate_hz : transport == "netft_udp" ? netft.rate_hz : 0.0;
+  }
 };
 
 struct ForcePidConfig {
