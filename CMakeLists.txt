@@ -41,6 +41,17 @@ add_library(robocut_libsvm INTERFACE)
 target_link_libraries(robocut_libsvm INTERFACE ${LIBSVM_LIBRARY})
 target_include_directories(robocut_libsvm SYSTEM INTERFACE ${LIBSVM_INCLUDE_DIR})
 
+# The human rig (src/human): libapriltag and OpenCV's core, imgproc, imgcodecs and videoio.
+# Debian's split OpenCV -dev packages ship no CMake or pkg-config files: find them by name.
+pkg_check_modules(APRILTAG REQUIRED IMPORTED_TARGET apriltag)
+find_path(OPENCV_INCLUDE_DIR NAMES opencv2/core.hpp PATH_SUFFIXES opencv4 REQUIRED)
+add_library(robocut_opencv INTERFACE)
+foreach(m core imgproc imgcodecs videoio)
+  find_library(OPENCV_${m}_LIBRARY NAMES opencv_${m} REQUIRED)
+  target_link_libraries(robocut_opencv INTERFACE ${OPENCV_${m}_LIBRARY})
+endforeach()
+target_include_directories(robocut_opencv SYSTEM INTERFACE ${OPENCV_INCLUDE_DIR})
+
 # Warning and sanitizer flags live on this interface target, not globally.
 add_library(robocut_flags INTERFACE)
 target_compile_options(robocut_flags INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wconversion
@@ -116,6 +127,7 @@ install(FILES firmware_cfg/systemd/robocut.sysusers DESTINATION lib/sysusers.d R
 install(FILES firmware_cfg/systemd/robocut.tmpfiles DESTINATION lib/tmpfiles.d RENAME robocut.conf)
 install(FILES README.md docs/operations.md docs/architecture.md docs/protocols.md docs/simulator.md
   docs/learning.md docs/metrics.md docs/results.md docs/log-format.md docs/performance.md
+  docs/human-evaluation.md
   DESTINATION ${CMAKE_INSTALL_DOCDIR})
 install(DIRECTORY docs/img DESTINATION ${CMAKE_INSTALL_DOCDIR})
 # The plotting scripts the programs call (robocut-sim sweep --png, robocut-eval, robocut-sim fit

@@ -87,6 +87,12 @@ robocut_module(daemon
        robocut::learn
        nlohmann_json::nlohmann_json spdlog::spdlog PkgConfig::SYSTEMD)
 
+# The human evaluation rig: F/T recording, AprilTag tracking, calibration, the same metrics.
+robocut_module(human
+  SOURCES human/tracking.cpp human/calibration.cpp human/session.cpp human/render.cpp
+  DEPS robocut::ft robocut::log robocut::learn robocut_opencv PkgConfig::APRILTAG Ceres::ceres
+       nlohmann_json::nlohmann_json)
+
 add_subdirectory(apps)
 
 # The protocol and driver libraries as a CMake package (docs/operations.md, "Using the drivers

@@ -29,6 +29,8 @@ robocut_test(log_test
   SOURCES log/session_log_test.cpp log/session_recorder_test.cpp
   DEPS robocut::log)
 
+robocut_test(human_test SOURCES human/human_test.cpp DEPS robocut::human robocut::sim)
+
 robocut_test(learn_test SOURCES learn/metrics_test.cpp learn/ppo_test.cpp learn/tuner_test.cpp
   DEPS robocut::learn)
 
@@ -197,6 +199,13 @@ set_tests_properties(robocut_eval_paper_writes_the_table_and_refuses_bad_input P
   LABELS unit PASS_REGULAR_EXPRESSION "robocut-eval checks passed")
 
 # robocutctl's global options before and after every subcommand.
+# robocut-human: the four steps on the rendered example of tests/data/human, bad input.
+add_test(NAME robocut_human_runs_the_four_steps_on_the_rendered_example
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/apps/check_human.sh ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}
+          ${PROJECT_SOURCE_DIR})
+set_tests_properties(robocut_human_runs_the_four_steps_on_the_rendered_example PROPERTIES
+  LABELS "unit" ENVIRONMENT "ROBOCUT_FIRMWARE_DIR=${PROJECT_SOURCE_DIR}/firmware_cfg")
+
 add_test(NAME robocutctl_takes_global_options_before_and_after_every_subcommand
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/apps/check_ctl_options.sh ${CMAKE_RUNTIME_OUTPUT_DIRECTORY})
 set_tests_properties(robocutctl_takes_global_options_before_and_after_every_subcommand PROPERTIES

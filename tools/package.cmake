@@ -15,7 +15,8 @@ set(ROBOCUT_MAN_PAGES
   "robocut-learn|1|PPO tunes the cutting set-points, in lockstep simulation"
   "robocut-eval|1|the paper's evaluation of the set-point policies, in lockstep simulation"
   "robocut-ft-calib|1|F/T sensor gravity and mounting calibration from static poses"
-  "robocut-jitter|1|wake-up latency of a periodic SCHED_FIFO thread")
+  "robocut-jitter|1|wake-up latency of a periodic SCHED_FIFO thread"
+  "robocut-human|1|the human evaluation rig: handle F/T, AprilTag tracking, calibration, metrics")
 
 if(ROBOCUT_DEB)
   if(NOT CMAKE_INSTALL_PREFIX STREQUAL "/usr")

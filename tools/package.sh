@@ -126,7 +126,7 @@ if [ -d /run/systemd/system ]; then
 fi
 
 step "man pages"
-for p in robocutd:8 robocutctl:1 robocut-sim:1 robocut-replay:1 robocut-eval:1; do
+for p in robocutd:8 robocutctl:1 robocut-sim:1 robocut-replay:1 robocut-eval:1 robocut-human:1; do
   page="/usr/share/man/man${p#*:}/${p%:*}.${p#*:}.gz"
   [ -s "$page" ] || fail "no man page $page"
   zcat "$page" | grep -qiE "^\.TH \"?${p%:*}\"? \"${p#*:}\"" || fail "$page has no .TH header for ${p%:*}(${p#*:})"

@@ -9,6 +9,7 @@ PACKAGES=(
   cmake                    # >= 3.25
   dpkg-dev                 # dpkg-buildflags, dpkg-shlibdeps (tools/package.sh)
   help2man                 # man pages from --help (tools/package.sh)
+  libapriltag-dev          # AprilTag detection (the human rig, src/human)
   libbenchmark-dev         # Google Benchmark
   libboost-dev             # header-only helpers (lockfree is not used, see docs/architecture.md)
   libceres-dev             # gravity-compensation calibration
@@ -18,6 +19,9 @@ PACKAGES=(
   libgmock-dev             # GoogleMock
   libgtest-dev             # GoogleTest
   libnlopt-cxx-dev         # initial-value selector
+  libopencv-imgcodecs-dev  # the human rig: images, video, drawing
+  libopencv-imgproc-dev
+  libopencv-videoio-dev
   libspdlog-dev            # logging (never on RT threads)
   libsvm-dev               # knife classifier
   libsystemd-dev           # sd_notify / watchdog

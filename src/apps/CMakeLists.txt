@@ -32,3 +32,5 @@ robocut_app(robocut-eval SOURCES eval_main.cpp eval_report.cpp
   DEPS robocut::eval CLI11::CLI11 nlohmann_json::nlohmann_json)
 target_compile_definitions(robocut-eval PRIVATE ROBOCUT_TOOLS_DIR="${PROJECT_SOURCE_DIR}/tools"
   ROBOCUT_INSTALLED_TOOLS_DIR="${CMAKE_INSTALL_FULL_DATADIR}/robocut/tools")
+robocut_app(robocut-human SOURCES human_main.cpp
+  DEPS robocut::human robocut::sim CLI11::CLI11 nlohmann_json::nlohmann_json)

@@ -8,7 +8,7 @@ rm -rf "$stage"
 DESTDIR="$stage" cmake --install "$build" > /dev/null
 prefix=$(sed -n 's/^CMAKE_INSTALL_PREFIX:PATH=//p' "$build/CMakeCache.txt")
 root="$stage$prefix"
-for f in bin/robocutd bin/robocutctl bin/robocut-sim bin/robocut-replay bin/robocut-knife \
+for f in bin/robocutd bin/robocutctl bin/robocut-sim bin/robocut-replay bin/robocut-knife bin/robocut-human \
          etc/robocut/robocut.toml etc/robocut/robocut_control.script etc/robocut/foods.toml \
          etc/robocut/knives.toml etc/robocut/models/knife_default.model \
          lib/systemd/system/robocutd.service lib/sysusers.d/robocut.conf lib/sysctl.d/60-robocut.conf \
