@@ -502,14 +502,24 @@ int main(int argc, char** argv) {
     all["budget"] = opt.budget;
     all["max_slices"] = opt.max_slices;
     all["pretrained_slices"] = opt.pretrained_slices;
-    all["human_source"] = opt.human.empty() ? json(nullptr) : json(opt.human);
+    // The file says what its figures are (robocut-human evaluate --note): the table shows it.
+    all["human_source"] =
+        opt.human.empty() ? json(nullptr)
+                          : json(human.contains("source") && human["source"].is_string() &&
+                                         !human["source"].get<std::string>().empty()
+                                     ? human["source"].get<std::string>() + " (" + opt.human + ")"
+                                     : opt.human);
     all["foods"] = json::array();
     std::string curves = "food,method,run,episode,slice,return,entropy\n";
     std::string slices = "food,method,run,slice,reward,fz_n,vs_cm_s,peak_fz_n\n";
     std::string trace = "food,method,slice,step,fz_n,vs_cm_s\n";
     for (auto& o : outs) {
       const std::string food = o.j["food"];
-      if (!human.is_null() && human["foods"].contains(food)) o.j["human"] = human["foods"][food];
+      if (!human.is_null() && human["foods"].contains(food)) {
+        o.j["human"] = human["foods"][food];
+        // A rendered or synthetic stand-in says so in every cell it fills.
+        o.j["human"]["example"] = human.value("example", false);
+      }
       if (const auto* p = paper_row(food)) {
         json pj;
         const char* names[] = {"rl", "fp", "human"};

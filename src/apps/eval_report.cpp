@@ -202,8 +202,10 @@ std::string results_md(const json& all) {
          << pm(f["ppo_scratch"], metric, sd.c_str()) << " | "
          << pm(f["ppo_pretrained"], metric, sd.c_str()) << " | " << pm(f["fp"], metric, sd.c_str())
          << " | " << pm(f["tuner"], metric, sd.c_str()) << " | "
-         << pm(f.value("human", json()), metric, sd.c_str()) << " | " << paper_cell(p, pv, ps, 0)
-         << " | " << paper_cell(p, pv, ps, 1) << " | " << paper_cell(p, pv, ps, 2) << " |\n";
+         << pm(f.value("human", json()), metric, sd.c_str())
+         << (f.contains("human") && f["human"].value("example", false) ? " (example)" : "") << " | "
+         << paper_cell(p, pv, ps, 0) << " | " << paper_cell(p, pv, ps, 1) << " | "
+         << paper_cell(p, pv, ps, 2) << " |\n";
     }
     md << "\n";
   }

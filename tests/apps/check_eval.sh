@@ -47,6 +47,16 @@ JSON
   2> "$work/b.log" || fail "with a human file: $(tail -3 "$work/b.log")"
 grep -q "| tofu (FK) |.*| 0.42 +- 0.10 |" "$work/b/results.md" || fail "human R not in the table"
 
+# A file of rendered data (robocut-human evaluate --example) marks every cell and names itself.
+cat > "$work/human_example.json" <<'JSON'
+{"format": "robocut-human-results/1", "example": true, "source": "a rendered stand-in",
+ "foods": {"tofu": {"r": 0.42, "ce": 3.3, "cr": 2.5}}}
+JSON
+"$bin/robocut-eval" paper --only tofu "${small[@]}" --human "$work/human_example.json" \
+  --out "$work/b2" 2> "$work/b2.log" || fail "with an example human file: $(tail -3 "$work/b2.log")"
+grep -q "| tofu (FK) |.*| 0.42 (example) |" "$work/b2/results.md" || fail "example cell not marked"
+grep -q "Human: a rendered stand-in (" "$work/b2/results.md" || fail "example source not shown"
+
 echo '{"format": "something-else", "foods": {}}' > "$work/bad.json"
 "$bin/robocut-eval" paper --only tofu "${small[@]}" --human "$work/bad.json" --out "$work/c" \
   2> "$work/c.log"
