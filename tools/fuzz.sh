@@ -7,6 +7,8 @@
 #   --seconds S  every target for S seconds (default 60)
 #   --runs N     every target for N executions (the figures in docs/security.md: 10000000)
 #   --jobs J     targets run J at a time (default 1)
+#   --timeout S  one input taking longer than S seconds is a finding (default 10; raise it when
+#                the fuzzers share the machine at low priority: a starved process times out)
 #   TARGET...    only these (default: all of them)
 # Prints a table (target, executions, exec/s, crashes, coverage edges, features, corpus) and
 # exits 1 when any target crashed (the input is kept in build-fuzz/artifacts/). New inputs the
@@ -18,6 +20,7 @@ cd "$here"
 
 mode=(-max_total_time=60)
 jobs=1
+timeout=10
 targets=()
 while [ $# -gt 0 ]; do
   case "$1" in
@@ -25,6 +28,7 @@ while [ $# -gt 0 ]; do
     --seconds) mode=(-max_total_time="${2:?--seconds needs a number}"); shift 2 ;;
     --runs) mode=(-runs="${2:?--runs needs a number}"); shift 2 ;;
     --jobs) jobs="${2:?--jobs needs a number}"; shift 2 ;;
+    --timeout) timeout="${2:?--timeout needs a number}"; shift 2 ;;
     -h|--help) sed -n '2,16p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
     -*) echo "fuzz.sh: unknown option '$1' (see --help)" >&2; exit 2 ;;
     *) targets+=("$1"); shift ;;
@@ -63,7 +67,7 @@ run_one() {
   mkdir -p "build-fuzz/corpus/$t"
   # -rss_limit_mb: a loader that allocates without bound is a finding too.
   if build-fuzz/bin/"$t" "build-fuzz/corpus/$t" "$seeds" "${mode[@]}" -print_final_stats=1 \
-       -rss_limit_mb=2048 -timeout=10 -artifact_prefix="build-fuzz/artifacts/$t-" \
+       -rss_limit_mb=2048 -timeout="$timeout" -artifact_prefix="build-fuzz/artifacts/$t-" \
        > "build-fuzz/logs/$t.log" 2>&1; then
     echo 0 > "build-fuzz/logs/$t.crashes"
   else

@@ -627,8 +627,8 @@ int main(int argc, char** argv) {
   ev->add_option("--max-gap", eo.max_gap_s, "Longest tag loss bridged inside a slice [s]")
       ->capture_default_str();
   ev->add_option("--subject", subject, "Who cut (kept per session)")->capture_default_str();
-  ev->add_option("--note", note, "What these results are, shown in the evaluation table")
-      ->required();
+  ev->add_option("--note", note,
+                 "What these results are (people, date, place), shown above the evaluation table");
   ev->add_option("--out", out, "Results file (robocut-human-results/1)")->required();
   ev->add_flag("--append", append, "Add this session to --out and pool every food again");
   ev->add_flag("--example", example,

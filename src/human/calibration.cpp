@@ -8,6 +8,7 @@
 #include <Eigen/Dense>
 #include <nlohmann/json.hpp>
 
+#include "human/fixed.hpp"
 #include "robocut/common/error.hpp"
 #include "robocut/common/files.hpp"
 #include "robocut/common/version.hpp"
@@ -18,13 +19,7 @@ namespace {
 
 using json = nlohmann::json;
 
-std::string fmt(double v, int prec = 1) {
-  std::ostringstream o;
-  o.setf(std::ios::fixed);
-  o.precision(prec);
-  o << v;
-  return o.str();
-}
+std::string fmt(double v, int decimals = 1) { return detail::fixed(v, decimals); }
 
 // Residual of one pair under the homography in normalised image coordinates [mm].
 struct PairResidual {

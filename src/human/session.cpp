@@ -8,6 +8,7 @@
 #include <sstream>
 #include <thread>
 
+#include "human/fixed.hpp"
 #include "robocut/common/clock.hpp"
 #include "robocut/common/error.hpp"
 #include "robocut/ft/source_factory.hpp"
@@ -18,13 +19,7 @@ namespace {
 
 using json = nlohmann::json;
 
-std::string fmt(double v, int prec = 2) {
-  std::ostringstream o;
-  o.setf(std::ios::fixed);
-  o.precision(prec);
-  o << v;
-  return o.str();
-}
+std::string fmt(double v, int decimals = 2) { return detail::fixed(v, decimals); }
 
 }  // namespace
 

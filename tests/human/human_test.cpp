@@ -453,7 +453,7 @@ TEST(HumanRecord, WritesEverySampleOfTheSimulatedSensorWithItsStamps) {
   int rows = 0;
   double prev = -1;
   while (reader.next(r)) {
-    EXPECT_GE(r.t_s, prev);
+    EXPECT_GT(r.t_s, prev);  // the sensor's counter: never two samples at one time
     prev = r.t_s;
     EXPECT_NEAR(r.wrench[2], 3.0, 0.01);  // 3e6 counts at 1e6 counts/N (+ a count per sample)
     ++rows;
