@@ -139,6 +139,9 @@ void NetFtUdpSource::run() {
   common::TimeNs rate_t0 = clock.now_ns();
   std::uint64_t rate_n = 0;
   bool have_rate = false;  // the first estimate comes after 0.25 s, then every second
+  // The rate window opens at the first datagram of a stream, not at the request: a sensor (or
+  // a loaded host) that answers late would otherwise look slow for the first window.
+  bool rate_open = false;
   Rotation r_bs;
   std::uint64_t stream_n = 0;  // records of the current request (a finite one ends by itself)
   using rt::bump;
@@ -163,6 +166,7 @@ void NetFtUdpSource::run() {
       }
       rate_hz_.store(0.0, std::memory_order_relaxed);
       have_rate = false;
+      rate_open = false;
       rate_t0 = clock.now_ns();
       rate_n = 0;
       continue;
@@ -187,7 +191,9 @@ void NetFtUdpSource::run() {
         if (st.saturated) bump(saturated_);
         continue;
       }
-      ++rate_n;  // the rate the sensor streams at, whether or not the sample can be used yet
+      // The rate the sensor streams at, whether or not the sample can be used yet; the
+      // datagram that opens the window is its start, not a part of it.
+      if (rate_open) ++rate_n;
       ++stream_n;
       FtSample s;
       s.t_ns = now;
@@ -215,7 +221,13 @@ void NetFtUdpSource::run() {
     backward_.store(ss.ft_backward, std::memory_order_relaxed);
     out_of_window_.store(ss.out_of_window, std::memory_order_relaxed);
     resyncs_.store(ss.resyncs, std::memory_order_relaxed);
-    if (now - rate_t0 >= (have_rate ? common::kNsPerS : common::kNsPerS / 4)) {
+    if (!rate_open) {
+      if (count > 0) {
+        rate_open = true;
+        rate_t0 = now;
+        rate_n = 0;
+      }
+    } else if (now - rate_t0 >= (have_rate ? common::kNsPerS : common::kNsPerS / 4)) {
       rate_hz_.store(static_cast<double>(rate_n) * 1e9 / static_cast<double>(now - rate_t0),
                      std::memory_order_relaxed);
       rate_estimates_.fetch_add(1, std::memory_order_release);

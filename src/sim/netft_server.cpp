@@ -199,6 +199,11 @@ void NetFtServer::run() {
           remaining = rq.sample_count;
           rdt_seq = 0;  // the first record of each request is 1
           stream_t0 = clock.now_ns();
+          // A stream begins when its request is served: the periods this thread overslept
+          // before it are not owed to it (they were owed to no one; sending them would start
+          // the stream with a burst no sensor sends, and a receiver measuring the rate from
+          // its request would see it too fast).
+          missed = 0;
           batch.clear();
           break;
         case rdt::kSetSoftwareBias:

@@ -171,6 +171,35 @@ TEST(NetFtSource, ASilentStreamIsRequestedAgainAndARestartForgetsItsSequence) {
   ASSERT_TRUE(wait_until([&] { return src.stats().start_requests > before; }));
 }
 
+TEST(NetFtSource, AStreamRequestedAgainAndAnsweredLateIsMeasuredAtTheRateItStreams) {
+  FakeSensor sensor;
+  ft::NetFtOptions o;
+  o.port = sensor.port;
+  o.receive_timeout_ms = 100;
+  ft::NetFtUdpSource src(o);
+  std::thread starter([&] { src.start(); });
+  std::uint8_t req[64];
+  std::size_t n = 0;
+  ASSERT_TRUE(sensor.receive(req, n));
+  for (std::uint32_t i = 1; i <= 20; ++i) sensor.send_record(i, 0, -1'000'000);
+  starter.join();
+  // Silence: the source asks again (every 100 ms). The sensor takes 200 ms to begin, then
+  // streams at 1 kHz on its own clock (absolute deadlines: a stall of this thread sends the
+  // owed records late and keeps the count per interval).
+  ASSERT_TRUE(sensor.receive(req, n));
+  EXPECT_EQ(req[3], 0x02) << "a start request";
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  const auto t0 = std::chrono::steady_clock::now();
+  std::uint32_t seq = 0;
+  while (src.stats().rate_estimates < 1 && seq < 5000) {
+    sensor.send_record(++seq, 0, -1'000'000);
+    std::this_thread::sleep_until(t0 + std::chrono::microseconds(1000) * seq);
+  }
+  ASSERT_GE(src.stats().rate_estimates, 1U);
+  // Measured from the new stream's first datagram, not from the time-out that asked for it.
+  EXPECT_NEAR(src.stats().rate_hz, 1000.0, 100.0);
+}
+
 TEST(NetFtSource, HostSideTareZeroesTheMeanOfTheNextSamples) {
   FakeSensor sensor;
   ft::NetFtOptions o;

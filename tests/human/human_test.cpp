@@ -481,3 +481,28 @@ TEST(HumanRecord, SaysWhatToCheckWhenTheSensorIsSilent) {
   }
   EXPECT_FALSE(std::filesystem::exists(out));  // nothing half-written
 }
+
+TEST(HumanRecord, ACanSensorWithoutSocketCanAndARecordedSensorAreRefusedWithoutAFile) {
+  TempDir dir;
+  std::atomic<bool> stop{false};
+  common::SensorConfig sc;
+  sc.transport = "can";
+  sc.can.interface = "rcnocan2";
+  const std::string out = dir.path() + "/can.csv";
+  try {
+    record_ft(sc, out, {}, stop);
+    FAIL() << "no throw";
+  } catch (const IoError& e) {
+    // This kernel has no AF_CAN; one that has it has no such interface: both name it.
+    EXPECT_NE(std::string(e.what()).find("rcnocan2"), std::string::npos) << e.what();
+  }
+  EXPECT_FALSE(std::filesystem::exists(out));
+  sc.transport = "file";
+  try {
+    record_ft(sc, out, {}, stop);
+    FAIL() << "no throw";
+  } catch (const UsageError& e) {
+    EXPECT_NE(std::string(e.what()).find("live sensor"), std::string::npos) << e.what();
+  }
+  EXPECT_FALSE(std::filesystem::exists(out));
+}
