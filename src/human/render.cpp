@@ -83,6 +83,19 @@ RigRenderer::RigRenderer(const RenderCamera& cam, const RenderTag& tag) : cam_(c
   plane << 1, 0, -cam.x0_m, 0, -1, cam.z0_m, 0, 0, 1;
   g_ = k * rt * plane;
   g_inv_ = g_.inverse();
+  // The board behind does not move: one sample per pixel, once.
+  background_.create(cam.height, cam.width, CV_32F);
+  for (int v = 0; v < cam.height; ++v) {
+    auto* row = background_.ptr<float>(v);
+    for (int u = 0; u < cam.width; ++u) {
+      const Eigen::Vector3d q = g_inv_ * Eigen::Vector3d(u, v, 1.0);
+      row[u] = static_cast<float>(board(q.x() / q.z(), q.y() / q.z()));
+    }
+  }
+}
+
+int RigRenderer::board(double x, double z) {
+  return 78 + static_cast<int>(12.0 * std::sin(x * 180.0 + 0.3 * std::sin(z * 90.0)));
 }
 
 Eigen::Vector2d RigRenderer::project(double x, double z) const {
@@ -105,13 +118,12 @@ int RigRenderer::shade(double x, double z, double tx, double tz) const {
   }
   if (std::abs(lx) < half + 0.8 * cell && std::abs(lz) < half + 0.8 * cell) return 232;  // label
   if (std::abs(x - tx) < kBladeHalfLength && z >= tz && z < tz + kBladeHeight) return 170;
-  // Board and wall behind: a soft grain.
-  return 78 + static_cast<int>(12.0 * std::sin(x * 180.0 + 0.3 * std::sin(z * 90.0)));
+  return board(x, z);
 }
 
 cv::Mat RigRenderer::render(double tx, double tz, double blur_px, double noise,
                             std::mt19937& rng) const {
-  cv::Mat img(cam_.height, cam_.width, CV_32F);
+  cv::Mat img = background_.clone();
   // The blade's box in the image: supersampled there, one sample elsewhere.
   double umin = 1e9, umax = -1e9, vmin = 1e9, vmax = -1e9;
   for (double dx : {-kBladeHalfLength, kBladeHalfLength}) {
@@ -140,17 +152,12 @@ cv::Mat RigRenderer::render(double tx, double tz, double blur_px, double noise,
     for (int k = 0; k < cw; ++k) out[k] = sample(u0 + k - 0.5, v - 0.5);
   };
   if (cw > 0 && v1 >= v0) corner_row(v0, corner.data());
-  for (int v = 0; v < cam_.height; ++v) {
+  for (int v = v0; cw > 0 && v <= v1; ++v) {  // rows outside it show the board only
     auto* row = img.ptr<float>(v);
-    const bool band = cw > 0 && v >= v0 && v <= v1;
     int* top = corner.data() + ((v - v0) % 2) * cw;
     int* bottom = corner.data() + ((v - v0 + 1) % 2) * cw;
-    if (band) corner_row(v + 1, bottom);
-    for (int u = 0; u < cam_.width; ++u) {
-      if (!band || u < u0 || u > u1) {
-        row[u] = static_cast<float>(sample(u, v));
-        continue;
-      }
+    corner_row(v + 1, bottom);
+    for (int u = u0; u <= u1; ++u) {
       const int k = u - u0;
       const int c = top[k];
       if (c == top[k + 1] && c == bottom[k] && c == bottom[k + 1] && (c == 22 || c >= 170)) {
@@ -166,11 +173,11 @@ cv::Mat RigRenderer::render(double tx, double tz, double blur_px, double noise,
   }
   if (blur_px > 0) cv::GaussianBlur(img, img, cv::Size(0, 0), blur_px);
   if (noise > 0) {
-    std::normal_distribution<float> n(0.0F, static_cast<float>(noise));
-    for (int v = 0; v < cam_.height; ++v) {
-      auto* row = img.ptr<float>(v);
-      for (int u = 0; u < cam_.width; ++u) row[u] += n(rng);
-    }
+    // OpenCV's generator, seeded from the caller's: the same seed draws the same frames.
+    cv::RNG cr(static_cast<std::uint64_t>(rng()) << 32 | rng());
+    cv::Mat n(img.size(), CV_32F);
+    cr.fill(n, cv::RNG::NORMAL, 0.0, noise);
+    img += n;
   }
   cv::Mat out;
   img.convertTo(out, CV_8U);  // saturating

@@ -58,7 +58,18 @@ cv::Mat to_gray(const cv::Mat& m) {
 class VideoSource final : public FrameSource {
  public:
   VideoSource(const std::string& path, double fps) : path_(path) {
-    if (!cap_.open(path, cv::CAP_ANY) || !cap_.isOpened())
+    // FFmpeg reads nearly every container and codec; OpenCV's own MJPEG reader is the fallback
+    // for AVI/MJPEG. Not CAP_ANY: probing GStreamer and camera backends on a bad file prints
+    // pages of warnings and leaks inside those libraries.
+    bool opened = false;
+    for (const int api :
+         {static_cast<int>(cv::CAP_FFMPEG), static_cast<int>(cv::CAP_OPENCV_MJPEG)}) {
+      if (cap_.open(path, api) && cap_.isOpened()) {
+        opened = true;
+        break;
+      }
+    }
+    if (!opened)
       throw IoError("cannot open the video " + path +
                     ": OpenCV could not read it (not a video, or a codec it lacks; a folder of "
                     "frames works too)");

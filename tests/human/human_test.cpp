@@ -118,12 +118,12 @@ PlaneCalibration calibrate_rendered(const RigRenderer& rr, const RenderCamera& c
       w.write(r);
     }
   }
-  // The camera runs at 15 fps and started 0.4 s before the robot log.
+  // The camera runs at 10 fps and started 0.4 s before the robot log.
   std::vector<Eigen::Vector2d> path;
-  const auto motion = grid_motion(1.0 / 15.0);
-  for (int i = 0; i < 6; ++i) path.emplace_back(motion.front()[1], motion.front()[2]);
+  const auto motion = grid_motion(1.0 / 10.0);
+  for (int i = 0; i < 4; ++i) path.emplace_back(motion.front()[1], motion.front()[2]);
   for (const auto& [t, x, z] : motion) path.emplace_back(x, z);
-  RenderedFrames frames(rr, path, 15.0, 0.8, 3.0, 7);
+  RenderedFrames frames(rr, path, 10.0, 0.8, 3.0, 7);
   TagDetector det({});
   const Track t = track_frames(frames, det);
   CalibrationOptions o;

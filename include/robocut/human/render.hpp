@@ -41,12 +41,15 @@ class RigRenderer {
 
  private:
   [[nodiscard]] int shade(double x, double z, double tip_x, double tip_z) const;
+  /// Board and wall behind the knife: a soft grain.
+  static int board(double x, double z);
   RenderCamera cam_;
   RenderTag tag_;
   Eigen::Matrix3d g_;      // plane (x, z, 1) -> image
   Eigen::Matrix3d g_inv_;  // image -> plane
   int total_ = 0, border_ = 0;
   std::vector<unsigned char> cells_;
+  cv::Mat background_;  // CV_32F, the board alone
 };
 
 }  // namespace robocut::human
