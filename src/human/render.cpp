@@ -135,9 +135,14 @@ cv::Mat RigRenderer::render(double tx, double tz, double blur_px, double noise,
       vmax = std::max(vmax, p.y());
     }
   }
+  // Plain arithmetic in the per-sample path (an unoptimised sanitizer build runs Eigen's
+  // expression templates 50 times slower).
+  double hi[9];
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) hi[3 * r + c] = g_inv_(r, c);
   const auto sample = [&](double u, double v) {
-    const Eigen::Vector3d q = g_inv_ * Eigen::Vector3d(u, v, 1.0);
-    return shade(q.x() / q.z(), q.y() / q.z(), tx, tz);
+    const double w = hi[6] * u + hi[7] * v + hi[8];
+    return shade((hi[0] * u + hi[1] * v + hi[2]) / w, (hi[3] * u + hi[4] * v + hi[5]) / w, tx, tz);
   };
   // In the blade's box, a pixel whose four corners agree is uniform; one on an edge is
   // supersampled 6 x 6 (pixel centres at integer coordinates).
