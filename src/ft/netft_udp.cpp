@@ -221,13 +221,22 @@ void NetFtUdpSource::run() {
     backward_.store(ss.ft_backward, std::memory_order_relaxed);
     out_of_window_.store(ss.out_of_window, std::memory_order_relaxed);
     resyncs_.store(ss.resyncs, std::memory_order_relaxed);
+    // The window's ends are datagrams read with nothing queued behind them: their receive time
+    // is when they came. One read out of a backlog (this thread started late or was held up)
+    // came earlier, and a window opened or closed there would count the backlog into too short
+    // a time (1106 and 1399 Hz for a 1 kHz stream on a loaded machine).
+    const auto caught_up = [this] {
+      pollfd q{fd_, POLLIN, 0};
+      return ::poll(&q, 1, 0) == 0;
+    };
     if (!rate_open) {
-      if (count > 0) {
+      if (count > 0 && caught_up()) {
         rate_open = true;
         rate_t0 = now;
         rate_n = 0;
       }
-    } else if (now - rate_t0 >= (have_rate ? common::kNsPerS : common::kNsPerS / 4)) {
+    } else if (now - rate_t0 >= (have_rate ? common::kNsPerS : common::kNsPerS / 4) &&
+               caught_up()) {
       rate_hz_.store(static_cast<double>(rate_n) * 1e9 / static_cast<double>(now - rate_t0),
                      std::memory_order_relaxed);
       rate_estimates_.fetch_add(1, std::memory_order_release);

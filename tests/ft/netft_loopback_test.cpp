@@ -200,6 +200,30 @@ TEST(NetFtSource, AStreamRequestedAgainAndAnsweredLateIsMeasuredAtTheRateItStrea
   EXPECT_NEAR(src.stats().rate_hz, 1000.0, 100.0);
 }
 
+TEST(NetFtSource, ABacklogReadAtOnceIsNotMistakenForTheStreamsRate) {
+  FakeSensor sensor;
+  ft::NetFtOptions o;
+  o.port = sensor.port;
+  o.receive_timeout_ms = 1000;
+  ft::NetFtUdpSource src(o);
+  std::thread starter([&] { src.start(); });
+  std::uint8_t req[64];
+  std::size_t n = 0;
+  ASSERT_TRUE(sensor.receive(req, n));
+  // 200 records queued at once (what a receiver that started or woke late finds), then the
+  // stream at 1 kHz on absolute deadlines.
+  std::uint32_t seq = 0;
+  while (seq < 200) sensor.send_record(++seq, 0, -1'000'000);
+  const auto t0 = std::chrono::steady_clock::now();
+  for (std::uint32_t k = 1; src.stats().rate_estimates < 1 && k < 5000; ++k) {
+    sensor.send_record(++seq, 0, -1'000'000);
+    std::this_thread::sleep_until(t0 + std::chrono::microseconds(1000) * k);
+  }
+  starter.join();
+  ASSERT_GE(src.stats().rate_estimates, 1U);
+  EXPECT_NEAR(src.stats().rate_hz, 1000.0, 100.0);
+}
+
 TEST(NetFtSource, HostSideTareZeroesTheMeanOfTheNextSamples) {
   FakeSensor sensor;
   ft::NetFtOptions o;
