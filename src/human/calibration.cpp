@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <sstream>
 
 #include <ceres/ceres.h>
 #include <Eigen/Dense>

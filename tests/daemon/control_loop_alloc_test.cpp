@@ -9,26 +9,45 @@
 
 using namespace robocut;
 
+namespace {
+
+/// Tick until the simulated controller reports the program running (start-up streams the first
+/// stop until it does), then arm. `checked`: the start-up ticks run in a real-time section too.
+void start_and_arm(daemon::ControlLoop& loop, test::SimIo& io, bool checked) {
+  for (int i = 0; i < 100 && !loop.status().program_running; ++i) {
+    io.advance(0.01);
+    if (checked) {
+      test::RtSection rt;
+      loop.rt_tick(io.now_ns());
+    } else {
+      loop.rt_tick(io.now_ns());
+    }
+  }
+  ASSERT_TRUE(loop.status().program_running);
+  loop.arm();
+}
+
+/// A cut of `count` slices at -30 N, job 1.
+daemon::ControlRequest cut_request(int count) {
+  daemon::ControlRequest r;
+  r.kind = daemon::RequestKind::kCut;
+  r.job = 1;
+  r.count = count;
+  r.fz_n = -30;
+  return r;
+}
+
+}  // namespace
+
 TEST(ControlLoopAlloc, AWholeSliceWithRecordingAllocatesNothingOnTheControlThread) {
   test::SimIo io("potato");
   daemon::ControlLoop loop(test::config(), io.sequencer_config(), io, 1000.0);
   // Start-up (streaming the first stop until the program reports in) is checked too.
-  int startup = 0;
-  for (; startup < 100 && !loop.status().program_running; ++startup) {
-    io.advance(0.01);
-    test::RtSection rt;
-    loop.rt_tick(io.now_ns());
-  }
-  ASSERT_TRUE(loop.status().program_running);
-  loop.arm();
+  ASSERT_NO_FATAL_FAILURE(start_and_arm(loop, io, true));
   log::SessionRecorder rec(8192);
   rec.start(::testing::TempDir() + "/control_loop_alloc.csv", {{"food", "potato"}});
   loop.attach_recorder(&rec, io.now_ns());
-  daemon::ControlRequest r;
-  r.kind = daemon::RequestKind::kCut;
-  r.job = 1;
-  r.count = 1;
-  r.fz_n = -30;
+  daemon::ControlRequest r = cut_request(1);
   r.vs_mps = 0.02;
   ASSERT_TRUE(loop.submit(r));
   bool done = false;
@@ -57,21 +76,12 @@ TEST(ControlLoopAlloc,
   test::SimIo io("cucumber");
   const common::Config cfg = test::config();
   daemon::ControlLoop loop(cfg, io.sequencer_config(), io, 1000.0);
-  for (int i = 0; i < 100 && !loop.status().program_running; ++i) {
-    io.advance(0.01);
-    loop.rt_tick(io.now_ns());
-  }
-  ASSERT_TRUE(loop.status().program_running);
-  loop.arm();
+  ASSERT_NO_FATAL_FAILURE(start_and_arm(loop, io, false));
   // The learner's side as the daemon's learner thread runs it, here between the ticks.
   learn::Ppo ppo(cfg.learn, cfg.reward.gamma);
   learn::Trainer trainer(cfg, ppo, loop.policy_mailbox(), true);
   trainer.publish_start();
-  daemon::ControlRequest r;
-  r.kind = daemon::RequestKind::kCut;
-  r.job = 1;
-  r.count = 1;
-  r.fz_n = -30;
+  daemon::ControlRequest r = cut_request(1);
   r.ppo = true;
   r.seed = 3;
   ASSERT_TRUE(loop.submit(r));
@@ -104,17 +114,8 @@ TEST(ControlLoopAlloc, ATunedCutTakingPublishedPointsAllocatesNothingOnTheContro
   test::SimIo io("cheese");
   const common::Config cfg = test::config();
   daemon::ControlLoop loop(cfg, io.sequencer_config(), io, 1000.0);
-  for (int i = 0; i < 100 && !loop.status().program_running; ++i) {
-    io.advance(0.01);
-    loop.rt_tick(io.now_ns());
-  }
-  ASSERT_TRUE(loop.status().program_running);
-  loop.arm();
-  daemon::ControlRequest r;
-  r.kind = daemon::RequestKind::kCut;
-  r.job = 1;
-  r.count = 2;
-  r.fz_n = -30;
+  ASSERT_NO_FATAL_FAILURE(start_and_arm(loop, io, false));
+  daemon::ControlRequest r = cut_request(2);
   r.tuned = true;
   ASSERT_TRUE(loop.submit(r));
   bool done = false;

@@ -10,9 +10,11 @@
 #include <unistd.h>
 #include "../support/wait.hpp"
 
+#include <chrono>
 #include <cmath>
 #include <ctime>
 #include <functional>
+#include <thread>
 
 #include "robocut/common/error.hpp"
 #include "robocut/ft/netft_udp.hpp"
@@ -62,6 +64,16 @@ struct FakeSensor {
     std::uint8_t b[36];
     rdt::encode_record(r, b);
     send(b, 36);
+  }
+  /// Stream records from `seq` on at 1 kHz on this sensor's own clock (absolute deadlines: a
+  /// stall of this thread sends the owed records late and keeps the count per interval) until
+  /// the source has made its first rate estimate, at most 5 s.
+  void stream_at_1khz_until_rated(const ft::NetFtUdpSource& src, std::uint32_t seq) {
+    const auto t0 = std::chrono::steady_clock::now();
+    for (std::uint32_t k = 1; src.stats().rate_estimates < 1 && k < 5000; ++k) {
+      send_record(++seq, 0, -1'000'000);
+      std::this_thread::sleep_until(t0 + std::chrono::microseconds(1000) * k);
+    }
   }
 };
 
@@ -184,17 +196,11 @@ TEST(NetFtSource, AStreamRequestedAgainAndAnsweredLateIsMeasuredAtTheRateItStrea
   for (std::uint32_t i = 1; i <= 20; ++i) sensor.send_record(i, 0, -1'000'000);
   starter.join();
   // Silence: the source asks again (every 100 ms). The sensor takes 200 ms to begin, then
-  // streams at 1 kHz on its own clock (absolute deadlines: a stall of this thread sends the
-  // owed records late and keeps the count per interval).
+  // streams at 1 kHz.
   ASSERT_TRUE(sensor.receive(req, n));
   EXPECT_EQ(req[3], 0x02) << "a start request";
   std::this_thread::sleep_for(std::chrono::milliseconds(200));
-  const auto t0 = std::chrono::steady_clock::now();
-  std::uint32_t seq = 0;
-  while (src.stats().rate_estimates < 1 && seq < 5000) {
-    sensor.send_record(++seq, 0, -1'000'000);
-    std::this_thread::sleep_until(t0 + std::chrono::microseconds(1000) * seq);
-  }
+  sensor.stream_at_1khz_until_rated(src, 0);
   ASSERT_GE(src.stats().rate_estimates, 1U);
   // Measured from the new stream's first datagram, not from the time-out that asked for it.
   EXPECT_NEAR(src.stats().rate_hz, 1000.0, 100.0);
@@ -214,11 +220,7 @@ TEST(NetFtSource, ABacklogReadAtOnceIsNotMistakenForTheStreamsRate) {
   // stream at 1 kHz on absolute deadlines.
   std::uint32_t seq = 0;
   while (seq < 200) sensor.send_record(++seq, 0, -1'000'000);
-  const auto t0 = std::chrono::steady_clock::now();
-  for (std::uint32_t k = 1; src.stats().rate_estimates < 1 && k < 5000; ++k) {
-    sensor.send_record(++seq, 0, -1'000'000);
-    std::this_thread::sleep_until(t0 + std::chrono::microseconds(1000) * k);
-  }
+  sensor.stream_at_1khz_until_rated(src, seq);
   starter.join();
   ASSERT_GE(src.stats().rate_estimates, 1U);
   EXPECT_NEAR(src.stats().rate_hz, 1000.0, 100.0);
