@@ -36,7 +36,7 @@ StepOutput ControlStep::rt_tick(common::TimeNs now, ControlIo& io) noexcept {
   o.have_robot = robot_seen_;
 
   // ---- force, in the task frame at the sensor's pose (TCP, tool offset, adapter).
-  const SensorPose sp = sensor_pose(rs_, mount_);
+  const SensorPose& sp = pose_.rt_update(rs_, mount_);
   meas_.rt_orient(sp.r_bs, sp.lever_b);
   ft::FtSample s;
   while (io.rt_next_ft(s)) {

@@ -2,6 +2,7 @@
 
 #include <Eigen/Geometry>
 #include <cmath>
+#include <cstring>
 
 namespace robocut::control {
 
@@ -36,6 +37,21 @@ SensorPose sensor_pose(const common::RobotFeedback& f, const SensorMount& m) noe
   p.r_bs = r_bf * m.r_fs;
   p.lever_b = r_bf * (m.p_fs - p_ft);
   return p;
+}
+
+const SensorPose& SensorPoseCache::rt_update(const common::RobotFeedback& f,
+                                             const SensorMount& m) noexcept {
+  // What sensor_pose() reads: the TCP's rotation vector and the whole tool offset, compared bit
+  // for bit (0.0 and -0.0 are different inputs; the same bits always give the same pose).
+  const double key[9] = {f.tcp_pose[3],   f.tcp_pose[4],   f.tcp_pose[5],
+                         f.tcp_offset[0], f.tcp_offset[1], f.tcp_offset[2],
+                         f.tcp_offset[3], f.tcp_offset[4], f.tcp_offset[5]};
+  if (!valid_ || std::memcmp(key, key_, sizeof key) != 0) {
+    std::memcpy(key_, key, sizeof key);
+    pose_ = sensor_pose(f, m);
+    valid_ = true;
+  }
+  return pose_;
 }
 
 }  // namespace robocut::control

@@ -98,6 +98,7 @@ void KinematicArm::step(double dt) noexcept {
       const double dq = std::clamp(err, -p_.wrist_speed_rps * dt, p_.wrist_speed_rps * dt);
       q6_ += dq;
       q6_speed_ = dq / dt;
+      if (dq != 0) orient();
       break;
     }
   }
@@ -110,15 +111,15 @@ common::Vec6 KinematicArm::joints() const noexcept {
   return q;
 }
 
-common::Pose KinematicArm::pose() const noexcept {
+void KinematicArm::orient() noexcept {
   // Tool axis z_t along base +y; at q6 = 0, x_t = base x and y_t = base -z. Wrist 3 turns the
-  // tool about z_t.
+  // tool about z_t. Computed when q6 changes (a knife switch), not for every pose read.
   Eigen::Matrix3d r0;
   r0 << 1, 0, 0, 0, 0, 1, 0, -1, 0;
   const Eigen::Matrix3d r =
       r0 * Eigen::AngleAxisd(q6_, Eigen::Vector3d::UnitZ()).toRotationMatrix();
   const Eigen::AngleAxisd aa(r);
-  return {pos_, aa.axis() * aa.angle()};
+  rotvec_ = aa.axis() * aa.angle();
 }
 
 }  // namespace robocut::sim

@@ -111,6 +111,7 @@ SliceResult Lockstep::run_slice(const SliceSpec& spec, const SliceOptions& opt) 
     if (finished && (o.seq.phase == common::Phase::kDone || o.seq.phase == common::Phase::kIdle))
       break;
   }
+  res.simulated_s = cell.time_s() - t0;
   return res;
 }
 

@@ -25,6 +25,7 @@ LockstepIo::LockstepIo(const FoodLibrary& foods, const KnifeLibrary& knives,
       stop_decel_(cfg.control.stop_decel_mps2) {
   reg_ = ur::stop_registers(stop_decel_);
   seq_ = ur::regs::own_stop_seq(0);
+  robot_.set_publish_counts(false);  // no Net F/T server reads them here
   start_program();
   advance(0.01);
 }
@@ -105,13 +106,16 @@ void LockstepIo::advance(double dt) noexcept {
     robot_.cycle(static_cast<double>(now_ns_) * 1e-9, inputs);
     now_ns_ += 2'000'000;
     // The sensor streams at 1 kHz: the two physics steps of this cycle.
-    const auto r_bs = tool_rotation(plant_.arm().wrist());
+    if (const double q6 = plant_.arm().wrist(); q6 != r_q6_) {
+      r_q6_ = q6;
+      r_bs_ = tool_rotation(q6);
+    }
     for (int rep = 0; rep < 2 && !silent_; ++rep) {
       ft::FtSample s;
       s.t_ns = now_ns_ - (1 - rep) * 1'000'000;
       s.sequence = ++ft_seq_;
       s.set_raw(robot_.step_reading(rep));
-      if (!cond_.rt_condition(s.raw, &r_bs, s.comp)) continue;
+      if (!cond_.rt_condition(s.raw, &r_bs_, s.comp)) continue;
       ring_[head_ % ring_.size()] = s;
       ++head_;
       if (head_ - tail_ > ring_.size()) tail_ = head_ - ring_.size();

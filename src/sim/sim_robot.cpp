@@ -440,7 +440,10 @@ void SimRobot::run_program(double t) noexcept {
 }
 
 void SimRobot::cycle(double t, bool inputs_seen) {
-  t_.store(t);
+  // Release, not sequentially consistent: a locked exchange per cycle for a clock that readers
+  // only need to see whole. The request flags below are read before they are exchanged, so a
+  // cycle without a request executes no locked instruction.
+  t_.store(t, std::memory_order_release);
   auto& arm = plant_.arm();
   // Requests from other threads: the flag first, so a cycle without one touches no mutex.
   if (food_pending_.load(std::memory_order_acquire)) {
@@ -465,10 +468,10 @@ void SimRobot::cycle(double t, bool inputs_seen) {
     pstop_at_.store(-1);
     stop_req_.store(true);
   }
-  if (unlock_.exchange(false) && safety_mode_.load() == kSafetyProtective)
+  if (unlock_.load() && unlock_.exchange(false) && safety_mode_.load() == kSafetyProtective)
     safety_mode_.store(kSafetyNormal);
   if (robot_mode_.load() != kModeRunning) stop_req_.store(true);
-  if (stop_req_.exchange(false)) end_program(false);
+  if (stop_req_.load() && stop_req_.exchange(false)) end_program(false);
 
   // A new program replaces the running one.
   if (prog_pending_.load(std::memory_order_acquire)) {
@@ -537,10 +540,12 @@ void SimRobot::cycle(double t, bool inputs_seen) {
       rd.torque_nm += now.torque_nm - was.torque_nm;
     }
   }
-  std::array<std::int32_t, 6> c{};
-  bool sat = false;
-  plant_.sensor().to_counts(readings_[1], c.data(), sat);
-  counts_.write(c);
+  if (publish_counts_) {
+    std::array<std::int32_t, 6> c{};
+    bool sat = false;
+    plant_.sensor().to_counts(readings_[1], c.data(), sat);
+    counts_.write(c);
+  }
 }
 
 }  // namespace robocut::sim

@@ -22,7 +22,10 @@ Libs& libs() {
 }
 }  // namespace
 
-// One full slice per iteration; the simulated time includes the 0.1 s tare.
+// One full slice per iteration. "x_realtime": all the virtual time the slice simulated (the
+// approach from 1 cm above the food, the tare, the cut, the retract) per wall-clock second;
+// "x_realtime_cutting": the cutting ticks plus the 0.1 s tare only (the figure reported before
+// 2026-12-22, which left the approach and the retract out of the simulated time).
 static void BM_FullSlice(benchmark::State& st, const char* food, sim::KnifeId knife, double fz,
                          double vs) {
   sim::Lockstep ls(libs().foods, libs().knives, libs().cfg);
@@ -32,15 +35,17 @@ static void BM_FullSlice(benchmark::State& st, const char* food, sim::KnifeId kn
   s.fz_n = fz;
   s.vs_cm_s = vs;
   s.randomise = true;
-  double sim_s = 0;
+  double sim_s = 0, cut_s = 0;
   std::uint64_t seed = 1;
   for (auto _ : st) {
     s.seed = seed++;
     const auto r = ls.run_slice(s);
-    sim_s += r.control_ticks * libs().cfg.control.period_ms * 1e-3 + 0.1;
+    sim_s += r.simulated_s;
+    cut_s += r.control_ticks * libs().cfg.control.period_ms * 1e-3 + 0.1;
     benchmark::DoNotOptimize(r);
   }
   st.counters["x_realtime"] = benchmark::Counter(sim_s, benchmark::Counter::kIsRate);
+  st.counters["x_realtime_cutting"] = benchmark::Counter(cut_s, benchmark::Counter::kIsRate);
   st.counters["sim_s_per_slice"] = sim_s / static_cast<double>(st.iterations());
 }
 BENCHMARK_CAPTURE(BM_FullSlice, potato_serrated_saw, "potato", sim::KnifeId::kSerrated, -30, 2)

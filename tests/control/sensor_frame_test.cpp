@@ -4,8 +4,10 @@
 
 #include <Eigen/Geometry>
 #include <cmath>
+#include <cstring>
 
 #include "../sim/sim_fixture.hpp"
+#include "robocut/control/butterworth.hpp"
 #include "robocut/control/control_step.hpp"
 #include "robocut/control/sensor_frame.hpp"
 #include "robocut/sim/lockstep_cell.hpp"
@@ -44,6 +46,72 @@ TEST(SensorFrame, TheSensorPoseChainsTcpPoseToolOffsetAndTheAdapter) {
   // Identity everywhere: the sensor is the TCP (the assumption robocut made before).
   const auto id = control::sensor_pose(common::RobotFeedback{}, control::SensorMount{});
   EXPECT_TRUE(id.r_bs.isIdentity(1e-15));
+}
+
+TEST(SensorFrame, TheCachedPoseIsThePoseOfEveryStateItIsGiven) {
+  common::SensorConfig sc;
+  sc.mount_rpy_deg = {2.0, -1.0, 90.0};
+  sc.mount_offset_m = {0.0, 0.01, 0.05};
+  const auto m = control::SensorMount::from_config(sc);
+  control::SensorPoseCache cache;
+  common::RobotFeedback f;
+  f.tcp_offset[2] = 0.2;
+  const auto same = [&](const char* what) {
+    const auto& c = cache.rt_update(f, m);
+    const auto p = control::sensor_pose(f, m);
+    // Bit for bit, not within a tolerance (and NaN as NaN).
+    EXPECT_EQ(std::memcmp(c.r_bs.data(), p.r_bs.data(), sizeof(double) * 9), 0) << what;
+    EXPECT_EQ(std::memcmp(c.lever_b.data(), p.lever_b.data(), sizeof(double) * 3), 0) << what;
+  };
+  same("first state");
+  f.tcp_pose[0] = 0.3;  // a translation: the cached pose stays right
+  same("translated");
+  set_rotvec(f.tcp_pose + 3, Eigen::AngleAxisd(0.4, Eigen::Vector3d::UnitZ()).toRotationMatrix());
+  same("turned");
+  set_rotvec(f.tcp_pose + 3,
+             Eigen::AngleAxisd(0.4 + 1e-12, Eigen::Vector3d::UnitZ()).toRotationMatrix());
+  same("turned by 1e-12 rad");
+  f.tcp_offset[1] = 0.01;  // another tool offset
+  same("new tool offset");
+  f.tcp_pose[5] = -0.0;
+  same("a signed zero");
+  f.tcp_pose[3] = std::nan("");
+  same("NaN in the state");
+}
+
+TEST(SensorFrame, TheMeasurementFiltersEachAxisExactlyAsButterworth2Does) {
+  // The six axes share one design and are stepped together: the same arithmetic as six
+  // Butterworth2 filters, so the outputs agree bit for bit.
+  control::Measurement m;
+  m.design(30, 1000);
+  m.rt_orient(Eigen::AngleAxisd(0.3, Eigen::Vector3d(1, 1, 0).normalized()).toRotationMatrix(),
+              Eigen::Vector3d(0.01, -0.02, 0.1));
+  control::Butterworth2 f[6];
+  for (auto& x : f) x.design(30, 1000);
+  for (int k = 0; k < 500; ++k) {
+    const double w[6] = {std::sin(0.01 * k), 2 * std::cos(0.03 * k),
+                         -5 + 0.01 * k,      0.1 * std::sin(0.2 * k),
+                         0.02 * k,           -0.3};
+    m.rt_push(w);
+    // The task-frame wrench before filtering, as the measurement defines it.
+    const Eigen::Matrix3d r =
+        Eigen::AngleAxisd(0.3, Eigen::Vector3d(1, 1, 0).normalized()).toRotationMatrix();
+    const Eigen::Vector3d l(0.01, -0.02, 0.1);
+    const double f0 = -(r(0, 0) * w[0] + r(0, 1) * w[1] + r(0, 2) * w[2]);
+    const double f1 = -(r(1, 0) * w[0] + r(1, 1) * w[1] + r(1, 2) * w[2]);
+    const double f2 = -(r(2, 0) * w[0] + r(2, 1) * w[1] + r(2, 2) * w[2]);
+    const double t[6] = {
+        f0,
+        f1,
+        f2,
+        -(r(0, 0) * w[3] + r(0, 1) * w[4] + r(0, 2) * w[5]) + (l[1] * f2 - l[2] * f1),
+        -(r(1, 0) * w[3] + r(1, 1) * w[4] + r(1, 2) * w[5]) + (l[2] * f0 - l[0] * f2),
+        -(r(2, 0) * w[3] + r(2, 1) * w[4] + r(2, 2) * w[5]) + (l[0] * f1 - l[1] * f0)};
+    for (int i = 0; i < 6; ++i) {
+      if (k == 0) f[i].reset(t[i]);
+      ASSERT_EQ(m.wrench()[i], f[i].rt_step(t[i])) << "axis " << i << ", sample " << k;
+    }
+  }
 }
 
 TEST(SensorFrame, TorquesAreReportedAboutTheTcp) {

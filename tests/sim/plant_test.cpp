@@ -2,8 +2,10 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/Geometry>
 #include <cmath>
 
+#include "robocut/sim/sensor.hpp"
 #include "sim_fixture.hpp"
 
 using namespace robocut::sim;
@@ -51,6 +53,28 @@ TEST(KinematicArm, WristMoveOutsideTheJointRangeIsRefused) {
   KinematicArm arm;
   EXPECT_FALSE(arm.command_wrist(7.0));
   EXPECT_TRUE(arm.command_wrist(M_PI));
+}
+
+TEST(KinematicArm, ThePoseTurnsWithWristThreeThroughoutAKnifeSwitch) {
+  // The rotation vector is kept per wrist angle: it must follow every step of a wrist move and
+  // a set_wrist(), and equal the tool rotation tool_rotation() gives (sensor.hpp).
+  KinematicArm arm;
+  const auto rotvec_of = [](double q6) {
+    const Eigen::AngleAxisd aa(tool_rotation(q6));
+    return Vec3(aa.axis() * aa.angle());
+  };
+  EXPECT_EQ(arm.pose().rotvec_rad, rotvec_of(0.0));
+  ASSERT_TRUE(arm.command_wrist(M_PI));
+  int steps = 0;
+  while (!arm.motion_done() && steps < 5000) {
+    arm.step(0.002);
+    ++steps;
+    ASSERT_EQ(arm.pose().rotvec_rad, rotvec_of(arm.wrist())) << "step " << steps;
+  }
+  EXPECT_GT(steps, 100);  // a real turn, at 1 rad/s
+  EXPECT_NEAR(arm.wrist(), M_PI, 1e-6);
+  arm.set_wrist(0.5);
+  EXPECT_EQ(arm.pose().rotvec_rad, rotvec_of(0.5));
 }
 
 TEST(Plant, WristThreeChoosesTheKnifeThatIsDown) {

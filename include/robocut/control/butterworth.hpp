@@ -40,6 +40,12 @@ class Butterworth2 {
     return y;
   }
 
+  /// The difference equation's coefficients, y = b0 x + b1 x' + b2 x'' - a1 y' - a2 y''.
+  struct Coefficients {
+    double b0, b1, b2, a1, a2;
+  };
+  [[nodiscard]] Coefficients coefficients() const noexcept { return {b0_, b1_, b2_, a1_, a2_}; }
+
   /// |H(e^{jw})| at `f_hz` for sample rate `fs_hz` (for tests and docs).
   [[nodiscard]] double gain_at(double f_hz, double fs_hz) const noexcept {
     const double w = 2.0 * M_PI * f_hz / fs_hz;

@@ -58,6 +58,7 @@ class ControlStep {
   Sequencer seq_;
   Measurement meas_;
   SensorMount mount_;
+  SensorPoseCache pose_;
   double dt_;
   int tare_samples_;
   bool armed_ = false;

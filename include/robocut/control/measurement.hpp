@@ -7,7 +7,9 @@
 // torques moved to the TCP): pressing down reads negative Fz. R_bs from control/sensor_frame.hpp.
 // Filter: a 2nd-order Butterworth per axis, designed at the source's sample rate (its measured rate
 // when known), so the cutoff is what the configuration says at any sensor rate. Decimation: the
-// control tick reads the newest filter output. RT-safe, allocation-free.
+// control tick reads the newest filter output. The six filters share one design: their states sit
+// side by side and one loop steps them (the arithmetic of Butterworth2::rt_step, per axis).
+// RT-safe, allocation-free.
 #pragma once
 
 #include <Eigen/Core>
@@ -41,7 +43,8 @@ class Measurement {
   void reset() noexcept { primed_ = false; }
 
  private:
-  Butterworth2 f_[6];
+  Butterworth2::Coefficients c_ = Butterworth2().coefficients();
+  double z1_[6] = {}, z2_[6] = {};  // direct form II transposed state, per axis
   Eigen::Matrix3d r_bs_ = Eigen::Matrix3d::Identity();
   Eigen::Vector3d lever_ = Eigen::Vector3d::Zero();
   double w_[6] = {};

@@ -36,4 +36,18 @@ struct SensorPose {
 /// The sensor's pose from one robot state.
 SensorPose sensor_pose(const common::RobotFeedback& f, const SensorMount& m) noexcept;
 
+/// sensor_pose() for a stream of robot states: recomputed only when the TCP orientation or the
+/// tool offset changes (while cutting the arm translates; the wrist turns for a knife switch).
+/// The result is the one sensor_pose() gives for the same state; one cache serves one mount
+/// (the mount is not part of the key). RT-safe.
+class SensorPoseCache {
+ public:
+  const SensorPose& rt_update(const common::RobotFeedback& f, const SensorMount& m) noexcept;
+
+ private:
+  double key_[9] = {};
+  bool valid_ = false;
+  SensorPose pose_;
+};
+
 }  // namespace robocut::control

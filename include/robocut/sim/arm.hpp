@@ -20,11 +20,14 @@ enum class ArmMode { kIdle, kVelocity, kLinearMove, kWristMove };
 
 class KinematicArm {
  public:
-  explicit KinematicArm(ArmParams p = {}) : p_(p) {}
+  explicit KinematicArm(ArmParams p = {}) : p_(p) { orient(); }
 
   /// Place the TCP (no motion); velocity zero.
   void set_position(const common::Vec3& pos_m) noexcept;
-  void set_wrist(double q6_rad) noexcept { q6_ = q6_target_ = q6_rad; }
+  void set_wrist(double q6_rad) noexcept {
+    q6_ = q6_target_ = q6_rad;
+    orient();
+  }
 
   /// speedl: track `v_mps` with acceleration up to `accel_mps2`.
   void command_velocity(const common::Vec3& v_mps, double accel_mps2) noexcept;
@@ -49,7 +52,7 @@ class KinematicArm {
   /// Joint positions (rad): nominal for joints 1-5, wrist 3 simulated.
   [[nodiscard]] common::Vec6 joints() const noexcept;
   /// TCP pose: flange facing base +y (tool axis horizontal), turned by wrist 3.
-  [[nodiscard]] common::Pose pose() const noexcept;
+  [[nodiscard]] common::Pose pose() const noexcept { return {pos_, rotvec_}; }
   [[nodiscard]] const ArmParams& params() const noexcept { return p_; }
 
  private:
@@ -63,6 +66,8 @@ class KinematicArm {
   double move_speed_ = 0.05;
   double move_speed_now_ = 0;
   double q6_ = 0, q6_target_ = 0, q6_speed_ = 0;
+  common::Vec3 rotvec_ = common::Vec3::Zero();  // the tool's rotation vector at q6_ (orient())
+  void orient() noexcept;
   double lag_dt_ = -1, lag_gain_ = 0;  // min(dt / lag, 1) for the last dt
 };
 

@@ -36,10 +36,11 @@ struct SliceResult {
   double energy_j = 0;                ///< |E^x| + |E^z| (sequencer: measured force, TCP motion)
   double work_x_j = 0, work_z_j = 0;  ///< E^x, E^z
   double peak_fz_n = 0, peak_fx_n = 0;
-  double crack_m = 0;     ///< crack depth reached
-  double height_m = 0;    ///< food height (cut depth)
-  double descent_m = 0;   ///< TCP descent from contact to the end of the slice
-  int control_ticks = 0;  ///< ticks while cutting
+  double crack_m = 0;      ///< crack depth reached
+  double height_m = 0;     ///< food height (cut depth)
+  double descent_m = 0;    ///< TCP descent from contact to the end of the slice
+  int control_ticks = 0;   ///< ticks while cutting
+  double simulated_s = 0;  ///< virtual time from the cut request to the end (approach to retract)
   int episodes = 0;
   common::Fault fault = common::Fault::kNone;  ///< kNone unless the step faulted
   learn::SliceMetrics metrics;       ///< reward, energy, CE, CR (learn/metrics.hpp, [reward])

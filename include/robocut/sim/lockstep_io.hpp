@@ -12,6 +12,7 @@
 
 #include <array>
 #include <cstdint>
+#include <limits>
 #include <string>
 
 #include "robocut/common/config.hpp"
@@ -95,6 +96,9 @@ class LockstepIo : public control::ControlIo {
   int miss_every_ = 0;
   std::uint64_t reads_ = 0, sent_ = 0;
   common::TimeNs now_ns_ = 1'000'000'000;
+  // The sensor's orientation, recomputed only when wrist 3 turns (it does so for a knife switch).
+  double r_q6_ = std::numeric_limits<double>::quiet_NaN();
+  Eigen::Matrix3d r_bs_ = Eigen::Matrix3d::Identity();
   std::array<ft::FtSample, 64> ring_{};
   std::size_t head_ = 0, tail_ = 0;
   std::uint32_t ft_seq_ = 0;

@@ -117,10 +117,14 @@ class SimRobot final : public RtdeBackend {
   [[nodiscard]] double board_tcp_z_m() const noexcept { return board_tcp_.load(); }
   /// Number of foods loaded by request_food() so far.
   [[nodiscard]] int foods_loaded() const noexcept { return foods_loaded_.load(); }
-  /// The sensor reading in counts, for the Net F/T server (written every cycle).
+  /// The sensor reading in counts, for the Net F/T server (written every cycle unless turned off).
   [[nodiscard]] const rt::LatestSlot<std::array<std::int32_t, 6>>& sensor_counts() const noexcept {
     return counts_;
   }
+  /// Whether cycle() converts the reading to counts for sensor_counts() (on by default). The
+  /// lockstep I/O takes the readings directly (step_reading) and turns it off: set it before the
+  /// first cycle, from the thread that runs them.
+  void set_publish_counts(bool on) noexcept { publish_counts_ = on; }
 
  private:
   void end_program(bool by_watchdog) noexcept;
@@ -164,6 +168,7 @@ class SimRobot final : public RtdeBackend {
   std::atomic<std::int32_t> robot_mode_{7};
   std::atomic<std::uint32_t> digital_in_{0};
   rt::LatestSlot<std::array<std::int32_t, 6>> counts_;
+  bool publish_counts_ = true;
   common::Wrench readings_[2];
   // A move to another position along the food (y) meets a fresh cross-section: the plant is 2-D.
   double slice_y_ = 0;
