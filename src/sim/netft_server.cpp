@@ -127,8 +127,8 @@ void NetFtServer::stop() {
 }
 
 NetFtServerStats NetFtServer::stats() const {
-  return {commands_.load(), datagrams_.load(), records_.load(),  dropped_.load(),
-          bad_.load(),      biases_.load(),    redirects_.load()};
+  return {commands_.load(), datagrams_.load(), records_.load(),   dropped_.load(),
+          bad_.load(),      biases_.load(),    redirects_.load(), skipped_.load()};
 }
 
 void NetFtServer::run() {
@@ -235,7 +235,14 @@ void NetFtServer::run() {
     // thread overslept were produced on time and go out now, late, as the receiving host would
     // see them after a stall of its own (capped at 100 ms of them; beyond, a sequence gap).
     std::uint32_t owed = 1 + std::min<std::uint32_t>(missed, 100);
-    if (missed > 100 && streaming) rdt_seq += missed - 100;
+    if (missed > 100 && streaming) {
+      // A counted stream still ends with its last record: the sensor sends it after the gap.
+      std::uint32_t skip = missed - 100;
+      if (remaining != 0)
+        skip = std::min(skip, remaining > rdt_seq + 1 ? remaining - rdt_seq - 1 : 0U);
+      rdt_seq += skip;
+      skipped_.fetch_add(skip, std::memory_order_relaxed);
+    }
     for (; owed > 0 && streaming && have_client && !silenced; --owed) {
       rdt::Record r;
       r.rdt_sequence = ++rdt_seq;

@@ -304,18 +304,27 @@ TEST(NetFtLoopback, AccountsExactlyForInjectedLoss) {
   sim::NetFtServerOptions so;
   so.rate_hz = 2000;
   so.drop_every = 7;
+  // Both threads SCHED_FIFO: at 2 kHz on a loaded 2-core machine a server thread held off the
+  // CPU for more than 100 ms skips the records of the stall (a sequence gap, as a sensor whose
+  // host stalled gives: counted in `skipped`), and a receiver held off as long overflows its
+  // socket buffer. Either is real loss, not the injected loss this test accounts for.
+  so.rt_priority = 80;
   sim::NetFtServer server(so, [&](std::int32_t c[6]) { syn(c); });
   server.start();
   ft::NetFtOptions o;
   o.port = server.port();
+  o.realtime_thread = true;
   o.sample_count = 7001;  // datagrams 7, 14, ..., 7000 dropped; the last one (7001) arrives
   ft::NetFtUdpSource src(o);
   src.start();
   ASSERT_TRUE(wait_until([&] { return src.stats().received + src.stats().lost >= 7001; }, 120));
   const auto s = src.stats();
-  EXPECT_EQ(server.stats().dropped, 1000U);
+  const auto ss = server.stats();
+  ASSERT_EQ(ss.skipped, 0U) << "the server thread stalled for over 100 ms despite SCHED_FIFO";
+  EXPECT_EQ(ss.dropped, 1000U);
   EXPECT_EQ(s.lost, 1000U);
   EXPECT_EQ(s.received, 6001U);
+  EXPECT_EQ(s.received, ss.datagrams_sent);
 }
 
 TEST(NetFtLoopback, BufferedModeCarriesSeveralRecordsPerDatagram) {

@@ -39,6 +39,9 @@ struct NetFtServerOptions {
 struct NetFtServerStats {
   std::uint64_t commands = 0, datagrams_sent = 0, records_sent = 0, dropped = 0, bad_requests = 0;
   std::uint64_t biases = 0, redirects = 0;
+  /// Records the sensor produced while this server's thread overslept beyond the 100 ms it makes
+  /// up for: never sent, a sequence gap at the receiver (as a host stall of that length gives).
+  std::uint64_t skipped = 0;
 };
 
 class NetFtServer {
@@ -77,6 +80,7 @@ class NetFtServer {
   std::atomic<int> realtime_{-1};
   std::atomic<bool> saturate_{false};
   std::atomic<bool> silent_{false};
+  std::atomic<std::uint64_t> skipped_{0};
   std::atomic<std::uint64_t> commands_{0}, datagrams_{0}, records_{0}, dropped_{0}, bad_{0},
       biases_{0}, redirects_{0};
 };
