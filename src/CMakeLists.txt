@@ -33,6 +33,7 @@ robocut_module(control
   SOURCES control/cutting_controller.cpp control/safety.cpp control/sequencer.cpp
           control/measurement.cpp control/control_step.cpp control/sensor_frame.cpp
   DEPS robocut::common robocut::ft)
+target_compile_options(robocut_control PRIVATE $<$<NOT:$<CONFIG:Debug>>:-O3>)
 
 robocut_module(learn
   SOURCES learn/metrics.cpp learn/mlp.cpp learn/ppo.cpp learn/model_file.cpp learn/agent.cpp learn/trainer.cpp
@@ -55,14 +56,17 @@ robocut_module(sim
   DEPS robocut::common robocut::control robocut::ft robocut::log robocut::ur robocut::knife
        robocut::learn)
 target_compile_definitions(robocut_sim PRIVATE ROBOCUT_FIRMWARE_DIR="${ROBOCUT_FIRMWARE_DIR}")
-# The physics hot path (1 kHz step: arm, cutting model, sensor, plant, lockstep runner) is one
-# translation unit, so the per-step calls between them inline as link-time optimisation would
-# make them, without LTO's link cost or its trouble with the sanitizer builds.
+# The physics hot path (1 kHz step: arm, cutting model, sensor, plant, the simulated controller's
+# cycle, the lockstep I/O, cell and runner) is one translation unit, so the per-step calls between
+# them inline as link-time optimisation would make them, without LTO's link cost or its trouble
+# with the sanitizer builds. It and the control library are compiled at -O3 outside Debug builds
+# (docs/performance.md, "Simulator": 3-8 % per slice, bit-identical results).
 set_target_properties(robocut_sim PROPERTIES UNITY_BUILD ON UNITY_BUILD_MODE GROUP)
 set_source_files_properties(sim/cutting_model.cpp sim/arm.cpp sim/sensor.cpp sim/plant.cpp
-  sim/lockstep.cpp TARGET_DIRECTORY robocut_sim PROPERTIES UNITY_GROUP physics)
+  sim/lockstep.cpp sim/sim_robot.cpp sim/lockstep_io.cpp sim/lockstep_cell.cpp
+  TARGET_DIRECTORY robocut_sim PROPERTIES UNITY_GROUP physics)
 # The plant never relies on errno from libm: let sqrt compile to one instruction.
-target_compile_options(robocut_sim PRIVATE -fno-math-errno)
+target_compile_options(robocut_sim PRIVATE -fno-math-errno $<$<NOT:$<CONFIG:Debug>>:-O3>)
 
 robocut_module(fit
   SOURCES fit/food_fit.cpp

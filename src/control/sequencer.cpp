@@ -133,7 +133,11 @@ SequencerOutput Sequencer::rt_tick(const SequencerInput& in) noexcept {
   ++ticks_in_phase_;
   const double t_slice = common::ns_to_s(in.now_ns - slice_t0_);
   // The knife that is down decides where the edge is (the last one seen down while turning).
-  if (const auto k = common::knife_down(in.q6_rad)) knife_ = static_cast<int>(*k);
+  // Evaluated when the wrist angle changes (it turns only for a knife switch; a cosine a tick).
+  if (in.q6_rad != knife_q6_) {
+    knife_q6_ = in.q6_rad;
+    if (const auto k = common::knife_down(in.q6_rad)) knife_ = static_cast<int>(*k);
+  }
   const double* off = cfg_.edge_offset_m[knife_];
   const double edge_z = in.tcp_m[2] + off[2];
   const bool at_board = edge_z <= cfg_.board_z_m + cfg_.board_margin_m;

@@ -217,10 +217,12 @@ ContactForces CuttingModel::step(const ContactInput& in) noexcept {
   // Dahl pre-sliding state of the horizontal drag: ds/dx = (1 - s sgn(dx)) / x_pre, integrated
   // exactly over the step's travel. It replaces sgn(v_x) in every horizontal friction term.
   const double dx = vx * in.dt_s;
+  // Once saturated (slip_ exactly +-1 after about 37 x_pre of travel) the update is the identity:
+  // the exponential is skipped.
   if (dx > 0) {
-    slip_ = 1.0 - (1.0 - slip_) * std::exp(-dx * (1.0 / kPreSlide));
+    if (slip_ != 1.0) slip_ = 1.0 - (1.0 - slip_) * std::exp(-dx * (1.0 / kPreSlide));
   } else if (dx < 0) {
-    slip_ = -1.0 + (1.0 + slip_) * std::exp(dx * (1.0 / kPreSlide));
+    if (slip_ != -1.0) slip_ = -1.0 + (1.0 + slip_) * std::exp(dx * (1.0 / kPreSlide));
   }
   const double sx = slip_;
 

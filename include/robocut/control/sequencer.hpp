@@ -13,6 +13,7 @@
 
 #include <array>
 #include <cstdint>
+#include <limits>
 
 #include "robocut/common/config.hpp"
 #include "robocut/common/fault.hpp"
@@ -197,6 +198,7 @@ class Sequencer {
   bool retract_after_fault_ = false;
   int contact_run_ = 0;
   int knife_ = 0;
+  double knife_q6_ = std::numeric_limits<double>::quiet_NaN();  // knife_ was found at this q6
   int baseline_n_ = 0;
   double baseline_sum_ = 0;
 };
