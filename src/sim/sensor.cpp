@@ -3,16 +3,14 @@
 #include <Eigen/Geometry>
 #include <cmath>
 
+#include "robocut/sim/rounding.hpp"
+
 namespace robocut::sim {
 
 using common::Vec3;
 
 namespace {
 constexpr double kG = 9.80665;
-/// Round to nearest without a libm call (x86-64 baseline has no SSE4.1 roundsd).
-inline double round_fast(double x) noexcept {
-  return static_cast<double>(static_cast<std::int64_t>(x + (x >= 0 ? 0.5 : -0.5)));
-}
 }  // namespace
 
 Eigen::Matrix3d tool_rotation(double q6) {
@@ -22,7 +20,11 @@ Eigen::Matrix3d tool_rotation(double q6) {
 }
 
 SimSensor::SimSensor(const KnifeLibrary& knives, SensorParams p, std::uint64_t seed)
-    : knives_(knives), p_(p), rng_(seed ^ 0xF75E5A11ULL) {
+    : knives_(knives),
+      p_(p),
+      inv_res_n_(1.0 / p.resolution_n),
+      inv_res_nm_(1.0 / p.resolution_nm),
+      rng_(seed ^ 0xF75E5A11ULL) {
   (void)common::NormalTable::get();  // build the table here, not on the first RT sample
   const double k = M_PI / 180.0;
   mount_ = (Eigen::AngleAxisd(p_.mount_rpy_deg[2] * k, Eigen::Vector3d::UnitZ()) *
@@ -101,14 +103,17 @@ common::Wrench SimSensor::rt_sample(const Vec3& contact_base, double q6, double 
     }
   }
   rng_.table_normals(n, 6);
-  const double qf = 1.0 / p_.resolution_n, qt = 1.0 / p_.resolution_nm;
-  for (int i = 0; i < 3; ++i) {
-    const double f = w.force_n[i] + bias_[i] + p_.noise_force_n * n[i];
-    w.force_n[i] = round_fast(f * qf) * p_.resolution_n;
-    const double t = w.torque_nm[i] + bias_[i + 3] + p_.noise_torque_nm * n[i + 3];
-    w.torque_nm[i] = round_fast(t * qt) * p_.resolution_nm;
-  }
-  return w;
+  const auto counts = [&](int i) {
+    return i < 3 ? (w.force_n[i] + bias_[i] + p_.noise_force_n * n[i]) * inv_res_n_
+                 : (w.torque_nm[i - 3] + bias_[i] + p_.noise_torque_nm * n[i]) * inv_res_nm_;
+  };
+  double q0, q1, q2, q3, q4, q5;
+  round_fast2(counts(0), counts(1), q0, q1);
+  round_fast2(counts(2), counts(3), q2, q3);
+  round_fast2(counts(4), counts(5), q4, q5);
+  const common::Wrench out{common::Vec3(q0, q1, q2) * p_.resolution_n,
+                           common::Vec3(q3, q4, q5) * p_.resolution_nm};
+  return out;
 }
 
 ft::GravityModel SimSensor::true_gravity_model() const {

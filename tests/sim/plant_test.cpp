@@ -4,7 +4,10 @@
 
 #include <Eigen/Geometry>
 #include <cmath>
+#include <cstring>
 
+#include "robocut/common/random.hpp"
+#include "robocut/sim/rounding.hpp"
 #include "robocut/sim/sensor.hpp"
 #include "sim_fixture.hpp"
 
@@ -75,6 +78,42 @@ TEST(KinematicArm, ThePoseTurnsWithWristThreeThroughoutAKnifeSwitch) {
   EXPECT_NEAR(arm.wrist(), M_PI, 1e-6);
   arm.set_wrist(0.5);
   EXPECT_EQ(arm.pose().rotvec_rad, rotvec_of(0.5));
+}
+
+TEST(SensorRounding, ThePairedRoundingIsTheScalarRoundingBitForBit) {
+  // Halves, the largest double below a half (x + 0.5 rounds up to 1 in double), signed zeros,
+  // the 32-bit edge of the packed path and beyond it (the scalar fallback).
+  const double edge[] = {0.0,
+                         -0.0,
+                         0.5,
+                         -0.5,
+                         1.5,
+                         -2.5,
+                         0.49999999999999994,
+                         -0.49999999999999994,
+                         2147483647.0,
+                         2147483647.4,
+                         2147483647.5,
+                         -2147483648.0,
+                         -2147483648.5,
+                         -2147483649.0,
+                         3e9,
+                         -1e12,
+                         4503599627370495.5};
+  const auto check = [](double a, double b) {
+    double ra = 0, rb = 0;
+    round_fast2(a, b, ra, rb);
+    const double ea = round_fast(a), eb = round_fast(b);
+    EXPECT_EQ(std::memcmp(&ra, &ea, sizeof ra), 0) << a << " -> " << ra << ", not " << ea;
+    EXPECT_EQ(std::memcmp(&rb, &eb, sizeof rb), 0) << b << " -> " << rb << ", not " << eb;
+  };
+  for (double a : edge)
+    for (double b : edge) check(a, b);
+  robocut::common::Rng rng(11);
+  for (int i = 0; i < 100000; ++i) check(rng.uniform(-1e5, 1e5), rng.uniform(-3e9, 3e9));
+  EXPECT_EQ(round_fast(2.5), 3.0);
+  EXPECT_EQ(round_fast(-2.5), -3.0);
+  EXPECT_EQ(round_fast(0.49999999999999994), 1.0);  // trunc(x + 0.5), as the sensor always did
 }
 
 TEST(Plant, WristThreeChoosesTheKnifeThatIsDown) {

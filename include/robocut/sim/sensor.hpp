@@ -68,6 +68,7 @@ class SimSensor {
 
   const KnifeLibrary& knives_;
   SensorParams p_;
+  double inv_res_n_, inv_res_nm_;  // 1 / resolution, per force and torque quantum
   common::Rng rng_;
   common::Vec6 bias_;
   // Rotation and gravity only change with wrist 3: recomputed when it moves.
