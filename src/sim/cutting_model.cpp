@@ -218,11 +218,18 @@ ContactForces CuttingModel::step(const ContactInput& in) noexcept {
   // exactly over the step's travel. It replaces sgn(v_x) in every horizontal friction term.
   const double dx = vx * in.dt_s;
   // Once saturated (slip_ exactly +-1 after about 37 x_pre of travel) the update is the identity:
-  // the exponential is skipped.
+  // the exponential is skipped. At a constant stroke speed its argument repeats: kept.
+  const auto decay = [this](double arg) noexcept {
+    if (arg != decay_arg_) {
+      decay_arg_ = arg;
+      decay_ = std::exp(arg);
+    }
+    return decay_;
+  };
   if (dx > 0) {
-    if (slip_ != 1.0) slip_ = 1.0 - (1.0 - slip_) * std::exp(-dx * (1.0 / kPreSlide));
+    if (slip_ != 1.0) slip_ = 1.0 - (1.0 - slip_) * decay(-dx * (1.0 / kPreSlide));
   } else if (dx < 0) {
-    if (slip_ != -1.0) slip_ = -1.0 + (1.0 + slip_) * std::exp(dx * (1.0 / kPreSlide));
+    if (slip_ != -1.0) slip_ = -1.0 + (1.0 + slip_) * decay(dx * (1.0 / kPreSlide));
   }
   const double sx = slip_;
 

@@ -114,6 +114,7 @@ class CuttingModel {
   double c_ = 0;     // crack depth [m]
   double d_e_ = -1;  // edge depth after compliance [m]
   double slip_ = 0;  // Dahl state of the horizontal drag, in [-1, 1] (sign of the sliding)
+  double decay_arg_ = 0, decay_ = 1;  // exp(decay_arg_): the last pre-sliding decay
   bool initiated_ = false;
 };
 
