@@ -51,6 +51,7 @@ Config read_all(const toml::table& root, const std::string& file) {
     s.integer("primary_port", r.primary_port, 0, 65535);
     s.number("rtde_frequency_hz", r.rtde_frequency_hz, 1.0, 500.0);
     s.number("read_timeout_ms", r.read_timeout_ms, 2.0, 10'000.0);
+    s.number("watchdog_hz", r.watchdog_hz, 1.0, 100.0);
     s.string("control_script", r.control_script);
     s.finish();
   }
@@ -342,6 +343,7 @@ std::string to_toml(const Config& c) {
                             {"primary_port", c.robot.primary_port},
                             {"rtde_frequency_hz", c.robot.rtde_frequency_hz},
                             {"read_timeout_ms", c.robot.read_timeout_ms},
+                            {"watchdog_hz", c.robot.watchdog_hz},
                             {"control_script", c.robot.control_script}}},
       {"sensor",
        toml::table{{"transport", c.sensor.transport},

@@ -32,7 +32,8 @@ void RobotLink::check_robot() {
                   " (robot.control_script in the configuration)");
   }
   token_ = ur::draw_session_token();
-  script_ = ur::prepare_control_program(text, script_path_, token_, cfg_.control.stop_decel_mps2);
+  script_ = ur::prepare_control_program(text, script_path_, token_, cfg_.control.stop_decel_mps2,
+                                        cfg_.robot.watchdog_hz);
   ur::DashboardClient d(ep_.host, ep_.dashboard_port);
   try {
     d.connect();

@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <cerrno>
 #include <chrono>
+#include <cstdio>
 #include <vector>
 
 #include "robocut/common/error.hpp"
@@ -305,10 +306,12 @@ void DashboardServer::run() {
     if (watchdogs < robot_.watchdog_stops()) {
       watchdogs = robot_.watchdog_stops();
       // The simulator's wording (the controller's exact text is not known here).
-      broadcast(primary::encode_text(
-          now_us(),
-          "RTDE input watchdog: input_int_register_25 not updated within 0.1 s: "
-          "program stopped"));
+      char text[128];
+      std::snprintf(text, sizeof text,
+                    "RTDE input watchdog: input_int_register_25 not updated within %g s: "
+                    "program stopped",
+                    robot_.watchdog_period_s());
+      broadcast(primary::encode_text(now_us(), text));
     }
     for (; stops < robot_.program_stops(); ++stops)
       broadcast(primary::encode_key(now_us(), "PROGRAM_XXX_STOPPED", name));

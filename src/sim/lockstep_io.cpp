@@ -22,7 +22,8 @@ LockstepIo::LockstepIo(const FoodLibrary& foods, const KnifeLibrary& knives,
         return plant_;
       }()),
       token_(static_cast<std::int32_t>((opt.seed * 2654435761ULL) % 2000000000ULL) + 1),
-      stop_decel_(cfg.control.stop_decel_mps2) {
+      stop_decel_(cfg.control.stop_decel_mps2),
+      watchdog_hz_(cfg.robot.watchdog_hz) {
   reg_ = ur::stop_registers(stop_decel_);
   seq_ = ur::regs::own_stop_seq(0);
   robot_.set_publish_counts(false);  // no Net F/T server reads them here
@@ -31,24 +32,25 @@ LockstepIo::LockstepIo(const FoodLibrary& foods, const KnifeLibrary& knives,
 }
 
 void LockstepIo::start_program() {
-  // The shipped program is read and compiled once per process and stop deceleration (a slice
-  // builds a cell, and the regex-based compile was a fifth of a short slice's cost); only the
+  // The shipped program is read and compiled once per process, stop deceleration and watchdog (a
+  // slice builds a cell, and the regex-based compile was a fifth of a short slice's cost); only the
   // session token differs between cells, and the model carries it as a value.
   static std::mutex mu;
-  static std::map<double, ProgramModel> compiled;
+  static std::map<std::pair<double, double>, ProgramModel> compiled;
   ProgramModel model;
   {
     const std::lock_guard<std::mutex> lock(mu);
-    auto it = compiled.find(stop_decel_);
+    const std::pair<double, double> key(stop_decel_, watchdog_hz_);
+    auto it = compiled.find(key);
     if (it == compiled.end()) {
       const std::string path = firmware_path("robocut_control.script");
-      const auto p = parse_program(
-          ur::prepare_control_program(common::read_file(path), path, token_, stop_decel_));
+      const auto p = parse_program(ur::prepare_control_program(common::read_file(path), path,
+                                                               token_, stop_decel_, watchdog_hz_));
       if (!p.complete || p.error) {
         throw FormatError(path + ": the control program does not compile: " +
                           (p.error ? p.error->text : std::string("its end is missing")));
       }
-      it = compiled.emplace(stop_decel_, p.model).first;
+      it = compiled.emplace(key, p.model).first;
     }
     model = it->second;
   }

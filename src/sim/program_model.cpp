@@ -1,6 +1,7 @@
 #include "robocut/sim/program_model.hpp"
 
 #include <algorithm>
+#include <cctype>
 #include <regex>
 #include <sstream>
 #include <vector>
@@ -124,6 +125,30 @@ ParsedProgram parse_program(const std::string& text) {
   }
   static const std::regex decel(R"(STOP_DECEL\s*=\s*([0-9.eE+-]+))");
   if (std::regex_search(code, g, decel)) m.stop_decel_mps2 = std::stod(g[1]);
+  static const std::regex watchdog(
+      R"re(rtde_set_watchdog\(\s*"input_int_register_25"\s*,\s*([A-Za-z_]\w*|[0-9.eE+-]+)\s*[,)])re");
+  if (std::regex_search(code, g, watchdog)) {
+    std::string f = g[1];
+    if (std::isalpha(static_cast<unsigned char>(f[0])) || f[0] == '_') {
+      // A variable: the value the program assigns it (URScript evaluates the argument).
+      const std::regex assign("\\b" + f + R"(\s*=\s*([0-9.eE+-]+))");
+      std::smatch a;
+      if (!std::regex_search(code, a, assign)) {
+        if (!out.complete) return out;  // more text to come
+        out.error = ProgramError{1, 1, "compile_error_name_not_found:" + f + ":"};
+        return out;
+      }
+      f = a[1];
+    }
+    try {
+      const double hz = std::stod(f);
+      if (!(hz > 0)) throw std::invalid_argument("not positive");
+      m.watchdog_s = 1.0 / hz;
+    } catch (const std::exception&) {
+      out.error = ProgramError{1, 1, "rtde_set_watchdog: invalid min_frequency " + f};
+      return out;
+    }
+  }
   // Moves run in a thread when a thread body holds them and the main loop starts it.
   static const std::regex thread_move(R"(thread\s+\w+\s*\(\s*\)\s*:[\s\S]*?move[lj]\()");
   static const std::regex run(R"(\brun\s+\w+\s*\(\s*\))");

@@ -480,6 +480,7 @@ void SimRobot::cycle(double t, bool inputs_seen) {
       end_program(false);
       if (can_run()) {
         prog_ = *pending_prog_;
+        watchdog_s_.store(prog_.watchdog_s, std::memory_order_relaxed);
         program_running_.store(true);
         token_seen_.store(false);
         // A program without the token rule arms its watchdog at its first line.
@@ -506,7 +507,7 @@ void SimRobot::cycle(double t, bool inputs_seen) {
     if (inputs_seen) last_input_t_ = t;
     // The program's RTDE input watchdog (action "stop"): a silent client stops the program,
     // and with it the arm. The program must be sent again (robocutd's reset does).
-    if (watchdog_armed_ && t - last_input_t_ > regs::kWatchdogS) {
+    if (watchdog_armed_ && t - last_input_t_ > prog_.watchdog_s) {
       end_program(true);
     } else {
       run_program(t);

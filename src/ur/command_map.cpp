@@ -120,7 +120,8 @@ std::int32_t draw_session_token() {
 }
 
 std::string prepare_control_program(const std::string& text, const std::string& path,
-                                    std::int32_t token, double stop_decel_mps2) {
+                                    std::int32_t token, double stop_decel_mps2,
+                                    double watchdog_hz) {
   std::string out = text;
   const auto put = [&](const char* key, const std::string& value) {
     const auto at = out.find(key);
@@ -136,6 +137,8 @@ std::string prepare_control_program(const std::string& text, const std::string& 
   char b[32];
   std::snprintf(b, sizeof b, "%.4f", stop_decel_mps2);
   put(regs::kStopDecelLine, b);
+  std::snprintf(b, sizeof b, "%.4f", watchdog_hz);
+  put(regs::kWatchdogLine, b);
   return out;
 }
 

@@ -50,6 +50,12 @@ TEST(Config, RejectsSawSpeedAboveTwoCentimetresPerSecond) {
               HasSubstr("control.saw_speed_max_cm_s = 2.5: must be in [0, 2]"));
 }
 
+TEST(Config, RejectsAProgramWatchdogOutsideOneToOneHundredHertz) {
+  EXPECT_THAT(error_of("[robot]\nwatchdog_hz = 0.5\n"),
+              HasSubstr("robot.watchdog_hz = 0.5: must be in [1, 100]"));
+  EXPECT_THAT(error_of("[robot]\nwatchdog_hz = 200.0\n"), HasSubstr("[1, 100]"));
+}
+
 TEST(Config, RejectsPriorityOutsideOneToNinetyNine) {
   EXPECT_THAT(error_of("[threads.rtde]\npriority = 0\n"),
               HasSubstr("threads.rtde.priority = 0: must be an integer in [1, 99]"));

@@ -8,6 +8,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <cstdlib>
 #include <fstream>
 #include <iterator>
 #include <stdexcept>
@@ -121,6 +122,9 @@ inline std::string relax(const std::string& path, const std::string& dir,
   set_toml_value(t, "sensor_max_age_ms", "250.0");
   set_toml_value(t, "robot_max_age_ms", "250.0");
   set_toml_value(t, "read_timeout_ms", "1000.0");
+  // CI's TSan stage: a slower program watchdog (daemon_fixture.hpp, write_test_config).
+  if (const char* hz = std::getenv("ROBOCUT_TEST_WATCHDOG_HZ"); hz != nullptr && *hz != 0)
+    set_toml_value(t, "watchdog_hz", hz);
   set_toml_value(t, "model_dir", "\"" + dir + "/models\"");
   for (const auto& [k, v] : more) set_toml_value(t, k, v);
   std::ofstream(path) << t;

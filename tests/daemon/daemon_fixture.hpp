@@ -12,6 +12,7 @@
 #include <nlohmann/json.hpp>
 
 #include <atomic>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -60,6 +61,10 @@ inline std::string write_test_config(const std::string& dir, const std::string& 
   set("sensor_max_age_ms", "250.0");
   set("robot_max_age_ms", "250.0");
   set("read_timeout_ms", "1000.0");
+  // CI's TSan stage slows the program's input watchdog (the shipped 10 Hz is the contract every
+  // other run asserts): a TSan-built daemon and simulator on two cores stall for over 0.1 s.
+  if (const char* hz = std::getenv("ROBOCUT_TEST_WATCHDOG_HZ"); hz != nullptr && *hz != 0)
+    set("watchdog_hz", hz);
   set("control_script", "\"" ROBOCUT_SOURCE_DIR "/firmware_cfg/robocut_control.script\"");
   set("knife_model", "\"" ROBOCUT_SOURCE_DIR "/firmware_cfg/models/knife_default.model\"");
   set("fruit_policy", "\"" ROBOCUT_SOURCE_DIR "/firmware_cfg/models/ppo_fruit_cucumber.model\"");

@@ -4,6 +4,7 @@
 
 #include "robocut/common/files.hpp"
 #include "robocut/sim/program_model.hpp"
+#include "robocut/ur/command_map.hpp"
 #include "sim_fixture.hpp"
 
 using namespace robocut;
@@ -19,6 +20,25 @@ TEST(ProgramModel, TheShippedProgramObeysItsTokenKillsMovesAndStepsSpeedlEveryCy
   EXPECT_FALSE(p.model.moves_block);
   EXPECT_DOUBLE_EQ(p.model.speedl_block_s, 0.002);
   EXPECT_DOUBLE_EQ(p.model.stop_decel_mps2, test::config().control.stop_decel_mps2);
+}
+
+TEST(ProgramModel, TheInputWatchdogPeriodIsReadFromTheProgramAsTheControllerEvaluatesIt) {
+  // The shipped program at the shipped robot.watchdog_hz, and at another one.
+  EXPECT_DOUBLE_EQ(parse_program(test::shipped_program_text(7)).model.watchdog_s, 0.1);
+  const std::string text =
+      common::read_file(ROBOCUT_SOURCE_DIR "/firmware_cfg/robocut_control.script");
+  const auto slow = parse_program(ur::prepare_control_program(text, "p", 7, 2.0, 2.0));
+  ASSERT_FALSE(slow.error) << slow.error->text;
+  EXPECT_DOUBLE_EQ(slow.model.watchdog_s, 0.5);
+  // A number, and a variable the program never assigns (the controller's compile error).
+  const auto lit =
+      parse_program("def f():\n  rtde_set_watchdog(\"input_int_register_25\", 4, \"stop\")\nend\n");
+  ASSERT_FALSE(lit.error);
+  EXPECT_DOUBLE_EQ(lit.model.watchdog_s, 0.25);
+  const auto bad = parse_program(
+      "def f():\n  rtde_set_watchdog(\"input_int_register_25\", WD, \"stop\")\nend\n");
+  ASSERT_TRUE(bad.error);
+  EXPECT_EQ(bad.error->text, "compile_error_name_not_found:WD:");
 }
 
 TEST(ProgramModel, TheOldProgramBlockedItsLoopInMovesAndInTwentyMillisecondSpeedl) {

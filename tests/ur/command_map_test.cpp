@@ -52,10 +52,15 @@ TEST(CommandMap, CommandsPackIntoTheRegisterMap) {
 }
 
 TEST(CommandMap, TheProgramGetsTheTokenWrittenInAndAForeignProgramIsRefused) {
-  const std::string text = "def p():\n  SESSION_TOKEN = 0\n  STOP_DECEL = 2.0\nend\n";
+  const std::string text =
+      "def p():\n  SESSION_TOKEN = 0\n  STOP_DECEL = 2.0\n  WATCHDOG_HZ = 10.0\nend\n";
   const auto out = ur::prepare_control_program(text, "p.script", 123456, 1.5);
   EXPECT_NE(out.find("SESSION_TOKEN = 123456\n"), std::string::npos);
   EXPECT_NE(out.find("STOP_DECEL = 1.5000\n"), std::string::npos);
+  EXPECT_NE(out.find("WATCHDOG_HZ = 10.0000\n"), std::string::npos);  // robot.watchdog_hz default
+  EXPECT_NE(
+      ur::prepare_control_program(text, "p.script", 1, 1.5, 2.5).find("WATCHDOG_HZ = 2.5000\n"),
+      std::string::npos);
   try {
     (void)ur::prepare_control_program("def p():\nend\n", "/etc/x.script", 1, 1.0);
     FAIL();

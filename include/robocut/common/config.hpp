@@ -16,6 +16,9 @@ struct RobotConfig {
   int primary_port = 30001;          ///< primary interface (receives the control program)
   double rtde_frequency_hz = 500.0;  ///< output recipe frequency (e-Series: 1..500)
   double read_timeout_ms = 50.0;     ///< no data package for this long is a fault
+  /// The control program's RTDE input watchdog: the controller stops the program when no input
+  /// package arrives for 1 / watchdog_hz (written into the program at upload).
+  double watchdog_hz = 10.0;
   std::string control_script = "robocut_control.script";  ///< relative to the config file
 };
 

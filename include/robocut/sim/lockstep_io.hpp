@@ -87,6 +87,7 @@ class LockstepIo : public control::ControlIo {
   ft::Conditioner cond_;
   std::int32_t token_;
   double stop_decel_;
+  double watchdog_hz_;
   ur::RegisterCommand reg_;
   std::int32_t seq_ = 0;
   bool written_ = false;  // a package reached the registers at least once

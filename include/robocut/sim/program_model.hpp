@@ -19,6 +19,9 @@ struct ProgramModel {
   bool moves_block = true;       ///< movel/movej in the main loop: nothing is read until they end
   double speedl_block_s = 0.02;  ///< speedl(..., t) returns after t: registers read that often
   double stop_decel_mps2 = 2.0;  ///< STOP_DECEL: the stop after a move is killed
+  /// rtde_set_watchdog on input_int_register_25: its period 1 / min_frequency (a number, or a
+  /// variable the program assigns one). A program without the call keeps 0.1 s.
+  double watchdog_s = 0.1;
 };
 
 /// A compile error as the controller reports it (primary interface, runtime exception).

@@ -117,6 +117,10 @@ class SimRobot final : public RtdeBackend {
   [[nodiscard]] double board_tcp_z_m() const noexcept { return board_tcp_.load(); }
   /// Number of foods loaded by request_food() so far.
   [[nodiscard]] int foods_loaded() const noexcept { return foods_loaded_.load(); }
+  /// The RTDE input watchdog period of the last program started [s] (its rtde_set_watchdog).
+  [[nodiscard]] double watchdog_period_s() const noexcept {
+    return watchdog_s_.load(std::memory_order_relaxed);
+  }
   /// The sensor reading in counts, for the Net F/T server (written every cycle unless turned off).
   [[nodiscard]] const rt::LatestSlot<std::array<std::int32_t, 6>>& sensor_counts() const noexcept {
     return counts_;
@@ -165,6 +169,7 @@ class SimRobot final : public RtdeBackend {
   std::atomic<bool> unlock_{false};
   std::atomic<std::int32_t> safety_mode_{1};
   std::atomic<double> t_{0};
+  std::atomic<double> watchdog_s_{0.1};  // the running program's watchdog period
   std::atomic<std::int32_t> robot_mode_{7};
   std::atomic<std::uint32_t> digital_in_{0};
   rt::LatestSlot<std::array<std::int32_t, 6>> counts_;

@@ -44,10 +44,11 @@ common::RobotFeedback feedback_of(const RobotState& s, std::int32_t token,
 
 /// A fresh session token: random, positive, never 0.
 std::int32_t draw_session_token();
-/// The control program `text` (read from `path`) with `token` and `stop_decel_mps2` written into
-/// its SESSION_TOKEN and STOP_DECEL lines. Throws ConfigError naming `path` when the program has
-/// no such line (it is not robocut's program).
+/// The control program `text` (read from `path`) with `token`, `stop_decel_mps2` and
+/// `watchdog_hz` written into its SESSION_TOKEN, STOP_DECEL and WATCHDOG_HZ lines. Throws
+/// ConfigError naming `path` when the program has no such line (it is not robocut's program).
 std::string prepare_control_program(const std::string& text, const std::string& path,
-                                    std::int32_t token, double stop_decel_mps2);
+                                    std::int32_t token, double stop_decel_mps2,
+                                    double watchdog_hz = regs::kDefaultWatchdogHz);
 
 }  // namespace robocut::ur

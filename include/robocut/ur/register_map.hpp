@@ -36,11 +36,13 @@ enum ProgramState : std::int32_t {
   kStateWaiting = 4,  ///< started; waiting for its session token (nothing moves)
 };
 
-/// The program's RTDE input watchdog: no input package for this long and the controller stops the
-/// program (action "stop"), which stops the arm. robocutd sees the program-running bit of
-/// robot_status_bits clear (program_not_running); `reset` sends the program again. The program
-/// arms it when it first reads its session token (inputs are streaming by then).
-inline constexpr double kWatchdogS = 0.1;
+/// The program's RTDE input watchdog: no input package for 1 / WATCHDOG_HZ and the controller
+/// stops the program (action "stop"), which stops the arm. robocutd sees the program-running bit
+/// of robot_status_bits clear (program_not_running); `reset` sends the program again. The program
+/// arms it when it first reads its session token (inputs are streaming by then). The frequency
+/// is robot.watchdog_hz, substituted at upload into the line `WATCHDOG_HZ = <hz>`; 10 Hz shipped.
+inline constexpr double kDefaultWatchdogHz = 10.0;
+inline constexpr const char* kWatchdogLine = "WATCHDOG_HZ = ";
 
 /// The session token rule (docs/protocols.md, "the control program's contract"): robocutd draws a
 /// token at start-up, streams it in kSessionToken with an explicit stop before it uploads the
