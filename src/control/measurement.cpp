@@ -24,27 +24,17 @@ void Measurement::rt_push(const double w[6]) noexcept {
   const double m2 = -(r(2, 0) * w[3] + r(2, 1) * w[4] + r(2, 2) * w[5]) + (l0 * f1 - l1 * f0);
   const Butterworth2::Coefficients c = c_;
   if (!primed_) {
-    // Butterworth2::reset: steady state at the first sample.
     const double t[6] = {f0, f1, f2, m0, m1, m2};
-    for (int i = 0; i < 6; ++i) {
-      z1_[i] = t[i] * (1.0 - c.b0);
-      z2_[i] = t[i] * (c.b2 - c.a2);
-    }
+    for (int i = 0; i < 6; ++i) Butterworth2::steady_state(c, t[i], z1_[i], z2_[i]);
     primed_ = true;
   }
-  // Butterworth2::rt_step per axis, on the values in registers (not through an array).
-  const auto step = [this, &c](int i, double x) noexcept {
-    const double y = c.b0 * x + z1_[i];
-    z1_[i] = c.b1 * x - c.a1 * y + z2_[i];
-    z2_[i] = c.b2 * x - c.a2 * y;
-    w_[i] = y;
-  };
-  step(0, f0);
-  step(1, f1);
-  step(2, f2);
-  step(3, m0);
-  step(4, m1);
-  step(5, m2);
+  // Per axis, on the values in registers (not through an array).
+  w_[0] = Butterworth2::step(c, f0, z1_[0], z2_[0]);
+  w_[1] = Butterworth2::step(c, f1, z1_[1], z2_[1]);
+  w_[2] = Butterworth2::step(c, f2, z1_[2], z2_[2]);
+  w_[3] = Butterworth2::step(c, m0, z1_[3], z2_[3]);
+  w_[4] = Butterworth2::step(c, m1, z1_[4], z2_[4]);
+  w_[5] = Butterworth2::step(c, m2, z1_[5], z2_[5]);
   ++n_;
 }
 

@@ -4,6 +4,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "robocut/sim/sensor.hpp"  // tool_rotation
+
 namespace robocut::sim {
 
 using common::Vec3;
@@ -114,11 +116,7 @@ common::Vec6 KinematicArm::joints() const noexcept {
 void KinematicArm::orient() noexcept {
   // Tool axis z_t along base +y; at q6 = 0, x_t = base x and y_t = base -z. Wrist 3 turns the
   // tool about z_t. Computed when q6 changes (a knife switch), not for every pose read.
-  Eigen::Matrix3d r0;
-  r0 << 1, 0, 0, 0, 0, 1, 0, -1, 0;
-  const Eigen::Matrix3d r =
-      r0 * Eigen::AngleAxisd(q6_, Eigen::Vector3d::UnitZ()).toRotationMatrix();
-  const Eigen::AngleAxisd aa(r);
+  const Eigen::AngleAxisd aa(tool_rotation(q6_));
   rotvec_ = aa.axis() * aa.angle();
 }
 

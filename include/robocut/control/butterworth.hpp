@@ -26,25 +26,30 @@ class Butterworth2 {
     a2_ = (1.0 - sqrt2 * k + k2) * norm;
   }
 
-  /// Start from steady state at `x` (no start-up transient).
-  void reset(double x = 0.0) noexcept {
-    // Steady state of DF-II-T with unit DC gain: y = x.
-    z1_ = x * (1.0 - b0_);
-    z2_ = x * (b2_ - a2_);
-  }
-
-  double rt_step(double x) noexcept {
-    const double y = b0_ * x + z1_;
-    z1_ = b1_ * x - a1_ * y + z2_;
-    z2_ = b2_ * x - a2_ * y;
-    return y;
-  }
-
   /// The difference equation's coefficients, y = b0 x + b1 x' + b2 x'' - a1 y' - a2 y''.
   struct Coefficients {
     double b0, b1, b2, a1, a2;
   };
   [[nodiscard]] Coefficients coefficients() const noexcept { return {b0_, b1_, b2_, a1_, a2_}; }
+
+  /// The state (z1, z2) of a filter with coefficients `c` in steady state at `x` (DF-II-T with
+  /// unit DC gain: y = x). For filters that keep their state elsewhere (control::Measurement).
+  static void steady_state(const Coefficients& c, double x, double& z1, double& z2) noexcept {
+    z1 = x * (1.0 - c.b0);
+    z2 = x * (c.b2 - c.a2);
+  }
+  /// One step of a filter with coefficients `c` and state (z1, z2).
+  static double step(const Coefficients& c, double x, double& z1, double& z2) noexcept {
+    const double y = c.b0 * x + z1;
+    z1 = c.b1 * x - c.a1 * y + z2;
+    z2 = c.b2 * x - c.a2 * y;
+    return y;
+  }
+
+  /// Start from steady state at `x` (no start-up transient).
+  void reset(double x = 0.0) noexcept { steady_state(coefficients(), x, z1_, z2_); }
+
+  double rt_step(double x) noexcept { return step(coefficients(), x, z1_, z2_); }
 
   /// |H(e^{jw})| at `f_hz` for sample rate `fs_hz` (for tests and docs).
   [[nodiscard]] double gain_at(double f_hz, double fs_hz) const noexcept {

@@ -10,6 +10,8 @@
 #include <optional>
 #include <string>
 
+#include "robocut/ur/register_map.hpp"
+
 namespace robocut::sim {
 
 struct ProgramModel {
@@ -21,7 +23,7 @@ struct ProgramModel {
   double stop_decel_mps2 = 2.0;  ///< STOP_DECEL: the stop after a move is killed
   /// rtde_set_watchdog on input_int_register_25: its period 1 / min_frequency (a number, or a
   /// variable the program assigns one). A program without the call keeps 0.1 s.
-  double watchdog_s = 0.1;
+  double watchdog_s = 1.0 / ur::regs::kDefaultWatchdogHz;
 };
 
 /// A compile error as the controller reports it (primary interface, runtime exception).

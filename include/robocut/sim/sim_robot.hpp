@@ -169,7 +169,7 @@ class SimRobot final : public RtdeBackend {
   std::atomic<bool> unlock_{false};
   std::atomic<std::int32_t> safety_mode_{1};
   std::atomic<double> t_{0};
-  std::atomic<double> watchdog_s_{0.1};  // the running program's watchdog period
+  std::atomic<double> watchdog_s_{1.0 / ur::regs::kDefaultWatchdogHz};  // the program's period
   std::atomic<std::int32_t> robot_mode_{7};
   std::atomic<std::uint32_t> digital_in_{0};
   rt::LatestSlot<std::array<std::int32_t, 6>> counts_;
