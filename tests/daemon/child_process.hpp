@@ -16,6 +16,7 @@
 #include <utility>
 #include <vector>
 
+#include "../support/loaded_machine.hpp"
 #include "../support/wait.hpp"
 
 namespace robocut::test {
@@ -119,12 +120,10 @@ inline std::string relax(const std::string& path, const std::string& dir,
                          const std::vector<std::pair<std::string, std::string>>& more = {}) {
   std::ifstream in(path);
   std::string t((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  set_toml_value(t, "sensor_max_age_ms", "250.0");
-  set_toml_value(t, "robot_max_age_ms", "250.0");
+  set_toml_value(t, "sensor_max_age_ms", kRelaxedMaxAgeMs);
+  set_toml_value(t, "robot_max_age_ms", kRelaxedMaxAgeMs);
   set_toml_value(t, "read_timeout_ms", "1000.0");
-  // CI's TSan stage: a slower program watchdog (daemon_fixture.hpp, write_test_config).
-  if (const char* hz = std::getenv("ROBOCUT_TEST_WATCHDOG_HZ"); hz != nullptr && *hz != 0)
-    set_toml_value(t, "watchdog_hz", hz);
+  set_toml_value(t, "watchdog_hz", test_watchdog_hz());  // loaded_machine.hpp
   set_toml_value(t, "model_dir", "\"" + dir + "/models\"");
   for (const auto& [k, v] : more) set_toml_value(t, k, v);
   std::ofstream(path) << t;

@@ -25,6 +25,7 @@
 #include <utility>
 #include <vector>
 
+#include "../support/loaded_machine.hpp"
 #include "../support/wait.hpp"
 #include "robocut/daemon/daemon.hpp"
 
@@ -58,13 +59,10 @@ inline std::string write_test_config(const std::string& dir, const std::string& 
     const auto eol = text.find('\n', at + 1);
     text.replace(at + 1, eol - at - 1, key + " = " + value);
   };
-  set("sensor_max_age_ms", "250.0");
-  set("robot_max_age_ms", "250.0");
+  set("sensor_max_age_ms", kRelaxedMaxAgeMs);
+  set("robot_max_age_ms", kRelaxedMaxAgeMs);
   set("read_timeout_ms", "1000.0");
-  // CI's TSan stage slows the program's input watchdog (the shipped 10 Hz is the contract every
-  // other run asserts): a TSan-built daemon and simulator on two cores stall for over 0.1 s.
-  if (const char* hz = std::getenv("ROBOCUT_TEST_WATCHDOG_HZ"); hz != nullptr && *hz != 0)
-    set("watchdog_hz", hz);
+  set("watchdog_hz", test_watchdog_hz());  // loaded_machine.hpp
   set("control_script", "\"" ROBOCUT_SOURCE_DIR "/firmware_cfg/robocut_control.script\"");
   set("knife_model", "\"" ROBOCUT_SOURCE_DIR "/firmware_cfg/models/knife_default.model\"");
   set("fruit_policy", "\"" ROBOCUT_SOURCE_DIR "/firmware_cfg/models/ppo_fruit_cucumber.model\"");

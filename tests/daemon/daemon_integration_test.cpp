@@ -652,7 +652,7 @@ TEST(Daemon, AStalledControlLoopStopsFeedingTheWatchdogAndFeedsResumeAfterIt) {
   EXPECT_EQ(watchdog()["feeds"], w1["feeds"]);
   EXPECT_EQ(c.request({{"cmd", "status"}})["result"]["loop"]["ticks"].get<std::uint64_t>(), ticks1);
   // Resumed: the loop ticks again and the watchdog is fed again. Meanwhile the robot program's
-  // own input watchdog (0.1 s, action "stop") ended the program: program_not_running, and reset
+  // own input watchdog (its period, action "stop") ended the program: program_not_running, and reset
   // sends the program again.
   ASSERT_TRUE(c.request({{"cmd", "sim_fault"}, {"fault", "control_resume"}})["ok"]);
   ASSERT_TRUE(wait_until([&] { return watchdog()["feeds"] > w1["feeds"]; }, 60));
