@@ -17,7 +17,7 @@ function(robocut_test name)
 endfunction()
 
 robocut_test(common_test
-  SOURCES common/config_test.cpp common/fault_test.cpp common/clock_test.cpp
+  SOURCES common/config_test.cpp common/fault_test.cpp common/clock_test.cpp common/random_test.cpp
   DEPS robocut::common)
 
 robocut_test(rt_test

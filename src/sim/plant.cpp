@@ -99,12 +99,13 @@ void Plant::place_edge_above_food(double gap_m, double x_m) {
     in.dt_s = dt;
     if (in.depth_m > -0.05) f = model.step(in);
   }
-  // The food pushes back on the knife: up, and against the stroke. Built in registers and
-  // stored once (a member written piecewise and read back whole stalls store forwarding).
-  const Vec3 contact(-f.push_x_n, 0, f.push_z_n);
+  // The food pushes back on the knife: up, and against the stroke. The sensor takes the two
+  // components in registers (a vector built in memory and read back whole stalled store
+  // forwarding: 6 % of a slice); the member is written for readers of contact_force_base().
+  const double cx = -f.push_x_n, cz = f.push_z_n;
   forces_ = f;
-  contact_base_ = contact;
-  reading_ = sensor_.rt_sample(contact, arm_.wrist(), dt);
+  contact_base_ = Vec3(cx, 0, cz);
+  reading_ = sensor_.rt_sample(cx, cz, arm_.wrist(), dt);
 }
 
 }  // namespace robocut::sim

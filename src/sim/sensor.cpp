@@ -80,9 +80,11 @@ void SimSensor::update_pose_cache(double q6) noexcept {
   edge_ = Vec3(0, fruit_down ? k.edge_offset_m : -k.edge_offset_m, k.lateral_offset_m);
 }
 
-common::Wrench SimSensor::rt_sample(const Vec3& contact_base, double q6, double dt) noexcept {
+common::Wrench SimSensor::rt_sample(double contact_x_n, double contact_z_n, double q6,
+                                    double dt) noexcept {
   update_pose_cache(q6);
-  const Vec3 f_tool = r_.transpose() * contact_base;
+  // r^T (x, 0, z): the rotation's first and third rows, the term of the zero y left out.
+  const Vec3 f_tool = r_.row(0).transpose() * contact_x_n + r_.row(2).transpose() * contact_z_n;
   common::Wrench w = gravity_;
   w.force_n += f_tool;
   w.torque_nm += edge_.cross(f_tool);

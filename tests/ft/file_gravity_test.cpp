@@ -127,7 +127,7 @@ std::vector<ft::CalibrationPose> simulated_poses(int n, std::uint64_t seed, doub
     for (int k = 0; k < 100; ++k) {
       // The sensor's reading at its nominal pose is gravity + bias + noise; swap in the gravity
       // of pose r.
-      const common::Wrench w = sensor.rt_sample(common::Vec3::Zero(), 0.0, 0.001);
+      const common::Wrench w = sensor.rt_sample(0.0, 0.0, 0.0, 0.001);
       mean.force_n += (w.force_n - g_nominal.force_n + fg) / 100.0;
       mean.torque_nm += (w.torque_nm - g_nominal.torque_nm + load.c.cross(fg)) / 100.0;
     }

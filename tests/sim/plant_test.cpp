@@ -5,6 +5,7 @@
 #include <Eigen/Geometry>
 #include <cmath>
 #include <cstring>
+#include <limits>
 
 #include "robocut/common/random.hpp"
 #include "robocut/sim/rounding.hpp"
@@ -116,6 +117,25 @@ TEST(SensorRounding, ThePairedRoundingIsTheScalarRoundingBitForBit) {
   EXPECT_EQ(round_fast(0.49999999999999994), 1.0);  // trunc(x + 0.5), as the sensor always did
 }
 
+TEST(SensorRounding, WholeNumbersBeyondTwoToThe52InfinitiesAndNanComeBackAsTheyAre) {
+  // Beyond the int64 range a conversion would be undefined behaviour: these take no conversion.
+  const double inf = std::numeric_limits<double>::infinity();
+  for (const double x :
+       {4503599627370496.0, -4503599627370496.0, 9.3e18, -9.3e18, 1e300, -1e300, inf, -inf}) {
+    EXPECT_EQ(round_fast(x), x);
+    double ra = 0, rb = 0;
+    round_fast2(x, 0.6, ra, rb);
+    EXPECT_EQ(ra, x);
+    EXPECT_EQ(rb, 1.0);
+  }
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_TRUE(std::isnan(round_fast(nan)));
+  double ra = 0, rb = 0;
+  round_fast2(-1.5, nan, ra, rb);
+  EXPECT_EQ(ra, -2.0);
+  EXPECT_TRUE(std::isnan(rb));
+}
+
 TEST(Plant, WristThreeChoosesTheKnifeThatIsDown) {
   Plant p = make_plant();
   p.arm().set_wrist(0.0);
@@ -165,7 +185,7 @@ TEST(SimSensor, GravityDependsOnTheWristAngleAndNoiseHasTheConfiguredSpread) {
   double sum = 0, sum2 = 0;
   const int n = 20000;
   for (int i = 0; i < n; ++i) {
-    const double fx = s.rt_sample(Vec3::Zero(), 0.0, 0.001).force_n.x();
+    const double fx = s.rt_sample(0.0, 0.0, 0.0, 0.001).force_n.x();
     sum += fx;
     sum2 += fx * fx;
   }
@@ -179,7 +199,7 @@ TEST(SimSensor, QuantisesToTheResolutionAndConvertsToCounts) {
   sp.noise_force_n = 0;
   sp.drift_force_n_sqrt_s = 0;
   SimSensor s(robocut::test::knives(), sp, 1);
-  const auto w = s.rt_sample(Vec3(1.03, 0, 0), 0.0, 0.001);
+  const auto w = s.rt_sample(1.03, 0.0, 0.0, 0.001);
   const double q = w.force_n.x() / sp.resolution_n;
   EXPECT_NEAR(q, std::round(q), 1e-9);
   std::int32_t c[6];

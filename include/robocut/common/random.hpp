@@ -6,6 +6,9 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 namespace robocut::common {
 
@@ -99,12 +102,34 @@ class Rng {
 
   /// `n` quantised standard normals from the inverse-CDF table, five per 64-bit draw: the cheapest
   /// generator here, for per-sample sensor noise.
+  /// They are stored two at a time: a reader that loads them in pairs (the simulated sensor's
+  /// vectorised noise) then gets each pair forwarded from one store, not stalled on two.
   void table_normals(double* out, int n) noexcept {
     const NormalTable& t = NormalTable::get();
-    while (n > 0) {
-      std::uint64_t r = next_u64();
-      for (int k = 0; k < 5 && n > 0; ++k, --n, r >>= NormalTable::kBits) *out++ = t[r];
+    std::uint64_t r = 0;
+    int left = 0;  // values left in r; what is left at the end is discarded, as always
+    const auto next = [&]() noexcept {
+      if (left == 0) {
+        r = next_u64();
+        left = 5;
+      }
+      const double v = t[r];
+      r >>= NormalTable::kBits;
+      --left;
+      return v;
+    };
+    int i = 0;
+    for (; i + 1 < n; i += 2) {
+      const double a = next();
+      const double b = next();
+#if defined(__SSE2__)
+      _mm_storeu_pd(out + i, _mm_set_pd(b, a));
+#else
+      out[i] = a;
+      out[i + 1] = b;
+#endif
     }
+    if (i < n) out[i] = next();
   }
 
   /// Lognormal factor with median 1 and log-standard deviation `sigma`.

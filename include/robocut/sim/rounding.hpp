@@ -10,8 +10,12 @@
 
 namespace robocut::sim {
 
-/// Nearest integer, halves away from zero (finite x, |x| < 2^63).
+/// Nearest integer, halves away from zero. |x| >= 2^52 is an integer already and infinities are
+/// their own rounding: both are returned as they are, as is a NaN (a conversion to int64 of a
+/// value beyond its range, or of a NaN, would be undefined behaviour).
 [[nodiscard]] inline double round_fast(double x) noexcept {
+  constexpr double kIntegral = 4503599627370496.0;  // 2^52: from here on every double is whole
+  if (!(x < kIntegral && x > -kIntegral)) return x;
   return static_cast<double>(static_cast<std::int64_t>(x + (x >= 0 ? 0.5 : -0.5)));
 }
 

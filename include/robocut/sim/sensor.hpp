@@ -45,9 +45,11 @@ class SimSensor {
  public:
   SimSensor(const KnifeLibrary& knives, SensorParams p, std::uint64_t seed);
 
-  /// One sample. `contact_env_on_tool_base` is the contact force of the food on the knife in
-  /// base axes, acting at the down knife's edge. Returns the raw reading in the sensor frame.
-  common::Wrench rt_sample(const common::Vec3& contact_env_on_tool_base, double q6_rad,
+  /// One sample. (`contact_x_n`, 0, `contact_z_n`) is the contact force of the food on the knife
+  /// in base axes, acting at the down knife's edge: it lies in the cutting plane (a lateral push
+  /// on the blade is added by the simulated controller). Scalars, not a vector built in memory:
+  /// the 1 kHz step passes them in registers. Returns the raw reading in the sensor frame.
+  common::Wrench rt_sample(double contact_x_n, double contact_z_n, double q6_rad,
                            double dt) noexcept;
   /// The load the sensor carries (mount and both knives) and its current bias, in the sensor
   /// frame's model: what a perfect calibration (robocut-ft-calib) would find now.
