@@ -2,6 +2,8 @@
 // the RTSan runtime (the simulated robot advances outside the real-time section).
 #include <gtest/gtest.h>
 
+#include <optional>
+
 #include "../support/rtsan.hpp"
 #include "robocut/daemon/control_loop.hpp"
 #include "robocut/learn/trainer.hpp"
@@ -16,12 +18,9 @@ namespace {
 void start_and_arm(daemon::ControlLoop& loop, test::SimIo& io, bool checked) {
   for (int i = 0; i < 100 && !loop.status().program_running; ++i) {
     io.advance(0.01);
-    if (checked) {
-      test::RtSection rt;
-      loop.rt_tick(io.now_ns());
-    } else {
-      loop.rt_tick(io.now_ns());
-    }
+    std::optional<test::RtSection> rt;  // the tick inside a real-time section when checked
+    if (checked) rt.emplace();
+    loop.rt_tick(io.now_ns());
   }
   ASSERT_TRUE(loop.status().program_running);
   loop.arm();
