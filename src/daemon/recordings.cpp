@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <ctime>
 #include <filesystem>
@@ -188,6 +189,14 @@ json Recordings::dump_blackbox(common::Fault f, log::Metadata meta, ControlLoop&
   }
   const std::string path =
       dir_ + "/blackbox-" + now_stamp() + "-" + std::string(common::fault_name(f)) + ".csv";
+  // The longest interval between two control ticks in it: every tick sends the robot a command,
+  // so a gap beyond the program's input watchdog (1 / robot.watchdog_hz) says this daemon went
+  // silent (program_not_running); one near the control period says it did not. Reported also
+  // when the file cannot be written.
+  double gap_s = 0;
+  for (std::size_t i = 1; i < rows.size(); ++i)
+    gap_s = std::max(gap_s, rows[i].t_s - rows[i - 1].t_s);
+  const double gap_ms = std::round(gap_s * 1e4) / 10;  // 0.1 ms
   json out;
   try {
     meta["policy"] = "black box";
@@ -206,14 +215,18 @@ json Recordings::dump_blackbox(common::Fault f, log::Metadata meta, ControlLoop&
     last_blackbox_ = path;
     blackbox_error_.clear();
     ++blackbox_dumps_;
-    out = {{"blackbox", path}};
-    spdlog::warn("fault {}: black box ({} rows) written to {}", common::fault_name(f), rows.size(),
-                 path);
+    out = {{"blackbox", path}, {"longest_tick_gap_ms", gap_ms}};
+    spdlog::warn(
+        "fault {}: black box ({} rows, longest gap between control ticks {} ms) written "
+        "to {}",
+        common::fault_name(f), rows.size(), gap_ms, path);
   } catch (const Error& e) {
     // Keep what reached the disk (a partial black box is still evidence); an empty file is not.
     const bool deleted = discard_empty_log(path, false);
     blackbox_error_ = std::string(e.what()) + (deleted ? " (the empty file was deleted)" : "");
-    out = {{"blackbox", nullptr}, {"blackbox_error", blackbox_error_}};
+    out = {{"blackbox", nullptr},
+           {"blackbox_error", blackbox_error_},
+           {"longest_tick_gap_ms", gap_ms}};
     spdlog::error("fault {}: the black box could not be written: {}", common::fault_name(f),
                   blackbox_error_);
   }

@@ -100,6 +100,8 @@ TEST(Daemon, SensorStreamStoppedMidCutFaultsWithinTheAgeAndStopsTheKnife) {
   ASSERT_TRUE(c.request({{"cmd", "sim_fault"}, {"fault", "sensor_silent"}})["ok"]);
   const json f = sub.wait_event("fault");
   EXPECT_EQ(f["fault"], "sensor_stale");
+  // The loop kept ticking: its longest gap is at least the mean interval, the 10 ms period.
+  EXPECT_GE(f["longest_tick_gap_ms"].get<double>(), 9.0) << f.dump();
   const json s = c.request({{"cmd", "status"}})["result"];
   EXPECT_EQ(s["phase"], "fault");
   EXPECT_EQ(s["fault"], "sensor_stale");
@@ -504,6 +506,8 @@ TEST(Daemon, OnAFullDiskAFailedRecordingLeavesNoEmptyFileAndTheUnwrittenBlackBox
   ASSERT_TRUE(c.request({{"cmd", "sim_fault"}, {"fault", "sensor_silent"}})["ok"]);
   const json f = sub.wait_event("fault");
   EXPECT_EQ(f["fault"], "sensor_stale");
+  // The loop kept ticking: its longest gap is at least the mean interval, the 10 ms period.
+  EXPECT_GE(f["longest_tick_gap_ms"].get<double>(), 9.0) << f.dump();
   EXPECT_EQ(f["blackbox"], nullptr) << f.dump();
   ASSERT_TRUE(f["blackbox_error"].is_string()) << f.dump();
   EXPECT_THAT(f["blackbox_error"].get<std::string>(), ::testing::HasSubstr("ENOSPC"));
@@ -632,7 +636,8 @@ TEST(Daemon, TellsSystemdReadyAndFeedsTheWatchdogWhileTheLoopRuns) {
 TEST(Daemon, AStalledControlLoopStopsFeedingTheWatchdogAndFeedsResumeAfterIt) {
   NotifySocket ns("stall");
   SimDaemon d("stall-d");
-  ApiClient c(d.socket());
+  ApiClient c(d.socket()), sub(d.socket());
+  ASSERT_TRUE(sub.request({{"cmd", "subscribe"}})["ok"]);
   const auto watchdog = [&] { return c.request({{"cmd", "status"}})["result"]["watchdog"]; };
   ASSERT_TRUE(wait_until([&] { return watchdog()["feeds"].get<int>() >= 2; }, 60));
   ASSERT_TRUE(c.request({{"cmd", "sim_fault"}, {"fault", "control_stall"}})["ok"]);
@@ -652,14 +657,21 @@ TEST(Daemon, AStalledControlLoopStopsFeedingTheWatchdogAndFeedsResumeAfterIt) {
   EXPECT_EQ(watchdog()["feeds"], w1["feeds"]);
   EXPECT_EQ(c.request({{"cmd", "status"}})["result"]["loop"]["ticks"].get<std::uint64_t>(), ticks1);
   // Resumed: the loop ticks again and the watchdog is fed again. Meanwhile the robot program's
-  // own input watchdog (its period, action "stop") ended the program: program_not_running, and reset
-  // sends the program again.
+  // own input watchdog (its period, action "stop") ended the program: program_not_running, and
+  // reset sends the program again.
   ASSERT_TRUE(c.request({{"cmd", "sim_fault"}, {"fault", "control_resume"}})["ok"]);
   ASSERT_TRUE(wait_until([&] { return watchdog()["feeds"] > w1["feeds"]; }, 60));
   const json s = c.request({{"cmd", "status"}})["result"];
   EXPECT_GT(s["loop"]["ticks"].get<std::uint64_t>(), ticks1);
   EXPECT_EQ(s["fault"], "program_not_running");
   EXPECT_FALSE(s["robot"]["program_running"]);
+  // The fault's black box shows why: no control tick, so no command, for longer than the
+  // program's watchdog period (the sim counts that period in its own 2 ms cycles, which never
+  // run faster than real time).
+  const json f = sub.wait_event("fault");
+  EXPECT_EQ(f["fault"], "program_not_running");
+  EXPECT_GE(f["longest_tick_gap_ms"].get<double>(), 1000.0 / std::stod(test::test_watchdog_hz()))
+      << f.dump();
   EXPECT_TRUE(reset_recovers(c, "control program sent again")["robot"]["program_running"]);
 }
 
