@@ -6,6 +6,8 @@
 
 #include <netinet/in.h>
 #include <poll.h>
+#include <pthread.h>
+#include <sched.h>
 #include <sys/socket.h>
 #include <unistd.h>
 #include "../support/wait.hpp"
@@ -68,12 +70,23 @@ struct FakeSensor {
   /// Stream records from `seq` on at 1 kHz on this sensor's own clock (absolute deadlines: a
   /// stall of this thread sends the owed records late and keeps the count per interval) until
   /// the source has made its first rate estimate, at most 5 s.
+  /// SCHED_FIFO while it streams (restored after): a real sensor's clock never stalls, and this
+  /// thread held off the CPU and then sending what it owes in a burst inside the source's first
+  /// 0.25 s window measured 1119 Hz (a loaded ctest -j2, 2026-12-22). What the source must
+  /// cope with, a receiver held up, these tests make on purpose.
   void stream_at_1khz_until_rated(const ft::NetFtUdpSource& src, std::uint32_t seq) {
+    int policy = 0;
+    sched_param before{};
+    pthread_getschedparam(pthread_self(), &policy, &before);
+    sched_param fifo{};
+    fifo.sched_priority = 80;
+    const bool raised = pthread_setschedparam(pthread_self(), SCHED_FIFO, &fifo) == 0;
     const auto t0 = std::chrono::steady_clock::now();
     for (std::uint32_t k = 1; src.stats().rate_estimates < 1 && k < 5000; ++k) {
       send_record(++seq, 0, -1'000'000);
       std::this_thread::sleep_until(t0 + std::chrono::microseconds(1000) * k);
     }
+    if (raised) pthread_setschedparam(pthread_self(), policy, &before);
   }
 };
 
@@ -304,27 +317,42 @@ TEST(NetFtLoopback, AccountsExactlyForInjectedLoss) {
   sim::NetFtServerOptions so;
   so.rate_hz = 2000;
   so.drop_every = 7;
-  // Both threads SCHED_FIFO: at 2 kHz on a loaded 2-core machine a server thread held off the
-  // CPU for more than 100 ms skips the records of the stall (a sequence gap, as a sensor whose
-  // host stalled gives: counted in `skipped`), and a receiver held off as long overflows its
-  // socket buffer. Either is real loss, not the injected loss this test accounts for.
+  // Both threads SCHED_FIFO: fewer stalls. A server thread held off the CPU for more than 100 ms
+  // still happens on a loaded 2-core VM (twice in 2026-12): it skips the records of the stall
+  // (a sequence gap, as a sensor whose host stalled gives), counted in `skipped`. That loss is
+  // accounted for below as exactly as the injected loss.
   so.rt_priority = 80;
   sim::NetFtServer server(so, [&](std::int32_t c[6]) { syn(c); });
   server.start();
   ft::NetFtOptions o;
   o.port = server.port();
   o.realtime_thread = true;
-  o.sample_count = 7001;  // datagrams 7, 14, ..., 7000 dropped; the last one (7001) arrives
+  constexpr std::uint64_t kCount = 7001;  // the last record, 7001, is never skipped
+  o.sample_count = kCount;
   ft::NetFtUdpSource src(o);
   src.start();
-  ASSERT_TRUE(wait_until([&] { return src.stats().received + src.stats().lost >= 7001; }, 120));
+  // The stream has ended (every record produced or skipped) and each datagram sent has arrived.
+  ASSERT_TRUE(wait_until(
+      [&] {
+        const auto ss = server.stats();
+        return ss.records_sent + ss.skipped >= kCount && src.stats().received >= ss.datagrams_sent;
+      },
+      120));
   const auto s = src.stats();
   const auto ss = server.stats();
-  ASSERT_EQ(ss.skipped, 0U) << "the server thread stalled for over 100 ms despite SCHED_FIFO";
-  EXPECT_EQ(ss.dropped, 1000U);
-  EXPECT_EQ(s.lost, 1000U);
-  EXPECT_EQ(s.received, 6001U);
+  // One record per datagram; datagrams 7, 14, ... of those produced are dropped.
+  const std::uint64_t produced = kCount - ss.skipped;
+  EXPECT_EQ(ss.records_sent, produced);
+  EXPECT_EQ(ss.dropped, produced / 7);
+  EXPECT_EQ(ss.datagrams_sent, produced - produced / 7);
   EXPECT_EQ(s.received, ss.datagrams_sent);
+  // The receiver counts a gap when the next datagram comes: a dropped last one is not seen.
+  const std::uint64_t trailing = produced % 7 == 0 ? 1 : 0;
+  EXPECT_EQ(s.lost, ss.dropped + ss.skipped - trailing);
+  if (ss.skipped == 0) {
+    EXPECT_EQ(s.lost, 1000U);
+    EXPECT_EQ(s.received, 6001U);
+  }
 }
 
 TEST(NetFtLoopback, BufferedModeCarriesSeveralRecordsPerDatagram) {
