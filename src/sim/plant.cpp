@@ -101,7 +101,8 @@ void Plant::place_edge_above_food(double gap_m, double x_m) {
   }
   // The food pushes back on the knife: up, and against the stroke. The sensor takes the two
   // components in registers (a vector built in memory and read back whole stalled store
-  // forwarding: 6 % of a slice); the member is written for readers of contact_force_base().
+  // forwarding: the step alone 8 % slower, a whole slice not measurably); the member is written
+  // for readers of contact_force_base().
   const double cx = -f.push_x_n, cz = f.push_z_n;
   forces_ = f;
   contact_base_ = Vec3(cx, 0, cz);
