@@ -4,15 +4,19 @@
 #include <charconv>
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <sstream>
+#include <type_traits>
 
 #include "robocut/common/error.hpp"
 #include "robocut/common/files.hpp"
 
 namespace robocut::learn {
 
-static_assert(std::endian::native == std::endian::little,
-              "model files store little-endian doubles; add a byte swap for this target");
+static_assert(
+    std::endian::native == std::endian::little,
+    "model files store little-endian floats and doubles; add a byte swap for this target");
+static_assert(std::is_same_v<Real, float>, "model files v2 store the networks as floats");
 
 namespace {
 
@@ -22,10 +26,11 @@ std::string sizes_text(const std::vector<int>& s) {
   return out;
 }
 
-void put(std::string& out, const double* v, std::size_t n) {
+template <class T>
+void put(std::string& out, const T* v, std::size_t n) {
   const auto at = out.size();
-  out.resize(at + n * sizeof(double));
-  std::memcpy(out.data() + at, v, n * sizeof(double));
+  out.resize(at + n * sizeof(T));
+  std::memcpy(out.data() + at, v, n * sizeof(T));
 }
 
 }  // namespace
@@ -85,13 +90,18 @@ ModelInfo deserialize_model(const std::string& bytes, const std::string& src, Pp
     return l;
   };
   const std::string magic = std::string(kModelMagic) + " v";
+  int version = 0;
   {
     const std::string first = line();
     if (first.rfind(magic, 0) != 0)
       throw bad("not a robocut PPO model (expected '" + magic + "N' on the first line)");
-    if (first != magic + std::to_string(kModelFileVersion))
-      throw bad("model version '" + first.substr(magic.size()) +
-                "' is not supported (this build reads v" + std::to_string(kModelFileVersion) + ")");
+    const std::string ver = first.substr(magic.size());
+    for (int v = kModelFileOldestVersion; v <= kModelFileVersion; ++v)
+      if (ver == std::to_string(v)) version = v;
+    if (version == 0)
+      throw bad("model version '" + ver + "' is not supported (this build reads v" +
+                std::to_string(kModelFileOldestVersion) + " to v" +
+                std::to_string(kModelFileVersion) + ")");
   }
   {
     const std::string ck = line();
@@ -138,35 +148,72 @@ ModelInfo deserialize_model(const std::string& bytes, const std::string& src, Pp
   const auto nbytes = static_cast<std::size_t>(integer(field("data")));
   const auto na = static_cast<std::size_t>(actor.num_params());
   const auto nc = static_cast<std::size_t>(critic.num_params());
-  const std::size_t want = (na + nc + 2 * kObsDim + 1 + (opt ? 2 * (na + nc) : 0)) * sizeof(double);
+  // v1 stores everything as doubles; v2 the networks and moments as floats.
+  const std::size_t real_size = version == 1 ? sizeof(double) : sizeof(float);
+  const std::size_t n_real = na + nc + (opt ? 2 * (na + nc) : 0);
+  const std::size_t want = n_real * real_size + (2 * kObsDim + 1) * sizeof(double);
   if (nbytes != want)
     throw bad("data holds " + std::to_string(nbytes) + " bytes, the header's shapes need " +
               std::to_string(want));
   if (bytes.size() - pos != nbytes)
     throw bad("data section has " + std::to_string(bytes.size() - pos) + " bytes, header says " +
               std::to_string(nbytes));
-  std::vector<double> v(nbytes / sizeof(double));
-  std::memcpy(v.data(), bytes.data() + pos, nbytes);
-  for (std::size_t i = 0; i < v.size(); ++i)
-    if (!std::isfinite(v[i]))
-      throw bad("value " + std::to_string(i) + " of the data is not finite");
-  // Everything checked: now replace (nothing above touched `ppo`).
-  std::size_t k = 0;
-  auto take = [&](double* dst, std::size_t n) {
-    std::memcpy(dst, v.data() + k, n * sizeof(double));
-    k += n;
+  // Decode into staging buffers, checking every value, before anything in `ppo` changes.
+  std::size_t at = pos, index = 0;
+  auto reals = [&](std::size_t n) {
+    std::vector<Real> out(n);
+    for (std::size_t i = 0; i < n; ++i, ++index) {
+      double d = 0;
+      if (version == 1) {
+        std::memcpy(&d, bytes.data() + at, sizeof(double));
+        at += sizeof(double);
+        if (std::isfinite(d) && std::abs(d) > static_cast<double>(std::numeric_limits<Real>::max()))
+          throw bad("value " + std::to_string(index) + " of the data (" + std::to_string(d) +
+                    ") is beyond a float's range");
+      } else {
+        float f = 0;
+        std::memcpy(&f, bytes.data() + at, sizeof(float));
+        at += sizeof(float);
+        d = static_cast<double>(f);
+      }
+      if (!std::isfinite(d))
+        throw bad("value " + std::to_string(index) + " of the data is not finite");
+      out[i] = static_cast<Real>(d);
+    }
+    return out;
   };
-  take(ppo.actor().net().params().data(), na);
-  take(ppo.critic().params().data(), nc);
-  ObsNorm& nm = ppo.actor().norm();
-  take(nm.mean.data(), kObsDim);
-  take(nm.m2.data(), kObsDim);
-  take(&nm.count, 1);
+  auto doubles = [&](double* dst, std::size_t n) {
+    for (std::size_t i = 0; i < n; ++i, ++index) {
+      std::memcpy(dst + i, bytes.data() + at, sizeof(double));
+      at += sizeof(double);
+      if (!std::isfinite(dst[i]))
+        throw bad("value " + std::to_string(index) + " of the data is not finite");
+    }
+  };
+  const std::vector<Real> actor_p = reals(na), critic_p = reals(nc);
+  ObsNorm nm;
+  doubles(nm.mean.data(), kObsDim);
+  doubles(nm.m2.data(), kObsDim);
+  doubles(&nm.count, 1);
+  std::vector<Real> am, av, cm, cv;
   if (opt) {
-    take(ppo.actor_adam().m().data(), na);
-    take(ppo.actor_adam().v().data(), na);
-    take(ppo.critic_adam().m().data(), nc);
-    take(ppo.critic_adam().v().data(), nc);
+    am = reals(na);
+    av = reals(na);
+    cm = reals(nc);
+    cv = reals(nc);
+  }
+  // Everything checked: now replace (nothing above touched `ppo`).
+  auto take = [](Real* dst, const std::vector<Real>& from) {
+    std::memcpy(dst, from.data(), from.size() * sizeof(Real));
+  };
+  take(ppo.actor().net().params().data(), actor_p);
+  take(ppo.critic().params().data(), critic_p);
+  ppo.actor().norm() = nm;
+  if (opt) {
+    take(ppo.actor_adam().m().data(), am);
+    take(ppo.actor_adam().v().data(), av);
+    take(ppo.critic_adam().m().data(), cm);
+    take(ppo.critic_adam().v().data(), cv);
     ppo.actor_adam().set_steps(sa);
     ppo.critic_adam().set_steps(sc);
   } else {

@@ -95,14 +95,6 @@ double ObsNorm::std_of(int i) const noexcept {
   return std::sqrt(m2[static_cast<std::size_t>(i)] / count + 1e-8);
 }
 
-void ObsNorm::rt_apply(const Obs& raw, double clip, double* out) const noexcept {
-  for (int i = 0; i < kObsDim; ++i) {
-    const double z =
-        (raw[static_cast<std::size_t>(i)] - mean[static_cast<std::size_t>(i)]) / std_of(i);
-    out[i] = std::clamp(z, -clip, clip);
-  }
-}
-
 // ---------------------------------------------------------------------------------------------
 // Actor
 
@@ -117,13 +109,14 @@ ActorPolicy::ActorPolicy(const common::LearnConfig& cfg)
     : net_(network_sizes(cfg, kNumActions)), clip_(cfg.obs_clip) {}
 
 namespace {
-/// Softmax of `n` logits into `p`; returns log-sum-exp. RT-safe.
-double softmax(const double* logits, int n, double* p) noexcept {
+/// Softmax of `n` logits into `p`, in double; returns log-sum-exp. RT-safe.
+template <class T>
+double softmax(const T* logits, int n, double* p) noexcept {
   double mx = logits[0];
-  for (int i = 1; i < n; ++i) mx = std::max(mx, logits[i]);
+  for (int i = 1; i < n; ++i) mx = std::max(mx, static_cast<double>(logits[i]));
   double s = 0;
   for (int i = 0; i < n; ++i) {
-    p[i] = std::exp(logits[i] - mx);
+    p[i] = std::exp(static_cast<double>(logits[i]) - mx);
     s += p[i];
   }
   for (int i = 0; i < n; ++i) p[i] /= s;
@@ -133,7 +126,7 @@ double softmax(const double* logits, int n, double* p) noexcept {
 
 int ActorPolicy::rt_act(const Obs& obs, common::Rng& rng, bool greedy, double& logp) noexcept {
   norm_.rt_apply(obs, clip_, x_.data());
-  const Eigen::VectorXd& logits = net_.rt_forward(x_.data());
+  const VecR& logits = net_.rt_forward(x_.data());
   const double lse = softmax(logits.data(), kNumActions, probs_.data());
   int a = 0;
   if (greedy) {
@@ -151,7 +144,7 @@ int ActorPolicy::rt_act(const Obs& obs, common::Rng& rng, bool greedy, double& l
       }
     }
   }
-  logp = logits[a] - lse;
+  logp = static_cast<double>(logits[a]) - lse;
   return a;
 }
 
@@ -256,9 +249,9 @@ void Ppo::restart_schedule() {
 }
 
 double Ppo::value(const Obs& raw) {
-  double x[kObsDim];
+  Real x[kObsDim];
   actor_.norm().rt_apply(raw, cfg_.obs_clip, x);
-  return critic_.rt_forward(x)[0];
+  return static_cast<double>(critic_.rt_forward(x)[0]);
 }
 
 UpdateStats Ppo::update(const Episode& ep) {
@@ -270,19 +263,19 @@ UpdateStats Ppo::update(const Episode& ep) {
   if (n == 0) return st;
 
   // Observations under the normalisation the episode ran with (frozen until the end).
-  Eigen::MatrixXd x(kObsDim, n + 1);
+  MatR x(kObsDim, n + 1);
   const ObsNorm& nm = actor_.norm();
   for (Eigen::Index k = 0; k < n; ++k)
     nm.rt_apply(ep.steps[static_cast<std::size_t>(k)].obs, cfg_.obs_clip, x.col(k).data());
   nm.rt_apply(ep.next_obs, cfg_.obs_clip, x.col(n).data());
 
-  const Eigen::MatrixXd v_all = critic_.forward_batch(x);
+  const MatR v_all = critic_.forward_batch(x);
   std::vector<double> values(static_cast<std::size_t>(n)), rewards(static_cast<std::size_t>(n));
   for (Eigen::Index k = 0; k < n; ++k) {
-    values[static_cast<std::size_t>(k)] = v_all(0, k);
+    values[static_cast<std::size_t>(k)] = static_cast<double>(v_all(0, k));
     rewards[static_cast<std::size_t>(k)] = ep.steps[static_cast<std::size_t>(k)].reward;
   }
-  const double bootstrap = ep.terminal ? 0.0 : v_all(0, n);
+  const double bootstrap = ep.terminal ? 0.0 : static_cast<double>(v_all(0, n));
   std::vector<double> adv, ret;
   gae(rewards, values, bootstrap, gamma_, cfg_.gae_lambda, adv, ret);
   {
@@ -314,7 +307,9 @@ UpdateStats Ppo::update(const Episode& ep) {
   std::vector<Eigen::Index> idx(static_cast<std::size_t>(n));
   std::iota(idx.begin(), idx.end(), 0);
   const Eigen::Index mb = std::max(1, cfg_.minibatch);
-  Eigen::VectorXd ga(actor_.net().num_params()), gc(critic_.num_params());
+  VecR ga(actor_.net().num_params()), gc(critic_.num_params());
+  MatR xb, dlog_r;
+  Eigen::MatrixXd logits, dlog;
   Mlp& an = actor_.net();
   for (int epoch = 0; epoch < cfg_.epochs && !st.kl_stop; ++epoch) {
     // Fisher-Yates with the learner's seeded generator: the same seed gives the same model.
@@ -324,14 +319,15 @@ UpdateStats Ppo::update(const Episode& ep) {
     int batches = 0;
     for (Eigen::Index start = 0; start < n; start += mb) {
       const Eigen::Index b = std::min(mb, n - start);
-      Eigen::MatrixXd xb(kObsDim, b);
+      xb.resize(kObsDim, b);
       for (Eigen::Index j = 0; j < b; ++j)
         xb.col(j) = x.col(idx[static_cast<std::size_t>(start + j)]);
-      const Eigen::MatrixXd logits = an.forward_batch(xb);
-      const Eigen::MatrixXd vb = critic_.forward_batch(xb);
+      // The objective's per-sample arithmetic (softmax, ratios, logs) in double.
+      logits = an.forward_batch(xb).cast<double>();
+      const MatR& vb = critic_.forward_batch(xb);
       std::vector<int> acts(static_cast<std::size_t>(b));
       std::vector<double> lpo(static_cast<std::size_t>(b)), advb(static_cast<std::size_t>(b));
-      Eigen::MatrixXd dv(1, b);
+      MatR dv(1, b);
       double vl = 0;
       const double inv_b = 1.0 / static_cast<double>(b);
       for (Eigen::Index j = 0; j < b; ++j) {
@@ -339,11 +335,10 @@ UpdateStats Ppo::update(const Episode& ep) {
         acts[static_cast<std::size_t>(j)] = ep.steps[k].action;
         lpo[static_cast<std::size_t>(j)] = ep.steps[k].logp;
         advb[static_cast<std::size_t>(j)] = adv[k];
-        const double e = vb(0, j) - ret[k];
-        dv(0, j) = cfg_.value_coef * e * inv_b;
+        const double e = static_cast<double>(vb(0, j)) - ret[k];
+        dv(0, j) = static_cast<Real>(cfg_.value_coef * e * inv_b);
         vl += 0.5 * e * e;
       }
-      Eigen::MatrixXd dlog;
       const PolicyLoss pl_out =
           policy_loss(logits, acts, lpo, advb, cfg_.clip, cfg_.entropy_coef, dlog);
       const double kl = pl_out.approx_kl;
@@ -357,14 +352,15 @@ UpdateStats Ppo::update(const Episode& ep) {
       }
       ga.setZero();
       gc.setZero();
-      an.backward_batch(dlog, ga);
-      critic_.backward_batch(dv, gc);
+      dlog_r = dlog.cast<Real>();
+      an.backward_batch(dlog_r, ga, false);
+      critic_.backward_batch(dv, gc, false);
       // Clipped per network: the trunks are separate, and a large value error early on must
       // not scale the policy's step down to nothing.
-      const double gna = ga.norm(), gnc = gc.norm();
+      const auto gna = static_cast<double>(ga.norm()), gnc = static_cast<double>(gc.norm());
       st.grad_norm = gna;
-      if (gna > cfg_.max_grad_norm) ga *= cfg_.max_grad_norm / gna;
-      if (gnc > cfg_.max_grad_norm) gc *= cfg_.max_grad_norm / gnc;
+      if (gna > cfg_.max_grad_norm) ga *= static_cast<Real>(cfg_.max_grad_norm / gna);
+      if (gnc > cfg_.max_grad_norm) gc *= static_cast<Real>(cfg_.max_grad_norm / gnc);
       const double lr = learning_rate();
       st.lr = lr;
       actor_adam_.step(an.params(), ga, lr);

@@ -4,11 +4,13 @@
 
 #include <atomic>
 #include <cmath>
+#include <cstring>
 #include <fstream>
 #include <thread>
 
 #include "robocut/common/config.hpp"
 #include "robocut/common/error.hpp"
+#include "robocut/common/files.hpp"
 #include "robocut/learn/agent.hpp"
 #include "robocut/learn/model_file.hpp"
 #include "robocut/learn/ppo.hpp"
@@ -29,8 +31,10 @@ std::string tmp(const std::string& n) { return ::testing::TempDir() + "/" + n; }
 
 }  // namespace
 
+// The gradient check runs the network's code in double, where central differences resolve
+// 1e-6; the next test checks that the float network the learner uses computes the same gradient.
 TEST(Mlp, BackpropMatchesFiniteDifferences) {
-  Mlp net({6, 8, 8, 3});
+  learn::BasicMlp<double> net({6, 8, 8, 3});
   common::Rng rng(4);
   net.init_orthogonal(rng, 1.0);
   net.params() += 0.05 * Eigen::VectorXd::Random(net.num_params());  // biases off zero
@@ -63,18 +67,46 @@ TEST(Mlp, BackpropMatchesFiniteDifferences) {
     x.data()[i] = x0;
     EXPECT_NEAR((lp - lm) / (2 * h), dx.data()[i], 1e-6);
   }
+  // Without the input gradient, the parameter gradient is the same and nothing else returns.
+  Eigen::VectorXd g2 = Eigen::VectorXd::Zero(net.num_params());
+  net.forward_batch(x);
+  EXPECT_EQ(net.backward_batch(w, g2, false).size(), 0);
+  EXPECT_EQ(g2, g);
+}
+
+TEST(Mlp, TheFloatNetworkComputesTheDoubleNetworksOutputsAndGradientsToFloatPrecision) {
+  learn::BasicMlp<double> d({6, 128, 128, 128, 4});
+  Mlp f({6, 128, 128, 128, 4});
+  common::Rng rng(12);
+  d.init_orthogonal(rng, 1.0);
+  d.params() += 0.05 * Eigen::VectorXd::Random(d.num_params());
+  f.params() = d.params().cast<float>();
+  const Eigen::MatrixXd x = Eigen::MatrixXd::Random(6, 64) * 2.0;
+  const Eigen::MatrixXd w = Eigen::MatrixXd::Random(4, 64);
+  const Eigen::MatrixXd yd = d.forward_batch(x);
+  const Eigen::MatrixXd yf = f.forward_batch(x.cast<float>()).cast<double>();
+  EXPECT_LT((yf - yd).cwiseAbs().maxCoeff(), 1e-5 * std::max(1.0, yd.cwiseAbs().maxCoeff()));
+  Eigen::VectorXd gd = Eigen::VectorXd::Zero(d.num_params());
+  learn::VecR gf = learn::VecR::Zero(f.num_params());
+  d.backward_batch(w, gd, false);
+  f.backward_batch(w.cast<float>(), gf, false);
+  // Relative to the gradient's size: float's rounding over a 64-sample, 4-layer chain.
+  const double rel = (gf.cast<double>() - gd).norm() / gd.norm();
+  EXPECT_LT(rel, 1e-5);
+  EXPECT_GT(gd.norm(), 1.0);  // a gradient worth comparing
 }
 
 TEST(Mlp, SingleForwardEqualsTheBatchPass) {
   Mlp net({6, 16, 16, 4});
   common::Rng rng(9);
   net.init_orthogonal(rng, 0.01);
-  const Eigen::MatrixXd x = Eigen::MatrixXd::Random(6, 3);
-  const Eigen::MatrixXd y = net.forward_batch(x);
+  const learn::MatR x = learn::MatR::Random(6, 3);
+  const learn::MatR y = net.forward_batch(x);
   for (int j = 0; j < 3; ++j) {
-    const Eigen::VectorXd col = x.col(j);
-    const Eigen::VectorXd o = net.rt_forward(col.data());
-    for (int i = 0; i < 4; ++i) EXPECT_DOUBLE_EQ(o[i], y(i, j));
+    const learn::VecR col = x.col(j);
+    const learn::VecR o = net.rt_forward(col.data());
+    // The two paths may sum in different orders: equal to float precision.
+    for (int i = 0; i < 4; ++i) EXPECT_NEAR(o[i], y(i, j), 1e-6f * (1.0f + std::abs(y(i, j))));
   }
 }
 
@@ -82,14 +114,14 @@ TEST(Mlp, OrthogonalInitialisationHasOrthonormalRowsAndASmallPolicyHead) {
   Mlp net({6, 128, 128, 4});
   common::Rng rng(1);
   net.init_orthogonal(rng, 0.01);
-  // First layer: 128 x 6, orthonormal columns scaled by sqrt(2).
-  Eigen::Map<Eigen::MatrixXd> w0(net.params().data(), 128, 6);
-  const Eigen::MatrixXd g = w0.transpose() * w0;
-  EXPECT_NEAR((g - 2.0 * Eigen::MatrixXd::Identity(6, 6)).norm(), 0.0, 1e-9);
+  // First layer: 128 x 6, orthonormal columns scaled by sqrt(2) (to float precision).
+  Eigen::Map<learn::MatR> w0(net.params().data(), 128, 6);
+  const Eigen::MatrixXd g = (w0.transpose() * w0).cast<double>();
+  EXPECT_NEAR((g - 2.0 * Eigen::MatrixXd::Identity(6, 6)).norm(), 0.0, 1e-5);
   // The policy head's logits start near zero: the initial policy is near uniform.
-  const double x[6] = {1, -1, 0.5, 2, -0.3, 0.1};
+  const float x[6] = {1, -1, 0.5, 2, -0.3f, 0.1f};
   const auto& out = net.rt_forward(x);
-  EXPECT_LT(out.cwiseAbs().maxCoeff(), 0.2);
+  EXPECT_LT(out.cwiseAbs().maxCoeff(), 0.2f);
 }
 
 TEST(PolicyLoss, GradientMatchesFiniteDifferencesAwayFromTheClip) {
@@ -288,7 +320,7 @@ TEST(ModelFile, CorruptTruncatedWrongVersionAndWrongShapeAreRefusedAndLeaveThePo
   const std::string good = learn::serialize_model(a, {"fruit", "cucumber", 1});
   learn::Ppo b(cfg, 0.9);
   b.actor().net().params().setConstant(0.125);
-  const Eigen::VectorXd before = b.actor().net().params();
+  const learn::VecR before = b.actor().net().params();
   auto refused = [&](const std::string& bytes, const std::string& what) {
     try {
       learn::deserialize_model(bytes, "m.model", b);
@@ -305,7 +337,7 @@ TEST(ModelFile, CorruptTruncatedWrongVersionAndWrongShapeAreRefusedAndLeaveThePo
   refused(good.substr(0, good.size() / 2), "checksum mismatch");
   refused(good.substr(0, 20), "truncated");
   std::string v2 = good;
-  v2.replace(v2.find(" v1"), 3, " v9");
+  v2.replace(v2.find(" v2"), 3, " v9");
   refused(v2, "version '9' is not supported");
   refused("hello\n", "not a robocut PPO model");
   auto big = small_cfg();
@@ -319,6 +351,60 @@ TEST(ModelFile, CorruptTruncatedWrongVersionAndWrongShapeAreRefusedAndLeaveThePo
   EXPECT_THROW(learn::load_model(tmp("missing.model"), b), IoError);
 }
 
+namespace {
+// A v1 file (everything in doubles, what the double-precision learner wrote) with the same
+// content as a v2 file; `poke` changes one network value of the v1 data before the checksum.
+std::string as_v1(const std::string& v2, std::size_t na, std::size_t nc, double poke_value = 0,
+                  bool poke = false) {
+  const std::size_t ck_end = v2.find('\n', v2.find('\n') + 1) + 1;
+  const std::size_t data_line = v2.find("\ndata ") + 1;
+  const std::size_t data_start = v2.find('\n', data_line) + 1;
+  const std::string header = v2.substr(ck_end, data_line - ck_end);
+  std::size_t at = data_start;
+  std::string data;
+  auto floats = [&](std::size_t n) {
+    for (std::size_t i = 0; i < n; ++i, at += 4) {
+      float f = 0;
+      std::memcpy(&f, v2.data() + at, 4);
+      double d = f;
+      if (poke && data.empty()) d = poke_value;
+      data.append(reinterpret_cast<const char*>(&d), 8);
+    }
+  };
+  floats(na + nc);
+  data.append(v2, at, (2 * learn::kObsDim + 1) * 8);
+  at += (2 * learn::kObsDim + 1) * 8;
+  floats((v2.size() - at) / 4);
+  const std::string body = header + "data " + std::to_string(data.size()) + "\n" + data;
+  return "robocut-ppo v1\nchecksum fnv1a64 " + common::fnv1a64_hex(body) + "\n" + body;
+}
+}  // namespace
+
+TEST(ModelFile, AVersion1FileOfDoublesStillLoadsAndAValueBeyondFloatsRangeIsRefused) {
+  auto cfg = small_cfg();
+  learn::Ppo a(cfg, 0.9);
+  const std::string v2 = learn::serialize_model(a, {"fruit", "cucumber", 3});
+  const auto na = static_cast<std::size_t>(a.actor().net().num_params());
+  const auto nc = static_cast<std::size_t>(a.critic().num_params());
+  const std::string v1 = as_v1(v2, na, nc);
+  ASSERT_GT(v1.size(), v2.size());  // doubles take more room
+  learn::Ppo b(cfg, 0.9);
+  b.actor().net().params().setConstant(0.5f);
+  const auto info = learn::deserialize_model(v1, "old.model", b);
+  EXPECT_EQ(info.trained_on, "cucumber");
+  EXPECT_EQ(b.actor().net().params(), a.actor().net().params());
+  EXPECT_EQ(learn::serialize_model(b, info), v2);  // re-saved as v2, the same bytes
+  learn::Ppo c(cfg, 0.9);
+  const learn::VecR before = c.actor().net().params();
+  try {
+    learn::deserialize_model(as_v1(v2, na, nc, 1e300, true), "old.model", c);
+    ADD_FAILURE() << "a value of 1e300 was accepted into a float";
+  } catch (const FormatError& e) {
+    EXPECT_NE(std::string(e.what()).find("beyond a float's range"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(c.actor().net().params(), before);
+}
+
 // The triple buffer: the reader always sees one whole published policy (every weight from the
 // same publication), never a mix, and never waits. Run under TSan in CI.
 TEST(PolicyMailbox, AReaderNeverSeesATornPolicy) {
@@ -328,7 +414,7 @@ TEST(PolicyMailbox, AReaderNeverSeesATornPolicy) {
   std::thread writer([&] {
     for (int k = 1; k <= 2000; ++k) {
       auto& s = box.write_slot();
-      s.actor.net().params().setConstant(static_cast<double>(k));
+      s.actor.net().params().setConstant(static_cast<float>(k));
       s.trained_episodes = k;
       box.publish();
     }
@@ -339,7 +425,7 @@ TEST(PolicyMailbox, AReaderNeverSeesATornPolicy) {
     const bool done = stop.load();
     if (box.rt_acquire()) {
       const auto& p = box.rt_current();
-      const double v = p.actor.net().params()[0];
+      const float v = p.actor.net().params()[0];
       ASSERT_EQ(p.actor.net().params().minCoeff(), v);
       ASSERT_EQ(p.actor.net().params().maxCoeff(), v);
       ASSERT_EQ(static_cast<std::int64_t>(v), p.trained_episodes);

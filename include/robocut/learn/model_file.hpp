@@ -2,11 +2,16 @@
 // and (optionally) the optimiser state, so training resumes where it stopped.
 //
 // Layout (docs/learning.md):
-//   robocut-ppo v1\n
+//   robocut-ppo v2\n
 //   checksum fnv1a64 <16 hex digits>\n       -- of everything after this line
 //   <key> <value>\n ...                      -- text header: shapes, counters, provenance
 //   data <bytes>\n
-//   <bytes> of little-endian IEEE-754 doubles in the order the header lists
+//   <bytes>: the actor's and the critic's parameters as little-endian IEEE-754 floats (the
+//   learner's precision), the normalisation (mean, m2, count) as doubles, then, if stored, the
+//   Adam moments (actor m, v; critic m, v) as floats
+//
+// v1 files (everything in doubles, written by the double-precision learner) are still read: the
+// parameters and moments are rounded to float, a value beyond float's range is refused.
 //
 // Written to a temporary file, fsynced and renamed over the target (common::write_file_atomic).
 // Same seed and same inputs give the same bytes (no time stamps, no host names). A file that is
@@ -27,7 +32,9 @@ struct ModelInfo {
 };
 
 inline constexpr const char* kModelMagic = "robocut-ppo";
-inline constexpr int kModelFileVersion = 1;
+inline constexpr int kModelFileVersion = 2;
+/// The oldest version this build still reads.
+inline constexpr int kModelFileOldestVersion = 1;
 
 /// The file's bytes.
 std::string serialize_model(const Ppo& ppo, const ModelInfo& info, bool with_optimizer = true);

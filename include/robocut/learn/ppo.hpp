@@ -60,8 +60,15 @@ struct ObsNorm {
   ObsNorm();  ///< the prior (docs/learning.md)
   void update(const Obs& x) noexcept;
   [[nodiscard]] double std_of(int i) const noexcept;
-  /// Normalised and clipped to +-clip. RT-safe.
-  void rt_apply(const Obs& raw, double clip, double* out) const noexcept;
+  /// Normalised and clipped to +-clip (computed in double, then rounded to T). RT-safe.
+  template <class T>
+  void rt_apply(const Obs& raw, double clip, T* out) const noexcept {
+    for (int i = 0; i < kObsDim; ++i) {
+      const double z =
+          (raw[static_cast<std::size_t>(i)] - mean[static_cast<std::size_t>(i)]) / std_of(i);
+      out[i] = static_cast<T>(z < -clip ? -clip : (z > clip ? clip : z));
+    }
+  }
 };
 
 /// The control thread's side: the actor, the frozen normalisation and the sampling.
@@ -84,7 +91,7 @@ class ActorPolicy {
   Mlp net_;
   ObsNorm norm_;
   double clip_;
-  std::array<double, kObsDim> x_{};
+  std::array<Real, kObsDim> x_{};
   std::array<double, kNumActions> probs_{};
 };
 
