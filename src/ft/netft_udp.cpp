@@ -135,7 +135,8 @@ void NetFtUdpSource::run() {
   constexpr int kMaxRecords = 64;
   alignas(8) std::uint8_t buf[rdt::kRecordSize * kMaxRecords + 64];
   rdt::Record recs[kMaxRecords];
-  common::MonotonicClock clock;
+  const common::MonotonicClock monotonic;
+  const common::Clock& clock = opt_.clock != nullptr ? *opt_.clock : monotonic;
   common::TimeNs rate_t0 = clock.now_ns();
   std::uint64_t rate_n = 0;
   bool have_rate = false;  // the first estimate comes after 0.25 s, then every second

@@ -6,8 +6,6 @@
 
 #include <netinet/in.h>
 #include <poll.h>
-#include <pthread.h>
-#include <sched.h>
 #include <sys/socket.h>
 #include <unistd.h>
 #include "../support/wait.hpp"
@@ -18,6 +16,7 @@
 #include <functional>
 #include <thread>
 
+#include "robocut/common/clock.hpp"
 #include "robocut/common/error.hpp"
 #include "robocut/ft/netft_udp.hpp"
 #include "robocut/ft/rdt.hpp"
@@ -74,19 +73,18 @@ struct FakeSensor {
   /// thread held off the CPU and then sending what it owes in a burst inside the source's first
   /// 0.25 s window measured 1119 Hz (a loaded ctest -j2, 2026-12-22). What the source must
   /// cope with, a receiver held up, these tests make on purpose.
-  void stream_at_1khz_until_rated(const ft::NetFtUdpSource& src, std::uint32_t seq) {
-    int policy = 0;
-    sched_param before{};
-    pthread_getschedparam(pthread_self(), &policy, &before);
-    sched_param fifo{};
-    fifo.sched_priority = 80;
-    const bool raised = pthread_setschedparam(pthread_self(), SCHED_FIFO, &fifo) == 0;
-    const auto t0 = std::chrono::steady_clock::now();
-    for (std::uint32_t k = 1; src.stats().rate_estimates < 1 && k < 5000; ++k) {
+  /// The stream in lockstep with the source's virtual clock: each record 1 ms of sensor time
+  /// after the last, sent once the source has taken the one before. The source stamps every
+  /// record at exactly its 1 kHz time, however the host schedules either thread, until it has
+  /// made `estimates` rate estimates.
+  void stream_lockstep_until_rated(const ft::NetFtUdpSource& src, common::VirtualClock& clock,
+                                   std::uint32_t seq, std::uint64_t estimates = 1) {
+    for (int k = 0; src.stats().rate_estimates < estimates && k < 5000; ++k) {
+      const auto before = src.stats().received;
+      clock.advance(common::kNsPerMs);
       send_record(++seq, 0, -1'000'000);
-      std::this_thread::sleep_until(t0 + std::chrono::microseconds(1000) * k);
+      ASSERT_TRUE(wait_until([&] { return src.stats().received > before; }));
     }
-    if (raised) pthread_setschedparam(pthread_self(), policy, &before);
   }
 };
 
@@ -201,6 +199,8 @@ TEST(NetFtSource, AStreamRequestedAgainAndAnsweredLateIsMeasuredAtTheRateItStrea
   ft::NetFtOptions o;
   o.port = sensor.port;
   o.receive_timeout_ms = 100;
+  common::VirtualClock clock(common::kNsPerS);
+  o.clock = &clock;
   ft::NetFtUdpSource src(o);
   std::thread starter([&] { src.start(); });
   std::uint8_t req[64];
@@ -213,10 +213,12 @@ TEST(NetFtSource, AStreamRequestedAgainAndAnsweredLateIsMeasuredAtTheRateItStrea
   ASSERT_TRUE(sensor.receive(req, n));
   EXPECT_EQ(req[3], 0x02) << "a start request";
   std::this_thread::sleep_for(std::chrono::milliseconds(200));
-  sensor.stream_at_1khz_until_rated(src, 0);
+  clock.advance(200 * common::kNsPerMs);
+  sensor.stream_lockstep_until_rated(src, clock, 0);
   ASSERT_GE(src.stats().rate_estimates, 1U);
-  // Measured from the new stream's first datagram, not from the time-out that asked for it.
-  EXPECT_NEAR(src.stats().rate_hz, 1000.0, 100.0);
+  // Measured from the new stream's first datagram, not from the time-out that asked for it
+  // (which would give 250 records in 450 ms): on the virtual clock, exactly the 1 kHz.
+  EXPECT_DOUBLE_EQ(src.stats().rate_hz, 1000.0);
 }
 
 TEST(NetFtSource, ABacklogReadAtOnceIsNotMistakenForTheStreamsRate) {
@@ -224,18 +226,24 @@ TEST(NetFtSource, ABacklogReadAtOnceIsNotMistakenForTheStreamsRate) {
   ft::NetFtOptions o;
   o.port = sensor.port;
   o.receive_timeout_ms = 1000;
+  common::VirtualClock clock(common::kNsPerS);
+  o.clock = &clock;
   ft::NetFtUdpSource src(o);
   std::thread starter([&] { src.start(); });
   std::uint8_t req[64];
   std::size_t n = 0;
   ASSERT_TRUE(sensor.receive(req, n));
-  // 200 records queued at once (what a receiver that started or woke late finds), then the
-  // stream at 1 kHz on absolute deadlines.
+  // 200 records queued at once (what a receiver that started or woke late finds: they all
+  // carry the time they are read at), then the stream at 1 kHz of sensor time.
   std::uint32_t seq = 0;
   while (seq < 200) sensor.send_record(++seq, 0, -1'000'000);
-  sensor.stream_at_1khz_until_rated(src, seq);
   starter.join();
+  ASSERT_TRUE(wait_until([&] { return src.stats().received >= 200; }));
+  sensor.stream_lockstep_until_rated(src, clock, seq);
   ASSERT_GE(src.stats().rate_estimates, 1U);
+  // Counted into the window, the backlog would give (200 + 250) records in 250 ms, about 1800 Hz.
+  // Not exact: the receive thread starts while the backlog is still being sent, and a read
+  // that finds nothing queued behind it mid-backlog looks caught up (at most a few records).
   EXPECT_NEAR(src.stats().rate_hz, 1000.0, 100.0);
 }
 

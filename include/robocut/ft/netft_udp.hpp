@@ -11,6 +11,7 @@
 
 #include <Eigen/Core>
 
+#include "robocut/common/clock.hpp"
 #include "robocut/ft/conditioner.hpp"
 #include "robocut/ft/gravity.hpp"
 #include "robocut/ft/sequence.hpp"
@@ -38,6 +39,10 @@ struct NetFtOptions {
   std::size_t ring_capacity = 4096;  ///< full-rate samples for contact detection
   bool realtime_thread = false;      ///< receive on a SCHED_FIFO thread
   rt::RtThreadSpec thread{"rc-ft", 85, -1, false, 64 * 1024, rt::RtPolicy::kBestEffort};
+  /// The receive thread's time: sample time stamps and the rate estimate's windows. nullptr:
+  /// CLOCK_MONOTONIC. Tests pass a common::VirtualClock so the estimate does not depend on how
+  /// the host schedules the fake sensor. The silence time-out stays in real time (poll).
+  const common::Clock* clock = nullptr;
 };
 
 class NetFtUdpSource final : public WrenchSource {
