@@ -83,15 +83,25 @@ void SimSensor::update_pose_cache(double q6) noexcept {
 common::Wrench SimSensor::rt_sample(double contact_x_n, double contact_z_n, double q6,
                                     double dt) noexcept {
   update_pose_cache(q6);
-  // r^T (x, 0, z): the rotation's first and third rows, the term of the zero y left out.
-  const Vec3 f_tool = r_.row(0).transpose() * contact_x_n + r_.row(2).transpose() * contact_z_n;
-  common::Wrench w = gravity_;
-  w.force_n += f_tool;
-  w.torque_nm += edge_.cross(f_tool);
+  // In scalars, the same operations in the same order as the vector forms in the comments:
+  // Vec3s built element by element and then read as pairs stalled store forwarding twice per
+  // sample (perf: 14 % of the physics step).
+  // f_tool = r^T (x, 0, z): the rotation's first and third rows, the term of the zero y left out.
+  const double f0 = r_(0, 0) * contact_x_n + r_(2, 0) * contact_z_n;
+  const double f1 = r_(0, 1) * contact_x_n + r_(2, 1) * contact_z_n;
+  const double f2 = r_(0, 2) * contact_x_n + r_(2, 2) * contact_z_n;
+  // w = gravity + (f_tool, edge x f_tool)
+  double w0 = gravity_.force_n[0] + f0, w1 = gravity_.force_n[1] + f1,
+         w2 = gravity_.force_n[2] + f2;
+  double w3 = gravity_.torque_nm[0] + (edge_[1] * f2 - edge_[2] * f1);
+  double w4 = gravity_.torque_nm[1] + (edge_[2] * f0 - edge_[0] * f2);
+  double w5 = gravity_.torque_nm[2] + (edge_[0] * f1 - edge_[1] * f0);
   if (mounted_) {  // the sensor's own axes (same origin)
-    w.force_n = mount_.transpose() * w.force_n;
-    w.torque_nm = mount_.transpose() * w.torque_nm;
+    const Vec3 f = mount_.transpose() * Vec3(w0, w1, w2);
+    const Vec3 t = mount_.transpose() * Vec3(w3, w4, w5);
+    w0 = f[0], w1 = f[1], w2 = f[2], w3 = t[0], w4 = t[1], w5 = t[2];
   }
+  const double wv[6] = {w0, w1, w2, w3, w4, w5};
 
   // Bias random walk, updated every 10th sample (same statistics, a tenth of the draws).
   double n[6];
@@ -106,16 +116,15 @@ common::Wrench SimSensor::rt_sample(double contact_x_n, double contact_z_n, doub
   }
   rng_.table_normals(n, 6);
   const auto counts = [&](int i) {
-    return i < 3 ? (w.force_n[i] + bias_[i] + p_.noise_force_n * n[i]) * inv_res_n_
-                 : (w.torque_nm[i - 3] + bias_[i] + p_.noise_torque_nm * n[i]) * inv_res_nm_;
+    return i < 3 ? (wv[i] + bias_[i] + p_.noise_force_n * n[i]) * inv_res_n_
+                 : (wv[i] + bias_[i] + p_.noise_torque_nm * n[i]) * inv_res_nm_;
   };
   double q0, q1, q2, q3, q4, q5;
   round_fast2(counts(0), counts(1), q0, q1);
   round_fast2(counts(2), counts(3), q2, q3);
   round_fast2(counts(4), counts(5), q4, q5);
-  const common::Wrench out{common::Vec3(q0, q1, q2) * p_.resolution_n,
-                           common::Vec3(q3, q4, q5) * p_.resolution_nm};
-  return out;
+  const double rn = p_.resolution_n, rm = p_.resolution_nm;
+  return {common::Vec3(q0 * rn, q1 * rn, q2 * rn), common::Vec3(q3 * rm, q4 * rm, q5 * rm)};
 }
 
 ft::GravityModel SimSensor::true_gravity_model() const {
