@@ -339,11 +339,16 @@ TEST(NetFtLoopback, AccountsExactlyForInjectedLoss) {
   o.sample_count = kCount;
   ft::NetFtUdpSource src(o);
   src.start();
-  // The stream has ended (every record produced or skipped) and each datagram sent has arrived.
+  // The stream has ended (every record produced or skipped), the server has accounted for every
+  // record it produced (it counts a record before deciding to drop or send its datagram, and the
+  // datagram after sending it: in between, under TSan, the receiver once had it before the
+  // count), and each datagram sent has arrived.
   ASSERT_TRUE(wait_until(
       [&] {
         const auto ss = server.stats();
-        return ss.records_sent + ss.skipped >= kCount && src.stats().received >= ss.datagrams_sent;
+        return ss.records_sent + ss.skipped >= kCount &&
+               ss.dropped + ss.datagrams_sent == ss.records_sent &&
+               src.stats().received >= ss.datagrams_sent;
       },
       120));
   const auto s = src.stats();

@@ -212,7 +212,10 @@ TEST(RtdeLoopback, MalformedOrOversizedPackagesCloseThatConnectionOnly) {
     raw.send(junk.data(), junk.size());
     ASSERT_TRUE(wait_until([&] { return raw.closed_by_peer(); }, 10));
   }
-  EXPECT_GE(cell.server->stats().malformed, 3U);
+  // The server publishes its counters once per controller cycle, after closing the connection:
+  // a client can see the close first (it did under TSan).
+  EXPECT_TRUE(wait_until([&] { return cell.server->stats().malformed >= 3U; }, 10))
+      << "malformed: " << cell.server->stats().malformed;
   const auto before = good.stats().packages;
   ASSERT_TRUE(wait_until([&] { return good.stats().packages > before + 50; }));
   EXPECT_TRUE(good.connected());
