@@ -261,3 +261,39 @@ TEST(Behaviour6, TheRewardDependsOnTheTargetForceAndOnTheSawingSpeed) {
                pot_fast = R("potato", KnifeId::kSerrated, -30, 2.0);
   EXPECT_GT(pot_slow - pot_fast, 0.15 * std::abs(pot_slow));
 }
+
+// Calibration against the paper's only real measurements: the fixed policy's cutting rate (its
+// results table, cm/s). Seven of the ten foods are within +-30 %; baguette and sausage (crossed
+// at the speed limit that puts the other soft foods within it; sausage at 1.31) and sweet potato
+// (the paper's 12.5 s tuber would cost more energy per metre than the reward pays) are not, for
+// the reasons docs/metrics.md gives.
+TEST(Calibration, TheFixedPolicysCutRateIsWithinThirtyPercentOfThePapersOnSevenOfTheTenFoods) {
+  auto ls = test::lockstep();
+  const std::map<std::string, double> paper{
+      {"cucumber", 1.5}, {"tofu", 1.0},   {"butter", 1.1}, {"cheese", 0.9}, {"sausage", 0.9},
+      {"baguette", 0.7}, {"potato", 0.7}, {"lemon", 0.9},  {"carrot", 1.1}, {"sweet_potato", 0.4}};
+  const std::set<std::string> outliers{"baguette", "sausage", "sweet_potato"};
+  int within = 0;
+  for (const auto& [food, cr_paper] : paper) {
+    const bool serrated =
+        std::find(kPaperSerrated.begin(), kPaperSerrated.end(), food) != kPaperSerrated.end();
+    const KnifeId k = serrated ? KnifeId::kSerrated : KnifeId::kFruit;
+    double sum = 0;
+    int cuts = 0;
+    for (std::uint64_t seed = 1; seed <= 3; ++seed) {
+      const auto r = ls.run_slice(spec(food, k, -30, serrated ? 2.0 : 0.0, seed, true));
+      if (!r.cut) continue;
+      sum += r.metrics.cr_cm_s;
+      ++cuts;
+    }
+    ASSERT_GT(cuts, 0) << food;
+    const double ratio = sum / cuts / cr_paper;
+    const bool ok = ratio > 0.7 && ratio < 1.3;
+    within += ok ? 1 : 0;
+    if (outliers.count(food) == 0) {
+      EXPECT_TRUE(ok) << food << ": fixed-policy CR " << sum / cuts << " cm/s, " << ratio
+                      << " of the paper's " << cr_paper;
+    }
+  }
+  EXPECT_GE(within, 7);
+}
