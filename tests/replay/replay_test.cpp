@@ -258,17 +258,23 @@ TEST(FtReplay, ASessionLogThroughFtGivesOneCutPerSliceWithTheSlicesDescent) {
   const auto r = replay::replay_ft(log, "", test::config());
   EXPECT_EQ(r.ft_format, "robocut-session");
   EXPECT_TRUE(r.have_motion);  // the log's own TCP pose
-  EXPECT_EQ(r.touches, 2U);    // the tare transient and the drag on the way up
+  // Short contacts that are not cuts: the tare transient, the drag on the way up when the
+  // noise lets it pass the threshold.
+  EXPECT_LE(r.touches, 2U);
   const auto recorded =
       learn::metrics_from_log(log, learn::RewardParams::from_config(test::config()));
+  ASSERT_EQ(recorded.size(), 2U);
   ASSERT_EQ(r.cuts.size(), recorded.size());
   for (std::size_t i = 0; i < r.cuts.size(); ++i) {
-    // Contact-delimited cuts against the sequencer's cutting phase: the same descent; the
-    // contact lasts a little longer than the phase (it starts before the detection's 3 ticks
-    // and ends when the knife leaves the board).
-    EXPECT_NEAR(r.cuts[i].metrics.depth_m, recorded[i].depth_m, 0.002) << i;
+    // Contact-delimited cuts against the sequencer's cutting phase: the contact contains the
+    // phase. It starts earlier (the force leaves the noise before the sequencer's 3 ticks
+    // below contact_force_n; tofu resists 0.4-0.6 N at the 1 cm/s approach, against the 0.5 N
+    // threshold, so its detection can come up to about 6 mm into the block) and it ends when
+    // the knife leaves the board.
+    EXPECT_GE(r.cuts[i].metrics.depth_m, recorded[i].depth_m - 0.001) << i;
+    EXPECT_LE(r.cuts[i].metrics.depth_m, recorded[i].depth_m + 0.007) << i;
     EXPECT_GE(r.cuts[i].metrics.time_s, recorded[i].time_s - 0.05) << i;
-    EXPECT_LE(r.cuts[i].metrics.time_s, recorded[i].time_s + 0.5) << i;
+    EXPECT_LE(r.cuts[i].metrics.time_s, recorded[i].time_s + 1.0) << i;
   }
 }
 

@@ -263,16 +263,16 @@ TEST(Behaviour6, TheRewardDependsOnTheTargetForceAndOnTheSawingSpeed) {
 }
 
 // Calibration against the paper's only real measurements: the fixed policy's cutting rate (its
-// results table, cm/s). Seven of the ten foods are within +-30 %; baguette and sausage (crossed
-// at the speed limit that puts the other soft foods within it; sausage at 1.31) and sweet potato
-// (the paper's 12.5 s tuber would cost more energy per metre than the reward pays) are not, for
-// the reasons docs/metrics.md gives.
-TEST(Calibration, TheFixedPolicysCutRateIsWithinThirtyPercentOfThePapersOnSevenOfTheTenFoods) {
+// results table, cm/s). Eight of the ten foods are within +-30 %; baguette (a foam crossed at
+// the speed limit that puts the soft foods within it) and sweet potato (the paper's 12.5 s tuber
+// would cost more energy per metre than the reward pays) are not, for the reasons
+// docs/metrics.md gives.
+TEST(Calibration, TheFixedPolicysCutRateIsWithinThirtyPercentOfThePapersOnEightOfTheTenFoods) {
   auto ls = test::lockstep();
   const std::map<std::string, double> paper{
       {"cucumber", 1.5}, {"tofu", 1.0},   {"butter", 1.1}, {"cheese", 0.9}, {"sausage", 0.9},
       {"baguette", 0.7}, {"potato", 0.7}, {"lemon", 0.9},  {"carrot", 1.1}, {"sweet_potato", 0.4}};
-  const std::set<std::string> outliers{"baguette", "sausage", "sweet_potato"};
+  const std::set<std::string> outliers{"baguette", "sweet_potato"};
   int within = 0;
   for (const auto& [food, cr_paper] : paper) {
     const bool serrated =
@@ -295,5 +295,5 @@ TEST(Calibration, TheFixedPolicysCutRateIsWithinThirtyPercentOfThePapersOnSevenO
                       << " of the paper's " << cr_paper;
     }
   }
-  EXPECT_GE(within, 7);
+  EXPECT_GE(within, 8);
 }

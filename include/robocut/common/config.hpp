@@ -91,7 +91,7 @@ struct ControlConfig {
   double target_force_min_n = -30.0;  ///< Fz~ lower bound (paper: -30 N)
   double target_force_max_n = 0.0;    ///< Fz~ upper bound
   double saw_speed_max_cm_s = 2.0;    ///< Vs~ upper bound (paper: 2 cm/s)
-  double max_speed_z_mps = 0.012;     ///< commanded vertical speed limit
+  double max_speed_z_mps = 0.0115;    ///< commanded vertical speed limit
   double max_accel_z_mps2 = 0.5;      ///< commanded vertical acceleration limit
   double max_speed_x_mps = 0.05;      ///< commanded sawing speed limit
   double max_accel_x_mps2 = 1.0;      ///< commanded sawing acceleration limit

@@ -16,7 +16,7 @@ struct ControllerParams {
   double kp = 0.0006, ki = 0.0, kd = 0.0;  ///< see ForcePidConfig
   double derivative_cutoff_hz = 10;
   double integral_limit_mps = 0.02;
-  double max_speed_z_mps = 0.012, max_accel_z_mps2 = 0.5;
+  double max_speed_z_mps = 0.0115, max_accel_z_mps2 = 0.5;
   double max_speed_x_mps = 0.05, max_accel_x_mps2 = 1.0;
   double saw_amplitude_m = 0.02, saw_kp_per_s = 20;
   double fz_min_n = -30, fz_max_n = 0;  ///< Fz~ bounds
