@@ -146,9 +146,16 @@ def metrics_bars(res, out):
                ("fp", "fixed policy"), ("tuner", "tuner"), ("human", "human")]
     fig, axes = plt.subplots(3, 1, figsize=(11, 8), sharex=True)
     w = 0.16
+    humans = [f["human"] for f in res["foods"] if f.get("human")]
+    # robocut-human evaluate --example marks the rendered example: never call it a measurement.
+    human_example = any(h.get("example") for h in humans)
+    human_state = ("rendered example, no people" if human_example else
+                   "measured" if humans else "not measured")
     for ai, (key, title) in enumerate((("r", "R"), ("ce", "CE [(cm/s)/J]"), ("cr", "CR [cm/s]"))):
         ax = axes[ai]
         for mi, (m, label) in enumerate(methods):
+            if m == "human" and human_example:
+                label = "human (rendered example)"
             xs, ys, es = [], [], []
             for i, f in enumerate(res["foods"]):
                 d = f.get(m)
@@ -162,9 +169,7 @@ def metrics_bars(res, out):
         ax.set_ylabel(title)
         ax.axhline(0, color="k", lw=0.5)
         if ai == 0:
-            has_human = any(f.get("human") for f in res["foods"])
-            ax.set_title("Metrics over the last 3 slices (human: %s)" %
-                         ("measured" if has_human else "not measured"), fontsize=9)
+            ax.set_title("Metrics over the last 3 slices (human: %s)" % human_state, fontsize=9)
             ax.legend(fontsize=7, ncol=5)
     axes[-1].set_xticks(range(len(foods)))
     axes[-1].set_xticklabels(foods, rotation=20, fontsize=8)
