@@ -7,6 +7,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -261,20 +262,24 @@ TEST(FtReplay, ASessionLogThroughFtGivesOneCutPerSliceWithTheSlicesDescent) {
   // Short contacts that are not cuts: the tare transient, the drag on the way up when the
   // noise lets it pass the threshold.
   EXPECT_LE(r.touches, 2U);
-  const auto recorded =
-      learn::metrics_from_log(log, learn::RewardParams::from_config(test::config()));
+  const auto cfg = test::config();
+  const auto recorded = learn::metrics_from_log(log, learn::RewardParams::from_config(cfg));
   ASSERT_EQ(recorded.size(), 2U);
   ASSERT_EQ(r.cuts.size(), recorded.size());
   for (std::size_t i = 0; i < r.cuts.size(); ++i) {
     // Contact-delimited cuts against the sequencer's cutting phase: the contact contains the
-    // phase. It starts earlier (the force leaves the noise before the sequencer's 3 ticks
-    // below contact_force_n; tofu resists 0.4-0.6 N at the 1 cm/s approach, against the 0.5 N
-    // threshold, so its detection can come up to about 6 mm into the block) and it ends when
-    // the knife leaves the board.
-    EXPECT_GE(r.cuts[i].metrics.depth_m, recorded[i].depth_m - 0.001) << i;
-    EXPECT_LE(r.cuts[i].metrics.depth_m, recorded[i].depth_m + 0.007) << i;
-    EXPECT_GE(r.cuts[i].metrics.time_s, recorded[i].time_s - 0.05) << i;
-    EXPECT_LE(r.cuts[i].metrics.time_s, recorded[i].time_s + 1.0) << i;
+    // phase. It starts earlier (the force leaves the noise before the sequencer has seen 3 ticks
+    // below contact_force_n; tofu resists 0.4-0.6 N on the approach, against the 0.5 N
+    // threshold, so the sequencer can detect it millimetres into the block) and it ends when
+    // the knife leaves the board (within 0.5 s). What the contact adds is the same descent
+    // seen from both sides: no more depth than the knife can travel in the added time, and no
+    // more time than the added depth at the approach speed plus the end.
+    const double extra_depth = r.cuts[i].metrics.depth_m - recorded[i].depth_m;
+    const double extra_time = r.cuts[i].metrics.time_s - recorded[i].time_s;
+    EXPECT_GE(extra_depth, -0.001) << i;
+    EXPECT_GE(extra_time, -0.05) << i;
+    EXPECT_LE(extra_depth, std::max(extra_time, 0.0) * cfg.control.max_speed_z_mps + 0.001) << i;
+    EXPECT_LE(extra_time, std::max(extra_depth, 0.0) / cfg.control.approach_speed_mps + 0.5) << i;
   }
 }
 
