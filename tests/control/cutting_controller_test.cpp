@@ -23,6 +23,16 @@ ControllerParams params() {
 constexpr double kDt = 0.01;
 }  // namespace
 
+TEST(CuttingController, ItsDefaultParametersAreTheBuiltInControlConfigs) {
+  // One source for the defaults: a controller built without a configuration behaves as one
+  // built from an empty robocut.toml.
+  EXPECT_EQ(ControllerParams{}, ControllerParams::from_config(ControlConfig{}));
+  ControlConfig changed;
+  changed.max_speed_z_mps = 0.02;
+  EXPECT_NE(ControllerParams{}, ControllerParams::from_config(changed));
+  EXPECT_DOUBLE_EQ(ControllerParams{}.vs_max_mps, ControlConfig{}.saw_speed_max_cm_s * 0.01);
+}
+
 TEST(CuttingController, PushesDownWhenTheMeasuredForceIsWeakerThanTheTarget) {
   CuttingController c(params());
   c.reset(0, 0);

@@ -12,17 +12,29 @@
 
 namespace robocut::control {
 
+/// The built-in [control] defaults: the one place ControllerParams' defaults come from (the
+/// shipped robocut.toml is checked against the same structs,
+/// Config.ShippedFileEqualsBuiltInDefaults).
+inline constexpr common::ControlConfig kControlDefaults{};
+
 struct ControllerParams {
-  double kp = 0.0006, ki = 0.0, kd = 0.0;  ///< see ForcePidConfig
-  double derivative_cutoff_hz = 10;
-  double integral_limit_mps = 0.02;
-  double max_speed_z_mps = 0.0115, max_accel_z_mps2 = 0.5;
-  double max_speed_x_mps = 0.05, max_accel_x_mps2 = 1.0;
-  double saw_amplitude_m = 0.02, saw_kp_per_s = 20;
-  double fz_min_n = -30, fz_max_n = 0;  ///< Fz~ bounds
-  double vs_max_mps = 0.02;             ///< Vs~ bound
+  double kp = kControlDefaults.pid.kp;  ///< see ForcePidConfig
+  double ki = kControlDefaults.pid.ki;
+  double kd = kControlDefaults.pid.kd;
+  double derivative_cutoff_hz = kControlDefaults.pid.derivative_cutoff_hz;
+  double integral_limit_mps = kControlDefaults.pid.integral_limit_mps;
+  double max_speed_z_mps = kControlDefaults.max_speed_z_mps;
+  double max_accel_z_mps2 = kControlDefaults.max_accel_z_mps2;
+  double max_speed_x_mps = kControlDefaults.max_speed_x_mps;
+  double max_accel_x_mps2 = kControlDefaults.max_accel_x_mps2;
+  double saw_amplitude_m = kControlDefaults.saw.amplitude_m;
+  double saw_kp_per_s = kControlDefaults.saw.kp_per_s;
+  double fz_min_n = kControlDefaults.target_force_min_n;  ///< Fz~ bounds
+  double fz_max_n = kControlDefaults.target_force_max_n;
+  double vs_max_mps = kControlDefaults.saw_speed_max_cm_s * 0.01;  ///< Vs~ bound
 
   static ControllerParams from_config(const common::ControlConfig& c);
+  bool operator==(const ControllerParams&) const = default;
 };
 
 /// Set-points from the policy, operator or trial-cut spec.
