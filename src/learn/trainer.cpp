@@ -13,7 +13,13 @@ Trainer::Trainer(const common::Config& cfg, Ppo& ppo, PolicyMailbox& box, bool l
   ep_.steps.reserve(256);
 }
 
+namespace {
+// The state of a knife that has just touched the food: not moving, pressing lightly.
+Obs contact_state() { return make_observation(0, -0.005, 0, -2.0, 0, 0); }
+}  // namespace
+
 void Trainer::publish_after(const Obs& at) {
+  selector_at_ = at;
   const bool have = ppo_.episodes >= random_init_;
   double fz = sp_box_.fz_min_n, vs = 0;
   if (have) std::tie(fz, vs) = ppo_.best_initial(at, sp_box_);
@@ -23,12 +29,16 @@ void Trainer::publish_after(const Obs& at) {
 }
 
 void Trainer::publish_start() {
-  // The state of a knife that has just touched the food: not moving, pressing lightly.
-  publish_after(make_observation(0, -0.005, 0, -2.0, 0, 0));
+  slice_start_ = contact_state();
+  publish_after(slice_start_);
 }
 
 bool Trainer::consume(const AgentEvent& e) {
   if (e.kind == AgentEvent::Kind::kStep) {
+    if (e.slice != start_slice_) {
+      start_slice_ = e.slice;
+      slice_start_ = e.step.obs;
+    }
     ep_.steps.push_back(e.step);
     ent_sum_ += e.entropy;
     return false;
@@ -50,7 +60,9 @@ bool Trainer::consume(const AgentEvent& e) {
     ++updates_;
   }
   last_ = rec;
-  publish_after(e.next_obs);
+  // The next episode starts where this one ended, or, after a slice, at the next contact: the
+  // critic is asked about the state it will be in (at the board it would extrapolate).
+  publish_after(e.slice_end ? slice_start_ : e.next_obs);
   ep_.steps.clear();
   ent_sum_ = 0;
   return true;

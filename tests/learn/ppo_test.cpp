@@ -14,6 +14,7 @@
 #include "robocut/learn/agent.hpp"
 #include "robocut/learn/model_file.hpp"
 #include "robocut/learn/ppo.hpp"
+#include "robocut/learn/trainer.hpp"
 
 using namespace robocut;
 using learn::Mlp;
@@ -439,4 +440,67 @@ TEST(PolicyMailbox, AReaderNeverSeesATornPolicy) {
   EXPECT_EQ(box.rt_current().trained_episodes, 2000);
   EXPECT_EQ(box.published(), 2000U);
   EXPECT_GT(seen, 0);
+}
+
+// The initial value selector chooses the set-points of the next episode where the critic expects
+// the highest return from the state that episode starts in: after a stroke boundary where the
+// last one ended, after a slice at the next contact (the slice's first observation), never the
+// knife pressing on the board, a state no episode starts from.
+TEST(Trainer, TheSelectorAsksTheCriticAboutTheStateTheNextEpisodeStartsIn) {
+  common::Config cfg;
+  cfg.learn.hidden_layers = 2;
+  cfg.learn.hidden_units = 16;
+  cfg.learn.random_init_episodes = 0;  // the critic chooses from the first episode on
+  learn::Ppo ppo(cfg.learn, 0.9);
+  learn::PolicyMailbox box(cfg.learn);
+  learn::Trainer trainer(cfg, ppo, box, true);
+  trainer.publish_start();
+
+  auto step = [&](int slice, int episode, const learn::Obs& o, double reward) {
+    learn::AgentEvent e;
+    e.kind = learn::AgentEvent::Kind::kStep;
+    e.step.obs = o;
+    e.step.action = 1;
+    e.step.logp = std::log(0.25);
+    e.step.reward = reward;
+    e.slice = slice;
+    e.episode = episode;
+    EXPECT_FALSE(trainer.consume(e));
+  };
+  auto end = [&](int slice, int episode, const learn::Obs& next, bool slice_end) {
+    learn::AgentEvent e;
+    e.kind = learn::AgentEvent::Kind::kEpisodeEnd;
+    e.next_obs = next;
+    e.terminal = slice_end;
+    e.slice_end = slice_end;
+    e.slice = slice;
+    e.episode = episode;
+    EXPECT_TRUE(trainer.consume(e));
+  };
+  // (v_x, v_z [m/s], f_x, f_z [N], Fz~ [N], Vs~ [m/s])
+  const learn::Obs contact = learn::make_observation(0, -0.01, 0.1, -0.6, -30, 0.004);
+  const learn::Obs mid = learn::make_observation(0.004, -0.011, 0.8, -3.0, -28, 0.006);
+  const learn::Obs stroke_end = learn::make_observation(-0.004, -0.011, -0.7, -3.2, -26, 0.006);
+  const learn::Obs board = learn::make_observation(0, 0, 0.2, -30.0, -26, 0.006);
+  const learn::Obs contact2 = learn::make_observation(0, -0.01, 0.0, -0.7, -24, 0.008);
+
+  step(1, 0, contact, 1.0);
+  step(1, 0, mid, 1.1);
+  end(1, 0, stroke_end, false);  // a stroke boundary: the cut goes on from here
+  EXPECT_EQ(trainer.selector_state(), stroke_end);
+  step(1, 1, stroke_end, 1.0);
+  end(1, 1, board, true);  // the slice is through: the next episode starts at the next contact
+  EXPECT_EQ(trainer.selector_state(), contact);
+  EXPECT_NE(trainer.selector_state(), board);
+  ASSERT_TRUE(box.rt_acquire());
+  const auto& pub = box.rt_current();
+  ASSERT_TRUE(pub.have_initial);
+  const auto [fz, vs] = ppo.best_initial(contact, learn::SetPointBox::from_config(cfg));
+  EXPECT_EQ(pub.initial_fz_n, fz);
+  EXPECT_EQ(pub.initial_vs_cm_s, vs);
+
+  step(2, 0, contact2, 1.0);  // the next slice's first observation replaces the first's
+  end(2, 0, board, true);
+  EXPECT_EQ(trainer.selector_state(), contact2);
+  EXPECT_EQ(trainer.updates(), 3);
 }

@@ -42,6 +42,11 @@ class Trainer {
   [[nodiscard]] const EpisodeRecord& last() const noexcept { return last_; }
   [[nodiscard]] std::int64_t updates() const noexcept { return updates_; }
   [[nodiscard]] bool learning() const noexcept { return learning_; }
+  /// The state the initial value selector last evaluated the critic at: where the next episode
+  /// starts. After a stroke boundary that is where the last episode ended; after a slice it is
+  /// the first observation of that slice (the next slice starts, as it did, at contact), not
+  /// the knife pressing on the board.
+  [[nodiscard]] const Obs& selector_state() const noexcept { return selector_at_; }
   Ppo& ppo() noexcept { return ppo_; }
 
  private:
@@ -53,6 +58,9 @@ class Trainer {
   bool learning_;
   Episode ep_;
   double ent_sum_ = 0;
+  Obs slice_start_{};  ///< first observation of the current slice (kStep events only)
+  std::int32_t start_slice_ = -1;
+  Obs selector_at_{};
   EpisodeRecord last_;
   std::int64_t updates_ = 0;
 };
