@@ -98,6 +98,7 @@ robocut_test(sweep_test SOURCES eval/sweep_test.cpp DEPS robocut::eval)
 robocut_test(ppo_training_test SOURCES eval/ppo_training_test.cpp DEPS robocut::eval)
 robocut_test(tuning_test SOURCES eval/tuning_test.cpp DEPS robocut::eval)
 robocut_test(ft_protocol_test SOURCES ft/rdt_test.cpp ft/can_test.cpp ft/netft_http_test.cpp
+  ft/rate_window_test.cpp
   DEPS robocut::ft)
 robocut_test(ft_loopback_test SOURCES ft/netft_loopback_test.cpp DEPS robocut::ft robocut::sim
   LABELS integration)

@@ -12,6 +12,7 @@
 #include <cstring>
 
 #include "robocut/common/error.hpp"
+#include "robocut/ft/rate_window.hpp"
 #include "robocut/ft/rdt.hpp"
 #include "robocut/rt/counter.hpp"
 
@@ -137,12 +138,8 @@ void NetFtUdpSource::run() {
   rdt::Record recs[kMaxRecords];
   const common::MonotonicClock monotonic;
   const common::Clock& clock = opt_.clock != nullptr ? *opt_.clock : monotonic;
-  common::TimeNs rate_t0 = clock.now_ns();
-  std::uint64_t rate_n = 0;
-  bool have_rate = false;  // the first estimate comes after 0.25 s, then every second
-  // The rate window opens at the first datagram of a stream, not at the request: a sensor (or
-  // a loaded host) that answers late would otherwise look slow for the first window.
-  bool rate_open = false;
+  RateWindow rate;
+  rate.reset(clock.now_ns());
   Rotation r_bs;
   std::uint64_t stream_n = 0;  // records of the current request (a finite one ends by itself)
   using rt::bump;
@@ -166,10 +163,7 @@ void NetFtUdpSource::run() {
         if (rt_send_start()) bump(start_requests_);
       }
       rate_hz_.store(0.0, std::memory_order_relaxed);
-      have_rate = false;
-      rate_open = false;
-      rate_t0 = clock.now_ns();
-      rate_n = 0;
+      rate.reset(clock.now_ns());
       continue;
     }
     if (pr < 0) continue;  // EINTR
@@ -183,6 +177,7 @@ void NetFtUdpSource::run() {
       bump(malformed_);
       continue;
     }
+    std::uint64_t counted = 0;  // new records without a status error: the stream's rate
     for (int i = 0; i < count; ++i) {
       const rdt::Record& r = recs[i];
       if (seq_.rt_update(r.rdt_sequence, r.ft_sequence) != SequenceTracker::Verdict::kNew) continue;
@@ -192,9 +187,8 @@ void NetFtUdpSource::run() {
         if (st.saturated) bump(saturated_);
         continue;
       }
-      // The rate the sensor streams at, whether or not the sample can be used yet; the
-      // datagram that opens the window is its start, not a part of it.
-      if (rate_open) ++rate_n;
+      // The rate the sensor streams at, whether or not the sample can be used yet.
+      ++counted;
       ++stream_n;
       FtSample s;
       s.t_ns = now;
@@ -222,28 +216,14 @@ void NetFtUdpSource::run() {
     backward_.store(ss.ft_backward, std::memory_order_relaxed);
     out_of_window_.store(ss.out_of_window, std::memory_order_relaxed);
     resyncs_.store(ss.resyncs, std::memory_order_relaxed);
-    // The window's ends are datagrams read with nothing queued behind them: their receive time
-    // is when they came. One read out of a backlog (this thread started late or was held up)
-    // came earlier, and a window opened or closed there would count the backlog into too short
-    // a time (1106 and 1399 Hz for a 1 kHz stream on a loaded machine).
+    // The window's ends are reads with nothing queued behind them (rate_window.hpp).
     const auto caught_up = [this] {
       pollfd q{fd_, POLLIN, 0};
       return ::poll(&q, 1, 0) == 0;
     };
-    if (!rate_open) {
-      if (count > 0 && caught_up()) {
-        rate_open = true;
-        rate_t0 = now;
-        rate_n = 0;
-      }
-    } else if (now - rate_t0 >= (have_rate ? common::kNsPerS : common::kNsPerS / 4) &&
-               caught_up()) {
-      rate_hz_.store(static_cast<double>(rate_n) * 1e9 / static_cast<double>(now - rate_t0),
-                     std::memory_order_relaxed);
+    if (rate.on_read(now, count, counted, caught_up)) {
+      rate_hz_.store(rate.rate_hz(), std::memory_order_relaxed);
       rate_estimates_.fetch_add(1, std::memory_order_release);
-      rate_t0 = now;
-      rate_n = 0;
-      have_rate = true;
     }
   }
 }
