@@ -52,14 +52,15 @@ void write_curve(const std::string& path, const eval::TrainResult& r) {
   if (!f) throw IoError("cannot write the learning curve " + path);
   f << "slice,episode,steps,return,entropy,terminal,updated,epochs,kl_stop,approx_kl,"
        "policy_loss,value_loss,update_entropy,explained_variance,lr,update_ms,next_fz_n,"
-       "next_vs_cm_s\n";
+       "next_vs_cm_s,stale_kl,max_weight,gradient_steps\n";
   for (const auto& e : r.episodes) {
     const auto& u = e.update;
     f << e.slice << ',' << e.episode << ',' << e.steps << ',' << e.episode_return << ','
       << e.entropy << ',' << (e.terminal ? 1 : 0) << ',' << (e.updated ? 1 : 0) << ',' << u.epochs
       << ',' << (u.kl_stop ? 1 : 0) << ',' << u.approx_kl << ',' << u.policy_loss << ','
       << u.value_loss << ',' << u.entropy << ',' << u.explained_variance << ',' << u.lr << ','
-      << u.update_ms << ',' << e.next_fz_n << ',' << e.next_vs_cm_s << '\n';
+      << u.update_ms << ',' << e.next_fz_n << ',' << e.next_vs_cm_s << ',' << u.stale_kl << ','
+      << u.max_weight << ',' << u.gradient_steps << '\n';
   }
   if (!f) throw IoError("writing the learning curve " + path + " failed");
 }

@@ -170,6 +170,7 @@ Config read_all(const toml::table& root, const std::string& file) {
     s.number("value_coef", l.value_coef, 0.0, 10.0);
     s.number("max_grad_norm", l.max_grad_norm, 1e-3, 100.0);
     s.number("target_kl", l.target_kl, 1e-4, 10.0);
+    s.number("max_importance_weight", l.max_importance_weight, 1.0, 100.0);
     s.number("obs_clip", l.obs_clip, 0.5, 100.0);
     s.integer("random_init_episodes", l.random_init_episodes, 0, 1000);
     s.number("fz_unit_n", l.fz_unit_n, 0.01, 30.0);
@@ -418,6 +419,7 @@ std::string to_toml(const Config& c) {
                             {"value_coef", c.learn.value_coef},
                             {"max_grad_norm", c.learn.max_grad_norm},
                             {"target_kl", c.learn.target_kl},
+                            {"max_importance_weight", c.learn.max_importance_weight},
                             {"obs_clip", c.learn.obs_clip},
                             {"random_init_episodes", c.learn.random_init_episodes},
                             {"fz_unit_n", c.learn.fz_unit_n},

@@ -32,6 +32,8 @@ json update_json(const learn::EpisodeRecord& e) {
     j["epochs"] = u.epochs;
     j["kl_stop"] = u.kl_stop;
     j["approx_kl"] = u.approx_kl;
+    j["stale_kl"] = u.stale_kl;
+    j["gradient_steps"] = u.gradient_steps;
     j["policy_loss"] = u.policy_loss;
     j["value_loss"] = u.value_loss;
     j["explained_variance"] = u.explained_variance;

@@ -184,11 +184,14 @@ void gae(const std::vector<double>& rewards, const std::vector<double>& values, 
 
 PolicyLoss policy_loss(const Eigen::MatrixXd& logits, const std::vector<int>& actions,
                        const std::vector<double>& logp_old, const std::vector<double>& adv,
-                       double clip, double entropy_coef, Eigen::MatrixXd& dlogits) {
+                       double clip, double entropy_coef, Eigen::MatrixXd& dlogits,
+                       const std::vector<double>& weight) {
   const Eigen::Index b = logits.cols();
   if (logits.rows() != kNumActions || static_cast<Eigen::Index>(actions.size()) != b ||
       static_cast<Eigen::Index>(logp_old.size()) != b || static_cast<Eigen::Index>(adv.size()) != b)
     throw UsageError("policy_loss: one action, old log-probability and advantage per column");
+  if (!weight.empty() && static_cast<Eigen::Index>(weight.size()) != b)
+    throw UsageError("policy_loss: one importance weight per column, or none");
   dlogits.resize(kNumActions, b);
   PolicyLoss out;
   const double inv_b = 1.0 / static_cast<double>(b);
@@ -199,12 +202,13 @@ PolicyLoss policy_loss(const Eigen::MatrixXd& logits, const std::vector<int>& ac
     const double logp = logits(actions[k], j) - lse;
     const double r = std::exp(logp - logp_old[k]);
     const double a = adv[k];
+    const double w = weight.empty() ? 1.0 : weight[k];
     const double clipped = std::clamp(r, 1.0 - clip, 1.0 + clip);
-    const double surr = std::min(r * a, clipped * a);
+    const double surr = w * std::min(r * a, clipped * a);
     // The unclipped term is the active one unless the ratio left the trust region in the
     // direction the advantage rewards (then the objective is flat in the logits).
     const bool active = !((a > 0 && r > 1.0 + clip) || (a < 0 && r < 1.0 - clip));
-    const double g = active ? r * a : 0.0;
+    const double g = active ? w * r * a : 0.0;
     double h = 0;
     for (double pi : p)
       if (pi > 0) h -= pi * std::log(pi);
@@ -262,7 +266,9 @@ UpdateStats Ppo::update(const Episode& ep) {
   for (const auto& s : ep.steps) st.episode_return += s.reward;
   if (n == 0) return st;
 
-  // Observations under the normalisation the episode ran with (frozen until the end).
+  // Observations under the normalisation the actor has now: the one the episode ran with
+  // (frozen until its end), or, for an episode that ran on the policy before the last update,
+  // the one after it (the proximal log-probabilities below are taken under it as well).
   MatR x(kObsDim, n + 1);
   const ObsNorm& nm = actor_.norm();
   for (Eigen::Index k = 0; k < n; ++k)
@@ -304,13 +310,37 @@ UpdateStats Ppo::update(const Episode& ep) {
     for (double& a : adv) a = (a - m) / (sd + 1e-8);
   }
 
+  Mlp& an = actor_.net();
+  // The proximal policy: the actor as this update starts. An episode that started at a stroke
+  // reversal ran on the policy published before the previous update (the control thread never
+  // waits for an update), so its stored log-probabilities are those of an older policy. The
+  // trust region (clip, KL stop) is centred on the proximal policy, and the importance weight
+  // pi_prox / pi_behaviour corrects for the older one; it is truncated at
+  // learn.max_importance_weight to bound the variance a very stale sample could add.
+  std::vector<double> logp_prox(static_cast<std::size_t>(n)), weight(static_cast<std::size_t>(n));
+  {
+    const Eigen::MatrixXd lg = an.forward_batch(x.leftCols(n)).cast<double>();
+    double kl = 0;
+    for (Eigen::Index k = 0; k < n; ++k) {
+      const auto i = static_cast<std::size_t>(k);
+      double p[kNumActions];
+      const double lse = softmax(lg.col(k).data(), kNumActions, p);
+      logp_prox[i] = lg(ep.steps[i].action, k) - lse;
+      const double lw = logp_prox[i] - ep.steps[i].logp;
+      const double w = std::exp(lw);
+      kl += (w - 1.0) - lw;
+      st.max_weight = k == 0 ? w : std::max(st.max_weight, w);
+      weight[i] = std::min(w, cfg_.max_importance_weight);
+    }
+    st.stale_kl = kl / static_cast<double>(n);
+  }
+
   std::vector<Eigen::Index> idx(static_cast<std::size_t>(n));
   std::iota(idx.begin(), idx.end(), 0);
   const Eigen::Index mb = std::max(1, cfg_.minibatch);
   VecR ga(actor_.net().num_params()), gc(critic_.num_params());
   MatR xb, dlog_r;
   Eigen::MatrixXd logits, dlog;
-  Mlp& an = actor_.net();
   for (int epoch = 0; epoch < cfg_.epochs && !st.kl_stop; ++epoch) {
     // Fisher-Yates with the learner's seeded generator: the same seed gives the same model.
     for (std::size_t i = idx.size(); i > 1; --i)
@@ -326,21 +356,23 @@ UpdateStats Ppo::update(const Episode& ep) {
       logits = an.forward_batch(xb).cast<double>();
       const MatR& vb = critic_.forward_batch(xb);
       std::vector<int> acts(static_cast<std::size_t>(b));
-      std::vector<double> lpo(static_cast<std::size_t>(b)), advb(static_cast<std::size_t>(b));
+      std::vector<double> lpo(static_cast<std::size_t>(b)), advb(static_cast<std::size_t>(b)),
+          wb(static_cast<std::size_t>(b));
       MatR dv(1, b);
       double vl = 0;
       const double inv_b = 1.0 / static_cast<double>(b);
       for (Eigen::Index j = 0; j < b; ++j) {
         const auto k = static_cast<std::size_t>(idx[static_cast<std::size_t>(start + j)]);
         acts[static_cast<std::size_t>(j)] = ep.steps[k].action;
-        lpo[static_cast<std::size_t>(j)] = ep.steps[k].logp;
+        lpo[static_cast<std::size_t>(j)] = logp_prox[k];
+        wb[static_cast<std::size_t>(j)] = weight[k];
         advb[static_cast<std::size_t>(j)] = adv[k];
         const double e = static_cast<double>(vb(0, j)) - ret[k];
         dv(0, j) = static_cast<Real>(cfg_.value_coef * e * inv_b);
         vl += 0.5 * e * e;
       }
       const PolicyLoss pl_out =
-          policy_loss(logits, acts, lpo, advb, cfg_.clip, cfg_.entropy_coef, dlog);
+          policy_loss(logits, acts, lpo, advb, cfg_.clip, cfg_.entropy_coef, dlog, wb);
       const double kl = pl_out.approx_kl;
       if (kl > 1.5 * cfg_.target_kl) {
         // The policy moved too far from the one that collected the data: stop here, before
@@ -371,6 +403,7 @@ UpdateStats Ppo::update(const Episode& ep) {
       h_sum += pl_out.entropy;
       cf_sum += pl_out.clip_fraction;
       ++batches;
+      ++st.gradient_steps;
     }
     ++epochs_total;
     ++st.epochs;

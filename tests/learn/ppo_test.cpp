@@ -168,6 +168,55 @@ TEST(PolicyLoss, OnTheCollectingPolicyRatioIsOneKlZeroAndNothingIsClipped) {
   EXPECT_NEAR(r.loss, -(1.0 - 1.0 + 0.5) / 3, 1e-12);
 }
 
+TEST(PolicyLoss, AStaleBehaviourPolicyIsAWeightNotAStepOutOfTheTrustRegion) {
+  // The current policy is the proximal one (ratio 1); the episode ran on an older policy, whose
+  // probabilities differed by the weights pi_prox / pi_behaviour.
+  Eigen::MatrixXd logits = Eigen::MatrixXd::Zero(4, 3);  // uniform
+  const std::vector<int> acts{0, 1, 3};
+  const std::vector<double> lprox(3, std::log(0.25)), adv{1.0, -1.0, 0.5}, w{1.5, 0.5, 1.0};
+  Eigen::MatrixXd d, d1;
+  const auto r = learn::policy_loss(logits, acts, lprox, adv, 0.2, 0.0, d, w);
+  EXPECT_NEAR(r.approx_kl, 0.0, 1e-15);
+  EXPECT_EQ(r.clip_fraction, 0.0);
+  EXPECT_NEAR(r.loss, -(1.5 * 1.0 + 0.5 * -1.0 + 1.0 * 0.5) / 3, 1e-12);
+  // Each sample's gradient is its unweighted gradient times its weight.
+  learn::policy_loss(logits, acts, lprox, adv, 0.2, 0.0, d1);
+  for (int j = 0; j < 3; ++j)
+    for (int i = 0; i < 4; ++i)
+      EXPECT_NEAR(d(i, j), w[static_cast<std::size_t>(j)] * d1(i, j), 1e-15);
+  EXPECT_THROW(learn::policy_loss(logits, acts, lprox, adv, 0.2, 0.0, d, {1.0, 1.0}), UsageError);
+}
+
+TEST(PolicyLoss, WeightedGradientMatchesFiniteDifferences) {
+  common::Rng rng(6);
+  const int b = 5;
+  Eigen::MatrixXd logits(learn::kNumActions, b);
+  for (Eigen::Index i = 0; i < logits.size(); ++i) logits.data()[i] = rng.normal();
+  std::vector<int> acts(b);
+  std::vector<double> lpo(b), adv(b), w(b);
+  for (int j = 0; j < b; ++j) {
+    const auto k = static_cast<std::size_t>(j);
+    acts[k] = static_cast<int>(rng.below(4));
+    double mx = logits.col(j).maxCoeff(), s = 0;
+    for (int i = 0; i < 4; ++i) s += std::exp(logits(i, j) - mx);
+    lpo[k] = logits(acts[k], j) - mx - std::log(s) + 0.05 * rng.normal();
+    adv[k] = rng.normal();
+    w[k] = 0.5 + rng.uniform(0.0, 1.5);
+  }
+  Eigen::MatrixXd d;
+  learn::policy_loss(logits, acts, lpo, adv, 0.2, 0.01, d, w);
+  const double h = 1e-6;
+  for (Eigen::Index i = 0; i < logits.size(); ++i) {
+    Eigen::MatrixXd lp = logits, lm = logits, dd;
+    lp.data()[i] += h;
+    lm.data()[i] -= h;
+    const double fd = (learn::policy_loss(lp, acts, lpo, adv, 0.2, 0.01, dd, w).loss -
+                       learn::policy_loss(lm, acts, lpo, adv, 0.2, 0.01, dd, w).loss) /
+                      (2 * h);
+    EXPECT_NEAR(fd, d.data()[i], 1e-7);
+  }
+}
+
 TEST(PolicyLoss, ARatioBeyondTheClipInTheAdvantagesDirectionHasNoGradient) {
   Eigen::MatrixXd logits = Eigen::MatrixXd::Zero(4, 1);
   logits(2, 0) = 3.0;  // action 2 now far more likely than when it was taken
@@ -253,6 +302,56 @@ TEST(Ppo, LearnsTheBestActionOfABanditAndItsValue) {
   const double v = ppo.value(o);
   EXPECT_GT(v, 3.0);
   EXPECT_LT(v, 9.0);
+}
+
+namespace {
+// One bandit episode on `ppo`'s current actor: action 2 pays 1.
+learn::Episode bandit_episode(learn::Ppo& ppo, common::Rng& rng, const learn::Obs& o) {
+  learn::Episode ep;
+  for (int k = 0; k < 20; ++k) {
+    learn::Transition t;
+    t.obs = o;
+    t.action = ppo.actor().rt_act(o, rng, false, t.logp);
+    t.reward = t.action == 2 ? 1.0 : 0.0;
+    ep.steps.push_back(t);
+  }
+  ep.next_obs = o;
+  ep.terminal = true;
+  return ep;
+}
+}  // namespace
+
+TEST(Ppo, AnEpisodeThatRanOnThePolicyBeforeTheLastUpdateIsStillLearnedFrom) {
+  // In the daemon an episode that starts at a stroke reversal runs on the policy published
+  // before the update of the episode that just ended. The update's trust region is centred on
+  // the policy it starts from, so that lag is not mistaken for this update's own step: with a
+  // KL target far below one update's movement, every update still applies its first step.
+  auto cfg = small_cfg();
+  cfg.lr_decay_every_epochs = 100000;
+  cfg.target_kl = 1e-5;
+  learn::Ppo ppo(cfg, 0.9);
+  common::Rng rng(12);
+  const learn::Obs o{1.0, -0.3, 2.0, -4.0, -22.0, 1.5};
+  double lp = 0;
+  ppo.actor().rt_act(o, rng, true, lp);
+  const double p2_before = ppo.actor().probs()[2];
+  learn::Episode next = bandit_episode(ppo, rng, o);
+  double stale_kl_sum = 0;
+  for (int u = 0; u < 40; ++u) {
+    const learn::Episode ep = next;
+    next = bandit_episode(ppo, rng, o);  // collected before ep's update, as on the robot
+    const auto st = ppo.update(ep);
+    EXPECT_GE(st.gradient_steps, 1) << "update " << u;
+    if (u == 0) {
+      EXPECT_LT(st.stale_kl, 1e-9);  // it ran on the policy it is updated from
+    } else {
+      stale_kl_sum += st.stale_kl;
+    }
+    EXPECT_GE(st.max_weight, 0.0);
+  }
+  EXPECT_GT(stale_kl_sum, 0.0);
+  ppo.actor().rt_act(o, rng, true, lp);
+  EXPECT_GT(ppo.actor().probs()[2], p2_before + 0.05);
 }
 
 TEST(Ppo, SameSeedSameInputsGiveTheSameModelBytes) {

@@ -197,7 +197,10 @@ struct LearnConfig {
   double value_coef = 0.5;          ///< weight of the value loss
   double max_grad_norm = 0.5;       ///< global gradient-norm clip
   double target_kl = 0.02;  ///< an epoch whose approximate KL exceeds 1.5 x this stops the update
-  double obs_clip = 5.0;    ///< normalised observations are clipped to +-this
+  /// Importance weights pi_prox / pi_behaviour of an episode that ran on an older policy are
+  /// truncated at this (docs/learning.md, "The hand-off's lag").
+  double max_importance_weight = 2.0;
+  double obs_clip = 5.0;         ///< normalised observations are clipped to +-this
   int random_init_episodes = 5;  ///< paper: random initial set-points for the first 5 episodes
   double fz_unit_n = 2.0;        ///< one action unit on Fz~ [N]
   double vs_unit_cm_s = 0.2;     ///< one action unit on Vs~ [cm/s]

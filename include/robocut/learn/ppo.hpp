@@ -115,6 +115,13 @@ struct UpdateStats {
   bool kl_stop = false;
   double policy_loss = 0, value_loss = 0, entropy = 0;
   double approx_kl = 0;  ///< mean over the last epoch's minibatches, (r - 1) - log r
+  /// How far the policy that collected the episode is from the one the update starts from:
+  /// k3 estimate of KL(behaviour || proximal), 0 when the episode ran on the newest policy
+  /// (in the daemon an episode that starts at a stroke reversal runs on the policy one update
+  /// older, because the update of the episode that just ended is still being computed).
+  double stale_kl = 0;
+  double max_weight = 1;   ///< largest importance weight proximal / behaviour, before truncation
+  int gradient_steps = 0;  ///< minibatch steps applied (0: stopped before the first)
   double clip_fraction = 0;
   double grad_norm = 0;  ///< actor's, before clipping, last minibatch
   double lr = 0;
@@ -128,15 +135,20 @@ struct UpdateStats {
 void gae(const std::vector<double>& rewards, const std::vector<double>& values, double bootstrap,
          double gamma, double lambda, std::vector<double>& adv, std::vector<double>& ret);
 
-/// The PPO policy objective on a minibatch: loss = mean(-min(r A, clip(r) A)) - c_e mean(H),
-/// with r = exp(logp - logp_old); `dlogits` (actions x batch) receives d loss / d logits. Also
-/// the k3 approximate KL mean((r - 1) - log r), the mean entropy and the clipped fraction. Pure.
+/// The PPO policy objective on a minibatch: loss = mean(-w min(r A, clip(r) A)) - c_e mean(H),
+/// with r = exp(logp - logp_prox) against the proximal policy (the one the update started from)
+/// and w its importance weight pi_prox / pi_behaviour, a constant: the decoupled objective of
+/// Hilton, Cobbe and Schulman, "Batch size-invariance for policy optimization" (NeurIPS 2022).
+/// `weight` empty: w = 1, the proximal policy collected the data (plain PPO). `dlogits` (actions x
+/// batch) receives d loss / d logits. Also the k3 approximate KL mean((r - 1) - log r) from the
+/// proximal policy, the mean entropy and the clipped fraction. Pure.
 struct PolicyLoss {
   double loss = 0, approx_kl = 0, entropy = 0, clip_fraction = 0;
 };
 PolicyLoss policy_loss(const Eigen::MatrixXd& logits, const std::vector<int>& actions,
-                       const std::vector<double>& logp_old, const std::vector<double>& adv,
-                       double clip, double entropy_coef, Eigen::MatrixXd& dlogits);
+                       const std::vector<double>& logp_prox, const std::vector<double>& adv,
+                       double clip, double entropy_coef, Eigen::MatrixXd& dlogits,
+                       const std::vector<double>& weight = {});
 
 class Ppo {
  public:
