@@ -326,7 +326,13 @@ UpdateStats Ppo::update(const Episode& ep) {
       double p[kNumActions];
       const double lse = softmax(lg.col(k).data(), kNumActions, p);
       logp_prox[i] = lg(ep.steps[i].action, k) - lse;
-      const double lw = logp_prox[i] - ep.steps[i].logp;
+      // Bounded so that exp() stays finite; a log-probability that is not a number (a
+      // transition no finite policy could have produced) gets weight 0: no policy gradient.
+      const double lw = std::clamp(logp_prox[i] - ep.steps[i].logp, -50.0, 50.0);
+      if (!std::isfinite(lw)) {
+        weight[i] = 0.0;
+        continue;
+      }
       const double w = std::exp(lw);
       kl += (w - 1.0) - lw;
       st.max_weight = k == 0 ? w : std::max(st.max_weight, w);

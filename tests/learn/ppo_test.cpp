@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstring>
 #include <fstream>
+#include <limits>
 #include <thread>
 
 #include "robocut/common/config.hpp"
@@ -352,6 +353,24 @@ TEST(Ppo, AnEpisodeThatRanOnThePolicyBeforeTheLastUpdateIsStillLearnedFrom) {
   EXPECT_GT(stale_kl_sum, 0.0);
   ppo.actor().rt_act(o, rng, true, lp);
   EXPECT_GT(ppo.actor().probs()[2], p2_before + 0.05);
+}
+
+TEST(Ppo, AStepWhoseLogProbabilityIsNotANumberMovesNoWeightToNaN) {
+  auto cfg = small_cfg();
+  learn::Ppo ppo(cfg, 0.9);
+  common::Rng rng(13);
+  const learn::Obs o{1.0, -0.3, 2.0, -4.0, -22.0, 1.5};
+  learn::Episode ep = bandit_episode(ppo, rng, o);
+  ep.steps[3].logp = std::numeric_limits<double>::quiet_NaN();
+  ep.steps[7].logp = -1e300;  // a weight beyond any double
+  const auto st = ppo.update(ep);
+  EXPECT_GE(st.gradient_steps, 1);
+  EXPECT_TRUE(std::isfinite(st.stale_kl));
+  EXPECT_TRUE(std::isfinite(st.policy_loss));
+  EXPECT_TRUE(ppo.actor().net().params().allFinite());
+  double lp = 0;
+  ppo.actor().rt_act(o, rng, false, lp);
+  EXPECT_TRUE(std::isfinite(lp));
 }
 
 TEST(Ppo, SameSeedSameInputsGiveTheSameModelBytes) {
