@@ -320,7 +320,7 @@ UpdateStats Ppo::update(const Episode& ep) {
   std::vector<double> logp_prox(static_cast<std::size_t>(n)), weight(static_cast<std::size_t>(n));
   {
     const Eigen::MatrixXd lg = an.forward_batch(x.leftCols(n)).cast<double>();
-    double kl = 0;
+    double kl = 0, max_w = 0;
     for (Eigen::Index k = 0; k < n; ++k) {
       const auto i = static_cast<std::size_t>(k);
       double p[kNumActions];
@@ -335,10 +335,11 @@ UpdateStats Ppo::update(const Episode& ep) {
       }
       const double w = std::exp(lw);
       kl += (w - 1.0) - lw;
-      st.max_weight = k == 0 ? w : std::max(st.max_weight, w);
+      max_w = std::max(max_w, w);
       weight[i] = std::min(w, cfg_.max_importance_weight);
     }
     st.stale_kl = kl / static_cast<double>(n);
+    st.max_weight = max_w;
   }
 
   std::vector<Eigen::Index> idx(static_cast<std::size_t>(n));

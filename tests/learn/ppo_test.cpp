@@ -126,35 +126,48 @@ TEST(Mlp, OrthogonalInitialisationHasOrthonormalRowsAndASmallPolicyHead) {
   EXPECT_LT(out.cwiseAbs().maxCoeff(), 0.2f);
 }
 
-TEST(PolicyLoss, GradientMatchesFiniteDifferencesAwayFromTheClip) {
-  common::Rng rng(5);
-  const int b = 7;
+namespace {
+// The objective's gradient against central differences on `b` random samples whose old
+// log-probabilities sit near the current ones (ratios inside the clip region); with `weighted`
+// each sample also carries an importance weight in [0.5, 2].
+void expect_policy_loss_gradient_matches_finite_differences(std::uint64_t seed, int b,
+                                                            bool weighted) {
+  common::Rng rng(seed);
   Eigen::MatrixXd logits(learn::kNumActions, b);
   for (Eigen::Index i = 0; i < logits.size(); ++i) logits.data()[i] = rng.normal();
   std::vector<int> acts(b);
-  std::vector<double> lpo(b), adv(b);
+  std::vector<double> lpo(b), adv(b), w;
   for (int j = 0; j < b; ++j) {
-    acts[static_cast<std::size_t>(j)] = static_cast<int>(rng.below(4));
-    // Old log-probabilities near the current ones: ratios inside the clip region.
+    const auto k = static_cast<std::size_t>(j);
+    acts[k] = static_cast<int>(rng.below(4));
     double mx = logits.col(j).maxCoeff(), s = 0;
     for (int i = 0; i < 4; ++i) s += std::exp(logits(i, j) - mx);
-    lpo[static_cast<std::size_t>(j)] =
-        logits(acts[static_cast<std::size_t>(j)], j) - mx - std::log(s) + 0.05 * rng.normal();
-    adv[static_cast<std::size_t>(j)] = rng.normal();
+    lpo[k] = logits(acts[k], j) - mx - std::log(s) + 0.05 * rng.normal();
+    adv[k] = rng.normal();
+    if (weighted) w.push_back(0.5 + rng.uniform(0.0, 1.5));
   }
   Eigen::MatrixXd d;
-  const auto base = learn::policy_loss(logits, acts, lpo, adv, 0.2, 0.01, d);
+  const auto base = learn::policy_loss(logits, acts, lpo, adv, 0.2, 0.01, d, w);
   EXPECT_EQ(base.clip_fraction, 0.0);
   const double h = 1e-6;
   for (Eigen::Index i = 0; i < logits.size(); ++i) {
     Eigen::MatrixXd lp = logits, lm = logits, dd;
     lp.data()[i] += h;
     lm.data()[i] -= h;
-    const double fd = (learn::policy_loss(lp, acts, lpo, adv, 0.2, 0.01, dd).loss -
-                       learn::policy_loss(lm, acts, lpo, adv, 0.2, 0.01, dd).loss) /
+    const double fd = (learn::policy_loss(lp, acts, lpo, adv, 0.2, 0.01, dd, w).loss -
+                       learn::policy_loss(lm, acts, lpo, adv, 0.2, 0.01, dd, w).loss) /
                       (2 * h);
     EXPECT_NEAR(fd, d.data()[i], 1e-7);
   }
+}
+}  // namespace
+
+TEST(PolicyLoss, GradientMatchesFiniteDifferencesAwayFromTheClip) {
+  expect_policy_loss_gradient_matches_finite_differences(5, 7, false);
+}
+
+TEST(PolicyLoss, WeightedGradientMatchesFiniteDifferences) {
+  expect_policy_loss_gradient_matches_finite_differences(6, 5, true);
 }
 
 TEST(PolicyLoss, OnTheCollectingPolicyRatioIsOneKlZeroAndNothingIsClipped) {
@@ -186,36 +199,6 @@ TEST(PolicyLoss, AStaleBehaviourPolicyIsAWeightNotAStepOutOfTheTrustRegion) {
     for (int i = 0; i < 4; ++i)
       EXPECT_NEAR(d(i, j), w[static_cast<std::size_t>(j)] * d1(i, j), 1e-15);
   EXPECT_THROW(learn::policy_loss(logits, acts, lprox, adv, 0.2, 0.0, d, {1.0, 1.0}), UsageError);
-}
-
-TEST(PolicyLoss, WeightedGradientMatchesFiniteDifferences) {
-  common::Rng rng(6);
-  const int b = 5;
-  Eigen::MatrixXd logits(learn::kNumActions, b);
-  for (Eigen::Index i = 0; i < logits.size(); ++i) logits.data()[i] = rng.normal();
-  std::vector<int> acts(b);
-  std::vector<double> lpo(b), adv(b), w(b);
-  for (int j = 0; j < b; ++j) {
-    const auto k = static_cast<std::size_t>(j);
-    acts[k] = static_cast<int>(rng.below(4));
-    double mx = logits.col(j).maxCoeff(), s = 0;
-    for (int i = 0; i < 4; ++i) s += std::exp(logits(i, j) - mx);
-    lpo[k] = logits(acts[k], j) - mx - std::log(s) + 0.05 * rng.normal();
-    adv[k] = rng.normal();
-    w[k] = 0.5 + rng.uniform(0.0, 1.5);
-  }
-  Eigen::MatrixXd d;
-  learn::policy_loss(logits, acts, lpo, adv, 0.2, 0.01, d, w);
-  const double h = 1e-6;
-  for (Eigen::Index i = 0; i < logits.size(); ++i) {
-    Eigen::MatrixXd lp = logits, lm = logits, dd;
-    lp.data()[i] += h;
-    lm.data()[i] -= h;
-    const double fd = (learn::policy_loss(lp, acts, lpo, adv, 0.2, 0.01, dd, w).loss -
-                       learn::policy_loss(lm, acts, lpo, adv, 0.2, 0.01, dd, w).loss) /
-                      (2 * h);
-    EXPECT_NEAR(fd, d.data()[i], 1e-7);
-  }
 }
 
 TEST(PolicyLoss, ARatioBeyondTheClipInTheAdvantagesDirectionHasNoGradient) {
@@ -265,46 +248,6 @@ TEST(Actions, SetPointsAreClampedToTheBoxWithALimitFlag) {
   EXPECT_TRUE(r.limited);
 }
 
-// A problem with a known optimum: the reward is +1 for action 2 and 0 otherwise, whatever the
-// observation; episodes of 20 steps end (terminally) after the last. PPO must put most of the
-// probability on action 2 within 30 updates, and the critic must learn the value of a state
-// (about sum_k 0.9^k over the remaining steps).
-TEST(Ppo, LearnsTheBestActionOfABanditAndItsValue) {
-  auto cfg = small_cfg();
-  cfg.lr_decay_every_epochs = 100000;
-  learn::Ppo ppo(cfg, 0.9);
-  common::Rng rng(11);
-  // Away from the normaliser's prior mean (a zero input would leave only the output biases to
-  // learn).
-  const learn::Obs o{1.0, -0.3, 2.0, -4.0, -22.0, 1.5};
-  double p2 = 0;
-  for (int u = 0; u < 30; ++u) {
-    learn::Episode ep;
-    for (int k = 0; k < 20; ++k) {
-      learn::Transition t;
-      t.obs = o;
-      t.action = ppo.actor().rt_act(o, rng, false, t.logp);
-      t.reward = t.action == 2 ? 1.0 : 0.0;
-      ep.steps.push_back(t);
-    }
-    ep.next_obs = o;
-    ep.terminal = true;
-    const auto st = ppo.update(ep);
-    EXPECT_GE(st.epochs, 1);
-    EXPECT_TRUE(std::isfinite(st.policy_loss));
-    double lp = 0;
-    ppo.actor().rt_act(o, rng, true, lp);
-    p2 = ppo.actor().probs()[2];
-  }
-  EXPECT_GT(p2, 0.9);
-  EXPECT_EQ(ppo.episodes, 30);
-  // The critic sees every step of an episode with the same observation, so it learns the mean
-  // return over steps: with p(2) near 1 that is the mean over k of sum_{i<20-k} 0.9^i, about 6.
-  const double v = ppo.value(o);
-  EXPECT_GT(v, 3.0);
-  EXPECT_LT(v, 9.0);
-}
-
 namespace {
 // One bandit episode on `ppo`'s current actor: action 2 pays 1.
 learn::Episode bandit_episode(learn::Ppo& ppo, common::Rng& rng, const learn::Obs& o) {
@@ -321,6 +264,36 @@ learn::Episode bandit_episode(learn::Ppo& ppo, common::Rng& rng, const learn::Ob
   return ep;
 }
 }  // namespace
+
+// A problem with a known optimum: the reward is +1 for action 2 and 0 otherwise, whatever the
+// observation; episodes of 20 steps end (terminally) after the last. PPO must put most of the
+// probability on action 2 within 30 updates, and the critic must learn the value of a state
+// (about sum_k 0.9^k over the remaining steps).
+TEST(Ppo, LearnsTheBestActionOfABanditAndItsValue) {
+  auto cfg = small_cfg();
+  cfg.lr_decay_every_epochs = 100000;
+  learn::Ppo ppo(cfg, 0.9);
+  common::Rng rng(11);
+  // Away from the normaliser's prior mean (a zero input would leave only the output biases to
+  // learn).
+  const learn::Obs o{1.0, -0.3, 2.0, -4.0, -22.0, 1.5};
+  double p2 = 0;
+  for (int u = 0; u < 30; ++u) {
+    const auto st = ppo.update(bandit_episode(ppo, rng, o));
+    EXPECT_GE(st.epochs, 1);
+    EXPECT_TRUE(std::isfinite(st.policy_loss));
+    double lp = 0;
+    ppo.actor().rt_act(o, rng, true, lp);
+    p2 = ppo.actor().probs()[2];
+  }
+  EXPECT_GT(p2, 0.9);
+  EXPECT_EQ(ppo.episodes, 30);
+  // The critic sees every step of an episode with the same observation, so it learns the mean
+  // return over steps: with p(2) near 1 that is the mean over k of sum_{i<20-k} 0.9^i, about 6.
+  const double v = ppo.value(o);
+  EXPECT_GT(v, 3.0);
+  EXPECT_LT(v, 9.0);
+}
 
 TEST(Ppo, AnEpisodeThatRanOnThePolicyBeforeTheLastUpdateIsStillLearnedFrom) {
   // In the daemon an episode that starts at a stroke reversal runs on the policy published
