@@ -183,13 +183,14 @@ void gae(const std::vector<double>& rewards, const std::vector<double>& values, 
 // The policy objective
 
 PolicyLoss policy_loss(const Eigen::MatrixXd& logits, const std::vector<int>& actions,
-                       const std::vector<double>& logp_old, const std::vector<double>& adv,
+                       const std::vector<double>& logp_prox, const std::vector<double>& adv,
                        double clip, double entropy_coef, Eigen::MatrixXd& dlogits,
                        const std::vector<double>& weight) {
   const Eigen::Index b = logits.cols();
   if (logits.rows() != kNumActions || static_cast<Eigen::Index>(actions.size()) != b ||
-      static_cast<Eigen::Index>(logp_old.size()) != b || static_cast<Eigen::Index>(adv.size()) != b)
-    throw UsageError("policy_loss: one action, old log-probability and advantage per column");
+      static_cast<Eigen::Index>(logp_prox.size()) != b ||
+      static_cast<Eigen::Index>(adv.size()) != b)
+    throw UsageError("policy_loss: one action, proximal log-probability and advantage per column");
   if (!weight.empty() && static_cast<Eigen::Index>(weight.size()) != b)
     throw UsageError("policy_loss: one importance weight per column, or none");
   dlogits.resize(kNumActions, b);
@@ -200,7 +201,7 @@ PolicyLoss policy_loss(const Eigen::MatrixXd& logits, const std::vector<int>& ac
     double p[kNumActions];
     const double lse = softmax(logits.col(j).data(), kNumActions, p);
     const double logp = logits(actions[k], j) - lse;
-    const double r = std::exp(logp - logp_old[k]);
+    const double r = std::exp(logp - logp_prox[k]);
     const double a = adv[k];
     const double w = weight.empty() ? 1.0 : weight[k];
     const double clipped = std::clamp(r, 1.0 - clip, 1.0 + clip);
@@ -219,7 +220,7 @@ PolicyLoss policy_loss(const Eigen::MatrixXd& logits, const std::vector<int>& ac
       dlogits(i, j) = inv_b * (-g * (onehot - p[i]) + entropy_coef * p[i] * (lp + h));
     }
     out.loss += inv_b * (-surr - entropy_coef * h);
-    out.approx_kl += inv_b * ((r - 1.0) - (logp - logp_old[k]));
+    out.approx_kl += inv_b * ((r - 1.0) - (logp - logp_prox[k]));
     out.entropy += inv_b * h;
     out.clip_fraction += active ? 0.0 : inv_b;
   }
@@ -382,7 +383,7 @@ UpdateStats Ppo::update(const Episode& ep) {
           policy_loss(logits, acts, lpo, advb, cfg_.clip, cfg_.entropy_coef, dlog, wb);
       const double kl = pl_out.approx_kl;
       if (kl > 1.5 * cfg_.target_kl) {
-        // The policy moved too far from the one that collected the data: stop here, before
+        // The policy moved too far from the one this update started from: stop here, before
         // applying this minibatch.
         st.kl_stop = true;
         kl_sum += kl;

@@ -54,9 +54,10 @@ TEST(DaemonPolicy, APpoCutLearnsBetweenEpisodesAndSavesTheModelAfterEverySlice) 
       EXPECT_GT(e["update_ms"].get<double>(), 0.0);
       EXPECT_TRUE(e.contains("approx_kl"));
       EXPECT_TRUE(e.contains("value_loss"));
-      EXPECT_GE(e.value("stale_kl", -1.0),
-                0.0);  // the lag behind the policy the update starts from
-      EXPECT_GE(e.value("gradient_steps", 0), 1);  // the trust region is not spent on that lag
+      // The lag behind the policy the update starts from is reported, and the trust region is
+      // not spent on it: every update applies at least one step.
+      EXPECT_GE(e.value("stale_kl", -1.0), 0.0);
+      EXPECT_GE(e.value("gradient_steps", 0), 1);
     }
   }
   EXPECT_EQ(updated, static_cast<int>(eps.size()));
