@@ -100,7 +100,7 @@ robocut_test(tuning_test SOURCES eval/tuning_test.cpp DEPS robocut::eval)
 robocut_test(ft_protocol_test SOURCES ft/rdt_test.cpp ft/can_test.cpp ft/netft_http_test.cpp
   ft/rate_window_test.cpp
   DEPS robocut::ft)
-robocut_test(ft_loopback_test SOURCES ft/netft_loopback_test.cpp DEPS robocut::ft robocut::sim
+robocut_test(ft_loopback_test SOURCES ft/netft_loopback_test.cpp ft/netft_http_loopback_test.cpp DEPS robocut::ft robocut::sim
   LABELS integration)
 robocut_test(ft_replay_calib_test SOURCES ft/file_gravity_test.cpp DEPS robocut::ft_calib robocut::sim)
 robocut_test(ft_file_player_test SOURCES ft/file_player_test.cpp DEPS robocut::ft

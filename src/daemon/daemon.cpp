@@ -113,7 +113,13 @@ void Daemon::Impl::read_device_calibration() {
   auto& n = cfg.sensor.netft;
   if (cfg.sensor.transport != "netft_udp" || n.calibration != "device") return;
   try {
-    const auto d = ft::read_netft_config(n.host, n.http_port, 1000);
+    // Three tries of 1 s: the sensor's web server answers in milliseconds, but one lost answer
+    // (a loaded host at start-up, a sensor still booting) must not cost its calibration.
+    const auto d = ft::read_netft_config(
+        n.host, n.http_port, 1000, 3, [](int attempt, const std::string& why) {
+          spdlog::warn("F/T sensor calibration: attempt {} of 3 failed ({}); trying again", attempt,
+                       why);
+        });
     spdlog::info(
         "F/T sensor {}: {} counts per {}, {} per {} (netftapi2.xml: {:.6g} counts/N, {:.6g} "
         "counts/N m; robocut.toml says {:.6g} and {:.6g}){}",

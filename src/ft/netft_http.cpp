@@ -160,4 +160,20 @@ NetFtDeviceConfig read_netft_config(const std::string& host, int port, int timeo
   }
 }
 
+NetFtDeviceConfig read_netft_config(const std::string& host, int port, int timeout_ms, int attempts,
+                                    const std::function<void(int, const std::string&)>& on_retry) {
+  attempts = std::max(attempts, 1);
+  for (int k = 1;; ++k) {
+    try {
+      return read_netft_config(host, port, timeout_ms);
+    } catch (const IoError& e) {
+      if (k >= attempts) {
+        throw IoError(e.what() + std::string(" (attempt ") + std::to_string(k) + " of " +
+                      std::to_string(attempts) + ")");
+      }
+      if (on_retry) on_retry(k, e.what());
+    }
+  }
+}
+
 }  // namespace robocut::ft

@@ -8,6 +8,7 @@
 // prodname. Values are in the text of the element named.
 #pragma once
 
+#include <functional>
 #include <string>
 #include <string_view>
 
@@ -33,5 +34,13 @@ NetFtDeviceConfig parse_netftapi2(std::string_view xml);
 /// GET http://host:port/netftapi2.xml and parse it; IoError (no answer within `timeout_ms`,
 /// refused, not HTTP 200) or FormatError.
 NetFtDeviceConfig read_netft_config(const std::string& host, int port, int timeout_ms = 1000);
+/// read_netft_config tried up to `attempts` times, each with its own `timeout_ms`: a sensor
+/// whose web server is still starting, or one answer lost on a loaded network or host, costs
+/// one more timeout instead of the sensor's calibration. Only IoError (no connection, no answer,
+/// not HTTP 200) is retried; an answer that does not parse (FormatError) is what the sensor
+/// serves and is thrown at once. `on_retry(attempt, why)` is told of each failure that is
+/// retried. After the last attempt fails: IoError naming the attempts and the last reason.
+NetFtDeviceConfig read_netft_config(const std::string& host, int port, int timeout_ms, int attempts,
+                                    const std::function<void(int, const std::string&)>& on_retry);
 
 }  // namespace robocut::ft
