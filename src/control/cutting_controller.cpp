@@ -94,7 +94,11 @@ ControllerOutput CuttingController::rt_step(const SetPoints& sp, const Controlle
   // ---- z: PID, output = downward speed u; base velocity is -u.
   const double e = in.fz_n - fz_t;
   // Derivative on the low-passed measurement (the set-point steps every 100 ms and must not kick).
-  const double a = 1.0 - std::exp(-2.0 * M_PI * p_.derivative_cutoff_hz * dt);
+  if (dt != filt_dt_) {
+    filt_dt_ = dt;
+    filt_a_ = 1.0 - std::exp(-2.0 * M_PI * p_.derivative_cutoff_hz * dt);
+  }
+  const double a = filt_a_;
   const double filt_prev = fz_filt_;
   fz_filt_ += a * (in.fz_n - fz_filt_);
   const double dmeas = (fz_filt_ - filt_prev) / dt;

@@ -75,6 +75,9 @@ class CuttingController {
   ControllerParams p_;
   double integ_ = 0;
   double fz_filt_ = 0;
+  // The derivative filter's smoothing factor for the last tick length (an exp per tick
+  // otherwise; the tick length is constant in lockstep and nearly so on the arm).
+  double filt_dt_ = -1, filt_a_ = 0;
   double vz_prev_ = 0, vx_prev_ = 0;
   double x_center_ = 0, x_ref_ = 0;
   int dir_ = 1;
