@@ -18,6 +18,17 @@ sim::LockstepCell cell(const std::string& food, sim::KnifeId k = sim::KnifeId::k
 }
 }  // namespace
 
+TEST(Sequencer, ItsDefaultConfigurationIsWhatAnEmptyRobocutTomlGives) {
+  // One source for the defaults ([cell], [control], [safety]): a sequencer built without a
+  // configuration moves, approaches and times out as one built from an empty robocut.toml.
+  EXPECT_EQ(control::SequencerConfig{}, control::SequencerConfig::from_config(common::Config{}));
+  common::Config changed;
+  changed.cell.retract_m = 0.05;
+  EXPECT_NE(control::SequencerConfig{}, control::SequencerConfig::from_config(changed));
+  EXPECT_DOUBLE_EQ(control::SequencerConfig{}.start_edge_m[1],
+                   common::Config{}.cell.start_edge_m[1]);
+}
+
 TEST(Sequencer, HomeTrialCutKnifeSwitchAndThreeSlices) {
   auto c = cell("cucumber");
   ASSERT_TRUE(c.sequencer().request_home());

@@ -24,35 +24,50 @@
 
 namespace robocut::control {
 
+/// The cell's built-in geometry (robocut.toml's [cell] when nothing is configured).
+inline constexpr common::CellConfig kCellDefaults{};
+
+/// What the sequencer needs. The fields robocut.toml also has take their defaults from the
+/// configuration's structs ([cell], [control]; [safety]'s slice time-out is checked against it
+/// in a test, SafetyConfig not being a literal type), so a default-built sequencer and one built
+/// from a default configuration do the same thing.
 struct SequencerConfig {
-  double start_edge_m[3] = {0.0, 0.0, 0.11};  ///< the down knife's edge above the first slice
-  double slice_thickness_m = 0.01;            ///< advance along +y between slices
-  double contact_force_n = 0.5;      ///< Fz this far below the free-air baseline is contact ...
-  int contact_ticks = 3;             ///< ... for this many ticks in a row
-  int baseline_ticks = 10;           ///< free-air ticks at the start of the descent (the baseline)
-  double approach_speed_mps = 0.01;  ///< descent while looking for contact
-  double move_speed_mps = 0.1;       ///< point-to-point moves
-  double move_accel_mps2 = 0.5;
-  double retract_m = 0.03;  ///< lift above the contact height after a slice
-  double board_z_m = 0.0;   ///< height of the board's top
+  /// the down knife's edge above the first slice
+  double start_edge_m[3] = {kCellDefaults.start_edge_m[0], kCellDefaults.start_edge_m[1],
+                            kCellDefaults.start_edge_m[2]};
+  double slice_thickness_m = kCellDefaults.slice_thickness_m;  ///< advance along +y per slice
+  /// Fz this far below the free-air baseline is contact ...
+  double contact_force_n = kControlDefaults.contact_force_n;
+  int contact_ticks = 3;    ///< ... for this many ticks in a row
+  int baseline_ticks = 10;  ///< free-air ticks at the start of the descent (the baseline)
+  double approach_speed_mps = kControlDefaults.approach_speed_mps;  ///< descent to contact
+  double move_speed_mps = kCellDefaults.move_speed_mps;             ///< point-to-point moves
+  double move_accel_mps2 = kCellDefaults.move_accel_mps2;
+  double retract_m = kCellDefaults.retract_m;  ///< lift above the contact height after a slice
+  double board_z_m = kCellDefaults.board_z_m;  ///< height of the board's top
   /// Edge of the fruit knife [0] / serrated knife [1] relative to the TCP with it down (base).
-  double edge_offset_m[2][3] = {{0.0, 0.0, -0.19}, {0.0, 0.0, -0.19}};
+  double edge_offset_m[2][3] = {
+      {kCellDefaults.edge_offset_m[0][0], kCellDefaults.edge_offset_m[0][1],
+       kCellDefaults.edge_offset_m[0][2]},
+      {kCellDefaults.edge_offset_m[1][0], kCellDefaults.edge_offset_m[1][1],
+       kCellDefaults.edge_offset_m[1][2]}};
   double board_margin_m = 0.0005;  ///< the edge has reached the board within this of it
   /// At the board the knife presses on until the force target is met against it, at most this
   /// long: the paper's "the knife touches the cutting board", and no skin left uncut below.
   double board_dwell_s = 0.25;
-  double slice_timeout_s = 20.0;    ///< a slice not through by then ends as "stuck"
+  double slice_timeout_s = 20.0;    ///< a slice not through by then ends as "stuck" ([safety])
   double chop_episode_s = 2.0;      ///< episode length when Vs~ = 0 (no strokes to count)
   double episode_timeout_s = 10.0;  ///< an episode (a slow stroke) ends after this (paper: 10 s)
-  int policy_decimation = 10;       ///< set-points may change every Nth tick (10 Hz)
+  int policy_decimation = kControlDefaults.policy_decimation;  ///< set-points every Nth tick
   double wrist_speed_rps = 1.0;
   double wrist_tolerance_rad = 0.01;
   double wrist_min_rad = -6.283185307179586, wrist_max_rad = 6.283185307179586;
-  double stop_decel_mps2 = 2.0;
+  double stop_decel_mps2 = kControlDefaults.stop_decel_mps2;
 
   /// From the configuration: [cell] geometry and moves, the approach and time-out of [control]
   /// and [safety]. A simulated cell overrides the geometry from its plant.
   static SequencerConfig from_config(const common::Config& cfg);
+  bool operator==(const SequencerConfig&) const = default;
   /// TCP z at which knife `k`'s edge is at height `edge_z`.
   [[nodiscard]] double tcp_z_for_edge(int k, double edge_z) const noexcept {
     return edge_z - edge_offset_m[k][2];
