@@ -20,6 +20,7 @@
 #include <thread>
 
 #include "eval_report.hpp"
+#include "library_options.hpp"
 #include "plot_script.hpp"
 #include "robocut/common/config.hpp"
 #include "robocut/common/error.hpp"
@@ -382,12 +383,8 @@ int main(int argc, char** argv) {
   CLI::App app{"robocut-eval: the paper's evaluation in lockstep simulation (docs/results.md)"};
   app.require_subcommand(1);
   app.set_version_flag("--version", std::string("robocut-eval ") + version_string());
-  std::string cfg_path = sim::firmware_path("robocut.toml");
-  std::string foods_path = sim::firmware_path("foods.toml");
-  std::string knives_path = sim::firmware_path("knives.toml");
-  app.add_option("--config", cfg_path, "robocut.toml")->capture_default_str();
-  app.add_option("--foods", foods_path, "Food library")->capture_default_str();
-  app.add_option("--knives", knives_path, "Knife library")->capture_default_str();
+  apps::LibraryPaths lib;
+  lib.add_options(app);
   Options opt;
   opt.knife_model = sim::firmware_path("models/knife_default.model");
   opt.fruit_model = sim::firmware_path("models/ppo_fruit_cucumber.model");
@@ -451,9 +448,9 @@ int main(int argc, char** argv) {
 
   try {
     const auto t0 = std::chrono::steady_clock::now();
-    const auto cfg = common::load_config(cfg_path);
-    const auto foods = sim::FoodLibrary::load(foods_path);
-    const auto knives = sim::KnifeLibrary::load(knives_path);
+    const auto cfg = common::load_config(lib.config);
+    const auto foods = sim::FoodLibrary::load(lib.foods);
+    const auto knives = sim::KnifeLibrary::load(lib.knives);
     const auto kmodel = knife::KnifeModel::load(opt.knife_model);
     {
       learn::Ppo probe(cfg.learn, cfg.reward.gamma);  // refuse a bad model before hours of work

@@ -10,6 +10,7 @@
 #include <iostream>
 #include <sstream>
 
+#include "library_options.hpp"
 #include "robocut/common/config.hpp"
 #include "robocut/common/error.hpp"
 #include "robocut/common/version.hpp"
@@ -70,12 +71,8 @@ int main(int argc, char** argv) {
   CLI::App app{"robocut-knife: trial cuts, the knife classifier (SVM) and the knife experiments"};
   app.require_subcommand(1);
   app.set_version_flag("--version", std::string("robocut-knife ") + version_string());
-  std::string cfg_path = sim::firmware_path("robocut.toml");
-  std::string foods_path = sim::firmware_path("foods.toml");
-  std::string knives_path = sim::firmware_path("knives.toml");
-  app.add_option("--config", cfg_path, "robocut.toml")->capture_default_str();
-  app.add_option("--foods", foods_path, "Food library")->capture_default_str();
-  app.add_option("--knives", knives_path, "Knife library")->capture_default_str();
+  apps::LibraryPaths lib;
+  lib.add_options(app);
 
   auto* collect = app.add_subcommand("collect", "Trial cuts in lockstep on the simulated plant");
   std::string c_foods, c_params = "-5:0,-5:0.5,-5:1,-10:0,-10:0.5,-10:1", c_out;
@@ -134,9 +131,9 @@ int main(int argc, char** argv) {
 
   try {
     if (*collect || (*exp && x_data.empty())) {
-      const auto cfg = common::load_config(cfg_path);
-      const auto foods = sim::FoodLibrary::load(foods_path);
-      const auto knives = sim::KnifeLibrary::load(knives_path);
+      const auto cfg = common::load_config(lib.config);
+      const auto foods = sim::FoodLibrary::load(lib.foods);
+      const auto knives = sim::KnifeLibrary::load(lib.knives);
       sim::Lockstep ls(foods, knives, cfg);
       const auto ids = (*collect && !c_foods.empty()) ? split_list(c_foods) : foods.ids();
       for (const auto& id : ids) (void)foods.get(id);

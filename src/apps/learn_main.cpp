@@ -9,6 +9,7 @@
 #include <fstream>
 #include <iostream>
 
+#include "library_options.hpp"
 #include "robocut/common/config.hpp"
 #include "robocut/common/error.hpp"
 #include "robocut/common/version.hpp"
@@ -71,13 +72,8 @@ int main(int argc, char** argv) {
   CLI::App app{"robocut-learn: PPO tunes the cutting set-points, in lockstep simulation"};
   app.require_subcommand(1);
   app.set_version_flag("--version", std::string("robocut-learn ") + version_string());
-  std::string cfg_path = sim::firmware_path("robocut.toml");
-  std::string foods_path = sim::firmware_path("foods.toml");
-  std::string knives_path = sim::firmware_path("knives.toml");
-  app.add_option("--config", cfg_path, "robocut.toml ([learn], [reward], control limits)")
-      ->capture_default_str();
-  app.add_option("--foods", foods_path, "Food library")->capture_default_str();
-  app.add_option("--knives", knives_path, "Knife library")->capture_default_str();
+  apps::LibraryPaths lib;
+  lib.add_options(app, "robocut.toml ([learn], [reward], control limits)");
 
   eval::TrainSpec spec;
   std::string knife = "fruit", init, out, model, curve;
@@ -118,10 +114,10 @@ int main(int argc, char** argv) {
   }
 
   try {
-    auto cfg = common::load_config(cfg_path);
+    auto cfg = common::load_config(lib.config);
     cfg.learn.seed = seed;
-    const auto foods = sim::FoodLibrary::load(foods_path);
-    const auto knives = sim::KnifeLibrary::load(knives_path);
+    const auto foods = sim::FoodLibrary::load(lib.foods);
+    const auto knives = sim::KnifeLibrary::load(lib.knives);
     (void)foods.get(spec.food);
     spec.knife = knife == "serrated" ? sim::KnifeId::kSerrated : sim::KnifeId::kFruit;
     spec.seed = static_cast<std::uint64_t>(seed);

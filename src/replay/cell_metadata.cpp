@@ -33,17 +33,6 @@ void read_vec3(const log::Metadata& m, const char* key, double out[3], const std
   for (int i = 0; i < 3; ++i) out[i] = v[i];
 }
 
-double read_number(const log::Metadata& m, const char* key, double fallback,
-                   const std::string& path) {
-  const auto it = m.find(key);
-  if (it == m.end()) return fallback;
-  std::istringstream in(it->second);
-  double v = 0;
-  if (!(in >> v) || !(in >> std::ws).eof() || !std::isfinite(v))
-    throw FormatError(path + ": metadata " + key + " = '" + it->second + "' is not a number");
-  return v;
-}
-
 }  // namespace
 
 void write_cell_geometry(const control::SequencerConfig& sc, log::Metadata& m) {
@@ -59,7 +48,7 @@ void read_cell_geometry(const log::Metadata& m, control::SequencerConfig& sc,
     // Before per-knife geometry: TCP start and the TCP height at the board, one for both knives.
     double start[3] = {sc.start_edge_m[0], sc.start_edge_m[1], sc.start_edge_m[2]};
     read_vec3(m, "cell_start_m", start, path);
-    const double b = read_number(m, "board_tcp_z_m", 0.19, path);
+    const double b = metadata_number(m, "board_tcp_z_m", 0.19, path);
     sc.board_z_m = 0.0;
     for (auto& off : sc.edge_offset_m) {
       off[0] = off[1] = 0.0;
@@ -71,9 +60,20 @@ void read_cell_geometry(const log::Metadata& m, control::SequencerConfig& sc,
     return;
   }
   read_vec3(m, "cell_start_edge_m", sc.start_edge_m, path);
-  sc.board_z_m = read_number(m, "board_z_m", sc.board_z_m, path);
+  sc.board_z_m = metadata_number(m, "board_z_m", sc.board_z_m, path);
   read_vec3(m, "edge_offset_fruit_m", sc.edge_offset_m[0], path);
   read_vec3(m, "edge_offset_serrated_m", sc.edge_offset_m[1], path);
+}
+
+double metadata_number(const log::Metadata& m, const char* key, double fallback,
+                       const std::string& path) {
+  const auto it = m.find(key);
+  if (it == m.end()) return fallback;
+  std::istringstream in(it->second);
+  double v = 0;
+  if (!(in >> v) || !(in >> std::ws).eof() || !std::isfinite(v))
+    throw FormatError(path + ": metadata " + key + " = '" + it->second + "' is not a number");
+  return v;
 }
 
 }  // namespace robocut::replay

@@ -7,6 +7,7 @@
 
 #include "robocut/common/error.hpp"
 #include "robocut/log/session_log.hpp"
+#include "robocut/replay/cell_metadata.hpp"
 
 namespace robocut::replay {
 
@@ -27,17 +28,6 @@ std::string num(double v) {
   char b[32];
   std::snprintf(b, sizeof b, "%.6g", v);
   return b;
-}
-
-double read_number(const log::Metadata& m, const char* key, double fallback,
-                   const std::string& path) {
-  const auto it = m.find(key);
-  if (it == m.end()) return fallback;
-  std::istringstream in(it->second);
-  double v = 0;
-  if (!(in >> v) || !(in >> std::ws).eof() || !std::isfinite(v))
-    throw FormatError(path + ": metadata " + key + " = '" + it->second + "' is not a number");
-  return v;
 }
 
 }  // namespace
@@ -106,7 +96,7 @@ ReplayReport replay_session(const std::string& path, const common::Config& cfg,
             if (rows[k].phase == Phase::kFault) break;
           }
           if (meta.count("slices") != 0) {
-            const double v = read_number(meta, "slices", 1, path);
+            const double v = metadata_number(meta, "slices", 1, path);
             if (v < 1 || v > 1000 || v != std::floor(v)) {
               throw FormatError(path + ": metadata slices = '" + meta.at("slices") +
                                 "': expected a whole number of slices, 1..1000");

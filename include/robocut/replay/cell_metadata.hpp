@@ -18,5 +18,9 @@ void write_cell_geometry(const control::SequencerConfig& sc, log::Metadata& m);
 /// the key and the value.
 void read_cell_geometry(const log::Metadata& m, control::SequencerConfig& sc,
                         const std::string& path);
+/// Metadata `key` as a finite number, `fallback` when absent. Throws FormatError naming `path`,
+/// the key and the value.
+double metadata_number(const log::Metadata& m, const char* key, double fallback,
+                       const std::string& path);
 
 }  // namespace robocut::replay
