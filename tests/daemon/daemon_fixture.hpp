@@ -41,6 +41,23 @@ inline std::string fresh_dir(const std::string& name) {
   return d;
 }
 
+/// `robocut-sim serve` of the shipped configuration on kernel-assigned ports (RTDE, Net F/T,
+/// dashboard, primary), writing the live configuration for a robocutd to `live_cfg`; `extra`
+/// options follow `serve`. Its first line on stdout names the ports.
+inline std::vector<std::string> sim_serve_argv(const std::string& live_cfg,
+                                               const std::vector<std::string>& extra = {}) {
+  std::vector<std::string> a{ROBOCUT_BIN_DIR "/robocut-sim", "--config",
+                             ROBOCUT_SOURCE_DIR "/firmware_cfg/robocut.toml", "serve"};
+  a.insert(a.end(), extra.begin(), extra.end());
+  for (const char* port : {"--rtde-port", "--netft-port", "--dashboard-port", "--primary-port"}) {
+    a.emplace_back(port);
+    a.emplace_back("0");
+  }
+  a.emplace_back("--write-config");
+  a.push_back(live_cfg);
+  return a;
+}
+
 /// The shipped configuration with absolute paths and data ages relaxed to 250 ms: integration
 /// tests assert protocol facts on a loaded 2-core machine, where a SCHED_OTHER test process can
 /// be descheduled for tens of milliseconds. The exact ages are tested on the virtual clock

@@ -110,11 +110,7 @@ std::unique_ptr<ApiClient> connect_when_ready(const std::string& sock) {
 TEST(Restart, ADaemonKilledMidCutAndStartedAgainLeavesTheArmStillUntilCommanded) {
   const std::string dir = test::fresh_dir("restart");
   const std::string cfg = dir + "/live.toml";
-  Child sim(
-      {ROBOCUT_BIN_DIR "/robocut-sim", "--config", ROBOCUT_SOURCE_DIR "/firmware_cfg/robocut.toml",
-       "serve", "--food", "potato", "--rtde-port", "0", "--netft-port", "0", "--dashboard-port",
-       "0", "--primary-port", "0", "--write-config", cfg},
-      true, dir + "/sim.err");
+  Child sim(test::sim_serve_argv(cfg, {"--food", "potato"}), true, dir + "/sim.err");
   const json ports = json::parse(sim.line());
   relax(cfg, dir);
   Observer obs(ports["rtde_port"].get<int>());

@@ -92,11 +92,7 @@ TEST(SensorChain, AMountRotationTheConfigurationDoesNotKnowIsRefusedByTheStaticC
 TEST(SensorChain, ASensorStreamingAt7kHzAgainst1kHzConfiguredIsRefusedNamingBothRates) {
   const std::string dir = test::fresh_dir("rate-mismatch");
   const std::string cfg = dir + "/live.toml";
-  Child sim(
-      {ROBOCUT_BIN_DIR "/robocut-sim", "--config", ROBOCUT_SOURCE_DIR "/firmware_cfg/robocut.toml",
-       "serve", "--rtde-port", "0", "--netft-port", "0", "--dashboard-port", "0", "--primary-port",
-       "0", "--netft-rate", "7000", "--write-config", cfg},
-      true, dir + "/sim.err");
+  Child sim(test::sim_serve_argv(cfg, {"--netft-rate", "7000"}), true, dir + "/sim.err");
   const json hello = json::parse(sim.line());
   ASSERT_GT(hello.value("netft_port", 0), 0);
   // The written configuration says what the sensor streams at; the integrator's says 1 kHz.
@@ -119,11 +115,7 @@ TEST(SensorChain, ASensorStreamingAt7kHzAgainst1kHzConfiguredIsRefusedNamingBoth
 TEST(SensorChain, TheCalibrationIsReadFromTheSensorAndLoggedBesideTheConfiguredOne) {
   const std::string dir = test::fresh_dir("netft-calibration");
   const std::string cfg = dir + "/live.toml";
-  Child sim(
-      {ROBOCUT_BIN_DIR "/robocut-sim", "--config", ROBOCUT_SOURCE_DIR "/firmware_cfg/robocut.toml",
-       "serve", "--rtde-port", "0", "--netft-port", "0", "--dashboard-port", "0", "--primary-port",
-       "0", "--netft-http-port", "0", "--write-config", cfg},
-      true, dir + "/sim.err");
+  Child sim(test::sim_serve_argv(cfg, {"--netft-http-port", "0"}), true, dir + "/sim.err");
   const json hello = json::parse(sim.line());
   ASSERT_GT(hello.value("netft_port", 0), 0);
   // A configuration whose counts are wrong: the sensor's own (1e6) must win.
@@ -167,11 +159,8 @@ double toml_mass(const std::string& path) {
 TEST(SensorChain, RecordTakesAPoseAtEveryFreedriveTiltAndTheFitFindsTheMountsMass) {
   const std::string dir = test::fresh_dir("ft-calib-record");
   const std::string cfg = dir + "/live.toml";
-  Child sim(
-      {ROBOCUT_BIN_DIR "/robocut-sim", "--config", ROBOCUT_SOURCE_DIR "/firmware_cfg/robocut.toml",
-       "serve", "--control-stdin", "--rtde-port", "0", "--netft-port", "0", "--dashboard-port", "0",
-       "--primary-port", "0", "--write-config", cfg},
-      true, dir + "/sim.err", /*pipe_stdin=*/true);
+  Child sim(test::sim_serve_argv(cfg, {"--control-stdin"}), true, dir + "/sim.err",
+            /*pipe_stdin=*/true);
   ASSERT_GT(json::parse(sim.line()).value("netft_port", 0), 0);
   test::relax(cfg, dir);
   const int poses = 12;
