@@ -111,7 +111,9 @@ control::SequencerConfig Daemon::Impl::sequencer_config() const {
 
 void Daemon::Impl::read_device_calibration() {
   auto& n = cfg.sensor.netft;
-  if (cfg.sensor.transport != "netft_udp" || n.calibration != "device") return;
+  if (cfg.sensor.transport != "netft_udp") return;
+  calibration_source = "config";
+  if (n.calibration != "device") return;
   try {
     // Three tries of 1 s: the sensor's web server answers in milliseconds, but one lost answer
     // (a loaded host at start-up, a sensor still booting) must not cost its calibration.
@@ -128,7 +130,9 @@ void Daemon::Impl::read_device_calibration() {
         d.rdt_rate_hz > 0 ? fmt::format(", RDT rate {} Hz", d.rdt_rate_hz) : std::string());
     n.counts_per_force = d.counts_per_n();
     n.counts_per_torque = d.counts_per_nm();
+    calibration_source = "device";
   } catch (const Error& e) {
+    calibration_error = e.what();
     spdlog::warn(
         "F/T sensor calibration not read from the sensor ({}): using robocut.toml's "
         "counts_per_force = {} and counts_per_torque = {}",

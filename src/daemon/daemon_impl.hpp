@@ -78,6 +78,10 @@ struct Daemon::Impl {
   // Declared before the sensor: its receive thread reads it until the sensor is destroyed.
   rt::LatestSlot<ft::Rotation> sensor_orientation;  ///< control thread -> gravity compensation
   std::unique_ptr<ft::WrenchSource> sensor;
+  /// Net F/T counts per N and N m in use: "device" (read from netftapi2.xml), "config"
+  /// (calibration = "config", or the sensor did not answer: calibration_error says why).
+  std::string calibration_source;
+  std::string calibration_error;
   std::unique_ptr<LiveIo> io;
   std::unique_ptr<ControlLoop> loop;
   std::unique_ptr<rt::CpuLatencyHold> latency_hold;  ///< while the RT threads run

@@ -126,6 +126,13 @@ json Daemon::Impl::status_json() {
   j["sensor"]["rate_hz"] = fs_.rate_hz;
   j["sensor"]["rejected"] = fs_.rejected;  // NaN, impossible values, unusable recorded rows
   j["sensor"]["transport"] = cfg.sensor.transport;
+  if (!calibration_source.empty()) {
+    j["sensor"]["calibration"] = {
+        {"source", calibration_source},
+        {"counts_per_force", cfg.sensor.netft.counts_per_force},
+        {"counts_per_torque", cfg.sensor.netft.counts_per_torque},
+        {"error", calibration_error.empty() ? json(nullptr) : json(calibration_error)}};
+  }
   j["telemetry"] = telemetry ? json{{"enabled", true},
                                     {"target", telemetry->target()},
                                     {"rate_hz", cfg.telemetry.rate_hz},

@@ -2,7 +2,11 @@
 // the start-up static check against a wrong mount, the measured-rate check against a sensor that
 // streams at another rate than configured, and the calibration read from the sensor over HTTP.
 // Facts asserted: forces at rest, refusals and the messages that name their values.
+#include <arpa/inet.h>
 #include <gtest/gtest.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
+#include <unistd.h>
 #include <nlohmann/json.hpp>
 
 #include <cmath>
@@ -141,6 +145,59 @@ TEST(SensorChain, TheCalibrationIsReadFromTheSensorAndLoggedBesideTheConfiguredO
   EXPECT_NE(err.find("counts/N"), std::string::npos) << err;
   EXPECT_NE(err.find("robocut.toml says 1000"), std::string::npos) << err;
   // With 1000 counts/N the resting load would read 1000 times too large; the device's is used.
+  EXPECT_LT(std::abs(idle_fz(*c)), 1.0);
+  const json cal = c->request({{"cmd", "status"}})["result"]["sensor"]["calibration"];
+  EXPECT_EQ(cal.value("source", ""), "device") << cal.dump();
+  EXPECT_DOUBLE_EQ(cal.value("counts_per_force", 0.0), 1e6);
+  EXPECT_TRUE(cal["error"].is_null()) << cal.dump();
+}
+
+TEST(SensorChain, ASensorWhoseWebServerRefusesIsReadWithTheConfiguredCountsAndStatusSaysWhy) {
+  const std::string dir = test::fresh_dir("netft-calibration-refused");
+  const std::string cfg = dir + "/live.toml";
+  Child sim(test::sim_serve_argv(cfg), true, dir + "/sim.err");
+  const json hello = json::parse(sim.line());
+  ASSERT_GT(hello.value("netft_port", 0), 0);
+  // A port that is bound but not listening: every connection to it is refused, at once.
+  const int fd = ::socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  ASSERT_EQ(::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a), 0);
+  socklen_t len = sizeof a;
+  ::getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len);
+  const int refusing = ntohs(a.sin_port);
+  // The configuration's counts are the sensor's own (the simulated sensor's 1e6), as an
+  // integrator who copied them from the web page has them.
+  test::relax(cfg, dir, {{"sensor.netft.http_port", std::to_string(refusing)}});
+  Child d({ROBOCUT_BIN_DIR "/robocutd", "--config", cfg, "--socket", dir + "/d.sock", "--log-dir",
+           dir + "/logs"},
+          false, dir + "/d.err");
+  std::unique_ptr<ApiClient> c;
+  ASSERT_TRUE(test::wait_until(
+      [&] {
+        try {
+          c = std::make_unique<ApiClient>(dir + "/d.sock");
+          return c->request({{"cmd", "status"}})["ok"].get<bool>();
+        } catch (const std::exception&) {
+          return false;
+        }
+      },
+      60))
+      << slurp(dir + "/d.err");
+  ::close(fd);
+  const std::string err = slurp(dir + "/d.err");
+  EXPECT_NE(err.find("attempt 1 of 3 failed"), std::string::npos) << err;
+  EXPECT_NE(err.find("attempt 2 of 3 failed"), std::string::npos) << err;
+  EXPECT_NE(err.find("using robocut.toml's counts_per_force"), std::string::npos) << err;
+  const json cal = c->request({{"cmd", "status"}})["result"]["sensor"]["calibration"];
+  EXPECT_EQ(cal.value("source", ""), "config") << cal.dump();
+  EXPECT_DOUBLE_EQ(cal.value("counts_per_force", 0.0), 1e6);
+  ASSERT_TRUE(cal["error"].is_string()) << cal.dump();
+  EXPECT_NE(cal["error"].get<std::string>().find("attempt 3 of 3"), std::string::npos)
+      << cal.dump();
+  EXPECT_NE(cal["error"].get<std::string>().find(std::to_string(refusing)), std::string::npos)
+      << "names the address: " << cal.dump();
   EXPECT_LT(std::abs(idle_fz(*c)), 1.0);
 }
 
