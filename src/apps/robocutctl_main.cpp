@@ -226,6 +226,16 @@ void print_human(const std::string& cmd, const json& r) {
     std::printf("sensor     %.0f Hz, %llu samples, %llu lost, age %.1f ms\n",
                 se.value("rate_hz", 0.0), se.value("samples", 0ULL), se.value("lost", 0ULL),
                 se.value("age_ms", 0.0));
+    if (se.contains("calibration")) {
+      const auto& ca = se["calibration"];
+      const std::string why =
+          ca["error"].is_string()
+              ? " (the sensor did not answer: " + ca["error"].get<std::string>() + ")"
+              : "";
+      std::printf("           %.6g counts/N, %.6g counts/N m, from the %s%s\n",
+                  ca.value("counts_per_force", 0.0), ca.value("counts_per_torque", 0.0),
+                  ca.value("source", "") == "device" ? "sensor" : "configuration", why.c_str());
+    }
     const auto& lp = res["loop"];
     std::printf("loop       %llu ticks at %.0f ms, %llu overruns, wake p50 %.0f us p99 %.0f us%s\n",
                 lp.value("ticks", 0ULL), lp.value("period_ms", 0.0), lp.value("overruns", 0ULL),
