@@ -117,10 +117,11 @@ void Daemon::Impl::read_device_calibration() {
   try {
     // Three tries of 1 s: the sensor's web server answers in milliseconds, but one lost answer
     // (a loaded host at start-up, a sensor still booting) must not cost its calibration.
+    static constexpr int kAttempts = 3;
     const auto d = ft::read_netft_config(
-        n.host, n.http_port, 1000, 3, [](int attempt, const std::string& why) {
-          spdlog::warn("F/T sensor calibration: attempt {} of 3 failed ({}); trying again", attempt,
-                       why);
+        n.host, n.http_port, 1000, kAttempts, [](int attempt, const std::string& why) {
+          spdlog::warn("F/T sensor calibration: attempt {} of {} failed ({}); trying again",
+                       attempt, kAttempts, why);
         });
     spdlog::info(
         "F/T sensor {}: {} counts per {}, {} per {} (netftapi2.xml: {:.6g} counts/N, {:.6g} "

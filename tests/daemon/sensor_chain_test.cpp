@@ -159,7 +159,11 @@ TEST(SensorChain, ASensorWhoseWebServerRefusesIsReadWithTheConfiguredCountsAndSt
   const json hello = json::parse(sim.line());
   ASSERT_GT(hello.value("netft_port", 0), 0);
   // A port that is bound but not listening: every connection to it is refused, at once.
-  const int fd = ::socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
+  struct Socket {
+    int fd = ::socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
+    ~Socket() { ::close(fd); }
+  } bound;
+  const int fd = bound.fd;
   sockaddr_in a{};
   a.sin_family = AF_INET;
   a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
@@ -185,7 +189,6 @@ TEST(SensorChain, ASensorWhoseWebServerRefusesIsReadWithTheConfiguredCountsAndSt
       },
       60))
       << slurp(dir + "/d.err");
-  ::close(fd);
   const std::string err = slurp(dir + "/d.err");
   EXPECT_NE(err.find("attempt 1 of 3 failed"), std::string::npos) << err;
   EXPECT_NE(err.find("attempt 2 of 3 failed"), std::string::npos) << err;
