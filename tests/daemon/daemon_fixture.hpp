@@ -164,6 +164,24 @@ class ApiClient {
   std::string buf_;
 };
 
+/// A client of a robocutd started as a child process, once its socket accepts and `status`
+/// answers ok (polled until `seconds`); throws naming the socket when it does not come up.
+inline std::unique_ptr<ApiClient> connect_when_ready(const std::string& sock, double seconds = 60) {
+  std::unique_ptr<ApiClient> c;
+  const bool up = wait_until(
+      [&] {
+        try {
+          c = std::make_unique<ApiClient>(sock);
+          return c->request({{"cmd", "status"}})["ok"].get<bool>();
+        } catch (const std::exception&) {
+          return false;
+        }
+      },
+      seconds);
+  if (!up) throw std::runtime_error("robocutd did not come up on " + sock);
+  return c;
+}
+
 class SimDaemon {
  public:
   explicit SimDaemon(const std::string& name, const std::string& food = "cucumber",

@@ -24,6 +24,7 @@
 using namespace robocut;
 using test::ApiClient;
 using test::Child;
+using test::connect_when_ready;
 using test::json;
 using test::relax;
 using test::wait_until;
@@ -88,22 +89,6 @@ struct Observer {
     return packages;
   }
 };
-
-std::unique_ptr<ApiClient> connect_when_ready(const std::string& sock) {
-  std::unique_ptr<ApiClient> c;
-  const bool ok = wait_until(
-      [&] {
-        try {
-          c = std::make_unique<ApiClient>(sock);
-          return c->request({{"cmd", "status"}})["ok"].get<bool>();
-        } catch (const std::exception&) {
-          return false;
-        }
-      },
-      60);
-  if (!ok) throw std::runtime_error("robocutd did not come up on " + sock);
-  return c;
-}
 
 }  // namespace
 

@@ -130,17 +130,11 @@ TEST(SensorChain, TheCalibrationIsReadFromTheSensorAndLoggedBesideTheConfiguredO
            dir + "/logs"},
           false, dir + "/d.err");
   std::unique_ptr<ApiClient> c;
-  ASSERT_TRUE(test::wait_until(
-      [&] {
-        try {
-          c = std::make_unique<ApiClient>(dir + "/d.sock");
-          return c->request({{"cmd", "status"}})["ok"].get<bool>();
-        } catch (const std::exception&) {
-          return false;
-        }
-      },
-      60))
-      << slurp(dir + "/d.err");
+  try {
+    c = test::connect_when_ready(dir + "/d.sock");
+  } catch (const std::exception& e) {
+    FAIL() << e.what() << "\n" << slurp(dir + "/d.err");
+  }
   const std::string err = slurp(dir + "/d.err");
   EXPECT_NE(err.find("counts/N"), std::string::npos) << err;
   EXPECT_NE(err.find("robocut.toml says 1000"), std::string::npos) << err;
@@ -178,17 +172,11 @@ TEST(SensorChain, ASensorWhoseWebServerRefusesIsReadWithTheConfiguredCountsAndSt
            dir + "/logs"},
           false, dir + "/d.err");
   std::unique_ptr<ApiClient> c;
-  ASSERT_TRUE(test::wait_until(
-      [&] {
-        try {
-          c = std::make_unique<ApiClient>(dir + "/d.sock");
-          return c->request({{"cmd", "status"}})["ok"].get<bool>();
-        } catch (const std::exception&) {
-          return false;
-        }
-      },
-      60))
-      << slurp(dir + "/d.err");
+  try {
+    c = test::connect_when_ready(dir + "/d.sock");
+  } catch (const std::exception& e) {
+    FAIL() << e.what() << "\n" << slurp(dir + "/d.err");
+  }
   const std::string err = slurp(dir + "/d.err");
   EXPECT_NE(err.find("attempt 1 of 3 failed"), std::string::npos) << err;
   EXPECT_NE(err.find("attempt 2 of 3 failed"), std::string::npos) << err;
