@@ -182,6 +182,26 @@ add_test(NAME robocut_sim_cut_fails_when_the_log_cannot_be_written
   COMMAND robocut-sim cut --food potato --knife fruit --fz -15 --vs 1 --log /dev/full)
 set_tests_properties(robocut_sim_cut_fails_when_the_log_cannot_be_written PROPERTIES LABELS unit WILL_FAIL TRUE)
 
+# robocut-learn pretrain: the documented commands (docs/learning.md) write the shipped models byte
+# for byte. Label `reproduce`, not `unit`: the sanitizer builds compile differently (Debug), and
+# the bytes are those of the release build the models were trained with.
+foreach(m "cucumber fruit ppo_fruit_cucumber" "baguette serrated ppo_serrated_baguette")
+  separate_arguments(m)
+  list(GET m 0 food)
+  list(GET m 1 knife)
+  list(GET m 2 file)
+  add_test(NAME robocut_learn_pretrain_reproduces_the_shipped_${knife}_knife_model
+    COMMAND sh -c "${CMAKE_RUNTIME_OUTPUT_DIRECTORY}/robocut-learn pretrain --food ${food} --knife ${knife} --slim --out ${CMAKE_CURRENT_BINARY_DIR}/pretrain_${food}.model && cmp ${CMAKE_CURRENT_BINARY_DIR}/pretrain_${food}.model ${PROJECT_SOURCE_DIR}/firmware_cfg/models/${file}.model && echo REPRODUCED")
+  set_tests_properties(robocut_learn_pretrain_reproduces_the_shipped_${knife}_knife_model
+    PROPERTIES LABELS reproduce PASS_REGULAR_EXPRESSION "chosen: seed [0-9]+.*REPRODUCED")
+endforeach()
+# No candidate ends converged (3 slices are too few): exit 1, the reason, nothing written.
+add_test(NAME robocut_learn_pretrain_writes_nothing_when_no_candidate_converges
+  COMMAND sh -c "rm -f ${CMAKE_CURRENT_BINARY_DIR}/never.model; ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}/robocut-learn pretrain --food cucumber --slices 3 --candidates 2 --out ${CMAKE_CURRENT_BINARY_DIR}/never.model; echo exit=$?; test -e ${CMAKE_CURRENT_BINARY_DIR}/never.model && echo WROTE")
+set_tests_properties(robocut_learn_pretrain_writes_nothing_when_no_candidate_converges PROPERTIES
+  LABELS unit PASS_REGULAR_EXPRESSION "none of seeds 1-2 ends its 3 slices converged.*not written.*exit=1"
+  FAIL_REGULAR_EXPRESSION "WROTE")
+
 robocut_test(daemon_test SOURCES daemon/control_loop_test.cpp daemon/api_test.cpp
   DEPS robocut::daemon robocut::sim)
 robocut_test(replay_test SOURCES replay/replay_test.cpp DEPS robocut::replay robocut::sim)

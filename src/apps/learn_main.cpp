@@ -8,10 +8,12 @@
 #include <cstdio>
 #include <fstream>
 #include <iostream>
+#include <vector>
 
 #include "library_options.hpp"
 #include "robocut/common/config.hpp"
 #include "robocut/common/error.hpp"
+#include "robocut/common/files.hpp"
 #include "robocut/common/version.hpp"
 #include "robocut/eval/ppo_training.hpp"
 #include "robocut/learn/model_file.hpp"
@@ -66,6 +68,110 @@ void write_curve(const std::string& path, const eval::TrainResult& r) {
   if (!f) throw IoError("writing the learning curve " + path + " failed");
 }
 
+struct PretrainOptions {
+  std::string food, knife = "fruit", out;
+  int slices = 20, first_seed = 1, candidates = 10;
+  bool slim = false, json_out = false;
+};
+
+/// Train `o.candidates` seeds from scratch, pick the one to ship by eval::pick_pretrained (the
+/// training runs alone decide) and write it: trained again from its seed, so the file is exactly
+/// what `train --seed S` writes.
+int pretrain(const apps::LibraryPaths& lib, const PretrainOptions& o) {
+  const auto base = common::load_config(lib.config);
+  const auto foods = sim::FoodLibrary::load(lib.foods);
+  const auto knives = sim::KnifeLibrary::load(lib.knives);
+  (void)foods.get(o.food);
+  eval::TrainSpec spec;
+  spec.food = o.food;
+  spec.knife = o.knife == "serrated" ? sim::KnifeId::kSerrated : sim::KnifeId::kFruit;
+  spec.slices = o.slices;
+  // `bytes`: the model as `train` writes it, at the end of the last slice (the daemon's save
+  // point; the learner may still be updating on that slice's last episode when run_ppo returns).
+  auto train_seed = [&](int seed, std::string* bytes) {
+    auto cfg = base;
+    cfg.learn.seed = seed;
+    spec.seed = static_cast<std::uint64_t>(seed);
+    sim::Lockstep ls(foods, knives, cfg);
+    learn::Ppo ppo(cfg.learn, cfg.reward.gamma);
+    auto r = eval::run_ppo(ls, ppo, spec, [&](int done, const learn::SliceMetrics&) {
+      if (bytes != nullptr && done == spec.slices)
+        *bytes = learn::serialize_model(ppo, learn::ModelInfo{o.knife, o.food, done}, !o.slim);
+    });
+    if (r.fault != common::Fault::kNone) {
+      throw RobotError("seed " + std::to_string(seed) + ": the run ended in fault " +
+                       std::string(common::fault_name(r.fault)) + "; nothing written");
+    }
+    return r;
+  };
+  std::vector<eval::PretrainCandidate> cands;
+  for (int i = 0; i < o.candidates; ++i) {
+    const int seed = o.first_seed + i;
+    const auto r = train_seed(seed, nullptr);
+    cands.push_back(eval::pretrain_candidate(seed, r));
+    const auto& c = cands.back();
+    std::fprintf(stderr,
+                 "candidate %d/%d (seed %d): R %.3f, entropy %.2f nats over the last 3, %s\n",
+                 i + 1, o.candidates, seed, c.r_last3, c.entropy_last3,
+                 c.converged_at_end ? "converged at the end" : "not converged at the end");
+  }
+  const int pick = eval::pick_pretrained(cands);
+  json j;
+  j["food"] = o.food;
+  j["knife"] = o.knife;
+  j["slices"] = o.slices;
+  j["candidates"] = json::array();
+  for (const auto& c : cands) {
+    j["candidates"].push_back(
+        {{"seed", c.seed},
+         {"converged_at_end", c.converged_at_end},
+         {"entropy_last3", c.entropy_last3},
+         {"r_last3", c.r_last3},
+         {"converged_at_slice",
+          c.converged_at_slice < 0 ? json(nullptr) : json(c.converged_at_slice)}});
+  }
+  if (pick < 0) {
+    if (o.json_out) std::cout << j.dump(2) << "\n";
+    std::fprintf(stderr,
+                 "robocut-learn: none of seeds %d-%d ends its %d slices converged (R within 10 %% "
+                 "over the last 3 slices, entropy < %.2f); %s not written: train longer "
+                 "(--slices) or try more seeds (--candidates)\n",
+                 o.first_seed, o.first_seed + o.candidates - 1, o.slices,
+                 eval::Convergence::kEntropy, o.out.c_str());
+    return kExitError;
+  }
+  const auto& chosen = cands[static_cast<std::size_t>(pick)];
+  // Trained again from its seed, the model taken at its last slice: byte for byte what `train
+  // --seed` writes. Written (atomically) only if the second run repeats the first.
+  std::string bytes;
+  const auto again = train_seed(chosen.seed, &bytes);
+  if (again.last3.r != chosen.r_last3) {
+    throw Error("seed " + std::to_string(chosen.seed) + " trained twice gave two results (R " +
+                std::to_string(chosen.r_last3) + " and " + std::to_string(again.last3.r) +
+                "): training is not deterministic; " + o.out + " not written");
+  }
+  common::write_file_atomic(o.out, bytes);
+  j["chosen_seed"] = chosen.seed;
+  j["out"] = o.out;
+  if (o.json_out) {
+    std::cout << j.dump(2) << "\n";
+    return kExitOk;
+  }
+  std::printf("%s, %s knife, %d slices per candidate, seeds %d-%d\n", o.food.c_str(),
+              o.knife.c_str(), o.slices, o.first_seed, o.first_seed + o.candidates - 1);
+  std::printf("| seed | R last 3 | entropy last 3 [nats] | converged at slice | at the end |\n");
+  std::printf("|---|---|---|---|---|\n");
+  for (const auto& c : cands) {
+    std::printf("| %d%s | %.3f | %.2f | %s | %s |\n", c.seed,
+                c.seed == chosen.seed ? " (chosen)" : "", c.r_last3, c.entropy_last3,
+                c.converged_at_slice < 0 ? "-" : std::to_string(c.converged_at_slice).c_str(),
+                c.converged_at_end ? "converged" : "no");
+  }
+  std::printf("chosen: seed %d, the lowest entropy of the runs that end converged\nmodel: %s\n",
+              chosen.seed, o.out.c_str());
+  return kExitOk;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -107,6 +213,29 @@ int main(int argc, char** argv) {
   run->add_flag("--frozen", spec.frozen, "Run the policy without learning");
   run->add_flag("--greedy", spec.greedy, "Take the most probable action instead of sampling");
 
+  PretrainOptions pre;
+  auto* pt = app.add_subcommand(
+      "pretrain",
+      "Train seeded candidates from scratch and write the one to ship: of those whose last 3 "
+      "slices meet the convergence criterion, the lowest entropy");
+  pt->add_option("--food", pre.food, "Food id (foods.toml)")->required();
+  pt->add_option("--knife", pre.knife, "fruit or serrated")
+      ->check(CLI::IsMember({"fruit", "serrated"}))
+      ->capture_default_str();
+  pt->add_option("--slices", pre.slices, "Slices per candidate")
+      ->check(CLI::Range(3, 10000))
+      ->capture_default_str();
+  pt->add_option("--first-seed", pre.first_seed, "Seed of the first candidate")
+      ->check(CLI::Range(0, 2147483000))
+      ->capture_default_str();
+  pt->add_option("--candidates", pre.candidates, "Candidates (seeds first-seed, first-seed+1, ...)")
+      ->check(CLI::Range(1, 100))
+      ->capture_default_str();
+  pt->add_option("--out", pre.out, "Model file to write (atomically; only if one is chosen)")
+      ->required();
+  pt->add_flag("--slim", pre.slim, "Leave the optimiser state out of the model");
+  pt->add_flag("--json", pre.json_out, "Print the candidates and the choice as JSON on stdout");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -114,6 +243,7 @@ int main(int argc, char** argv) {
   }
 
   try {
+    if (*pt) return pretrain(lib, pre);
     auto cfg = common::load_config(lib.config);
     cfg.learn.seed = seed;
     const auto foods = sim::FoodLibrary::load(lib.foods);

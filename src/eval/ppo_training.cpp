@@ -1,5 +1,6 @@
 #include "robocut/eval/ppo_training.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 
@@ -9,21 +10,50 @@
 
 namespace robocut::eval {
 
-int convergence_slice(const std::vector<learn::SliceMetrics>& s, const std::vector<double>& ent) {
-  for (std::size_t k = 2; k < s.size() && k < ent.size(); ++k) {
-    double mean = 0;
-    for (std::size_t i = k - 2; i <= k; ++i) mean += s[i].reward;
-    mean /= 3;
-    bool ok = true;
-    for (std::size_t i = k - 2; i <= k; ++i) {
-      const double band =
-          std::max(Convergence::kRewardBand * std::abs(mean), Convergence::kRewardAbs);
-      if (std::abs(s[i].reward - mean) > band || ent[i] > Convergence::kEntropy || !s[i].cut)
-        ok = false;
-    }
-    if (ok) return static_cast<int>(k) + 1;
+bool converged_over(const std::vector<learn::SliceMetrics>& s, const std::vector<double>& ent,
+                    std::size_t k) {
+  if (k < 2 || k >= s.size() || k >= ent.size()) return false;
+  double mean = 0;
+  for (std::size_t i = k - 2; i <= k; ++i) mean += s[i].reward;
+  mean /= 3;
+  const double band = std::max(Convergence::kRewardBand * std::abs(mean), Convergence::kRewardAbs);
+  for (std::size_t i = k - 2; i <= k; ++i) {
+    if (std::abs(s[i].reward - mean) > band || ent[i] > Convergence::kEntropy || !s[i].cut)
+      return false;
   }
+  return true;
+}
+
+int convergence_slice(const std::vector<learn::SliceMetrics>& s, const std::vector<double>& ent) {
+  for (std::size_t k = 2; k < s.size() && k < ent.size(); ++k)
+    if (converged_over(s, ent, k)) return static_cast<int>(k) + 1;
   return -1;
+}
+
+PretrainCandidate pretrain_candidate(int seed, const TrainResult& run) {
+  PretrainCandidate c;
+  c.seed = seed;
+  const std::size_t n = std::min(run.slices.size(), run.slice_entropy.size());
+  c.converged_at_end = n >= 3 && converged_over(run.slices, run.slice_entropy, n - 1);
+  const std::size_t from = n >= 3 ? n - 3 : 0;
+  double e = 0;
+  for (std::size_t i = from; i < n; ++i) e += run.slice_entropy[i];
+  c.entropy_last3 = n > from ? e / static_cast<double>(n - from) : 0.0;
+  c.r_last3 = run.last3.r;
+  c.converged_at_slice = run.convergence.slice;
+  return c;
+}
+
+int pick_pretrained(const std::vector<PretrainCandidate>& c) {
+  int best = -1;
+  for (std::size_t i = 0; i < c.size(); ++i) {
+    if (!c[i].converged_at_end) continue;
+    const auto& b = best < 0 ? c[i] : c[static_cast<std::size_t>(best)];
+    if (best < 0 || c[i].entropy_last3 < b.entropy_last3 ||
+        (c[i].entropy_last3 == b.entropy_last3 && c[i].seed < b.seed))
+      best = static_cast<int>(i);
+  }
+  return best;
 }
 
 TrainResult run_ppo(const sim::Lockstep& ls, learn::Ppo& ppo, const TrainSpec& spec,

@@ -105,3 +105,61 @@ TEST(PpoTraining, SameSeedGivesTheSameModelAndTheRewardImprovesFromScratch) {
   }
   EXPECT_GT(last, first + 0.2);
 }
+
+namespace {
+
+std::vector<learn::SliceMetrics> slices_with(const std::vector<double>& r) {
+  std::vector<learn::SliceMetrics> s(r.size());
+  for (std::size_t i = 0; i < r.size(); ++i) {
+    s[i].reward = r[i];
+    s[i].cut = true;
+  }
+  return s;
+}
+
+}  // namespace
+
+TEST(Convergence, ConvergedIsTheLastOfThreeCutSlicesWithFlatRewardAndLowEntropy) {
+  const auto s = slices_with({0.5, 1.0, 1.02, 0.99, 1.01});
+  // Entropy low from slice 2 on; R flat from slice 2 on.
+  const std::vector<double> ent{1.3, 0.6, 0.5, 0.4, 0.3};
+  EXPECT_FALSE(eval::converged_over(s, ent, 2));  // slices 1-3: R 0.5 is outside the band
+  EXPECT_TRUE(eval::converged_over(s, ent, 3));
+  EXPECT_EQ(eval::convergence_slice(s, ent), 4);
+  auto stuck = s;
+  stuck[1].cut = false;  // slice 2 stuck: the first window without it is slices 3-5
+  EXPECT_EQ(eval::convergence_slice(stuck, ent), 5);
+  const std::vector<double> high{1.3, 0.6, 0.5, 0.8, 0.3};
+  EXPECT_EQ(eval::convergence_slice(s, high), -1) << "slice 4's entropy is in every later window";
+  EXPECT_FALSE(eval::converged_over(s, ent, 1)) << "a window needs three slices";
+  EXPECT_FALSE(eval::converged_over(s, ent, 5)) << "past the last slice";
+}
+
+TEST(Pretrain, TheModelToShipIsTheLowestEntropyOfTheCandidatesThatEndConverged) {
+  std::vector<eval::PretrainCandidate> c(4);
+  c[0] = {1, true, 0.50, 1.02, 20};
+  c[1] = {2, false, 0.05, 1.10, 12};  // lowest entropy, but not converged at the end
+  c[2] = {3, true, 0.11, 1.01, 17};
+  c[3] = {4, true, 0.11, 1.05, 15};  // ties with seed 3: the lower seed wins
+  EXPECT_EQ(eval::pick_pretrained(c), 2);
+  c[2].converged_at_end = false;
+  EXPECT_EQ(eval::pick_pretrained(c), 3);
+  for (auto& x : c) x.converged_at_end = false;
+  EXPECT_EQ(eval::pick_pretrained(c), -1) << "nothing converged, nothing to ship";
+  EXPECT_EQ(eval::pick_pretrained({}), -1);
+}
+
+TEST(Pretrain, ACandidateIsConvergedAtTheEndOnlyIfItsLastThreeSlicesMeetTheCriterion) {
+  eval::TrainResult r;
+  r.slices = slices_with({1.0, 1.0, 1.0, 1.0});
+  r.slice_entropy = {0.2, 0.3, 0.4, 0.9};  // converged over slices 1-3, not at the end
+  r.convergence.slice = eval::convergence_slice(r.slices, r.slice_entropy);
+  r.last3.r = 1.0;
+  const auto c = eval::pretrain_candidate(7, r);
+  EXPECT_EQ(c.seed, 7);
+  EXPECT_EQ(c.converged_at_slice, 3);
+  EXPECT_FALSE(c.converged_at_end);
+  EXPECT_NEAR(c.entropy_last3, (0.3 + 0.4 + 0.9) / 3, 1e-12);
+  r.slice_entropy.back() = 0.5;
+  EXPECT_TRUE(eval::pretrain_candidate(7, r).converged_at_end);
+}

@@ -57,8 +57,32 @@ struct TrainResult {
   common::Fault fault = common::Fault::kNone;
 };
 
-/// The paper's convergence test over per-slice R and entropy (see Convergence).
+/// The paper's convergence test over per-slice R and entropy (see Convergence): the first slice
+/// (1-based) that ends a window of 3 meeting it, -1 if none does.
 int convergence_slice(const std::vector<learn::SliceMetrics>& s, const std::vector<double>& ent);
+
+/// Whether slices k-2..k (0-based, k >= 2) meet the convergence criterion: all cut, R within
+/// the band of their mean, each slice's mean entropy below Convergence::kEntropy.
+bool converged_over(const std::vector<learn::SliceMetrics>& s, const std::vector<double>& ent,
+                    std::size_t k);
+
+/// One seeded pre-training run, as the choice of the model to ship sees it.
+struct PretrainCandidate {
+  int seed = 0;
+  bool converged_at_end = false;  ///< its last 3 slices meet the convergence criterion
+  double entropy_last3 = 0;       ///< mean of the last 3 slices' mean policy entropy [nats]
+  double r_last3 = 0;             ///< R over the last 3 slices
+  int converged_at_slice = -1;    ///< first slice meeting the criterion (-1: none)
+};
+
+/// The candidate to ship (index into `c`), from the training runs alone: of those whose last 3
+/// slices meet the convergence criterion, the one with the lowest mean entropy over them (the
+/// paper's "entropy -> 0": the policy that has settled); ties go to the lower seed. -1 when no
+/// candidate ends converged.
+int pick_pretrained(const std::vector<PretrainCandidate>& c);
+
+/// `run`'s slices and entropies as a candidate of seed `seed`.
+PretrainCandidate pretrain_candidate(int seed, const TrainResult& run);
 
 /// Train (or run, with spec.frozen) `ppo` on `spec.slices` slices of one food. `progress` is
 /// called after every slice with (slices done, its metrics).
