@@ -256,7 +256,7 @@ int main(int argc, char** argv) {
     learn::ModelInfo info{knife, spec.food, 0};
     const std::string from = *train ? init : model;
     if (!from.empty()) {
-      info = learn::load_model(from, ppo);
+      info = learn::load_model_to_train(from, ppo);
       if (info.knife != "-" && info.knife != knife) {
         std::fprintf(stderr,
                      "robocut-learn: warning: %s was trained with the %s knife, cutting with the "

@@ -54,7 +54,7 @@ std::string Learner::knife_policy_path(common::Knife k) const {
 Learner::LoadedPolicy Learner::read_policy(const std::string& path) const {
   LoadedPolicy p;
   p.ppo = std::make_unique<learn::Ppo>(ctx_.cfg.learn, ctx_.cfg.reward.gamma);
-  p.info = learn::load_model(path, *p.ppo);
+  p.info = learn::load_model_to_train(path, *p.ppo);
   p.file = fs::absolute(path).string();
   return p;
 }

@@ -237,4 +237,11 @@ ModelInfo load_model(const std::string& path, Ppo& ppo) {
   return deserialize_model(common::read_file(path), path, ppo);
 }
 
+ModelInfo load_model_to_train(const std::string& path, Ppo& ppo) {
+  ModelInfo info = load_model(path, ppo);
+  // No optimiser state in the file: deserialize_model left fresh optimisers (no steps).
+  if (ppo.actor_adam().steps() == 0 && ppo.critic_adam().steps() == 0) ppo.restart_schedule();
+  return info;
+}
+
 }  // namespace robocut::learn

@@ -406,6 +406,47 @@ TEST(ModelFile, RoundTripRestoresWeightsNormalisationAndOptimiser) {
               b.actor().rt_act(ep.steps[0].obs, r2, false, l2));
 }
 
+TEST(ModelFile, ASlimModelStartsFineTuningOnAFreshScheduleAndAFullOneResumesWhereItStopped) {
+  auto cfg = small_cfg();
+  cfg.learning_rate = 1e-3;
+  cfg.lr_decay = 0.3;
+  cfg.lr_decay_every_epochs = 50;
+  learn::Ppo a(cfg, 0.9);
+  common::Rng rng(3);
+  learn::Episode ep;
+  for (int k = 0; k < 8; ++k) {
+    learn::Transition t;
+    t.obs = {rng.normal(), -1, rng.normal(), -5, -20, 1};
+    t.action = a.actor().rt_act(t.obs, rng, false, t.logp);
+    t.reward = 0.1 * k;
+    ep.steps.push_back(t);
+  }
+  ep.next_obs = ep.steps.back().obs;
+  a.update(ep);
+  a.epochs_total = 120;  // two decays into the schedule
+  ASSERT_NEAR(a.learning_rate(), 1e-3 * 0.3 * 0.3, 1e-15);
+  const std::string slim = tmp("slim.model"), full = tmp("full.model");
+  learn::save_model(slim, a, {"fruit", "cucumber", 20}, false);
+  learn::save_model(full, a, {"fruit", "cucumber", 20}, true);
+
+  learn::Ppo b(cfg, 0.9);
+  (void)learn::load_model_to_train(slim, b);
+  EXPECT_EQ(b.epochs_total, 0);
+  EXPECT_DOUBLE_EQ(b.learning_rate(), 1e-3) << "fine-tuning starts at the configured rate";
+  EXPECT_EQ(b.episodes, a.episodes) << "the training history is kept";
+  EXPECT_EQ(b.actor().net().params(), a.actor().net().params());
+  learn::Ppo as_stored(cfg, 0.9);
+  (void)learn::load_model(slim, as_stored);
+  EXPECT_EQ(as_stored.epochs_total, 120) << "load_model keeps the file's counters";
+
+  learn::Ppo c(cfg, 0.9);
+  (void)learn::load_model_to_train(full, c);
+  EXPECT_EQ(c.epochs_total, 120);
+  EXPECT_NEAR(c.learning_rate(), 1e-3 * 0.3 * 0.3, 1e-15) << "a full model resumes its schedule";
+  EXPECT_EQ(c.actor_adam().steps(), a.actor_adam().steps());
+  EXPECT_EQ(c.actor_adam().m(), a.actor_adam().m());
+}
+
 TEST(ModelFile, CorruptTruncatedWrongVersionAndWrongShapeAreRefusedAndLeaveThePolicyAlone) {
   auto cfg = small_cfg();
   learn::Ppo a(cfg, 0.9);

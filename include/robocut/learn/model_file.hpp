@@ -45,5 +45,10 @@ ModelInfo deserialize_model(const std::string& bytes, const std::string& src, Pp
 void save_model(const std::string& path, const Ppo& ppo, const ModelInfo& info,
                 bool with_optimizer = true);
 ModelInfo load_model(const std::string& path, Ppo& ppo);
+/// Load a model to go on learning from, the same way in robocutd and in lockstep: a file with
+/// optimiser state resumes where it stopped (moments, step counts, learning-rate schedule); one
+/// without (a shipped `--slim` model) starts its fine-tuning with a fresh optimiser and schedule,
+/// as `robocut-learn train --init` and `robocut-eval` fine-tune.
+ModelInfo load_model_to_train(const std::string& path, Ppo& ppo);
 
 }  // namespace robocut::learn
