@@ -162,6 +162,7 @@ Config read_all(const toml::table& root, const std::string& file) {
     s.integer("epochs", l.epochs, 1, 100);
     s.integer("minibatch", l.minibatch, 1, 4096);
     s.number("learning_rate", l.learning_rate, 1e-7, 1.0);
+    s.number("fine_tune_learning_rate", l.fine_tune_learning_rate, 1e-7, 1.0);
     s.number("lr_decay", l.lr_decay, 0.01, 1.0);
     s.integer("lr_decay_every_epochs", l.lr_decay_every_epochs, 1, 1'000'000);
     s.number("clip", l.clip, 0.01, 1.0);
@@ -411,6 +412,7 @@ std::string to_toml(const Config& c) {
                             {"epochs", c.learn.epochs},
                             {"minibatch", c.learn.minibatch},
                             {"learning_rate", c.learn.learning_rate},
+                            {"fine_tune_learning_rate", c.learn.fine_tune_learning_rate},
                             {"lr_decay", c.learn.lr_decay},
                             {"lr_decay_every_epochs", c.learn.lr_decay_every_epochs},
                             {"clip", c.learn.clip},

@@ -69,6 +69,9 @@ std::string serialize_model(const Ppo& ppo, const ModelInfo& info, bool with_opt
   h << "seed " << ppo.config().seed << "\n";
   h << "optimizer " << (with_optimizer ? 1 : 0) << "\n";
   h << "adam_steps " << p.actor_adam().steps() << " " << p.critic_adam().steps() << "\n";
+  // Optional (a model trained from scratch has no such line): its schedule runs from
+  // fine_tune_learning_rate.
+  if (ppo.fine_tuning()) h << "fine_tuning 1\n";
   h << "data " << data.size() << "\n";
   const std::string body = h.str() + data;
   return std::string(kModelMagic) + " v" + std::to_string(kModelFileVersion) +
@@ -145,7 +148,15 @@ ModelInfo deserialize_model(const std::string& bytes, const std::string& src, Pp
   std::istringstream steps(field("adam_steps"));
   long long sa = 0, sc = 0;
   if (!(steps >> sa >> sc) || sa < 0 || sc < 0) throw bad("adam_steps needs two counts");
-  const auto nbytes = static_cast<std::size_t>(integer(field("data")));
+  bool fine_tuning = false;
+  std::string next = line();
+  if (next.rfind("fine_tuning ", 0) == 0) {
+    if (next != "fine_tuning 1") throw bad("fine_tuning must be 1 when present");
+    fine_tuning = true;
+    next = line();
+  }
+  if (next.rfind("data ", 0) != 0) throw bad("expected 'data ...'");
+  const auto nbytes = static_cast<std::size_t>(integer(next.substr(5)));
   const auto na = static_cast<std::size_t>(actor.num_params());
   const auto nc = static_cast<std::size_t>(critic.num_params());
   // v1 stores everything as doubles; v2 the networks and moments as floats.
@@ -222,6 +233,7 @@ ModelInfo deserialize_model(const std::string& bytes, const std::string& src, Pp
   }
   ppo.episodes = episodes;
   ppo.epochs_total = epochs;
+  ppo.set_fine_tuning(fine_tuning);
   // Sampling continues deterministically from the seed and the episodes already trained.
   ppo.rng().reseed(static_cast<std::uint64_t>(ppo.config().seed) * 0x9E3779B97F4A7C15ULL +
                    static_cast<std::uint64_t>(episodes) * 0xBF58476D1CE4E5B9ULL + 7);

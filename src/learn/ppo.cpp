@@ -244,10 +244,12 @@ Ppo::Ppo(const common::LearnConfig& cfg, double gamma)
 
 double Ppo::learning_rate() const noexcept {
   const auto k = epochs_total / std::max(cfg_.lr_decay_every_epochs, 1);
-  return cfg_.learning_rate * std::pow(cfg_.lr_decay, static_cast<double>(k));
+  const double base = fine_tuning_ ? cfg_.fine_tune_learning_rate : cfg_.learning_rate;
+  return base * std::pow(cfg_.lr_decay, static_cast<double>(k));
 }
 
 void Ppo::restart_schedule() {
+  fine_tuning_ = true;
   epochs_total = 0;
   actor_adam_ = Adam(actor_.net().num_params());
   critic_adam_ = Adam(critic_.num_params());

@@ -406,7 +406,7 @@ TEST(ModelFile, RoundTripRestoresWeightsNormalisationAndOptimiser) {
               b.actor().rt_act(ep.steps[0].obs, r2, false, l2));
 }
 
-TEST(ModelFile, ASlimModelStartsFineTuningOnAFreshScheduleAndAFullOneResumesWhereItStopped) {
+TEST(ModelFile, ASlimModelStartsFineTuningAtItsOwnRateAndAFullOneResumesWhereItStopped) {
   auto cfg = small_cfg();
   cfg.learning_rate = 1e-3;
   cfg.lr_decay = 0.3;
@@ -429,10 +429,13 @@ TEST(ModelFile, ASlimModelStartsFineTuningOnAFreshScheduleAndAFullOneResumesWher
   learn::save_model(slim, a, {"fruit", "cucumber", 20}, false);
   learn::save_model(full, a, {"fruit", "cucumber", 20}, true);
 
+  EXPECT_FALSE(a.fine_tuning());
+  cfg.fine_tune_learning_rate = 2e-4;
   learn::Ppo b(cfg, 0.9);
   (void)learn::load_model_to_train(slim, b);
   EXPECT_EQ(b.epochs_total, 0);
-  EXPECT_DOUBLE_EQ(b.learning_rate(), 1e-3) << "fine-tuning starts at the configured rate";
+  EXPECT_TRUE(b.fine_tuning());
+  EXPECT_DOUBLE_EQ(b.learning_rate(), 2e-4) << "fine-tuning starts at its own configured rate";
   EXPECT_EQ(b.episodes, a.episodes) << "the training history is kept";
   EXPECT_EQ(b.actor().net().params(), a.actor().net().params());
   learn::Ppo as_stored(cfg, 0.9);
@@ -445,6 +448,21 @@ TEST(ModelFile, ASlimModelStartsFineTuningOnAFreshScheduleAndAFullOneResumesWher
   EXPECT_NEAR(c.learning_rate(), 1e-3 * 0.3 * 0.3, 1e-15) << "a full model resumes its schedule";
   EXPECT_EQ(c.actor_adam().steps(), a.actor_adam().steps());
   EXPECT_EQ(c.actor_adam().m(), a.actor_adam().m());
+  EXPECT_FALSE(c.fine_tuning());
+
+  // A fine-tuning saved with its optimiser (the daemon, after a slice) resumes as fine-tuning.
+  b.update(ep);  // a fine-tuning update: the optimiser has steps now
+  b.epochs_total = 60;
+  const std::string tuned = tmp("tuned.model");
+  learn::save_model(tuned, b, {"fruit", "cucumber,tofu", 21}, true);
+  learn::Ppo d(cfg, 0.9);
+  (void)learn::load_model_to_train(tuned, d);
+  EXPECT_TRUE(d.fine_tuning());
+  EXPECT_EQ(d.epochs_total, 60);
+  EXPECT_NEAR(d.learning_rate(), 2e-4 * 0.3, 1e-15);
+  EXPECT_TRUE(learn::serialize_model(d, {"fruit", "cucumber,tofu", 21}) ==
+              learn::serialize_model(b, {"fruit", "cucumber,tofu", 21}))
+      << "the round trip keeps every byte, the fine_tuning line included";
 }
 
 TEST(ModelFile, CorruptTruncatedWrongVersionAndWrongShapeAreRefusedAndLeaveThePolicyAlone) {

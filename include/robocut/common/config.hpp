@@ -184,11 +184,13 @@ struct RewardConfig {
 
 /// The PPO set-point tuner (docs/learning.md: every value, and where it comes from).
 struct LearnConfig {
-  int hidden_layers = 3;            ///< paper: 3 hidden layers
-  int hidden_units = 128;           ///< paper: 128 units, ReLU
-  int epochs = 10;                  ///< paper: 10 epochs per update (one update per episode)
-  int minibatch = 64;               ///< paper: batch 64
-  double learning_rate = 1e-3;      ///< paper: Adam, 1e-3
+  int hidden_layers = 3;        ///< paper: 3 hidden layers
+  int hidden_units = 128;       ///< paper: 128 units, ReLU
+  int epochs = 10;              ///< paper: 10 epochs per update (one update per episode)
+  int minibatch = 64;           ///< paper: batch 64
+  double learning_rate = 1e-3;  ///< paper: Adam, 1e-3
+  /// Adam's rate when a pre-trained model is fine-tuned (its schedule restarts at this rate)
+  double fine_tune_learning_rate = 3e-4;
   double lr_decay = 0.3;            ///< paper: x0.3 ...
   int lr_decay_every_epochs = 500;  ///< ... every 500 epochs = 50 updates (docs/learning.md)
   double clip = 0.2;                ///< paper: clip 0.2

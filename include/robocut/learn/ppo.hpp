@@ -171,8 +171,13 @@ class Ppo {
 
   std::int64_t episodes = 0;      ///< episodes trained on
   std::int64_t epochs_total = 0;  ///< epochs run (the learning-rate schedule's clock)
-  /// Restart the learning-rate schedule and the optimiser (fine-tuning a pre-trained model).
+  /// Fine-tune from here: restart the learning-rate schedule, at `fine_tune_learning_rate`,
+  /// and the optimiser (a pre-trained model on a new food).
   void restart_schedule();
+  /// Whether this policy is being fine-tuned (its schedule runs from fine_tune_learning_rate);
+  /// stored in the model file, so a resumed fine-tuning keeps its rate.
+  [[nodiscard]] bool fine_tuning() const noexcept { return fine_tuning_; }
+  void set_fine_tuning(bool on) noexcept { fine_tuning_ = on; }
   [[nodiscard]] double learning_rate() const noexcept;
 
   // Optimiser state (saved with the model so training can resume bit-exactly).
@@ -189,6 +194,7 @@ class Ppo {
   Mlp critic_;
   Adam actor_adam_, critic_adam_;
   common::Rng rng_;
+  bool fine_tuning_ = false;
 };
 
 /// The network shape a configuration asks for: {6, units x layers, outputs}.
