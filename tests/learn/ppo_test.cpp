@@ -31,6 +31,22 @@ common::LearnConfig small_cfg() {
 
 std::string tmp(const std::string& n) { return ::testing::TempDir() + "/" + n; }
 
+/// An episode of `steps` steps sampled from `p`'s actor (observations from a generator seeded
+/// with `seed`, rewards rising by 0.1 per step), for the model-file tests.
+learn::Episode sampled_episode(learn::Ppo& p, std::uint64_t seed, int steps) {
+  common::Rng rng(seed);
+  learn::Episode ep;
+  for (int k = 0; k < steps; ++k) {
+    learn::Transition t;
+    t.obs = {rng.normal(), -1, rng.normal(), -5, -20, 1};
+    t.action = p.actor().rt_act(t.obs, rng, false, t.logp);
+    t.reward = 0.1 * k;
+    ep.steps.push_back(t);
+  }
+  ep.next_obs = ep.steps.back().obs;
+  return ep;
+}
+
 }  // namespace
 
 // The gradient check runs the network's code in double, where central differences resolve
@@ -373,16 +389,7 @@ TEST(Ppo, SameSeedSameInputsGiveTheSameModelBytes) {
 TEST(ModelFile, RoundTripRestoresWeightsNormalisationAndOptimiser) {
   auto cfg = small_cfg();
   learn::Ppo a(cfg, 0.9);
-  common::Rng rng(2);
-  learn::Episode ep;
-  for (int k = 0; k < 12; ++k) {
-    learn::Transition t;
-    t.obs = {rng.normal(), -1, rng.normal(), -5, -20, 1};
-    t.action = a.actor().rt_act(t.obs, rng, false, t.logp);
-    t.reward = 0.1 * k;
-    ep.steps.push_back(t);
-  }
-  ep.next_obs = ep.steps.back().obs;
+  const learn::Episode ep = sampled_episode(a, 2, 12);
   a.update(ep);
   const std::string path = tmp("round.model");
   learn::save_model(path, a, {"serrated", "baguette", 4});
@@ -412,16 +419,7 @@ TEST(ModelFile, ASlimModelStartsFineTuningAtItsOwnRateAndAFullOneResumesWhereItS
   cfg.lr_decay = 0.3;
   cfg.lr_decay_every_epochs = 50;
   learn::Ppo a(cfg, 0.9);
-  common::Rng rng(3);
-  learn::Episode ep;
-  for (int k = 0; k < 8; ++k) {
-    learn::Transition t;
-    t.obs = {rng.normal(), -1, rng.normal(), -5, -20, 1};
-    t.action = a.actor().rt_act(t.obs, rng, false, t.logp);
-    t.reward = 0.1 * k;
-    ep.steps.push_back(t);
-  }
-  ep.next_obs = ep.steps.back().obs;
+  const learn::Episode ep = sampled_episode(a, 3, 8);
   a.update(ep);
   a.epochs_total = 120;  // two decays into the schedule
   ASSERT_NEAR(a.learning_rate(), 1e-3 * 0.3 * 0.3, 1e-15);
