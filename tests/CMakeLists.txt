@@ -175,7 +175,7 @@ set_tests_properties(robocut_sim_fit_fits_a_recorded_session_and_writes_a_food_e
 add_test(NAME robocut_sim_fit_names_an_unknown_parameter
   COMMAND sh -c "${CMAKE_RUNTIME_OUTPUT_DIRECTORY}/robocut-sim fit --food tofu --log ${PROJECT_SOURCE_DIR}/tests/data/sessions/tofu_fruit_saw.csv --free colour --out ${CMAKE_CURRENT_BINARY_DIR}/never.toml; echo exit=$?; test -e ${CMAKE_CURRENT_BINARY_DIR}/never.toml && echo WROTE")
 set_tests_properties(robocut_sim_fit_names_an_unknown_parameter PROPERTIES LABELS unit
-  PASS_REGULAR_EXPRESSION "cannot fit 'colour'.*exit=2" FAIL_REGULAR_EXPRESSION "WROTE")
+  PASS_REGULAR_EXPRESSION "cannot fit 'colour'.*exit=64" FAIL_REGULAR_EXPRESSION "WROTE")
 
 # A log that cannot be written (disk full: /dev/full) fails the command instead of passing silently.
 add_test(NAME robocut_sim_cut_fails_when_the_log_cannot_be_written
@@ -218,6 +218,14 @@ add_test(NAME robocut_eval_paper_writes_the_table_and_refuses_bad_input
           ${CMAKE_CURRENT_BINARY_DIR}/eval_check)
 set_tests_properties(robocut_eval_paper_writes_the_table_and_refuses_bad_input PROPERTIES
   LABELS unit PASS_REGULAR_EXPRESSION "robocut-eval checks passed")
+
+# The offline tools' one exit-code table (src/apps/exit_codes.hpp, docs/operations.md).
+add_test(NAME offline_tools_exit_with_the_documented_code_for_each_kind_of_failure
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/apps/check_exit_codes.sh ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}
+          ${PROJECT_SOURCE_DIR})
+set_tests_properties(offline_tools_exit_with_the_documented_code_for_each_kind_of_failure
+  PROPERTIES LABELS unit PASS_REGULAR_EXPRESSION "exit-code checks passed"
+  ENVIRONMENT "ROBOCUT_FIRMWARE_DIR=${PROJECT_SOURCE_DIR}/firmware_cfg")
 
 # robocutctl's global options before and after every subcommand.
 # robocut-human: the four steps on the rendered example of tests/data/human, bad input.
@@ -284,8 +292,9 @@ set_tests_properties(robocut_replay_ft_without_a_file_is_a_usage_error PROPERTIE
 add_test(NAME robocut_replay_rejects_a_missing_log
   COMMAND robocut-replay ${PROJECT_SOURCE_DIR}/tests/data/sessions/no_such.csv)
 set_tests_properties(robocut_replay_rejects_a_missing_log PROPERTIES LABELS unit WILL_FAIL TRUE)
-# A header value that is not a number: exit 2 with the key named, not an abort (exit 134).
+# A header value that is not a number: exit 65 (a malformed file) with the key named, not an
+# abort (exit 134).
 add_test(NAME robocut_replay_names_a_bad_header_value
   COMMAND sh -c "${CMAKE_RUNTIME_OUTPUT_DIRECTORY}/robocut-replay ${PROJECT_SOURCE_DIR}/tests/data/bad_header_session.csv; echo exit=$?")
 set_tests_properties(robocut_replay_names_a_bad_header_value PROPERTIES LABELS unit
-  PASS_REGULAR_EXPRESSION "metadata slices = 'abc'.*exit=2")
+  PASS_REGULAR_EXPRESSION "metadata slices = 'abc'.*exit=65")

@@ -20,6 +20,7 @@
 #include <thread>
 
 #include "eval_report.hpp"
+#include "exit_codes.hpp"
 #include "library_options.hpp"
 #include "plot_script.hpp"
 #include "robocut/common/config.hpp"
@@ -42,11 +43,10 @@ using robocut::apps::num;
 using robocut::apps::paper_row;
 using robocut::apps::results_md;
 
-namespace {
+using apps::kExitFailure;
+using apps::kExitOk;
 
-constexpr int kExitOk = 0;
-constexpr int kExitError = 1;
-constexpr int kExitUsage = 2;
+namespace {
 
 constexpr double kNa = std::numeric_limits<double>::quiet_NaN();
 constexpr double kInf = std::numeric_limits<double>::infinity();
@@ -381,6 +381,7 @@ FoodOut evaluate_food(const std::string& food, const Options& opt, const sim::Fo
 
 int main(int argc, char** argv) {
   CLI::App app{"robocut-eval: the paper's evaluation in lockstep simulation (docs/results.md)"};
+  app.footer(robocut::apps::kExitCodesHelp);
   app.require_subcommand(1);
   app.set_version_flag("--version", std::string("robocut-eval ") + version_string());
   apps::LibraryPaths lib;
@@ -441,7 +442,7 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e) == 0 ? kExitOk : kExitUsage;
+    return apps::parse_exit(app, e);
   }
   std::string command = "robocut-eval";
   for (int i = 1; i < argc; ++i) command += std::string(" ") + argv[i];
@@ -570,7 +571,6 @@ int main(int argc, char** argv) {
     if (opt.json_out) std::cout << all.dump(2) << "\n";
     return kExitOk;
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "robocut-eval: %s\n", e.what());
-    return kExitError;
+    return apps::report_error("robocut-eval", e);
   }
 }

@@ -148,16 +148,16 @@ json load_human(const std::string& path) {
   try {
     h = json::parse(f);
   } catch (const json::exception& e) {
-    throw ConfigError(path + ": not JSON: " + e.what());
+    throw FormatError(path + ": not JSON: " + e.what());
   }
   if (!h.is_object() || h.value("format", "") != "robocut-human-results/1")
-    throw ConfigError(path + ": key 'format' must be \"robocut-human-results/1\"");
+    throw FormatError(path + ": key 'format' must be \"robocut-human-results/1\"");
   if (!h.contains("foods") || !h["foods"].is_object())
-    throw ConfigError(path + ": key 'foods' must be an object of food -> metrics");
+    throw FormatError(path + ": key 'foods' must be an object of food -> metrics");
   for (const auto& [food, m] : h["foods"].items()) {
     for (const char* k : {"r", "ce", "cr"}) {
       if (!m.contains(k) || !m[k].is_number())
-        throw ConfigError(path + ": foods." + food + "." + k + " must be a number");
+        throw FormatError(path + ": foods." + food + "." + k + " must be a number");
     }
   }
   return h;

@@ -25,7 +25,7 @@ std::vector<std::string> paper_foods();
 nlohmann::json num(double v);
 
 /// The human-evaluation results (`robocut-human-results/1`, docs/results.md), null for "".
-/// Throws IoError (unreadable) or ConfigError naming the key that is wrong.
+/// Throws IoError (unreadable) or FormatError naming the key that is wrong.
 nlohmann::json load_human(const std::string& path);
 
 /// results.md from the evaluation's JSON (what `robocut-eval paper` writes beside it).

@@ -9,6 +9,7 @@
 #include <iostream>
 #include <sstream>
 
+#include "exit_codes.hpp"
 #include "ft_calib_record.hpp"
 #include "robocut/common/error.hpp"
 #include "robocut/common/files.hpp"
@@ -68,6 +69,7 @@ int fit_main(int argc, char** argv) {
       "poses. Input CSV: rx,ry,rz,fx,fy,fz,tx,ty,tz per pose (sensor orientation as a UR rotation\n"
       "vector; mean static reading in N and N m), as `robocut-ft-calib record` writes it. 10 or\n"
       "more poses, tilted about two axes. Also: `robocut-ft-calib record --help`."};
+  app.footer(apps::kExitCodesHelp);
   std::string in, out;
   bool json = false;
   double max_res_n = 1.0, max_res_nm = 0.1;
@@ -87,7 +89,11 @@ int fit_main(int argc, char** argv) {
       ->check(CLI::Range(1, 100000))
       ->capture_default_str();
   app.add_flag("--json", json, "Print the result as JSON");
-  CLI11_PARSE(app, argc, argv);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return apps::parse_exit(app, e);
+  }
   try {
     const auto poses = read_poses(in);
     const auto r = ft::calibrate_gravity(poses, max_iter);
@@ -161,9 +167,8 @@ int fit_main(int argc, char** argv) {
       std::printf("  wrote %s\n", out.c_str());
     }
     return 0;
-  } catch (const Error& e) {
-    std::fprintf(stderr, "robocut-ft-calib: %s\n", e.what());
-    return 2;
+  } catch (const std::exception& e) {
+    return apps::report_error("robocut-ft-calib", e);
   }
 }
 

@@ -18,6 +18,7 @@
 #include <thread>
 #include <vector>
 
+#include "exit_codes.hpp"
 #include "robocut/common/clock.hpp"
 #include "robocut/common/config.hpp"
 #include "robocut/common/error.hpp"
@@ -63,6 +64,7 @@ int record_main(int argc, char** argv) {
       "two axes); each is taken once the tool has turned at least --min-turn-deg from the last "
       "one and held still for --settle-s, and the mean raw wrench is written with the sensor "
       "orientation. Stop robocutd first: the sensor streams to one client."};
+  app.footer(apps::kExitCodesHelp);
   std::string config = "/etc/robocut/robocut.toml", out;
   int poses = 12, samples = 500;
   double settle_s = 1.0, still = 0.002, min_turn = 10.0, pose_timeout = 300.0;
@@ -93,7 +95,7 @@ int record_main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e) == 0 ? 0 : 64;
+    return apps::parse_exit(app, e);
   }
   try {
     auto cfg = common::load_config(config);
@@ -210,12 +212,8 @@ int record_main(int argc, char** argv) {
                   out.c_str(), out.c_str());
     }
     return 0;
-  } catch (const ConfigError& e) {
-    std::fprintf(stderr, "robocut-ft-calib record: %s\n", e.what());
-    return 2;
-  } catch (const Error& e) {
-    std::fprintf(stderr, "robocut-ft-calib record: %s\n", e.what());
-    return 2;
+  } catch (const std::exception& e) {
+    return apps::report_error("robocut-ft-calib record", e);
   }
 }
 

@@ -20,6 +20,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/videoio.hpp>
 
+#include "exit_codes.hpp"
 #include "robocut/common/config.hpp"
 #include "robocut/common/error.hpp"
 #include "robocut/common/files.hpp"
@@ -165,8 +166,9 @@ int cmd_track(const std::string& video, TagArgs& ta, const std::string& calib_pa
     std::fprintf(stderr, "\n");
   }
   if (t.detected() == 0)
-    throw robocut::UsageError("no tag detected in any of the " + std::to_string(t.points.size()) +
-                              " frames (wrong --family or --tag-id, or the tag is too small)");
+    throw robocut::InsufficientDataError(
+        "no tag detected in any of the " + std::to_string(t.points.size()) +
+        " frames (wrong --family or --tag-id, or the tag is too small)");
   return 0;
 }
 
@@ -534,6 +536,7 @@ int main(int argc, char** argv) {
   CLI::App app{
       "robocut-human: the human evaluation rig (docs/human-evaluation.md): record the handle F/T, "
       "track the knife's AprilTag, calibrate the camera with the robot, synchronise, evaluate"};
+  app.footer(robocut::apps::kExitCodesHelp);
   app.require_subcommand(1);
   app.fallthrough();  // --json before or after the subcommand
   bool as_json = false;
@@ -644,7 +647,7 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e) == 0 ? 0 : 64;
+    return robocut::apps::parse_exit(app, e);
   }
   const char* name = app.get_subcommands().front()->get_name().c_str();
   try {
@@ -660,12 +663,8 @@ int main(int argc, char** argv) {
                           out, append, note, example, as_json);
     }
     if (rex->parsed()) return cmd_render_example(out, noise, as_json);
-  } catch (const robocut::UsageError& e) {
-    std::fprintf(stderr, "robocut-human %s: %s\n", name, e.what());
-    return 1;
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "robocut-human %s: %s\n", name, e.what());
-    return 2;
+    return robocut::apps::report_error((std::string("robocut-human ") + name).c_str(), e);
   }
-  return 64;
+  return robocut::apps::kExitUsage;
 }

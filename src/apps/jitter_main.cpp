@@ -9,6 +9,7 @@
 #include <string>
 #include <thread>
 
+#include "exit_codes.hpp"
 #include "robocut/common/clock.hpp"
 #include "robocut/common/error.hpp"
 #include "robocut/rt/cpu_latency.hpp"
@@ -38,11 +39,14 @@ int main(int argc, char** argv) {
                  "(threads.cpu_dma_latency_us) and cyclictest do (-1 = do not hold)")
       ->check(CLI::Range(-1, 1000000));
   app.add_flag("--json", json, "Print the result as one JSON object");
-  app.footer(
-      "Exit codes: 0 measured, 1 the real-time thread could not be started, 100-114 bad "
-      "arguments (the message says which).\nCompare with cyclictest: tools/bench-jitter.sh runs "
-      "both interleaved.");
-  CLI11_PARSE(app, argc, argv);
+  app.footer(std::string(robocut::apps::kExitCodesHelp) +
+             " (1 here: the real-time thread could not be started.)\nCompare with cyclictest: "
+             "tools/bench-jitter.sh runs both interleaved.");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return robocut::apps::parse_exit(app, e);
+  }
 
   std::unique_ptr<robocut::rt::CpuLatencyHold> hold;
   if (dma_latency_us >= 0) {
@@ -98,11 +102,10 @@ int main(int argc, char** argv) {
         },
         &report);
     th.join();
-  } catch (const robocut::Error& e) {
-    std::cerr << "robocut-jitter: " << e.what() << '\n';
+  } catch (const std::exception& e) {
     stop = true;
     if (busy.joinable()) busy.join();
-    return 1;
+    return robocut::apps::report_error("robocut-jitter", e);
   }
   stop = true;
   if (busy.joinable()) busy.join();

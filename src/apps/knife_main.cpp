@@ -10,6 +10,7 @@
 #include <iostream>
 #include <sstream>
 
+#include "exit_codes.hpp"
 #include "library_options.hpp"
 #include "robocut/common/config.hpp"
 #include "robocut/common/error.hpp"
@@ -20,11 +21,10 @@
 using namespace robocut;
 using nlohmann::json;
 
-namespace {
+using apps::kExitFailure;
+using apps::kExitOk;
 
-constexpr int kExitOk = 0;
-constexpr int kExitError = 1;
-constexpr int kExitUsage = 2;
+namespace {
 
 std::vector<std::string> split_list(const std::string& s) {
   std::vector<std::string> out;
@@ -69,6 +69,7 @@ void progress_bar(int done, int total) {
 
 int main(int argc, char** argv) {
   CLI::App app{"robocut-knife: trial cuts, the knife classifier (SVM) and the knife experiments"};
+  app.footer(apps::kExitCodesHelp);
   app.require_subcommand(1);
   app.set_version_flag("--version", std::string("robocut-knife ") + version_string());
   apps::LibraryPaths lib;
@@ -126,7 +127,7 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e) == 0 ? kExitOk : kExitUsage;
+    return apps::parse_exit(app, e);
   }
 
   try {
@@ -329,12 +330,8 @@ int main(int argc, char** argv) {
       }
       return kExitOk;
     }
-  } catch (const Error& e) {
-    std::fprintf(stderr, "robocut-knife: %s\n", e.what());
-    return kExitUsage;
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "robocut-knife: unexpected error: %s\n", e.what());
-    return kExitError;
+    return apps::report_error("robocut-knife", e);
   }
   return kExitOk;
 }

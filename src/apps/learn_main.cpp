@@ -10,6 +10,7 @@
 #include <iostream>
 #include <vector>
 
+#include "exit_codes.hpp"
 #include "library_options.hpp"
 #include "robocut/common/config.hpp"
 #include "robocut/common/error.hpp"
@@ -22,11 +23,10 @@
 using namespace robocut;
 using nlohmann::json;
 
-namespace {
+using apps::kExitFailure;
+using apps::kExitOk;
 
-constexpr int kExitOk = 0;
-constexpr int kExitError = 1;
-constexpr int kExitUsage = 2;
+namespace {
 
 void progress_bar(int done, int total, const learn::SliceMetrics& m) {
   if (isatty(fileno(stderr)) == 0) {
@@ -138,7 +138,7 @@ int pretrain(const apps::LibraryPaths& lib, const PretrainOptions& o) {
                  "(--slices) or try more seeds (--candidates)\n",
                  o.first_seed, o.first_seed + o.candidates - 1, o.slices,
                  eval::Convergence::kEntropy, o.out.c_str());
-    return kExitError;
+    return kExitFailure;
   }
   const auto& chosen = cands[static_cast<std::size_t>(pick)];
   // Trained again from its seed, the model taken at its last slice: byte for byte what `train
@@ -176,6 +176,7 @@ int pretrain(const apps::LibraryPaths& lib, const PretrainOptions& o) {
 
 int main(int argc, char** argv) {
   CLI::App app{"robocut-learn: PPO tunes the cutting set-points, in lockstep simulation"};
+  app.footer(apps::kExitCodesHelp);
   app.require_subcommand(1);
   app.set_version_flag("--version", std::string("robocut-learn ") + version_string());
   apps::LibraryPaths lib;
@@ -239,7 +240,7 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e) == 0 ? kExitOk : kExitUsage;
+    return apps::parse_exit(app, e);
   }
 
   try {
@@ -326,14 +327,10 @@ int main(int argc, char** argv) {
     if (r.fault != common::Fault::kNone) {
       std::fprintf(stderr, "robocut-learn: the run ended in fault %s\n",
                    std::string(common::fault_name(r.fault)).c_str());
-      return kExitError;
+      return kExitFailure;
     }
     return kExitOk;
-  } catch (const Error& e) {
-    std::fprintf(stderr, "robocut-learn: %s\n", e.what());
-    return kExitError;
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "robocut-learn: %s\n", e.what());
-    return kExitError;
+    return apps::report_error("robocut-learn", e);
   }
 }

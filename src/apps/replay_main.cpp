@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <iostream>
 
+#include "exit_codes.hpp"
 #include "robocut/common/config.hpp"
 #include "robocut/common/error.hpp"
 #include "robocut/learn/metrics.hpp"
@@ -19,6 +20,7 @@ using nlohmann::json;
 
 int main(int argc, char** argv) {
   CLI::App app{"robocut-replay: replay a session log through the control step and compare"};
+  app.footer(robocut::apps::kExitCodesHelp);
   std::string log_path, config_path = std::string(ROBOCUT_FIRMWARE_DIR) + "/robocut.toml";
   bool json_out = false;
   robocut::replay::ReplayOptions opt;
@@ -65,8 +67,7 @@ int main(int argc, char** argv) {
     if (ft_opt->count() > 0 && log_opt->count() > 0)
       throw CLI::ValidationError("--ft", "give either a session log or --ft FILE, not both");
   } catch (const CLI::ParseError& e) {
-    const int rc = app.exit(e);
-    return rc == 0 ? 0 : 64;
+    return robocut::apps::parse_exit(app, e);
   }
   if (!ft_path.empty()) {
     try {
@@ -160,9 +161,8 @@ int main(int argc, char** argv) {
         if (j.contains("note")) std::printf("%s\n", j["note"].get<std::string>().c_str());
       }
       return 0;
-    } catch (const robocut::Error& e) {
-      std::fprintf(stderr, "robocut-replay: %s\n", e.what());
-      return 2;
+    } catch (const std::exception& e) {
+      return robocut::apps::report_error("robocut-replay", e);
     }
   }
   if (metrics) {
@@ -219,18 +219,16 @@ int main(int argc, char** argv) {
         }
       }
       return slices.empty() ? 1 : 0;
-    } catch (const robocut::Error& e) {
-      std::fprintf(stderr, "robocut-replay: %s\n", e.what());
-      return 2;
+    } catch (const std::exception& e) {
+      return robocut::apps::report_error("robocut-replay", e);
     }
   }
   robocut::replay::ReplayReport rep;
   try {
     const auto cfg = robocut::common::load_config(config_path);
     rep = robocut::replay::replay_session(log_path, cfg, opt);
-  } catch (const robocut::Error& e) {
-    std::fprintf(stderr, "robocut-replay: %s\n", e.what());
-    return 2;
+  } catch (const std::exception& e) {
+    return robocut::apps::report_error("robocut-replay", e);
   }
   if (json_out) {
     json j{{"log", rep.path},

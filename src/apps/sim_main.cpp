@@ -16,6 +16,7 @@
 #include <memory>
 #include <thread>
 
+#include "exit_codes.hpp"
 #include "plot_script.hpp"
 #include "robocut/common/config.hpp"
 #include "robocut/common/error.hpp"
@@ -42,11 +43,10 @@
 using namespace robocut;
 using nlohmann::json;
 
-namespace {
+using apps::kExitFailure;
+using apps::kExitOk;
 
-constexpr int kExitOk = 0;
-constexpr int kExitError = 1;
-constexpr int kExitUsage = 2;
+namespace {
 
 struct Common {
   std::string config;
@@ -87,6 +87,7 @@ json result_json(const sim::SliceResult& r) {
 
 int main(int argc, char** argv) {
   CLI::App app{"robocut-sim: simulated UR5e, F/T sensor and food (lockstep experiments)"};
+  app.footer(apps::kExitCodesHelp);
   app.require_subcommand(1);
   Common c;
   c.config = sim::firmware_path("robocut.toml");
@@ -261,7 +262,7 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e) == 0 ? kExitOk : kExitUsage;
+    return apps::parse_exit(app, e);
   }
 
   try {
@@ -295,7 +296,7 @@ int main(int argc, char** argv) {
       if (!r.log_error.empty()) {
         std::fprintf(stderr, "robocut-sim: the session log is incomplete: %s\n",
                      r.log_error.c_str());
-        return kExitError;
+        return kExitFailure;
       }
       if (json_out) {
         json j = result_json(r);
@@ -570,12 +571,8 @@ int main(int argc, char** argv) {
       if (minf_json) std::cout << j.dump(2) << '\n';
       return kExitOk;
     }
-  } catch (const Error& e) {
-    std::fprintf(stderr, "robocut-sim: %s\n", e.what());
-    return kExitUsage;
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "robocut-sim: unexpected error: %s\n", e.what());
-    return kExitError;
+    return apps::report_error("robocut-sim", e);
   }
   return kExitOk;
 }

@@ -12,6 +12,7 @@
 #include <iostream>
 #include <vector>
 
+#include "exit_codes.hpp"
 #include "plot_script.hpp"
 #include "robocut/common/error.hpp"
 #include "robocut/common/files.hpp"
@@ -22,9 +23,6 @@ namespace robocut::apps {
 using nlohmann::json;
 
 namespace {
-
-constexpr int kExitOk = 0;
-constexpr int kExitError = 1;
 
 json cell_json(const eval::SweepCell& c) {
   return json{{"fz_n", c.fz_n},
@@ -129,7 +127,7 @@ int run_sweep_command(const SweepArgs& a, const common::Config& cfg, const sim::
                    "robocut-sim: drawing %s failed (needs python3-matplotlib: apt-get install "
                    "python3-matplotlib, or set ROBOCUT_PYTHON); the grid is in %s\n",
                    a.png.c_str(), tmp.c_str());
-      return kExitError;
+      return kExitFailure;
     }
     std::filesystem::remove(tmp);
     j["png"] = a.png;

@@ -117,9 +117,9 @@ PlaneCalibration fit_calibration(const std::vector<PlanePoint>& pts, const Calib
     throw UsageError("calibration model must be \"homography\" or \"scale\", not \"" + o.model +
                      "\"");
   if (pts.size() < 4)
-    throw UsageError("calibration needs at least 4 still positions, got " +
-                     std::to_string(pts.size()) +
-                     ": move the knife to 4 or more places along x and z and hold each");
+    throw InsufficientDataError("calibration needs at least 4 still positions, got " +
+                                std::to_string(pts.size()) +
+                                ": move the knife to 4 or more places along x and z and hold each");
   double xmin = 1e9, xmax = -1e9, zmin = 1e9, zmax = -1e9;
   for (const auto& p : pts) {
     xmin = std::min(xmin, p.x);
@@ -129,9 +129,10 @@ PlaneCalibration fit_calibration(const std::vector<PlanePoint>& pts, const Calib
   }
   const double span_x = (xmax - xmin) * 1e3, span_z = (zmax - zmin) * 1e3;
   if (span_x < o.min_span_mm || span_z < o.min_span_mm)
-    throw UsageError("calibration recording without motion: the knife moved " + fmt(span_x) +
-                     " mm along x and " + fmt(span_z) + " mm along z, needs " + fmt(o.min_span_mm) +
-                     " mm along both (move known distances along x and z)");
+    throw InsufficientDataError("calibration recording without motion: the knife moved " +
+                                fmt(span_x) + " mm along x and " + fmt(span_z) +
+                                " mm along z, needs " + fmt(o.min_span_mm) +
+                                " mm along both (move known distances along x and z)");
 
   std::vector<Eigen::Vector2d> img, world;
   for (const auto& p : pts) {
@@ -155,7 +156,7 @@ PlaneCalibration fit_calibration(const std::vector<PlanePoint>& pts, const Calib
   // Image (normalised) -> world [m]: undo the world normalisation; fit that with Ceres.
   Eigen::Matrix3d h0 = tw.inverse() * hn;
   if (std::abs(h0(2, 2)) < 1e-12)
-    throw UsageError("calibration positions are degenerate (collinear in the image?)");
+    throw InsufficientDataError("calibration positions are degenerate (collinear in the image?)");
   h0 /= h0(2, 2);
   double h[8] = {h0(0, 0), h0(0, 1), h0(0, 2), h0(1, 0), h0(1, 1), h0(1, 2), h0(2, 0), h0(2, 1)};
   ceres::Problem problem;
@@ -241,9 +242,9 @@ PlaneCalibration fit_calibration(const std::vector<PlanePoint>& pts, const Calib
 PlaneCalibration calibrate(const Track& video, const std::string& robot_log,
                            const CalibrationOptions& o) {
   if (video.detected() == 0)
-    throw UsageError("no tag detected in any of the " + std::to_string(video.points.size()) +
-                     " frames of " + video.source +
-                     " (wrong --family or --tag-id, tag out of view, or too small)");
+    throw InsufficientDataError("no tag detected in any of the " +
+                                std::to_string(video.points.size()) + " frames of " + video.source +
+                                " (wrong --family or --tag-id, tag out of view, or too small)");
   std::vector<double> vt, vu, vv;
   std::vector<bool> ok;
   for (const auto& p : video.points) {
@@ -262,17 +263,17 @@ PlaneCalibration calibrate(const Track& video, const std::string& robot_log,
     rx.push_back(r.tcp_pose[0]);
     rz.push_back(r.tcp_pose[2]);
   }
-  if (rt.size() < 2) throw UsageError(robot_log + ": the robot log has no rows");
+  if (rt.size() < 2) throw InsufficientDataError(robot_log + ": the robot log has no rows");
   const auto xm = std::minmax_element(rx.begin(), rx.end());
   const auto zm = std::minmax_element(rz.begin(), rz.end());
   const double span_x = (*xm.second - *xm.first) * 1e3, span_z = (*zm.second - *zm.first) * 1e3;
   if (span_x < o.min_span_mm || span_z < o.min_span_mm)
-    throw UsageError("calibration recording without motion: in " + robot_log + " the TCP moved " +
-                     fmt(span_x) + " mm along x and " + fmt(span_z) + " mm along z, needs " +
-                     fmt(o.min_span_mm) +
-                     " mm along both (move the held knife known distances along x and z, "
-                     "holding each position for " +
-                     fmt(o.min_dwell_s + 0.2) + " s or more)");
+    throw InsufficientDataError(
+        "calibration recording without motion: in " + robot_log + " the TCP moved " + fmt(span_x) +
+        " mm along x and " + fmt(span_z) + " mm along z, needs " + fmt(o.min_span_mm) +
+        " mm along both (move the held knife known distances along x and z, "
+        "holding each position for " +
+        fmt(o.min_dwell_s + 0.2) + " s or more)");
   const auto rd = find_dwells(rt, rx, rz, o.robot_still_mm_s * 1e-3, o.min_dwell_s);
   auto times = [](const std::vector<Dwell>& d) {
     std::string s;
@@ -280,10 +281,10 @@ PlaneCalibration calibrate(const Track& video, const std::string& robot_log,
     return s + (d.size() > 12 ? ", ..." : "");
   };
   if (vd.size() != rd.size())
-    throw UsageError("the video shows " + std::to_string(vd.size()) + " still positions (at " +
-                     times(vd) + " s) but the robot log " + std::to_string(rd.size()) + " (at " +
-                     times(rd) +
-                     " s): record the whole motion on both, with the tag in view at every stop");
+    throw InsufficientDataError(
+        "the video shows " + std::to_string(vd.size()) + " still positions (at " + times(vd) +
+        " s) but the robot log " + std::to_string(rd.size()) + " (at " + times(rd) +
+        " s): record the whole motion on both, with the tag in view at every stop");
   // The two clocks differ by a constant: every pair must agree on it. A dwell's end is a start
   // of motion both see, except the last one's (the recordings stop at different times); the
   // first dwell's start is where a recording began.
@@ -297,10 +298,10 @@ PlaneCalibration calibrate(const Track& video, const std::string& robot_log,
   const double med = sorted[sorted.size() / 2];
   for (std::size_t i = 0; i < off.size(); ++i) {
     if (std::abs(off[i] - med) > 0.5)
-      throw UsageError("still position " + std::to_string(i + 1) + " moves on " +
-                       fmt(off[i] - med, 2) +
-                       " s away from the others in the video vs the robot log: the two do not "
-                       "show the same motion");
+      throw InsufficientDataError(
+          "still position " + std::to_string(i + 1) + " moves on " + fmt(off[i] - med, 2) +
+          " s away from the others in the video vs the robot log: the two do not "
+          "show the same motion");
   }
   std::vector<PlanePoint> pts;
   for (std::size_t i = 0; i < vd.size(); ++i) pts.push_back({vd[i].a, vd[i].b, rd[i].a, rd[i].b});

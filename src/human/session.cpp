@@ -127,7 +127,7 @@ FtTrace load_ft(const std::string& path) {
     f.fx.push_back(r.wrench[0]);
     f.fz.push_back(r.wrench[2]);
   }
-  if (f.t.size() < 2) throw UsageError(path + ": the F/T log has no samples");
+  if (f.t.size() < 2) throw InsufficientDataError(path + ": the F/T log has no samples");
   return f;
 }
 
@@ -148,9 +148,10 @@ double find_tap_ft(const FtTrace& ft, const TapOptions& o) {
     }
     i = e;  // a press, not a tap
   }
-  throw UsageError("no tap in the F/T log: expected a spike of |Fz| >= " + fmt(o.force_n, 1) +
-                   " N lasting at most " + fmt(o.max_s, 2) +
-                   " s before the first slice (docs/human-evaluation.md); or give --offset-s");
+  throw InsufficientDataError(
+      "no tap in the F/T log: expected a spike of |Fz| >= " + fmt(o.force_n, 1) +
+      " N lasting at most " + fmt(o.max_s, 2) +
+      " s before the first slice (docs/human-evaluation.md); or give --offset-s");
 }
 
 double find_tap_track(const Track& t, const TapOptions& o) {
@@ -174,7 +175,7 @@ double find_tap_track(const Track& t, const TapOptions& o) {
     frac = std::clamp(frac, 0.0, 1.0);
     return p[k - 1].t_s + frac * dt;
   }
-  throw UsageError(
+  throw InsufficientDataError(
       "no tap in the video: expected the knife to come down at >= " + fmt(o.speed_m_s * 100, 1) +
       " cm/s and stop on the board (docs/human-evaluation.md); or give --offset-s");
 }
@@ -182,8 +183,8 @@ double find_tap_track(const Track& t, const TapOptions& o) {
 HumanSession evaluate(const Track& t, const FtTrace& ft, const EvalOptions& o) {
   if (!t.calibrated) throw UsageError("evaluate needs a calibrated track (--calib)");
   if (t.detected() < 2)
-    throw UsageError("no tag detected in " + t.source + " (" + std::to_string(t.points.size()) +
-                     " frames): nothing to evaluate");
+    throw InsufficientDataError("no tag detected in " + t.source + " (" +
+                                std::to_string(t.points.size()) + " frames): nothing to evaluate");
   HumanSession s;
   if (std::isnan(o.offset_s)) {
     s.tap_ft_s = find_tap_ft(ft, o.tap);
@@ -207,9 +208,10 @@ HumanSession evaluate(const Track& t, const FtTrace& ft, const EvalOptions& o) {
   const double t_begin = std::max(ft.t.front(), vt.front()),
                t_end = std::min(ft.t.back(), vt.back());
   if (!(t_end > t_begin + 1.0))
-    throw UsageError("the video and the F/T log overlap by " + fmt(std::max(0.0, t_end - t_begin)) +
-                     " s after synchronisation (offset " + fmt(s.offset_s, 3) +
-                     " s): wrong files, or a wrong --offset-s");
+    throw InsufficientDataError("the video and the F/T log overlap by " +
+                                fmt(std::max(0.0, t_end - t_begin)) +
+                                " s after synchronisation (offset " + fmt(s.offset_s, 3) +
+                                " s): wrong files, or a wrong --offset-s");
   struct Row {
     double t, fx, fz, x, z;
     bool tracked;
@@ -304,9 +306,9 @@ HumanSession evaluate(const Track& t, const FtTrace& ft, const EvalOptions& o) {
     s.slices.push_back(hs);
   }
   if (s.slices.empty())
-    throw UsageError("no slice found: no press of Fz <= -" + fmt(o.contact_n, 1) + " N that cut " +
-                     fmt(o.min_depth_m * 1e3, 1) +
-                     " mm or more (is the F/T log the one of this video?)");
+    throw InsufficientDataError("no slice found: no press of Fz <= -" + fmt(o.contact_n, 1) +
+                                " N that cut " + fmt(o.min_depth_m * 1e3, 1) +
+                                " mm or more (is the F/T log the one of this video?)");
   return s;
 }
 

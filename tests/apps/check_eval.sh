@@ -61,12 +61,12 @@ echo '{"format": "something-else", "foods": {}}' > "$work/bad.json"
 "$bin/robocut-eval" paper --only tofu "${small[@]}" --human "$work/bad.json" --out "$work/c" \
   2> "$work/c.log"
 rc=$?
-[ $rc -eq 1 ] || fail "a bad human file: exit $rc, expected 1"
+[ $rc -eq 65 ] || fail "a bad human file: exit $rc, expected 65 (a malformed file)"
 grep -q "key 'format'" "$work/c.log" || fail "a bad human file: $(cat "$work/c.log")"
 [ ! -e "$work/c/results.json" ] || fail "a refused run wrote results"
 
 "$bin/robocut-eval" paper --only durian "${small[@]}" --out "$work/d" 2> "$work/d.log"
 rc=$?
-[ $rc -eq 1 ] || fail "an unknown food: exit $rc, expected 1"
+[ $rc -eq 64 ] || fail "an unknown food: exit $rc, expected 64 (the command line)"
 grep -q "durian" "$work/d.log" || fail "an unknown food is not named: $(cat "$work/d.log")"
 echo "robocut-eval checks passed"

@@ -77,11 +77,11 @@ r = json.load(open('$work/human.json'))
 assert len(r['sessions']) == 2 and r['foods']['cucumber']['slices'] == 6 and r['foods']['cucumber']['subjects'] == 2
 " || fail "--append"
 
-# Bad input: an unreadable video (2), a calibration recording without motion (1), a corrupt
-# calibration file (2), an F/T log of another session: no tap (1). Nothing is written.
+# Bad input: an unreadable video (74), a calibration recording without motion (1), a corrupt
+# calibration file (65), an F/T log of another session: no tap (1). Nothing is written.
 echo "not a video" > "$work/broken.mp4"
 rc=0; "$h" track --video "$work/broken.mp4" 2> "$work/e1" || rc=$?
-[ $rc -eq 2 ] && grep -q "broken.mp4" "$work/e1" || fail "unreadable video: exit $rc: $(cat "$work/e1")"
+[ $rc -eq 74 ] && grep -q "broken.mp4" "$work/e1" || fail "unreadable video: exit $rc: $(cat "$work/e1")"
 rc=0; "$h" calibrate --video "$data/calib.mp4" --robot-log "$data/cut_ft.csv" --out "$work/c2.json" \
   2> "$work/e2" || rc=$?
 [ $rc -eq 1 ] && grep -q "without motion" "$work/e2" && [ ! -e "$work/c2.json" ] \
@@ -89,7 +89,7 @@ rc=0; "$h" calibrate --video "$data/calib.mp4" --robot-log "$data/cut_ft.csv" --
 sed 's/"x_m_per_px": [-0-9.e]*/"x_m_per_px": "x"/' "$work/calib.json" > "$work/bad_calib.json"
 rc=0; "$h" evaluate --video "$data/cut.mp4" --calib "$work/bad_calib.json" --ft "$data/cut_ft.csv" \
   --food cucumber --note x --out "$work/h2.json" 2> "$work/e3" || rc=$?
-[ $rc -eq 2 ] && grep -q "scale.x_m_per_px" "$work/e3" && [ ! -e "$work/h2.json" ] \
+[ $rc -eq 65 ] && grep -q "scale.x_m_per_px" "$work/e3" && [ ! -e "$work/h2.json" ] \
   || fail "corrupt calibration: exit $rc: $(cat "$work/e3")"
 rc=0; "$h" sync --video "$data/cut.mp4" --calib "$work/calib.json" --ft "$data/calib_robot.csv" \
   2> "$work/e4" || rc=$?

@@ -257,7 +257,7 @@ TEST(HumanCalibration, RefusesARecordingWithoutMotion) {
   try {
     calibrate(t, robot_log, {});
     FAIL() << "no throw";
-  } catch (const UsageError& e) {
+  } catch (const InsufficientDataError& e) {
     EXPECT_NE(std::string(e.what()).find("without motion"), std::string::npos) << e.what();
   }
 }
@@ -272,7 +272,7 @@ TEST(HumanCalibration, RefusesAVideoInWhichNoTagWasSeen) {
   try {
     calibrate(t, dir.path() + "/unused.csv", {});
     FAIL() << "no throw";
-  } catch (const UsageError& e) {
+  } catch (const InsufficientDataError& e) {
     EXPECT_NE(std::string(e.what()).find("no tag detected"), std::string::npos) << e.what();
   }
 }
@@ -371,7 +371,7 @@ TEST(HumanSync, SaysSoWhenThereIsNoTap) {
   try {
     find_tap_ft(f, {});
     FAIL() << "no throw";
-  } catch (const UsageError& e) {
+  } catch (const InsufficientDataError& e) {
     EXPECT_NE(std::string(e.what()).find("--offset-s"), std::string::npos) << e.what();
   }
 }

@@ -43,6 +43,14 @@ class UsageError : public Error {
   using Error::Error;
 };
 
+/// The input is readable and well formed, but what it holds does not allow the result: no tag
+/// in any frame of a video, a calibration recording without motion, no tap in a force log. The
+/// tools exit 1 for it (the answer is no), not 64 (the command line) or 65 (a malformed file).
+class InsufficientDataError : public Error {
+ public:
+  using Error::Error;
+};
+
 /// The robot controller refused something or reported an error: the control program did not
 /// start (a runtime exception with its line, local control), the robot is not in a state to run
 /// it (power, safety mode). The message carries the controller's own text.

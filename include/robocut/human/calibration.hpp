@@ -71,13 +71,14 @@ class PlaneCalibration {
   [[nodiscard]] Eigen::Vector2d to_plane(double u, double v) const;
 };
 
-/// Fit from four or more pairs that span `min_span_mm` along x and z. Throws UsageError naming
-/// what is missing (too few points, no motion, collinear points).
+/// Fit from four or more pairs that span `min_span_mm` along x and z. Throws UsageError for an
+/// unknown model, InsufficientDataError naming what is missing (too few points, no motion,
+/// collinear points).
 PlaneCalibration fit_calibration(const std::vector<PlanePoint>& pts, const CalibrationOptions& o);
 
 /// Pair the dwells of a tracked calibration video with the robot's (TCP x, z from its session
-/// log, in order) and fit. Throws UsageError: no tag seen, the robot did not move, the two
-/// disagree on the number or the timing of the dwells (each named with counts and times).
+/// log, in order) and fit. Throws InsufficientDataError: no tag seen, the robot did not move, the
+/// two disagree on the number or the timing of the dwells (each named with counts and times).
 PlaneCalibration calibrate(const Track& video, const std::string& robot_log,
                            const CalibrationOptions& o);
 

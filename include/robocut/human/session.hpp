@@ -44,7 +44,7 @@ RecordStats record_ft(const common::SensorConfig& cfg, const std::string& out,
 struct FtTrace {
   std::vector<double> t, fx, fz;
 };
-/// Throws what the session log reader throws; UsageError for a log without rows.
+/// Throws what the session log reader throws; InsufficientDataError for a log without rows.
 FtTrace load_ft(const std::string& path);
 
 struct TapOptions {
@@ -53,9 +53,11 @@ struct TapOptions {
   double speed_m_s = 0.05;  ///< the knife comes down at least this fast ...
   double still_mm = 0.6;    ///< ... and then moves less than this per frame
 };
-/// The tap's time in the F/T log (the first short |Fz| spike). Throws UsageError if none.
+/// The tap's time in the F/T log (the first short |Fz| spike). Throws InsufficientDataError if
+/// none.
 double find_tap_ft(const FtTrace& ft, const TapOptions& o);
-/// The tap's time in a calibrated track (a fast descent that stops; sub-frame). UsageError.
+/// The tap's time in a calibrated track (a fast descent that stops; sub-frame).
+/// InsufficientDataError if none, UsageError for an uncalibrated track.
 double find_tap_track(const Track& t, const TapOptions& o);
 
 struct EvalOptions {
@@ -87,8 +89,8 @@ struct HumanSession {
   std::vector<HumanSlice> slices;
 };
 
-/// Slices of a synchronised session and their metrics. Throws UsageError (uncalibrated track,
-/// no tap, no slice).
+/// Slices of a synchronised session and their metrics. Throws UsageError for an uncalibrated
+/// track, InsufficientDataError for no tag, no overlap with the F/T log or no slice.
 HumanSession evaluate(const Track& t, const FtTrace& ft, const EvalOptions& o);
 
 /// The results file ("robocut-human-results/1", what robocut-eval paper --human reads): this

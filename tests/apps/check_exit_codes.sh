@@ -1,0 +1,72 @@
+#!/usr/bin/env bash
+# The offline tools' one exit-code table (src/apps/exit_codes.hpp, docs/operations.md): each code
+# from each tool that can give it, on inputs that fail for a known reason, and every --help ends
+# with the table. Fails naming the tool, the input, the code it gave and the message.
+# usage: check_exit_codes.sh BIN_DIR SOURCE_DIR
+set -uo pipefail
+bin="$1"
+src="$2"
+work="$(mktemp -d)"
+trap 'rm -rf "$work"' EXIT
+failures=0
+# expect CODE WHAT TOOL ARGS...: run, compare the exit code, keep stderr for the report.
+expect() {
+  local want="$1" what="$2"
+  shift 2
+  "$@" > "$work/out" 2> "$work/err"
+  local rc=$?
+  if [ "$rc" -ne "$want" ]; then
+    echo "FAIL: $what: $(basename "$1") exited $rc, expected $want: $(head -c 400 "$work/err")"
+    failures=$((failures + 1))
+  fi
+}
+
+tools=(robocut-sim robocut-knife robocut-learn robocut-eval robocut-replay robocut-human
+       robocut-ft-calib robocut-jitter)
+for t in "${tools[@]}"; do
+  expect 64 "an unknown option" "$bin/$t" --no-such-option
+  expect 0 "--help" "$bin/$t" --help
+  grep -q "Exit codes: 0 done; 1 the run failed" "$work/out" \
+    || { echo "FAIL: $t --help does not end with the exit codes"; failures=$((failures + 1)); }
+done
+
+printf 'x = [\n' > "$work/syntax.toml"
+printf '[control]\nperiod_ms = -3\n' > "$work/range.toml"
+printf 'robocut-ppo v1\ngarbage\n' > "$work/corrupt.model"
+for t in robocut-sim robocut-knife robocut-learn robocut-eval; do
+  case $t in
+    robocut-sim) sub=(cut --food tofu) ;;
+    robocut-knife) sub=(experiment) ;;
+    robocut-learn) sub=(train --food tofu --slices 1 --out "$work/never.model") ;;
+    robocut-eval) sub=(paper --only tofu --out "$work/never") ;;
+  esac
+  expect 78 "a TOML syntax error" "$bin/$t" --config "$work/syntax.toml" "${sub[@]}"
+  expect 78 "a value out of range" "$bin/$t" --config "$work/range.toml" "${sub[@]}"
+  expect 74 "a missing configuration file" "$bin/$t" --config "$work/none.toml" "${sub[@]}"
+done
+expect 78 "a TOML syntax error" "$bin/robocut-replay" --config "$work/syntax.toml" --metrics \
+  "$src/tests/data/sessions/tofu_fruit_saw.csv"
+
+expect 64 "an unknown food" "$bin/robocut-sim" cut --food durian
+expect 64 "an unknown knife" "$bin/robocut-sim" cut --food tofu --knife cleaver
+expect 64 "an unknown food" "$bin/robocut-eval" paper --only durian --out "$work/never"
+expect 64 "an unknown parameter to fit" "$bin/robocut-sim" fit --food tofu \
+  --log "$src/tests/data/sessions/tofu_fruit_saw.csv" --free colour --out "$work/never.toml"
+
+expect 65 "a corrupt model" "$bin/robocut-learn" run --model "$work/corrupt.model" --food tofu \
+  --slices 1
+expect 65 "a session log with a bad header" "$bin/robocut-replay" \
+  "$src/tests/data/bad_header_session.csv"
+
+expect 74 "a log in a directory that does not exist" "$bin/robocut-sim" cut --food tofu \
+  --log "$work/no/such/dir/x.csv"
+# A path the parser checks (CLI::ExistingFile) is part of the command line.
+expect 64 "a missing session log" "$bin/robocut-replay" "$work/none.csv"
+expect 74 "a missing pose file" "$bin/robocut-ft-calib" "$work/none.csv" -o "$work/g.toml"
+
+# No file is left behind by any of the refusals above.
+leftovers=$(find "$work" -name 'never*' -o -name 'g.toml' -o -name 'x.csv' | head -5)
+[ -z "$leftovers" ] || { echo "FAIL: a refused run wrote $leftovers"; failures=$((failures + 1)); }
+
+[ "$failures" -eq 0 ] || { echo "$failures exit-code checks failed"; exit 1; }
+echo "exit-code checks passed"
