@@ -38,6 +38,10 @@ void on_signal(int) {
 
 int main(int argc, char** argv) {
   CLI::App app{"robocutd: real-time food-cutting controller daemon for a UR5e"};
+  app.footer(
+      "Exit codes: 0 clean shutdown, 1 runtime failure, 2 configuration error, 3 robot, sensor or "
+      "socket unreachable at start-up, 4 real time required (threads.rt_policy = \"enforce\") "
+      "but not available, 64 usage. docs/operations.md");
   std::string check_file;
   bool show_version = false;
   robocut::daemon::DaemonOptions o;

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
-# The offline tools' one exit-code table (src/apps/exit_codes.hpp, docs/operations.md): each code
-# from each tool that can give it, on inputs that fail for a known reason, and every --help ends
-# with the table. Fails naming the tool, the input, the code it gave and the message.
+# The offline tools' one exit-code table (src/apps/exit_codes.hpp, docs/operations.md), and the
+# own tables of robocutd and robocutctl: each code from each tool that can give it, on inputs that
+# fail for a known reason, and every --help ends with its table. Fails naming the tool, the input,
+# the code it gave and the message.
 # usage: check_exit_codes.sh BIN_DIR SOURCE_DIR
 set -uo pipefail
 bin="$1"
@@ -63,6 +64,16 @@ expect 74 "a log in a directory that does not exist" "$bin/robocut-sim" cut --fo
 # A path the parser checks (CLI::ExistingFile) is part of the command line.
 expect 64 "a missing session log" "$bin/robocut-replay" "$work/none.csv"
 expect 74 "a missing pose file" "$bin/robocut-ft-calib" "$work/none.csv" -o "$work/g.toml"
+
+# robocutd and robocutctl keep their own tables (docs/operations.md).
+for t in robocutd robocutctl; do
+  expect 64 "an unknown option" "$bin/$t" --no-such-option
+  expect 0 "--help" "$bin/$t" --help
+  grep -q "^Exit codes: 0 " "$work/out" \
+    || { echo "FAIL: $t --help does not end with its exit codes"; failures=$((failures + 1)); }
+done
+expect 2 "a TOML syntax error" "$bin/robocutd" --check-config "$work/syntax.toml"
+expect 2 "no daemon on the socket" "$bin/robocutctl" --socket "$work/none.sock" status
 
 # No file is left behind by any of the refusals above.
 leftovers=$(find "$work" -name 'never*' -o -name 'g.toml' -o -name 'x.csv' | head -5)
