@@ -67,6 +67,7 @@ struct Options {
   bool plots = true;
   int jobs = 2;
   std::vector<std::string> foods;
+  std::vector<int> seeds;  // --seeds: one evaluation per seed, and a summary over them
   std::string knife_model, fruit_model, serrated_model;
 };
 
@@ -377,6 +378,207 @@ FoodOut evaluate_food(const std::string& food, const Options& opt, const sim::Fo
   return out;
 }
 
+// The inputs every seed of an evaluation shares, loaded and checked once.
+struct Inputs {
+  const common::Config& cfg;
+  const sim::FoodLibrary& foods;
+  const sim::KnifeLibrary& knives;
+  const knife::KnifeModel& kmodel;
+  const json& human;
+};
+
+// One evaluation at opt.seed: every food of opt.foods, the files in opt.out and the figures.
+// Returns what results.json holds.
+json run_paper(const Options& opt, const std::string& command, const Inputs& in) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const auto& cfg = in.cfg;
+  const auto& foods = in.foods;
+  const auto& knives = in.knives;
+  const auto& kmodel = in.kmodel;
+  const auto& human = in.human;
+  std::filesystem::create_directories(opt.out);
+  Progress pr(false);
+  std::vector<FoodOut> outs(opt.foods.size());
+  std::atomic<std::size_t> next{0};
+  auto worker = [&] {
+    for (std::size_t i = next++; i < opt.foods.size(); i = next++) {
+      try {
+        outs[i] = evaluate_food(opt.foods[i], opt, foods, knives, cfg, kmodel, pr);
+      } catch (const std::exception& e) {
+        outs[i].error = e.what();
+        pr.say(opt.foods[i], std::string("failed: ") + e.what());
+      }
+    }
+  };
+  std::vector<std::thread> pool;
+  const int jobs = std::min<int>(opt.jobs, static_cast<int>(opt.foods.size()));
+  for (int i = 0; i < jobs; ++i) pool.emplace_back(worker);
+  for (auto& t : pool) t.join();
+  for (std::size_t i = 0; i < outs.size(); ++i) {
+    if (!outs[i].error.empty())
+      throw Error("evaluating " + opt.foods[i] + " failed: " + outs[i].error);
+  }
+
+  json all;
+  all["format"] = "robocut-eval-paper/1";
+  all["command"] = command;
+  all["version"] = version_string();
+  all["config_digest"] = common::config_digest(cfg);
+  all["runs"] = opt.runs;
+  all["seed"] = opt.seed;
+  all["jobs"] = jobs;
+  all["peak_bound_n"] = opt.peak_bound_n;
+  all["peak_weight"] = opt.peak_weight;
+  all["budget"] = opt.budget;
+  all["max_slices"] = opt.max_slices;
+  all["pretrained_slices"] = opt.pretrained_slices;
+  // The file says what its figures are (robocut-human evaluate --note): the table shows it.
+  all["human_source"] = opt.human.empty()
+                            ? json(nullptr)
+                            : json(human.contains("source") && human["source"].is_string() &&
+                                           !human["source"].get<std::string>().empty()
+                                       ? human["source"].get<std::string>() + " (" + opt.human + ")"
+                                       : opt.human);
+  all["foods"] = json::array();
+  std::string curves = "food,method,run,episode,slice,return,entropy\n";
+  std::string slices = "food,method,run,slice,reward,fz_n,vs_cm_s,peak_fz_n\n";
+  std::string trace = "food,method,slice,step,fz_n,vs_cm_s\n";
+  for (auto& o : outs) {
+    const std::string food = o.j["food"];
+    if (!human.is_null() && human["foods"].contains(food)) {
+      o.j["human"] = human["foods"][food];
+      // A rendered or synthetic stand-in says so in every cell it fills.
+      o.j["human"]["example"] = human.value("example", false);
+    }
+    if (const auto* p = paper_row(food)) {
+      json pj;
+      const char* names[] = {"rl", "fp", "human"};
+      for (int i = 0; i < 3; ++i) {
+        pj[names[i]] = {{"r", num(p->r[i])},   {"r_std", num(p->r_sd[i])},
+                        {"ce", num(p->ce[i])}, {"ce_std", num(p->ce_sd[i])},
+                        {"cr", num(p->cr[i])}, {"cr_std", num(p->cr_sd[i])}};
+      }
+      pj["knife"] = p->knife;
+      o.j["paper"] = pj;
+    }
+    all["foods"].push_back(o.j);
+    curves += o.curves_csv;
+    slices += o.slices_csv;
+    trace += o.trace_csv;
+  }
+  all["wall_s"] =
+      std::round(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() *
+                 10) /
+      10;
+  // Shape checks the paper states (docs/results.md discusses them).
+  int rl_best = 0, fp_ce = 0, scratch_best = 0, pre_best = 0, conv_scratch = 0, conv_pre = 0;
+  json rl_missed = json::array();
+  for (const auto& f : all["foods"]) {
+    const double fp = f["fp"]["r"].get<double>();
+    const double sc = f["ppo_scratch"]["r"].get<double>();
+    const double pre = f["ppo_pretrained"]["r"].get<double>();
+    if (std::max(sc, pre) > fp) {
+      ++rl_best;
+    } else {
+      rl_missed.push_back(f["food"]);
+    }
+    if (sc > fp) ++scratch_best;
+    if (pre > fp) ++pre_best;
+    conv_scratch += f["ppo_scratch"]["converged_runs"].get<int>();
+    conv_pre += f["ppo_pretrained"]["converged_runs"].get<int>();
+    if (f["fp"]["ce"].get<double>() >= 0.9 * f["ppo_scratch"]["ce"].get<double>()) ++fp_ce;
+  }
+  const int n_foods = static_cast<int>(all["foods"].size());
+  all["shape"] = {{"rl_above_fp_on_r", rl_best},
+                  {"rl_not_above_fp", rl_missed},
+                  {"ppo_scratch_above_fp_on_r", scratch_best},
+                  {"ppo_pretrained_above_fp_on_r", pre_best},
+                  {"ppo_scratch_converged_runs", conv_scratch},
+                  {"ppo_pretrained_converged_runs", conv_pre},
+                  {"runs_per_method", n_foods * opt.runs},
+                  {"fp_ce_within_10pct_of_rl", fp_ce},
+                  {"foods", n_foods}};
+  const std::string dir = opt.out;
+  common::write_file_atomic(dir + "/results.json", all.dump(2) + "\n");
+  common::write_file_atomic(dir + "/results.md", results_md(all));
+  common::write_file_atomic(dir + "/curves.csv", curves);
+  common::write_file_atomic(dir + "/slices.csv", slices);
+  common::write_file_atomic(dir + "/setpoints.csv", trace);
+  std::fprintf(stderr, "robocut-eval: %zu foods in %.1f s: %s/results.md, results.json\n",
+               opt.foods.size(), all["wall_s"].get<double>(), dir.c_str());
+  if (opt.plots) {
+    const std::string cmd = apps::plot_command("plot_results.py", "'" + dir + "'");
+    if (std::system(cmd.c_str()) != 0) {
+      std::fprintf(stderr,
+                   "robocut-eval: warning: drawing the figures failed (needs "
+                   "python3-matplotlib: apt-get install python3-matplotlib; or set "
+                   "ROBOCUT_PYTHON); the data is in %s, draw later with tools/plot_results.py "
+                   "%s\n",
+                   dir.c_str(), dir.c_str());
+    }
+  }
+  return all;
+}
+
+// The evaluation repeated at each of opt.seeds, each into opt.out/seed-S/ (the files of one
+// evaluation), and what the paper's claims come to over the seeds: seeds.json and seeds.md in
+// opt.out. Returns what seeds.json holds.
+json run_seeds(const Options& opt, const std::string& command, const Inputs& in) {
+  std::filesystem::create_directories(opt.out);
+  json sj;
+  sj["format"] = "robocut-eval-seeds/1";
+  sj["command"] = command;
+  sj["version"] = version_string();
+  sj["config_digest"] = common::config_digest(in.cfg);
+  sj["seeds"] = json::array();
+  std::string md =
+      "# robocut-eval paper over " + std::to_string(opt.seeds.size()) + " seeds\n\n`" + command +
+      "`\n\nPer seed: foods on which PPO (the better of from scratch and "
+      "pre-trained) has a higher R than the fixed policy (the paper: 9 of 10), each "
+      "method's count, and runs that met the convergence criterion (docs/learning.md). "
+      "Each seed's tables are in seed-S/results.md.\n\n"
+      "| seed | RL above FP | PPO scratch above FP | PPO pre-trained above FP | "
+      "converged from scratch | converged pre-trained | RL not above FP on |\n"
+      "|---|---|---|---|---|---|---|\n";
+  int met = 0;
+  for (std::size_t k = 0; k < opt.seeds.size(); ++k) {
+    Options o = opt;
+    o.seed = opt.seeds[k];
+    o.out = opt.out + "/seed-" + std::to_string(o.seed);
+    std::fprintf(stderr, "robocut-eval: seed %d (%zu of %zu) into %s\n", o.seed, k + 1,
+                 opt.seeds.size(), o.out.c_str());
+    const json r = run_paper(o, command, in);
+    const json& sh = r["shape"];
+    json row = sh;
+    row["seed"] = o.seed;
+    row["dir"] = o.out;
+    sj["seeds"].push_back(row);
+    const int foods = sh["foods"].get<int>(), runs = sh["runs_per_method"].get<int>();
+    const int rl = sh["rl_above_fp_on_r"].get<int>();
+    // The paper's claim, scaled to the foods evaluated: all but one.
+    if (rl >= foods - 1) ++met;
+    std::string missed;
+    for (const auto& f : sh["rl_not_above_fp"]) {
+      missed += (missed.empty() ? "" : ", ") + f.get<std::string>();
+    }
+    const auto of = [](int a, int b) { return std::to_string(a) + " of " + std::to_string(b); };
+    md += "| " + std::to_string(o.seed) + " | " + of(rl, foods) + " | " +
+          of(sh["ppo_scratch_above_fp_on_r"].get<int>(), foods) + " | " +
+          of(sh["ppo_pretrained_above_fp_on_r"].get<int>(), foods) + " | " +
+          of(sh["ppo_scratch_converged_runs"].get<int>(), runs) + " | " +
+          of(sh["ppo_pretrained_converged_runs"].get<int>(), runs) + " | " +
+          (missed.empty() ? "-" : missed) + " |\n";
+  }
+  sj["seeds_with_rl_above_fp_on_all_but_one"] = met;
+  md += "\nRL above FP on all but one of the foods (the paper's 9 of 10) at " +
+        std::to_string(met) + " of " + std::to_string(opt.seeds.size()) + " seeds.\n";
+  common::write_file_atomic(opt.out + "/seeds.json", sj.dump(2) + "\n");
+  common::write_file_atomic(opt.out + "/seeds.md", md);
+  std::fprintf(stderr, "robocut-eval: %zu seeds: %s/seeds.md, seeds.json\n", opt.seeds.size(),
+               opt.out.c_str());
+  return sj;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -395,9 +597,16 @@ int main(int argc, char** argv) {
   paper->add_option("--runs", opt.runs, "Runs per method and food")
       ->check(CLI::Range(1, 50))
       ->capture_default_str();
-  paper->add_option("--seed", opt.seed, "Base seed (0..2^20)")
+  auto* seed_opt = paper->add_option("--seed", opt.seed, "Base seed (0..2^20)")
+                       ->check(CLI::Range(0, 1 << 20))
+                       ->capture_default_str();
+  paper
+      ->add_option("--seeds", opt.seeds,
+                   "Repeat the evaluation at each of these base seeds (comma-separated), each "
+                   "into OUT/seed-S/, with a summary over the seeds in OUT/seeds.md and seeds.json")
+      ->delimiter(',')
       ->check(CLI::Range(0, 1 << 20))
-      ->capture_default_str();
+      ->excludes(seed_opt);
   paper->add_option("--out", opt.out, "Output directory (results.md, results.json, CSVs, img/)")
       ->capture_default_str();
   paper->add_flag("--json", opt.json_out, "Print results.json on stdout too");
@@ -446,9 +655,17 @@ int main(int argc, char** argv) {
   }
   std::string command = "robocut-eval";
   for (int i = 1; i < argc; ++i) command += std::string(" ") + argv[i];
+  {
+    std::vector<int> sorted = opt.seeds;
+    std::sort(sorted.begin(), sorted.end());
+    if (const auto d = std::adjacent_find(sorted.begin(), sorted.end()); d != sorted.end()) {
+      std::fprintf(stderr, "robocut-eval: --seeds names seed %d twice (each writes OUT/seed-%d/)\n",
+                   *d, *d);
+      return apps::kExitUsage;
+    }
+  }
 
   try {
-    const auto t0 = std::chrono::steady_clock::now();
     const auto cfg = common::load_config(lib.config);
     const auto foods = sim::FoodLibrary::load(lib.foods);
     const auto knives = sim::KnifeLibrary::load(lib.knives);
@@ -463,110 +680,13 @@ int main(int argc, char** argv) {
       opt.foods = robocut::apps::paper_foods();
     }
     for (const auto& f : opt.foods) (void)foods.get(f);  // unknown food: an error naming it
-    std::filesystem::create_directories(opt.out);
 
-    Progress pr(false);
-    std::vector<FoodOut> outs(opt.foods.size());
-    std::atomic<std::size_t> next{0};
-    auto worker = [&] {
-      for (std::size_t i = next++; i < opt.foods.size(); i = next++) {
-        try {
-          outs[i] = evaluate_food(opt.foods[i], opt, foods, knives, cfg, kmodel, pr);
-        } catch (const std::exception& e) {
-          outs[i].error = e.what();
-          pr.say(opt.foods[i], std::string("failed: ") + e.what());
-        }
-      }
-    };
-    std::vector<std::thread> pool;
-    const int jobs = std::min<int>(opt.jobs, static_cast<int>(opt.foods.size()));
-    for (int i = 0; i < jobs; ++i) pool.emplace_back(worker);
-    for (auto& t : pool) t.join();
-    for (std::size_t i = 0; i < outs.size(); ++i) {
-      if (!outs[i].error.empty())
-        throw Error("evaluating " + opt.foods[i] + " failed: " + outs[i].error);
-    }
-
+    const Inputs in{cfg, foods, knives, kmodel, human};
     json all;
-    all["format"] = "robocut-eval-paper/1";
-    all["command"] = command;
-    all["version"] = version_string();
-    all["config_digest"] = common::config_digest(cfg);
-    all["runs"] = opt.runs;
-    all["seed"] = opt.seed;
-    all["jobs"] = jobs;
-    all["peak_bound_n"] = opt.peak_bound_n;
-    all["peak_weight"] = opt.peak_weight;
-    all["budget"] = opt.budget;
-    all["max_slices"] = opt.max_slices;
-    all["pretrained_slices"] = opt.pretrained_slices;
-    // The file says what its figures are (robocut-human evaluate --note): the table shows it.
-    all["human_source"] =
-        opt.human.empty() ? json(nullptr)
-                          : json(human.contains("source") && human["source"].is_string() &&
-                                         !human["source"].get<std::string>().empty()
-                                     ? human["source"].get<std::string>() + " (" + opt.human + ")"
-                                     : opt.human);
-    all["foods"] = json::array();
-    std::string curves = "food,method,run,episode,slice,return,entropy\n";
-    std::string slices = "food,method,run,slice,reward,fz_n,vs_cm_s,peak_fz_n\n";
-    std::string trace = "food,method,slice,step,fz_n,vs_cm_s\n";
-    for (auto& o : outs) {
-      const std::string food = o.j["food"];
-      if (!human.is_null() && human["foods"].contains(food)) {
-        o.j["human"] = human["foods"][food];
-        // A rendered or synthetic stand-in says so in every cell it fills.
-        o.j["human"]["example"] = human.value("example", false);
-      }
-      if (const auto* p = paper_row(food)) {
-        json pj;
-        const char* names[] = {"rl", "fp", "human"};
-        for (int i = 0; i < 3; ++i) {
-          pj[names[i]] = {{"r", num(p->r[i])},   {"r_std", num(p->r_sd[i])},
-                          {"ce", num(p->ce[i])}, {"ce_std", num(p->ce_sd[i])},
-                          {"cr", num(p->cr[i])}, {"cr_std", num(p->cr_sd[i])}};
-        }
-        pj["knife"] = p->knife;
-        o.j["paper"] = pj;
-      }
-      all["foods"].push_back(o.j);
-      curves += o.curves_csv;
-      slices += o.slices_csv;
-      trace += o.trace_csv;
-    }
-    all["wall_s"] =
-        std::round(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() *
-                   10) /
-        10;
-    // Shape checks the paper states (docs/results.md discusses them).
-    int rl_best = 0, fp_ce = 0;
-    for (const auto& f : all["foods"]) {
-      const double rl =
-          std::max(f["ppo_scratch"]["r"].get<double>(), f["ppo_pretrained"]["r"].get<double>());
-      if (rl > f["fp"]["r"].get<double>()) ++rl_best;
-      if (f["fp"]["ce"].get<double>() >= 0.9 * f["ppo_scratch"]["ce"].get<double>()) ++fp_ce;
-    }
-    all["shape"] = {{"rl_above_fp_on_r", rl_best},
-                    {"fp_ce_within_10pct_of_rl", fp_ce},
-                    {"foods", all["foods"].size()}};
-    const std::string dir = opt.out;
-    common::write_file_atomic(dir + "/results.json", all.dump(2) + "\n");
-    common::write_file_atomic(dir + "/results.md", results_md(all));
-    common::write_file_atomic(dir + "/curves.csv", curves);
-    common::write_file_atomic(dir + "/slices.csv", slices);
-    common::write_file_atomic(dir + "/setpoints.csv", trace);
-    std::fprintf(stderr, "robocut-eval: %zu foods in %.1f s: %s/results.md, results.json\n",
-                 opt.foods.size(), all["wall_s"].get<double>(), dir.c_str());
-    if (opt.plots) {
-      const std::string cmd = apps::plot_command("plot_results.py", "'" + dir + "'");
-      if (std::system(cmd.c_str()) != 0) {
-        std::fprintf(stderr,
-                     "robocut-eval: warning: drawing the figures failed (needs "
-                     "python3-matplotlib: apt-get install python3-matplotlib; or set "
-                     "ROBOCUT_PYTHON); the data is in %s, draw later with tools/plot_results.py "
-                     "%s\n",
-                     dir.c_str(), dir.c_str());
-      }
+    if (opt.seeds.empty()) {
+      all = run_paper(opt, command, in);
+    } else {
+      all = run_seeds(opt, command, in);
     }
     if (opt.json_out) std::cout << all.dump(2) << "\n";
     return kExitOk;

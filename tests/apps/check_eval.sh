@@ -1,7 +1,8 @@
 #!/bin/bash
 # robocut-eval paper on two foods (one per knife), one run each, short budgets: the files it
 # writes, the methods in its JSON, the human column (absent: "not measured"; a file: its
-# numbers; a bad file: refused with the key named), an unknown food refused.
+# numbers; a bad file: refused with the key named), an unknown food refused, --seeds (one
+# evaluation per seed and a summary over them).
 # usage: check_eval.sh BIN_DIR WORK_DIR
 set -u
 bin=$1
@@ -69,4 +70,44 @@ grep -q "key 'format'" "$work/c.log" || fail "a bad human file: $(cat "$work/c.l
 rc=$?
 [ $rc -eq 64 ] || fail "an unknown food: exit $rc, expected 64 (the command line)"
 grep -q "durian" "$work/d.log" || fail "an unknown food is not named: $(cat "$work/d.log")"
+# --seeds: one evaluation per seed into seed-S/, the same as a single run at that seed (but for
+# wall times), and a summary whose counts are those of each seed's results.json.
+"$bin/robocut-eval" paper --only tofu "${small[@]}" --seeds 1,2 --out "$work/s" 2> "$work/s.log" ||
+  fail "--seeds: $(tail -3 "$work/s.log")"
+"$bin/robocut-eval" paper --only tofu "${small[@]}" --seed 2 --out "$work/s2" 2> /dev/null ||
+  fail "--seed 2 failed"
+python3 - "$work/s" "$work/s2" <<'PY' || fail "--seeds: the summary or a seed's results are wrong"
+import json, sys
+def strip(x):
+    if isinstance(x, dict):
+        return {k: strip(v) for k, v in x.items() if k != "wall_s"}
+    if isinstance(x, list):
+        return [strip(v) for v in x]
+    return x
+d, single = sys.argv[1], sys.argv[2]
+sj = json.load(open(d + "/seeds.json"))
+assert sj["format"] == "robocut-eval-seeds/1", sj["format"]
+assert [r["seed"] for r in sj["seeds"]] == [1, 2], sj["seeds"]
+met = 0
+for r in sj["seeds"]:
+    res = json.load(open("%s/seed-%d/results.json" % (d, r["seed"])))
+    assert res["seed"] == r["seed"]
+    sh = res["shape"]
+    for k in ("rl_above_fp_on_r", "ppo_scratch_converged_runs", "ppo_pretrained_converged_runs"):
+        assert r[k] == sh[k], (r["seed"], k, r[k], sh[k])
+    foods = res["foods"]
+    above = sum(max(f["ppo_scratch"]["r"], f["ppo_pretrained"]["r"]) > f["fp"]["r"] for f in foods)
+    assert above == sh["rl_above_fp_on_r"], (above, sh)
+    assert sh["ppo_scratch_converged_runs"] == sum(f["ppo_scratch"]["converged_runs"] for f in foods)
+    met += above >= len(foods) - 1
+assert sj["seeds_with_rl_above_fp_on_all_but_one"] == met
+a = json.load(open(d + "/seed-2/results.json"))["foods"]
+b = json.load(open(single + "/results.json"))["foods"]
+assert strip(a) == strip(b), "seed-2 of --seeds differs from --seed 2"
+md = open(d + "/seeds.md").read()
+assert "| 1 | " in md and "| 2 | " in md, md
+PY
+rc=0; "$bin/robocut-eval" paper --only tofu "${small[@]}" --seeds 1,1 --out "$work/dup" 2> "$work/dup.log" || rc=$?
+[ $rc -eq 64 ] && grep -q "seed 1 twice" "$work/dup.log" && [ ! -e "$work/dup" ] ||
+  fail "--seeds 1,1: exit $rc: $(cat "$work/dup.log")"
 echo "robocut-eval checks passed"
