@@ -219,6 +219,16 @@ add_test(NAME robocut_eval_paper_writes_the_table_and_refuses_bad_input
 set_tests_properties(robocut_eval_paper_writes_the_table_and_refuses_bad_input PROPERTIES
   LABELS unit PASS_REGULAR_EXPRESSION "robocut-eval checks passed")
 
+# tools/ppo-study.sh, the learner's convergence study of docs/learning.md, on a small grid: every
+# run, both tables and the convergence counts (2 foods x 2 seeds: 4 runs each).
+add_test(NAME ppo_study_runs_the_convergence_study_and_prints_its_tables
+  COMMAND bash ${PROJECT_SOURCE_DIR}/tools/ppo-study.sh --out ${CMAKE_CURRENT_BINARY_DIR}/ppo_study
+          --foods tofu,potato --seeds 2 --scratch-slices 4 --fine-slices 3 --sweep-seeds 1 --jobs 2
+          --bin ${CMAKE_RUNTIME_OUTPUT_DIRECTORY})
+set_tests_properties(ppo_study_runs_the_convergence_study_and_prints_its_tables PROPERTIES
+  LABELS unit ENVIRONMENT "ROBOCUT_FIRMWARE_DIR=${PROJECT_SOURCE_DIR}/firmware_cfg"
+  PASS_REGULAR_EXPRESSION "From scratch, 4 slices, seeds 1-2:.*[|] tofu [|].*[|] potato [|].*converged at slice 3 or earlier [(]stable from slice 1[)]: [0-4] of 4 runs.*Fine-tuned from the shipped pre-trained models, 3 slices.*[|] tofu [|].*[|] potato [|].*converged at slice 15 or earlier [(]stable from slice 13[)]: [0-4] of 4 runs")
+
 # The offline tools' one exit-code table (src/apps/exit_codes.hpp, docs/operations.md).
 add_test(NAME offline_tools_exit_with_the_documented_code_for_each_kind_of_failure
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/apps/check_exit_codes.sh ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}

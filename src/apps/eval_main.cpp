@@ -609,7 +609,8 @@ int main(int argc, char** argv) {
       ->excludes(seed_opt);
   paper->add_option("--out", opt.out, "Output directory (results.md, results.json, CSVs, img/)")
       ->capture_default_str();
-  paper->add_flag("--json", opt.json_out, "Print results.json on stdout too");
+  paper->add_flag("--json", opt.json_out,
+                  "Print results.json (with --seeds: seeds.json) on stdout too");
   paper->add_option("--only", opt.foods, "Foods to evaluate (default: the paper's ten)")
       ->delimiter(',');
   paper->add_option("--max-slices", opt.max_slices, "PPO from scratch: slices per run")
