@@ -227,7 +227,7 @@ add_test(NAME ppo_study_runs_the_convergence_study_and_prints_its_tables
           --bin ${CMAKE_RUNTIME_OUTPUT_DIRECTORY})
 set_tests_properties(ppo_study_runs_the_convergence_study_and_prints_its_tables PROPERTIES
   LABELS unit ENVIRONMENT "ROBOCUT_FIRMWARE_DIR=${PROJECT_SOURCE_DIR}/firmware_cfg"
-  PASS_REGULAR_EXPRESSION "From scratch, 4 slices, seeds 1-2:.*[|] tofu [|].*[|] potato [|].*converged at slice 3 or earlier [(]stable from slice 1[)]: [0-4] of 4 runs.*Fine-tuned from the shipped pre-trained models, 3 slices.*[|] tofu [|].*[|] potato [|].*converged at slice 15 or earlier [(]stable from slice 13[)]: [0-4] of 4 runs")
+  PASS_REGULAR_EXPRESSION "From scratch, 4 slices, seeds 1-2:.*[|] tofu [|].*[|] potato [|].*converged at slice 3 or earlier [(]stable from slice 1[)]: [0-4] of 4 runs.*Fine-tuned from the shipped pre-trained models, 3 slices.*[|] tofu [|].*[|] potato [|].*converged at slice 15 or earlier [(]stable from slice 13[)]: [0-4] of 4 runs.*Constant set-point sweeps, 1 samples per cell:.*[|] tofu [|] fruit [|].*[|] potato [|] serrated [|]")
 
 # The offline tools' one exit-code table (src/apps/exit_codes.hpp, docs/operations.md).
 add_test(NAME offline_tools_exit_with_the_documented_code_for_each_kind_of_failure

@@ -4,7 +4,8 @@
 #      the best cell's, what the runs are compared with;
 #   2. PPO from scratch on the paper's ten foods, each with the paper's knife, seeds 1..N;
 #   3. PPO fine-tuned from the shipped pre-trained models on the other foods of each knife;
-#   4. the tables and convergence counts of tools/ppo_study.py for 2 and 3.
+#   4. the tables and convergence counts of tools/ppo_study.py for 2 and 3, and the sweeps' own
+#      table (tools/sweep_table.py, docs/metrics.md).
 # Every run goes through robocut-learn train (the daemon's control step in lockstep). Progress
 # on stderr; the JSON of every run stays in OUT for other analyses.
 set -euo pipefail
@@ -21,7 +22,7 @@ usage: tools/ppo-study.sh [--out DIR] [--seeds N] [--scratch-slices S] [--fine-s
   --foods LIST         comma-separated subset of the paper's ten foods (default all ten)
   --jobs J             runs in parallel (default: the number of CPUs)
   --bin DIR            where robocut-learn and robocut-sim are (default build/bin)
-Writes OUT/scratch.md and OUT/fine.md (tables and counts) and prints both.
+Writes OUT/scratch.md, OUT/fine.md (tables and counts) and OUT/sweeps.md, and prints them.
 Exit codes: 0 done, 1 a run failed (named), 64 usage.
 EOF
 }
@@ -112,6 +113,17 @@ py=/usr/bin/python3
   echo
   "$py" "$here/tools/ppo_study.py" --runs "$out/fine" --sweeps "$out/sweeps" "${food_list[@]}"
 } > "$out/fine.md"
+# The sweeps' own table (docs/metrics.md): best cell against the fixed policy, R's spread along
+# each set-point, the fixed policy's CR against the paper's.
+sweep_files=()
+for f in "${food_list[@]}"; do sweep_files+=("$out/sweeps/$f.json"); done
+{
+  echo "Constant set-point sweeps, $sweep_seeds samples per cell:"
+  echo
+  "$py" "$here/tools/sweep_table.py" "${sweep_files[@]}"
+} > "$out/sweeps.md"
 cat "$out/scratch.md"
 echo
 cat "$out/fine.md"
+echo
+cat "$out/sweeps.md"
