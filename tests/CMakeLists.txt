@@ -18,6 +18,7 @@ endfunction()
 
 robocut_test(common_test
   SOURCES common/config_test.cpp common/fault_test.cpp common/clock_test.cpp common/random_test.cpp
+          common/files_test.cpp
   DEPS robocut::common)
 
 robocut_test(rt_test

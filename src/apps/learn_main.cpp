@@ -6,8 +6,8 @@
 #include <unistd.h>
 
 #include <cstdio>
-#include <fstream>
 #include <iostream>
+#include <sstream>
 #include <vector>
 
 #include "exit_codes.hpp"
@@ -50,9 +50,10 @@ json slice_json(const learn::SliceMetrics& m, double entropy) {
       {"entropy", entropy}};
 }
 
+// Built whole, then written atomically: a full disk is reported, not left as a short file (the
+// ofstream it replaced could lose its last buffer on close without a word).
 void write_curve(const std::string& path, const eval::TrainResult& r) {
-  std::ofstream f(path);
-  if (!f) throw IoError("cannot write the learning curve " + path);
+  std::ostringstream f;
   f << "slice,episode,steps,return,entropy,terminal,updated,epochs,kl_stop,approx_kl,"
        "policy_loss,value_loss,update_entropy,explained_variance,lr,update_ms,next_fz_n,"
        "next_vs_cm_s,stale_kl,max_weight,gradient_steps\n";
@@ -65,7 +66,7 @@ void write_curve(const std::string& path, const eval::TrainResult& r) {
       << u.update_ms << ',' << e.next_fz_n << ',' << e.next_vs_cm_s << ',' << u.stale_kl << ','
       << u.max_weight << ',' << u.gradient_steps << '\n';
   }
-  if (!f) throw IoError("writing the learning curve " + path + " failed");
+  common::write_file_atomic(path, f.str());
 }
 
 struct PretrainOptions {
