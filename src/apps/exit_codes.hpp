@@ -1,8 +1,8 @@
 // Exit codes of the offline tools (robocut-sim, robocut-knife, robocut-learn, robocut-eval,
 // robocut-replay, robocut-human, robocut-ft-calib, robocut-jitter): one table, from sysexits(3)
 // where one fits, so a script can tell a typo from a corrupt file from a full disk.
-// robocutd and robocutctl keep their own tables (docs/operations.md): a systemd unit and the
-// daemon's clients depend on those.
+// robocutd and robocutctl keep their own tables (docs/operations.md): the daemon's clients and
+// scripts around the service depend on those.
 #pragma once
 
 #include <CLI/CLI.hpp>

@@ -31,20 +31,28 @@ std::string fnv1a64_hex(std::string_view data) {
 
 namespace {
 
-// Write `content` to an existing device or FIFO through open(2): what `--out /dev/null` means.
-void write_in_place(const std::string& path, std::string_view content) {
-  const int fd = ::open(path.c_str(), O_WRONLY | O_CLOEXEC);
-  if (fd < 0) throw IoError("cannot open '" + path + "' for writing: " + errno_text(errno));
+// All of `content` to `fd`, through short writes and EINTR; false with errno set on an error.
+bool write_all(int fd, std::string_view content) noexcept {
   std::size_t off = 0;
   while (off < content.size()) {
     const ssize_t n = ::write(fd, content.data() + off, content.size() - off);
     if (n < 0) {
       if (errno == EINTR) continue;
-      const int e = errno;
-      ::close(fd);
-      throw IoError("writing '" + path + "': " + errno_text(e));
+      return false;
     }
     off += static_cast<std::size_t>(n);
+  }
+  return true;
+}
+
+// Write `content` to an existing device or FIFO through open(2): what `--out /dev/null` means.
+void write_in_place(const std::string& path, std::string_view content) {
+  const int fd = ::open(path.c_str(), O_WRONLY | O_CLOEXEC);
+  if (fd < 0) throw IoError("cannot open '" + path + "' for writing: " + errno_text(errno));
+  if (!write_all(fd, content)) {
+    const int e = errno;
+    ::close(fd);
+    throw IoError("writing '" + path + "': " + errno_text(e));
   }
   if (::close(fd) != 0) throw IoError("closing '" + path + "': " + errno_text(errno));
 }
@@ -98,15 +106,7 @@ void write_file_atomic(const std::string& path, std::string_view content) {
     ::unlink(tmpl.c_str());
     throw IoError(std::string(what) + " '" + tmpl + "' for '" + path + "': " + errno_text(e));
   };
-  std::size_t off = 0;
-  while (off < content.size()) {
-    const ssize_t n = ::write(fd, content.data() + off, content.size() - off);
-    if (n < 0) {
-      if (errno == EINTR) continue;
-      fail("writing");
-    }
-    off += static_cast<std::size_t>(n);
-  }
+  if (!write_all(fd, content)) fail("writing");
   if (::fchmod(fd, 0644) != 0) fail("setting the mode of");
   if (::fsync(fd) != 0) fail("syncing");
   if (::close(fd) != 0) {
