@@ -89,7 +89,7 @@ robocut_test(control_test SOURCES control/cutting_controller_test.cpp control/sa
 
 robocut_test(sim_test
   SOURCES sim/cutting_model_test.cpp sim/library_test.cpp sim/plant_test.cpp
-          sim/program_model_test.cpp sim/sim_robot_test.cpp
+          sim/program_model_test.cpp sim/sim_robot_test.cpp sim/stream_timeline_test.cpp
   DEPS robocut::sim)
 robocut_test(sim_behaviour_test SOURCES sim/behaviour_test.cpp DEPS robocut::sim)
 robocut_test(fit_test SOURCES sim/fit_test.cpp DEPS robocut::fit robocut::sim)

@@ -164,8 +164,11 @@ void Daemon::Impl::connect_sensor() {
   const double want = cfg.sensor.transport == "can"    ? cfg.sensor.can.rate_hz
                       : cfg.sensor.transport == "file" ? sensor->rate_hz()
                                                        : cfg.sensor.netft.rate_hz;
+  // The second estimate of one stream: a stream requested again (a silence) starts its count
+  // anew (FtStats::rate_estimates). One snapshot decides and gives the rate.
   const auto t0 = clock.now_ns();
-  while (sensor->stats().rate_estimates < 2 || sensor->stats().rate_hz <= 0) {
+  ft::FtStats rated = sensor->stats();
+  for (; rated.rate_estimates < 2 || rated.rate_hz <= 0; rated = sensor->stats()) {
     if (clock.now_ns() - t0 > 4 * common::kNsPerS) {
       throw IoError("the F/T sensor (" + cfg.sensor.transport +
                     ") started but no sample rate could be measured within 4 s: it streams "
@@ -173,7 +176,7 @@ void Daemon::Impl::connect_sensor() {
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
-  const double got = sensor->stats().rate_hz;
+  const double got = rated.rate_hz;
   if (std::abs(got - want) > cfg.sensor.rate_tolerance * want) {
     throw ConfigError(fmt::format(
         "the F/T sensor streams at {:.0f} Hz, the configuration says {:.0f} Hz (sensor.{}.rate_hz; "

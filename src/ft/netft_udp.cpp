@@ -162,7 +162,10 @@ void NetFtUdpSource::run() {
         stream_n = 0;
         if (rt_send_start()) bump(start_requests_);
       }
+      // A new stream, measured anew: its first estimate is again the quarter-second one, and
+      // a reader waiting for the second (a whole second of one stream) waits for it again.
       rate_hz_.store(0.0, std::memory_order_relaxed);
+      rate_estimates_.store(0, std::memory_order_release);
       rate.reset(clock.now_ns());
       continue;
     }
@@ -244,8 +247,10 @@ FtStats NetFtUdpSource::stats() const {
   s.out_of_window = out_of_window_.load();
   s.resyncs = resyncs_.load();
   s.start_requests = start_requests_.load();
-  s.rate_hz = rate_hz_.load();
+  // The count first: the rate read after it is at least the estimate counted (or a new
+  // stream's 0).
   s.rate_estimates = rate_estimates_.load(std::memory_order_acquire);
+  s.rate_hz = rate_hz_.load(std::memory_order_relaxed);
   s.unoriented = cond_.unoriented();
   s.tares = cond_.tares();
   s.receive_buffer_bytes = rcvbuf_.load();

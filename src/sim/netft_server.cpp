@@ -20,6 +20,7 @@
 #include "robocut/ft/rdt.hpp"
 #include "robocut/rt/periodic_timer.hpp"
 #include "robocut/rt/rt_thread.hpp"
+#include "robocut/sim/stream_timeline.hpp"
 
 namespace robocut::sim {
 
@@ -139,8 +140,12 @@ void NetFtServer::run() {
     realtime_.store(rt::configure_current_thread(spec).fifo ? 1 : 0);
   }
   common::MonotonicClock clock;
-  rt::PeriodicTimer timer(clock, static_cast<common::TimeNs>(1e9 / opt_.rate_hz));
-  timer.start();
+  const auto period = static_cast<common::TimeNs>(1e9 / opt_.rate_hz);
+  rt::PeriodicTimer timer(clock, period);
+  const common::TimeNs grid0 = clock.now_ns();
+  timer.start(grid0);
+  // The sensor's own clock; it makes up for 100 ms of this thread's oversleeping.
+  StreamTimeline timeline(grid0, period, 100);
   common::Rng rng(opt_.seed);
 
   bool streaming = false;
@@ -160,7 +165,6 @@ void NetFtServer::run() {
     sockaddr_in to;
   };
   std::deque<Pending> pending;
-  std::uint32_t missed = 0;  // periods the last wait overslept
   auto bump = [](std::atomic<std::uint64_t>& c, std::uint64_t by = 1) {
     c.fetch_add(by, std::memory_order_relaxed);
   };
@@ -200,10 +204,8 @@ void NetFtServer::run() {
           rdt_seq = 0;  // the first record of each request is 1
           stream_t0 = clock.now_ns();
           // A stream begins when its request is served: the periods this thread overslept
-          // before it are not owed to it (they were owed to no one; sending them would start
-          // the stream with a burst no sensor sends, and a receiver measuring the rate from
-          // its request would see it too fast).
-          missed = 0;
+          // before it, reported or not yet, are not owed to it (stream_timeline.hpp).
+          timeline.start(stream_t0);
           batch.clear();
           break;
         case rdt::kSetSoftwareBias:
@@ -234,16 +236,23 @@ void NetFtServer::run() {
     // The sensor's own clock does not stop when this host stalls: the records of the periods the
     // thread overslept were produced on time and go out now, late, as the receiving host would
     // see them after a stall of its own (capped at 100 ms of them; beyond, a sequence gap).
-    std::uint32_t owed = 1 + std::min<std::uint32_t>(missed, 100);
-    if (missed > 100 && streaming) {
-      // A counted stream still ends with its last record: the sensor sends it after the gap.
-      std::uint32_t skip = missed - 100;
-      if (remaining != 0)
-        skip = std::min(skip, remaining > rdt_seq + 1 ? remaining - rdt_seq - 1 : 0U);
-      rdt_seq += skip;
-      skipped_.fetch_add(skip, std::memory_order_relaxed);
+    const bool producing = streaming && have_client && !silenced;
+    std::uint32_t owed = 0;
+    if (producing) {
+      const StreamTimeline::Due due = timeline.due(now);
+      owed = due.send;
+      if (due.skip > 0) {
+        // A counted stream still ends with its last record: the sensor sends it after the gap.
+        std::uint32_t skip = due.skip;
+        if (remaining != 0)
+          skip = std::min(skip, remaining > rdt_seq + 1 ? remaining - rdt_seq - 1 : 0U);
+        rdt_seq += skip;
+        skipped_.fetch_add(skip, std::memory_order_relaxed);
+      }
+    } else {
+      timeline.hold(now);
     }
-    for (; owed > 0 && streaming && have_client && !silenced; --owed) {
+    for (; owed > 0 && streaming; --owed) {
       rdt::Record r;
       r.rdt_sequence = ++rdt_seq;
       if (!opt_.stuck) {
@@ -285,7 +294,7 @@ void NetFtServer::run() {
       }
       if (last_one) streaming = false;
     }
-    missed = timer.rt_wait_next().missed;
+    (void)timer.rt_wait_next();
   }
 }
 

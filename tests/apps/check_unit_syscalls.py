@@ -81,6 +81,9 @@ def main():
     for key in ("control_script", "knife_model", "fruit_policy", "serrated_policy"):
         cfg = re.sub(rf'^{key} = "', f'{key} = "{fw}/', cfg, flags=re.M)
     cfg = re.sub(r"^(sensor|robot)_max_age_ms = 20.0 ", r"\1_max_age_ms = 200.0 ", cfg, flags=re.M)
+    cfg, n = re.subn(r"^read_timeout_ms = 50.0 ", "read_timeout_ms = 500.0", cfg, flags=re.M)
+    if n != 1:
+        fail("robocut.toml has no 'read_timeout_ms = 50.0' line to widen (the test's pattern)")
     cfg = re.sub(r"^model_dir = .*$", f'model_dir = "{work}/models"', cfg, flags=re.M)
     with open(os.path.join(work, "robocut.toml"), "w") as f:
         f.write(cfg)
@@ -120,9 +123,9 @@ def main():
 
         for args in (("home",), ("cut", "--slices", "1"), ("status",)):
             rc, out = ctl(*args)
-            # A data-age fault under strace is a result too (its path makes system calls); an
-            # unreachable daemon is not.
-            if rc not in (0, 1):
+            # A fault under strace (data age, the robot link's deadline on a loaded machine) is a
+            # result too: its path makes system calls. An unreachable daemon is not.
+            if rc not in (0, 1, 3):
                 fail(f"robocutctl {' '.join(args)} exited {rc}: {out}")
         rc, out = ctl("shutdown")
         if rc != 0:

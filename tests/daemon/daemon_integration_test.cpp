@@ -791,9 +791,13 @@ TEST(Daemon, TelemetryStreamsTheStatusAsJsonDatagramsThatDecode) {
   }
   EXPECT_GT(got.back()["tick"].get<std::uint64_t>(), got.front()["tick"].get<std::uint64_t>());
   ApiClient c(d.socket());
-  const json t = c.request({{"cmd", "status"}})["result"]["telemetry"];
+  // The count follows each send: the 20th datagram can be here before it is counted.
+  json t;
+  ASSERT_TRUE(wait_until([&] {
+    t = c.request({{"cmd", "status"}})["result"]["telemetry"];
+    return t["sent"].get<std::uint64_t>() >= 20U;
+  })) << t.dump();
   EXPECT_TRUE(t["enabled"].get<bool>());
-  EXPECT_GE(t["sent"].get<std::uint64_t>(), 20U);
   EXPECT_EQ(t["target"], "127.0.0.1:" + std::to_string(port));
 }
 

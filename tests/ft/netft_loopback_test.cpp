@@ -221,6 +221,37 @@ TEST(NetFtSource, AStreamRequestedAgainAndAnsweredLateIsMeasuredAtTheRateItStrea
   EXPECT_DOUBLE_EQ(src.stats().rate_hz, 1000.0);
 }
 
+TEST(NetFtSource, AStreamRequestedAgainIsRatedAnewSoItsSecondEstimateIsAWholeSecondOfIt) {
+  // robocutd takes the second estimate as the stream's rate. It counted the estimates of every
+  // stream: after a silence the new stream's first, quarter-second estimate was taken, and a
+  // burst in it (a sensor host that stalled) read 1,400 Hz for 1 kHz.
+  FakeSensor sensor;
+  ft::NetFtOptions o;
+  o.port = sensor.port;
+  o.receive_timeout_ms = 100;
+  common::VirtualClock clock(common::kNsPerS);
+  o.clock = &clock;
+  ft::NetFtUdpSource src(o);
+  std::thread starter([&] { src.start(); });
+  std::uint8_t req[64];
+  std::size_t n = 0;
+  ASSERT_TRUE(sensor.receive(req, n));
+  sensor.send_record(1, 0, -1'000'000);
+  starter.join();
+  sensor.stream_lockstep_until_rated(src, clock, 1, 2);
+  ASSERT_GE(src.stats().rate_estimates, 2U);
+  // Silence: the source asks again, and the new stream has no estimate yet.
+  bool asked = false;
+  while (!asked && sensor.receive(req, n)) asked = req[3] == 0x02;
+  ASSERT_TRUE(asked);
+  ASSERT_TRUE(wait_until([&] { return src.stats().rate_estimates == 0; }));
+  EXPECT_EQ(src.stats().rate_hz, 0.0);
+  sensor.stream_lockstep_until_rated(src, clock, 0, 2);
+  const auto st = src.stats();
+  EXPECT_GE(st.rate_estimates, 2U);
+  EXPECT_DOUBLE_EQ(st.rate_hz, 1000.0);
+}
+
 // A backlog read at once (the receive thread started late or was held up) is not counted into
 // the rate: RateWindow.ABacklogReadAtOnceIsNotCountedIntoTheStreamsRate and
 // RateWindow.AWindowEndsOnlyAtAReadWithNothingQueuedBehindIt (tests/ft/rate_window_test.cpp),
@@ -276,26 +307,41 @@ struct Synthetic {
 };
 }  // namespace
 
-TEST(NetFtLoopback, StreamsTenSecondsAtOneKilohertzWithoutLoss) {
+TEST(NetFtLoopback, StreamsTenSecondsAtOneKilohertzAndEveryRecordSentArrives) {
   Synthetic syn;
   sim::NetFtServerOptions so;
   so.rate_hz = 1000;
+  // SCHED_FIFO, as in AccountsExactlyForInjectedLoss: a real sensor's clock never stalls. A
+  // server thread still held off the CPU for more than the 100 ms it makes up for skips the
+  // records of the stall (`skipped`), and then only those are lost (ctest -j2 beside two busy
+  // loops lost 107 of 10,000 so, and once the source asked again after a silence).
+  so.rt_priority = 80;
   sim::NetFtServer server(so, [&](std::int32_t c[6]) { syn(c); });
   server.start();
   ft::NetFtOptions o;
   o.port = server.port();
   o.sample_count = 10000;  // 10 s at 1 kHz
   o.realtime_thread = true;
+  o.receive_timeout_ms = 5000;  // a stall of the server is not a silence here
   ft::NetFtUdpSource src(o);
   src.start();
-  ASSERT_TRUE(wait_until([&] { return src.stats().received >= 10000; }, 120));
+  ASSERT_TRUE(wait_until(
+      [&] {
+        const auto ss = server.stats();
+        // A record is counted before its datagram is sent, the datagram after.
+        return ss.records_sent + ss.skipped >= 10000 && ss.datagrams_sent == ss.records_sent &&
+               src.stats().received >= ss.datagrams_sent;
+      },
+      120));
   const auto s = src.stats();
-  EXPECT_EQ(s.received, 10000U);
-  EXPECT_EQ(s.lost, 0U);
+  const auto ss = server.stats();
+  EXPECT_EQ(ss.records_sent + ss.skipped, 10000U);
+  EXPECT_EQ(s.received, ss.records_sent);
+  EXPECT_EQ(s.lost, ss.skipped);
   EXPECT_EQ(s.duplicated, 0U);
   EXPECT_EQ(s.reordered, 0U);
   EXPECT_EQ(s.malformed, 0U);
-  EXPECT_EQ(server.stats().records_sent, 10000U);
+  EXPECT_EQ(s.start_requests, 0U) << "one stream";
   ft::FtSample last;
   ASSERT_TRUE(src.rt_latest(last));
   EXPECT_EQ(last.sequence, 10000U);
@@ -316,6 +362,9 @@ TEST(NetFtLoopback, AccountsExactlyForInjectedLoss) {
   ft::NetFtOptions o;
   o.port = server.port();
   o.realtime_thread = true;
+  // A stall of the server beyond the source's silence time-out would make the source ask again
+  // (a new stream, another test: ASilentStreamIsRequestedAgain...); it is not a silence here.
+  o.receive_timeout_ms = 5000;
   constexpr std::uint64_t kCount = 7001;  // the last record, 7001, is never skipped
   o.sample_count = kCount;
   ft::NetFtUdpSource src(o);
@@ -354,6 +403,7 @@ TEST(NetFtLoopback, BufferedModeCarriesSeveralRecordsPerDatagram) {
   sim::NetFtServerOptions so;
   so.rate_hz = 2000;
   so.buffered_records = 8;
+  so.rt_priority = 80;  // as in AccountsExactlyForInjectedLoss
   sim::NetFtServer server(so, [&](std::int32_t c[6]) { syn(c); });
   server.start();
   ft::NetFtOptions o;
@@ -364,9 +414,22 @@ TEST(NetFtLoopback, BufferedModeCarriesSeveralRecordsPerDatagram) {
   o.receive_timeout_ms = 5000;
   ft::NetFtUdpSource src(o);
   src.start();
-  ASSERT_TRUE(wait_until([&] { return src.stats().received >= 800; }, 60));
-  EXPECT_EQ(src.stats().lost, 0U);
-  EXPECT_EQ(server.stats().datagrams_sent, 100U);
+  // Every record produced (or skipped: a server stall beyond the 50 ms it makes up for at 2 kHz)
+  // and every datagram sent has arrived.
+  ASSERT_TRUE(wait_until(
+      [&] {
+        const auto ss = server.stats();
+        return ss.records_sent + ss.skipped >= 800 && src.stats().received >= ss.records_sent;
+      },
+      60));
+  const auto s = src.stats();
+  const auto ss = server.stats();
+  EXPECT_EQ(ss.records_sent + ss.skipped, 800U);
+  EXPECT_EQ(s.received, ss.records_sent);
+  EXPECT_EQ(s.lost, ss.skipped);
+  // Eight records to a datagram, the last one whatever is left (100 when nothing was skipped).
+  EXPECT_EQ(ss.datagrams_sent, (ss.records_sent + 7) / 8);
+  EXPECT_EQ(s.start_requests, 0U) << "one stream";
 }
 
 TEST(NetFtLoopback, AFiniteRequestThatDeliveredItsCountIsNotRequestedAgain) {

@@ -32,11 +32,12 @@ struct Cell {
   sim::Plant plant{test::foods(), test::knives(), sim::PlantConfig{}, 1};
   sim::SimRobot robot{plant};
   std::unique_ptr<sim::RtdeServer> server;
-  explicit Cell(int port = 0) {
+  explicit Cell(int port = 0, int rt_priority = 0) {
     plant.load_food("cucumber", 1, false);
     plant.place_edge_above_food(0.05);
     sim::RtdeServerOptions o;
     o.port = port;
+    o.rt_priority = rt_priority;
     server = std::make_unique<sim::RtdeServer>(o, robot);
     server->start();
   }
@@ -104,8 +105,15 @@ TEST(RtdeLoopback, HandshakeNegotiatesVersionTwoAndAssignsRecipes) {
 }
 
 TEST(RtdeLoopback, FiveHundredHertzForTenSecondsWithoutALostPackage) {
-  Cell cell;
-  ur::RtdeClient c(cell.client_options());
+  // The controller's cycle is hard real time: SCHED_FIFO here. A thread held off the CPU longer
+  // than the client's 50 ms read deadline still happens on a loaded 2-core VM (ctest -j2 beside
+  // two busy loops: the client faulted, closed the link and the count stopped); the deadline has
+  // its own test (ReadDeadlineExpiresWhenTheControllerStopsSending), so it is wide here.
+  Cell cell(0, 80);
+  auto o = cell.client_options();
+  o.realtime_thread = true;
+  o.read_timeout_ms = 5000;
+  ur::RtdeClient c(o);
   c.connect();
   ASSERT_TRUE(wait_until([&] { return c.stats().packages >= 5000; }, 120));
   const auto st = c.stats();

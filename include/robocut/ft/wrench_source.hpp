@@ -77,7 +77,9 @@ struct FtStats {
   int receive_buffer_bytes = 0;      ///< Net F/T: the socket receive buffer the kernel granted
   double rate_hz = 0;  ///< measured sample rate (the first estimate after 0.25 s of data, then
                        ///< over each second; 0 while nothing arrives)
-  std::uint64_t rate_estimates = 0;  ///< estimates made (the second is the first over 1 s)
+  /// Estimates made of the current stream (Net F/T: since the last start request; the second is
+  /// the first over a whole second of it).
+  std::uint64_t rate_estimates = 0;
 };
 
 class WrenchSource {
