@@ -166,13 +166,21 @@ void Daemon::Impl::connect_sensor() {
                                                        : cfg.sensor.netft.rate_hz;
   // The second estimate of one stream: a stream requested again (a silence) starts its count
   // anew (FtStats::rate_estimates). One snapshot decides and gives the rate.
+  // That needs 1.25 s of stream without a silence; 10 s allow for a few silences (a simulated
+  // sensor on a loaded 2-core machine was silent twice in 4 s while two daemons started).
   const auto t0 = clock.now_ns();
+  const std::uint64_t asked0 = sensor->stats().start_requests;
   ft::FtStats rated = sensor->stats();
   for (; rated.rate_estimates < 2 || rated.rate_hz <= 0; rated = sensor->stats()) {
-    if (clock.now_ns() - t0 > 4 * common::kNsPerS) {
-      throw IoError("the F/T sensor (" + cfg.sensor.transport +
-                    ") started but no sample rate could be measured within 4 s: it streams "
-                    "nothing, or intermittently (check the sensor and the network)");
+    if (clock.now_ns() - t0 > 10 * common::kNsPerS) {
+      const std::uint64_t asked = rated.start_requests - asked0;
+      throw IoError(fmt::format(
+          "the F/T sensor ({}) started but no sample rate could be measured within 10 s (1.25 s "
+          "of stream without a silence is needed; {}): it streams nothing, or intermittently "
+          "(check the sensor, its cable and the network)",
+          cfg.sensor.transport,
+          asked > 0 ? fmt::format("the stream went silent and was requested again {} times", asked)
+                    : std::string("no silence was seen")));
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
