@@ -14,6 +14,8 @@
 #include <cmath>
 #include <ctime>
 #include <functional>
+#include <memory>
+#include <stdexcept>
 #include <thread>
 
 #include "robocut/common/clock.hpp"
@@ -194,60 +196,65 @@ TEST(NetFtSource, ASilentStreamIsRequestedAgainAndARestartForgetsItsSequence) {
   ASSERT_TRUE(wait_until([&] { return src.stats().start_requests > before; }));
 }
 
-TEST(NetFtSource, AStreamRequestedAgainAndAnsweredLateIsMeasuredAtTheRateItStreams) {
+namespace {
+/// A source on a virtual clock (100 ms silence time-out), started against the fake sensor,
+/// which answered the start request with records 1..`first`.
+struct ClockedSource {
   FakeSensor sensor;
-  ft::NetFtOptions o;
-  o.port = sensor.port;
-  o.receive_timeout_ms = 100;
-  common::VirtualClock clock(common::kNsPerS);
-  o.clock = &clock;
-  ft::NetFtUdpSource src(o);
-  std::thread starter([&] { src.start(); });
-  std::uint8_t req[64];
-  std::size_t n = 0;
-  ASSERT_TRUE(sensor.receive(req, n));
-  for (std::uint32_t i = 1; i <= 20; ++i) sensor.send_record(i, 0, -1'000'000);
-  starter.join();
+  common::VirtualClock clock{common::kNsPerS};
+  std::unique_ptr<ft::NetFtUdpSource> src;
+  explicit ClockedSource(std::uint32_t first) {
+    ft::NetFtOptions o;
+    o.port = sensor.port;
+    o.receive_timeout_ms = 100;
+    o.clock = &clock;
+    src = std::make_unique<ft::NetFtUdpSource>(o);
+    std::thread starter([&] { src->start(); });
+    std::uint8_t req[64];
+    std::size_t n = 0;
+    const bool asked = sensor.receive(req, n);
+    for (std::uint32_t i = 1; asked && i <= first; ++i) sensor.send_record(i, 0, -1'000'000);
+    starter.join();
+    if (!asked) throw std::runtime_error("the source sent no start request within 5 s");
+  }
+  /// The next start request the source sends (a silence asks again); false after 5 s without.
+  bool asked_again() {
+    std::uint8_t req[64];
+    std::size_t n = 0;
+    while (sensor.receive(req, n))
+      if (req[3] == 0x02) return true;
+    return false;
+  }
+};
+}  // namespace
+
+TEST(NetFtSource, AStreamRequestedAgainAndAnsweredLateIsMeasuredAtTheRateItStreams) {
+  ClockedSource c(20);
   // Silence: the source asks again (every 100 ms). The sensor takes 200 ms to begin, then
   // streams at 1 kHz.
-  ASSERT_TRUE(sensor.receive(req, n));
-  EXPECT_EQ(req[3], 0x02) << "a start request";
+  ASSERT_TRUE(c.asked_again());
   std::this_thread::sleep_for(std::chrono::milliseconds(200));
-  clock.advance(200 * common::kNsPerMs);
-  sensor.stream_lockstep_until_rated(src, clock, 0);
-  ASSERT_GE(src.stats().rate_estimates, 1U);
+  c.clock.advance(200 * common::kNsPerMs);
+  c.sensor.stream_lockstep_until_rated(*c.src, c.clock, 0);
+  ASSERT_GE(c.src->stats().rate_estimates, 1U);
   // Measured from the new stream's first datagram, not from the time-out that asked for it
   // (which would give 250 records in 450 ms): on the virtual clock, exactly the 1 kHz.
-  EXPECT_DOUBLE_EQ(src.stats().rate_hz, 1000.0);
+  EXPECT_DOUBLE_EQ(c.src->stats().rate_hz, 1000.0);
 }
 
 TEST(NetFtSource, AStreamRequestedAgainIsRatedAnewSoItsSecondEstimateIsAWholeSecondOfIt) {
   // robocutd takes the second estimate as the stream's rate. It counted the estimates of every
   // stream: after a silence the new stream's first, quarter-second estimate was taken, and a
   // burst in it (a sensor host that stalled) read 1,400 Hz for 1 kHz.
-  FakeSensor sensor;
-  ft::NetFtOptions o;
-  o.port = sensor.port;
-  o.receive_timeout_ms = 100;
-  common::VirtualClock clock(common::kNsPerS);
-  o.clock = &clock;
-  ft::NetFtUdpSource src(o);
-  std::thread starter([&] { src.start(); });
-  std::uint8_t req[64];
-  std::size_t n = 0;
-  ASSERT_TRUE(sensor.receive(req, n));
-  sensor.send_record(1, 0, -1'000'000);
-  starter.join();
-  sensor.stream_lockstep_until_rated(src, clock, 1, 2);
-  ASSERT_GE(src.stats().rate_estimates, 2U);
+  ClockedSource c(1);
+  c.sensor.stream_lockstep_until_rated(*c.src, c.clock, 1, 2);
+  ASSERT_GE(c.src->stats().rate_estimates, 2U);
   // Silence: the source asks again, and the new stream has no estimate yet.
-  bool asked = false;
-  while (!asked && sensor.receive(req, n)) asked = req[3] == 0x02;
-  ASSERT_TRUE(asked);
-  ASSERT_TRUE(wait_until([&] { return src.stats().rate_estimates == 0; }));
-  EXPECT_EQ(src.stats().rate_hz, 0.0);
-  sensor.stream_lockstep_until_rated(src, clock, 0, 2);
-  const auto st = src.stats();
+  ASSERT_TRUE(c.asked_again());
+  ASSERT_TRUE(wait_until([&] { return c.src->stats().rate_estimates == 0; }));
+  EXPECT_EQ(c.src->stats().rate_hz, 0.0);
+  c.sensor.stream_lockstep_until_rated(*c.src, c.clock, 0, 2);
+  const auto st = c.src->stats();
   EXPECT_GE(st.rate_estimates, 2U);
   EXPECT_DOUBLE_EQ(st.rate_hz, 1000.0);
 }
@@ -307,6 +314,28 @@ struct Synthetic {
 };
 }  // namespace
 
+namespace {
+/// A finite stream of `count` records, `per_datagram` to a datagram, has ended: every record
+/// produced or skipped, every datagram counted (a record is counted before its datagram is sent,
+/// the datagram after) and every record sent received.
+bool stream_ended(const sim::NetFtServer& server, const ft::NetFtUdpSource& src,
+                  std::uint64_t count, std::uint64_t per_datagram) {
+  const auto ss = server.stats();
+  return ss.records_sent + ss.skipped >= count &&
+         ss.datagrams_sent == (ss.records_sent + per_datagram - 1) / per_datagram &&
+         src.stats().received >= ss.records_sent;
+}
+
+/// The only loss is what the server skipped after a stall of its own thread (none on a quiet
+/// machine).
+void expect_only_the_skipped_records_lost(const sim::NetFtServerStats& ss, const ft::FtStats& s,
+                                          std::uint64_t count) {
+  EXPECT_EQ(ss.records_sent + ss.skipped, count);
+  EXPECT_EQ(s.received, ss.records_sent);
+  EXPECT_EQ(s.lost, ss.skipped);
+}
+}  // namespace
+
 TEST(NetFtLoopback, StreamsTenSecondsAtOneKilohertzAndEveryRecordSentArrives) {
   Synthetic syn;
   sim::NetFtServerOptions so;
@@ -325,19 +354,10 @@ TEST(NetFtLoopback, StreamsTenSecondsAtOneKilohertzAndEveryRecordSentArrives) {
   o.receive_timeout_ms = 5000;  // a stall of the server is not a silence here
   ft::NetFtUdpSource src(o);
   src.start();
-  ASSERT_TRUE(wait_until(
-      [&] {
-        const auto ss = server.stats();
-        // A record is counted before its datagram is sent, the datagram after.
-        return ss.records_sent + ss.skipped >= 10000 && ss.datagrams_sent == ss.records_sent &&
-               src.stats().received >= ss.datagrams_sent;
-      },
-      120));
+  ASSERT_TRUE(wait_until([&] { return stream_ended(server, src, 10000, 1); }, 120));
   const auto s = src.stats();
   const auto ss = server.stats();
-  EXPECT_EQ(ss.records_sent + ss.skipped, 10000U);
-  EXPECT_EQ(s.received, ss.records_sent);
-  EXPECT_EQ(s.lost, ss.skipped);
+  expect_only_the_skipped_records_lost(ss, s, 10000);
   EXPECT_EQ(s.duplicated, 0U);
   EXPECT_EQ(s.reordered, 0U);
   EXPECT_EQ(s.malformed, 0U);
@@ -416,17 +436,10 @@ TEST(NetFtLoopback, BufferedModeCarriesSeveralRecordsPerDatagram) {
   src.start();
   // Every record produced (or skipped: a server stall beyond the 50 ms it makes up for at 2 kHz)
   // and every datagram sent has arrived.
-  ASSERT_TRUE(wait_until(
-      [&] {
-        const auto ss = server.stats();
-        return ss.records_sent + ss.skipped >= 800 && src.stats().received >= ss.records_sent;
-      },
-      60));
+  ASSERT_TRUE(wait_until([&] { return stream_ended(server, src, 800, 8); }, 60));
   const auto s = src.stats();
   const auto ss = server.stats();
-  EXPECT_EQ(ss.records_sent + ss.skipped, 800U);
-  EXPECT_EQ(s.received, ss.records_sent);
-  EXPECT_EQ(s.lost, ss.skipped);
+  expect_only_the_skipped_records_lost(ss, s, 800);
   // Eight records to a datagram, the last one whatever is left (100 when nothing was skipped).
   EXPECT_EQ(ss.datagrams_sent, (ss.records_sent + 7) / 8);
   EXPECT_EQ(s.start_requests, 0U) << "one stream";
