@@ -14,6 +14,7 @@ import glob
 import grp
 import os
 import re
+import signal
 import shutil
 import socket
 import subprocess
@@ -102,7 +103,10 @@ def main():
          "--food", "cucumber", "--socket", sock, "--log-dir", os.path.join(work, "logs"),
          # A group that exists here, so the socket's chown happens as under the service.
          "--command-group", grp.getgrgid(os.getgid()).gr_name],
-        env=env, stdout=daemon_log, stderr=subprocess.STDOUT)
+        env=env, stdout=daemon_log, stderr=subprocess.STDOUT,
+        # Its own process group: killing strace alone detaches robocutd, which then runs on with
+        # its simulated cell (a SCHED_FIFO 1 kHz sensor) and loads every later test.
+        start_new_session=True)
     try:
         # Wait for READY=1; give up when robocutd exits first or after 120 s without it.
         for _ in range(120):
@@ -133,9 +137,11 @@ def main():
         if daemon.wait(timeout=60) != 0:
             fail(f"robocutd under strace exited {daemon.returncode}")
     finally:
-        if daemon.poll() is None:
-            daemon.kill()
-            daemon.wait()
+        try:
+            os.killpg(daemon.pid, signal.SIGKILL)  # strace, robocutd and robocut-sim, if left
+        except ProcessLookupError:
+            pass
+        daemon.wait()
 
     used = {}
     files = glob.glob(os.path.join(work, "trace.*"))
