@@ -164,13 +164,13 @@ void Daemon::Impl::connect_sensor() {
   const double want = cfg.sensor.transport == "can"    ? cfg.sensor.can.rate_hz
                       : cfg.sensor.transport == "file" ? sensor->rate_hz()
                                                        : cfg.sensor.netft.rate_hz;
-  // The second estimate of one stream: a stream requested again (a silence) starts its count
-  // anew (FtStats::rate_estimates). One snapshot decides and gives the rate.
-  // That needs 1.25 s of stream without a silence; 10 s allow for a few silences (a simulated
-  // sensor on a loaded 2-core machine was silent twice in 4 s while two daemons started).
+  // The second estimate of one stream (a stream requested again after a silence starts its
+  // count anew, FtStats::rate_estimates), decided and read from one snapshot. It needs 1.25 s of
+  // stream without a silence; 10 s allow for a few (a simulated sensor on a loaded 2-core
+  // machine was silent twice in 4 s while two daemons started).
   const auto t0 = clock.now_ns();
-  const std::uint64_t asked0 = sensor->stats().start_requests;
   ft::FtStats rated = sensor->stats();
+  const std::uint64_t asked0 = rated.start_requests;
   for (; rated.rate_estimates < 2 || rated.rate_hz <= 0; rated = sensor->stats()) {
     if (clock.now_ns() - t0 > 10 * common::kNsPerS) {
       const std::uint64_t asked = rated.start_requests - asked0;
