@@ -126,8 +126,8 @@ HoldoutResult holdout_splits(const std::vector<Sample>& all, const FeatureSpec& 
   }
   const int n = static_cast<int>(foods.size());
   if (n < 5)
-    throw UsageError("holding out 4 foods needs at least 5 foods, the dataset has " +
-                     std::to_string(n));
+    throw InsufficientDataError("holding out 4 foods needs at least 5 foods, the dataset has " +
+                                std::to_string(n));
   std::map<std::string, FoodHoldoutStat> st;
   for (const auto& f : foods) st[f] = {f, label[f], 0, 0, 0, 1e300};
   std::map<std::string, int> wrong, count;
@@ -235,7 +235,7 @@ ExperimentResult run_experiment(const std::vector<TrialRow>& rows, const Experim
   {
     const auto tr = of_foods(all, unseen, false);
     const auto te = of_foods(all, unseen, true);
-    if (te.empty()) throw UsageError("none of the unseen foods is in the dataset");
+    if (te.empty()) throw InsufficientDataError("none of the unseen foods is in the dataset");
     res.unseen_split_accuracy = accuracy(train_model(tr, pair, opt.grid), te);
     say("unseen split done");
   }

@@ -327,7 +327,7 @@ std::vector<CutTrace> load_traces(const std::string& log_path, const sim::FoodPa
   }
   if (in_window) emit();
   if (out.empty()) {
-    throw FormatError(
+    throw InsufficientDataError(
         log_path + ": no slice to fit (no approach and cutting phase reaching the food's top at " +
         num(top) + " m; is the template's height right?)");
   }
@@ -424,7 +424,9 @@ Solved solve_from(const sim::FoodParams& prior, const sim::KnifeLibrary& knives,
 FitResult fit_food(const sim::FoodParams& prior, const sim::KnifeLibrary& knives,
                    const std::vector<CutTrace>& traces, const FitSpec& spec) {
   spec.validate(prior);
-  if (traces.empty()) throw UsageError("no recorded slice to fit");
+  if (traces.empty())
+    throw InsufficientDataError(
+        "no recorded slice to fit: the logs hold no cutting phase (record a session with cuts)");
   std::vector<const Param*> free;
   for (const auto& n : spec.free) free.push_back(&param(n));
   const std::size_t k = free.size();

@@ -39,7 +39,7 @@ struct PoseResidual {
 
 CalibrationResult calibrate_gravity(const std::vector<CalibrationPose>& poses, int max_iterations) {
   if (poses.size() < 3) {
-    throw UsageError(
+    throw InsufficientDataError(
         "gravity calibration needs at least 3 static poses (10 or more spread over "
         "the workspace are better), got " +
         std::to_string(poses.size()));
@@ -55,7 +55,7 @@ CalibrationResult calibrate_gravity(const std::vector<CalibrationPose>& poses, i
   }
   Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(scatter / static_cast<double>(poses.size()));
   if (es.eigenvalues().minCoeff() < 0.05) {
-    throw UsageError(
+    throw InsufficientDataError(
         "the calibration poses do not turn the sensor enough (gravity directions "
         "span less than 3 dimensions): tilt the tool about two different axes");
   }

@@ -150,7 +150,8 @@ std::vector<Sample> Dataset::samples(const FeatureSpec& spec) const {
     }
   }
   if (!any) {
-    throw UsageError("the dataset has no trial cut matching the feature spec " + spec.to_string());
+    throw InsufficientDataError("the dataset has no trial cut matching the feature spec " +
+                                spec.to_string());
   }
   std::vector<Sample> out;
   for (const auto& key : order) {
@@ -160,18 +161,19 @@ std::vector<Sample> Dataset::samples(const FeatureSpec& spec) const {
     s.rep = key.second;
     for (std::size_t t = 0; t < g.size(); ++t) {
       if (g[t] == nullptr) {
-        throw UsageError("food '" + key.first + "' rep " + std::to_string(key.second) +
-                         " has no trial cut at Fz~ = " + fmt(spec.trials[t].fz_n) +
-                         " N, Vs~ = " + fmt(spec.trials[t].vs_cm_s) + " cm/s");
+        throw InsufficientDataError("food '" + key.first + "' rep " + std::to_string(key.second) +
+                                    " has no trial cut at Fz~ = " + fmt(spec.trials[t].fz_n) +
+                                    " N, Vs~ = " + fmt(spec.trials[t].vs_cm_s) + " cm/s");
       }
       s.x.push_back(g[t]->fx_mean_n);
       s.x.push_back(g[t]->fz_mean_n);
       if (spec.descent) {
         if (!std::isfinite(g[t]->descent_mm)) {
-          throw UsageError("food '" + key.first + "' rep " + std::to_string(key.second) +
-                           ": the trial cut at Fz~ = " + fmt(spec.trials[t].fz_n) +
-                           " N has no descent recorded (a dataset written before the descent "
-                           "feature): record its trial cuts again or train without descent");
+          throw InsufficientDataError(
+              "food '" + key.first + "' rep " + std::to_string(key.second) +
+              ": the trial cut at Fz~ = " + fmt(spec.trials[t].fz_n) +
+              " N has no descent recorded (a dataset written before the descent "
+              "feature): record its trial cuts again or train without descent");
         }
         s.x.push_back(g[t]->descent_mm);
       }
@@ -186,12 +188,14 @@ void check_trainable(const std::vector<Sample>& s, int folds) {
   int pos = 0, neg = 0;
   for (const auto& x : s) (x.y > 0 ? pos : neg)++;
   if (pos == 0 || neg == 0) {
-    throw UsageError("training set has one class only (" + std::to_string(pos) + " serrated, " +
-                     std::to_string(neg) + " fruit): both knives are needed");
+    throw InsufficientDataError("training set has one class only (" + std::to_string(pos) +
+                                " serrated, " + std::to_string(neg) +
+                                " fruit): both knives are needed");
   }
   if (static_cast<int>(s.size()) < folds) {
-    throw UsageError("training set has " + std::to_string(s.size()) + " samples, fewer than the " +
-                     std::to_string(folds) + " cross-validation folds");
+    throw InsufficientDataError("training set has " + std::to_string(s.size()) +
+                                " samples, fewer than the " + std::to_string(folds) +
+                                " cross-validation folds");
   }
 }
 

@@ -116,15 +116,15 @@ void FeatureSpec::validate() const {
 TrialFeatures trial_features(const std::vector<double>& fx, const std::vector<double>& fz,
                              const FeatureSpec& spec) {
   if (static_cast<int>(fx.size()) < spec.samples || static_cast<int>(fz.size()) < spec.samples) {
-    throw UsageError("trial cut has " + std::to_string(std::min(fx.size(), fz.size())) +
-                     " samples, the feature spec needs " + std::to_string(spec.samples));
+    throw InsufficientDataError("trial cut has " + std::to_string(std::min(fx.size(), fz.size())) +
+                                " samples, the feature spec needs " + std::to_string(spec.samples));
   }
   TrialFeatures f;
   const int a = spec.drop_first, b = spec.samples - spec.drop_last;
   for (int i = a; i < b; ++i) {
     const double x = fx[static_cast<std::size_t>(i)], z = fz[static_cast<std::size_t>(i)];
     if (!std::isfinite(x) || !std::isfinite(z)) {
-      throw UsageError("trial cut sample " + std::to_string(i) + " is not finite");
+      throw FormatError("trial cut sample " + std::to_string(i) + " is not finite");
     }
     f.fx_n += spec.fx_abs ? std::abs(x) : x;
     f.fz_n += z;
@@ -138,13 +138,14 @@ TrialFeatures trial_features(const std::vector<double>& fx, const std::vector<do
                              const std::vector<double>& z, const FeatureSpec& spec) {
   TrialFeatures f = trial_features(fx, fz, spec);
   if (static_cast<int>(z.size()) < spec.samples) {
-    throw UsageError("trial cut has " + std::to_string(z.size()) +
-                     " TCP heights, the feature spec needs " + std::to_string(spec.samples));
+    throw InsufficientDataError("trial cut has " + std::to_string(z.size()) +
+                                " TCP heights, the feature spec needs " +
+                                std::to_string(spec.samples));
   }
   const double z0 = z[static_cast<std::size_t>(spec.drop_first)];
   const double z1 = z[static_cast<std::size_t>(spec.samples - spec.drop_last - 1)];
   if (!std::isfinite(z0) || !std::isfinite(z1)) {
-    throw UsageError("trial cut TCP height is not finite");
+    throw FormatError("trial cut TCP height is not finite");
   }
   f.descent_mm = (z0 - z1) * 1000.0;
   return f;

@@ -59,6 +59,24 @@ expect 65 "a corrupt model" "$bin/robocut-learn" run --model "$work/corrupt.mode
 expect 65 "a session log with a bad header" "$bin/robocut-replay" \
   "$src/tests/data/bad_header_session.csv"
 
+# Readable, well-formed input that does not allow the result: the answer is no (1).
+printf 'food,label,rep,seed,fz_n,vs_cm_s,fx_mean_n,fz_mean_n,descent_mm\n' > "$work/one_class.csv"
+for rep in 0 1 2 3 4 5; do
+  printf 'tofu,fruit,%d,1,-5,0,0.1,-4.9,\ntofu,fruit,%d,1,-10,0.5,0.3,-9.8,\n' $rep $rep \
+    >> "$work/one_class.csv"
+done
+expect 1 "a dataset of one knife only" "$bin/robocut-knife" train "$work/one_class.csv" \
+  -o "$work/never.model"
+sed 's/^tofu,fruit,0,/tofu,cleaver,0,/' "$work/one_class.csv" > "$work/bad_label.csv"
+expect 65 "a dataset row with an unknown knife" "$bin/robocut-knife" train "$work/bad_label.csv" \
+  -o "$work/never.model"
+printf 'rx,ry,rz,fx,fy,fz,tx,ty,tz\n0,0,0,0,0,-9.8,0,0,0\n0,0,0,0,0,-9.8,0,0,0\n' > "$work/two.csv"
+(grep '^#' "$src/tests/data/sessions/tofu_fruit_saw.csv"
+ grep -v '^#' "$src/tests/data/sessions/tofu_fruit_saw.csv" | head -n 1) > "$work/no_cut.csv"
+expect 1 "a session log without a cut" "$bin/robocut-sim" fit --food tofu --log "$work/no_cut.csv" \
+  --free r_j_m2 --out "$work/never.toml"
+expect 1 "two calibration poses" "$bin/robocut-ft-calib" "$work/two.csv" -o "$work/g.toml"
+
 expect 74 "a log in a directory that does not exist" "$bin/robocut-sim" cut --food tofu \
   --log "$work/no/such/dir/x.csv"
 # A path the parser checks (CLI::ExistingFile) is part of the command line.

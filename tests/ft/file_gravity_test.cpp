@@ -158,14 +158,16 @@ TEST(GravityCalibration, RecoversMassCentreOfMassAndBiasFromNoisySimulatedPoses)
   EXPECT_LT(r.force_rms_n, 2.5);
 }
 
-TEST(GravityCalibration, RefusesTooFewOrDegeneratePoses) {
+// Too few poses, or poses that do not turn the sensor, cannot give a result: too little data
+// (robocut-ft-calib exits 1), not a wrong command line.
+TEST(GravityCalibration, RefusesTooFewOrDegeneratePosesAsTooLittleData) {
   auto poses = simulated_poses(2, 1, 0.1);
-  EXPECT_THROW(ft::calibrate_gravity(poses), robocut::UsageError);
+  EXPECT_THROW(ft::calibrate_gravity(poses), robocut::InsufficientDataError);
   std::vector<ft::CalibrationPose> same(10, poses[0]);
   try {
     ft::calibrate_gravity(same);
     FAIL();
-  } catch (const robocut::UsageError& e) {
+  } catch (const robocut::InsufficientDataError& e) {
     EXPECT_THAT(e.what(), HasSubstr("do not turn the sensor enough"));
   }
 }

@@ -78,14 +78,17 @@ TEST(TrialFeatures, AverageTheMiddleSamplesOnly) {
   EXPECT_DOUBLE_EQ(trial_features(fx, fz, s).fx_n, 0.0);
 }
 
-TEST(TrialFeatures, RejectShortAndNonFiniteTrials) {
+// A short trial is too little data (the tools exit 1), a non-finite sample malformed data (65).
+TEST(TrialFeatures, RejectShortTrialsAsTooLittleDataAndNonFiniteOnesAsMalformed) {
   FeatureSpec s;
-  EXPECT_THAT(
-      error_of([&] { trial_features(std::vector<double>(150), std::vector<double>(150), s); }),
-      HasSubstr("150 samples"));
+  const std::vector<double> short_trial(150);
+  EXPECT_THAT(error_of([&] { trial_features(short_trial, short_trial, s); }),
+              HasSubstr("150 samples"));
+  EXPECT_THROW(trial_features(short_trial, short_trial, s), robocut::InsufficientDataError);
   std::vector<double> fx(200, 0.0), fz(200, 0.0);
   fz[100] = std::nan("");
   EXPECT_THAT(error_of([&] { trial_features(fx, fz, s); }), HasSubstr("not finite"));
+  EXPECT_THROW(trial_features(fx, fz, s), robocut::FormatError);
 }
 
 TEST(Dataset, RoundTripsAndGroupsTrialsIntoSamples) {
@@ -209,18 +212,24 @@ TEST(FeatureSpec, TheDescentIsTheHeightLostOverTheAveragedSamples) {
   EXPECT_THAT(error_of([&] { (void)trial_features(fx, fz, z, spec); }), HasSubstr("TCP heights"));
 }
 
-TEST(Dataset, MissingTrialAndUntrainableSetsAreErrors) {
+// The dataset is readable but does not hold what training needs: InsufficientDataError, which
+// the tools report with exit 1, not 64 (the command line).
+TEST(Dataset, MissingTrialsAndUntrainableSetsAreTooLittleData) {
   Dataset d;
   d.rows.push_back({"potato", "serrated", 0, 1, -5, 0, 0.4, -5.0});
   EXPECT_THAT(error_of([&] { (void)d.samples(FeatureSpec{}); }),
               HasSubstr("has no trial cut at Fz~ = -10 N"));
   FeatureSpec one;
   one.trials = {{-20, 0}};
+  EXPECT_THROW((void)d.samples(FeatureSpec{}), robocut::InsufficientDataError);
   EXPECT_THAT(error_of([&] { (void)d.samples(one); }), HasSubstr("no trial cut matching"));
+  EXPECT_THROW((void)d.samples(one), robocut::InsufficientDataError);
   std::vector<Sample> same(10, Sample{"x", 0, 1, {1, 2}});
   EXPECT_THAT(error_of([&] { check_trainable(same, 5); }), HasSubstr("one class only"));
+  EXPECT_THROW(check_trainable(same, 5), robocut::InsufficientDataError);
   auto two = blobs(4, 3, 1);
   EXPECT_THAT(error_of([&] { check_trainable(two, 5); }), HasSubstr("fewer than the 5"));
+  EXPECT_THROW(check_trainable(two, 5), robocut::InsufficientDataError);
 }
 
 TEST(Classifier, ExportedDecisionFunctionEqualsLibsvmsOwn) {

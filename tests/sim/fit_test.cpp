@@ -154,7 +154,7 @@ TEST(FoodFit, ALogWithoutACutIsRefused) {
   try {
     (void)fit::load_traces(p, test::foods().get("cucumber"), test::knives());
     FAIL();
-  } catch (const FormatError& e) {
+  } catch (const InsufficientDataError& e) {  // well formed, but nothing to fit: exit 1
     EXPECT_THAT(e.what(), HasSubstr("no slice to fit"));
   }
 }
