@@ -26,14 +26,16 @@ inline const common::Config& config() {
   return kCfg;
 }
 /// The shipped control program's text with `token` written in (as robocutd uploads it).
-inline std::string shipped_program_text(std::int32_t token) {
+inline std::string shipped_program_text(std::int32_t token,
+                                        double watchdog_hz = ur::regs::kDefaultWatchdogHz) {
   const std::string path = ROBOCUT_SOURCE_DIR "/firmware_cfg/robocut_control.script";
   return ur::prepare_control_program(common::read_file(path), path, token,
-                                     config().control.stop_decel_mps2);
+                                     config().control.stop_decel_mps2, watchdog_hz);
 }
 /// ... and its model, as the simulated controller compiles it.
-inline sim::ProgramModel shipped_program(std::int32_t token) {
-  const auto p = sim::parse_program(shipped_program_text(token));
+inline sim::ProgramModel shipped_program(std::int32_t token,
+                                         double watchdog_hz = ur::regs::kDefaultWatchdogHz) {
+  const auto p = sim::parse_program(shipped_program_text(token, watchdog_hz));
   if (!p.complete || p.error)
     throw std::runtime_error("the shipped control program does not compile");
   return p.model;

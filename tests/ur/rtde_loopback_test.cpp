@@ -7,6 +7,7 @@
 #include <netinet/in.h>
 #include <sys/socket.h>
 #include <unistd.h>
+#include "../support/loaded_machine.hpp"
 #include "../support/wait.hpp"
 
 #include <atomic>
@@ -23,16 +24,29 @@
 
 using namespace robocut;
 using robocut::test::wait_until;
+
+namespace {
+/// The program's input watchdog here: loaded_machine.hpp's (the shipped 10 Hz is asserted on the
+/// simulated controller's virtual clock, sim/sim_robot_test.cpp).
+double test_watchdog_hz() { return std::stod(robocut::test::test_watchdog_hz()); }
+}  // namespace
 namespace regs = ur::regs;
 
 namespace {
 
-/// Plant + simulated UR5e + RTDE server.
+/// Plant + simulated UR5e + RTDE server. The controller's cycle is hard real time, so the
+/// server runs SCHED_FIFO, and the client's receive thread too, with a read deadline a stalled
+/// thread does not trip: on a loaded 2-core VM even a SCHED_FIFO thread is now and then held off
+/// the CPU for 100 ms or more (docs/architecture.md, "Tests on a loaded machine"). A SCHED_OTHER
+/// server then ran the missed cycles in a burst after the stall: simulated time went on without
+/// the client's input and the program's 10 Hz watchdog could stop a commanded move. The deadline
+/// has its own tests, which set it (ReadDeadlineExpiresWhenTheControllerStopsSending,
+/// AReceiveGapSendsAStopBeforeTheLinkCloses).
 struct Cell {
   sim::Plant plant{test::foods(), test::knives(), sim::PlantConfig{}, 1};
   sim::SimRobot robot{plant};
   std::unique_ptr<sim::RtdeServer> server;
-  explicit Cell(int port = 0, int rt_priority = 0) {
+  explicit Cell(int port = 0, int rt_priority = 80) {
     plant.load_food("cucumber", 1, false);
     plant.place_edge_above_food(0.05);
     sim::RtdeServerOptions o;
@@ -44,6 +58,8 @@ struct Cell {
   ur::RtdeClientOptions client_options() const {
     ur::RtdeClientOptions o;
     o.port = server->port();
+    o.realtime_thread = true;
+    o.read_timeout_ms = 5000;
     return o;
   }
 };
@@ -105,15 +121,10 @@ TEST(RtdeLoopback, HandshakeNegotiatesVersionTwoAndAssignsRecipes) {
 }
 
 TEST(RtdeLoopback, FiveHundredHertzForTenSecondsWithoutALostPackage) {
-  // The controller's cycle is hard real time: SCHED_FIFO here. A thread held off the CPU longer
-  // than the client's 50 ms read deadline still happens on a loaded 2-core VM (ctest -j2 beside
-  // two busy loops: the client faulted, closed the link and the count stopped); the deadline has
-  // its own test (ReadDeadlineExpiresWhenTheControllerStopsSending), so it is wide here.
-  Cell cell(0, 80);
-  auto o = cell.client_options();
-  o.realtime_thread = true;
-  o.read_timeout_ms = 5000;
-  ur::RtdeClient c(o);
+  // With the shipped 50 ms read deadline this test faulted on a loaded 2-core VM (ctest -j2
+  // beside two busy loops: the client closed the link and the count stopped); see Cell.
+  Cell cell;
+  ur::RtdeClient c(cell.client_options());
   c.connect();
   ASSERT_TRUE(wait_until([&] { return c.stats().packages >= 5000; }, 120));
   const auto st = c.stats();
@@ -263,7 +274,7 @@ TEST(RtdeLoopback, CommandsMoveTheArmAndTheWatchdogStopsItWhenTheClientGoesSilen
   o.session_token = 4242;
   ur::RtdeClient c(o);
   c.connect();
-  ASSERT_EQ(cell.robot.request_program(test::shipped_program(4242)), "");
+  ASSERT_EQ(cell.robot.request_program(test::shipped_program(4242, test_watchdog_hz())), "");
   ur::RobotState s0;
   ASSERT_TRUE(wait_until([&] { return c.rt_latest(s0); }));
   const double z0 =
@@ -324,7 +335,7 @@ TEST(RtdeLoopback, AReceiveGapSendsAStopBeforeTheLinkCloses) {
   o.session_token = 99;
   ur::RtdeClient c(o);
   c.connect();
-  ASSERT_EQ(cell.robot.request_program(test::shipped_program(99)), "");
+  ASSERT_EQ(cell.robot.request_program(test::shipped_program(99, test_watchdog_hz())), "");
   double p[8] = {0.0, 0.0, 0.01, 1.0, 0, 0, 0, 0};
   ur::RobotState s;
   ASSERT_TRUE(wait_until([&] {
