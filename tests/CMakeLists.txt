@@ -192,7 +192,7 @@ foreach(m "cucumber fruit ppo_fruit_cucumber" "baguette serrated ppo_serrated_ba
   list(GET m 1 knife)
   list(GET m 2 file)
   add_test(NAME robocut_learn_pretrain_reproduces_the_shipped_${knife}_knife_model
-    COMMAND sh -c "${CMAKE_RUNTIME_OUTPUT_DIRECTORY}/robocut-learn pretrain --food ${food} --knife ${knife} --slim --out ${CMAKE_CURRENT_BINARY_DIR}/pretrain_${food}.model && cmp ${CMAKE_CURRENT_BINARY_DIR}/pretrain_${food}.model ${PROJECT_SOURCE_DIR}/firmware_cfg/models/${file}.model && echo REPRODUCED")
+    COMMAND sh -c "${CMAKE_RUNTIME_OUTPUT_DIRECTORY}/robocut-learn pretrain --food ${food} --knife ${knife} --slim --candidates 20 --out ${CMAKE_CURRENT_BINARY_DIR}/pretrain_${food}.model && cmp ${CMAKE_CURRENT_BINARY_DIR}/pretrain_${food}.model ${PROJECT_SOURCE_DIR}/firmware_cfg/models/${file}.model && echo REPRODUCED")
   set_tests_properties(robocut_learn_pretrain_reproduces_the_shipped_${knife}_knife_model
     PROPERTIES LABELS reproduce PASS_REGULAR_EXPRESSION "chosen: seed [0-9]+.*REPRODUCED")
 endforeach()

@@ -215,8 +215,12 @@ ContactForces CuttingModel::step(const ContactInput& in) noexcept {
   const double speed2 = vx * vx + vz * vz;
 
   // Dahl pre-sliding state of the horizontal drag: ds/dx = (1 - s sgn(dx)) / x_pre, integrated
-  // exactly over the step's travel. It replaces sgn(v_x) in every horizontal friction term.
-  const double dx = vx * in.dt_s;
+  // exactly over the step's travel. It replaces sgn(v_x) in every horizontal friction term. It
+  // is the deflection of tissue stuck to the blade, so only travel in contact loads it: out of
+  // contact at the previous step (the edge above the food's top) the state is zero, whatever the
+  // blade does in the air (a move to the next slice's x left it saturated until 2026-12-25).
+  const double dx = d_e_ > 0.0 ? vx * in.dt_s : 0.0;
+  if (!(d_e_ > 0.0)) slip_ = 0.0;
   // Once saturated (slip_ exactly +-1 after about 37 x_pre of travel) the update is the identity:
   // the exponential is skipped. At a constant stroke speed its argument repeats: kept.
   const auto decay = [this](double arg) noexcept {

@@ -166,6 +166,26 @@ TEST(CuttingModel, SawingDragChangesSignOverTravelNotAtTheVelocityReversal) {
   EXPECT_LT(steps, 200);  // but it does reverse: about 1.1 mm, 57 steps at 2 cm/s
 }
 
+// The pre-sliding state is tissue stuck to the blade: a blade that moved along x in the air and
+// then chops straight down has none, so the chop meets no horizontal drag. Until 2026-12-25 the
+// state followed the blade's travel in the air too: the first chop after a move to a new x (the
+// first slice after the trial cuts, any slice after a sawing one) had the full edge drag, about
+// 0.3 Fz, for its whole length (robocutd --sim, cucumber: peak |Fx| 8.6 N against 0.4-0.7 N).
+TEST(CuttingModel, ABladeThatMovedInTheAirChopsWithoutHorizontalDrag) {
+  const auto s = nominal("cucumber");
+  CuttingModel m(s, robocut::test::knives().get(KnifeId::kFruit), 30000);
+  for (int i = 0; i < 500; ++i) m.step({-0.005, 0.0, -0.02});  // 1 cm along -x, 5 mm above
+  double depth = -0.005, peak_z = 0, peak_x = 0;
+  for (int i = 0; i < 3000; ++i) {  // then straight down at 1 cm/s
+    depth += 1e-5;
+    const auto f = m.step({depth, 0.01, 0.0});
+    peak_z = std::max(peak_z, f.push_z_n);
+    peak_x = std::max(peak_x, std::abs(f.push_x_n));
+  }
+  ASSERT_GT(peak_z, 5.0);
+  EXPECT_EQ(peak_x, 0.0) << "peak |Fx| " << peak_x << " N for a peak Fz of " << peak_z << " N";
+}
+
 // Flank friction grows with the contact area: at constant speed through a block (constant chord)
 // the vertical resistance is larger deep in the cut than near the top.
 TEST(CuttingModel, VerticalResistanceAtConstantSpeedGrowsWithDepthInABlock) {
