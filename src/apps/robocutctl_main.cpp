@@ -237,9 +237,13 @@ void print_human(const std::string& cmd, const json& r) {
                   ca.value("source", "") == "device" ? "sensor" : "configuration", why.c_str());
     }
     const auto& lp = res["loop"];
-    std::printf("loop       %llu ticks at %.0f ms, %llu overruns, wake p50 %.0f us p99 %.0f us%s\n",
-                lp.value("ticks", 0ULL), lp.value("period_ms", 0.0), lp.value("overruns", 0ULL),
-                lp["wake_latency_us"].value("p50", 0.0), lp["wake_latency_us"].value("p99", 0.0),
+    char wake[96] = "wake latency not measured yet";
+    if (lp.value("latency_ticks", 0ULL) > 0)
+      std::snprintf(wake, sizeof wake, "wake p50 %.0f us p99 %.0f us",
+                    lp["wake_latency_us"].value("p50", 0.0),
+                    lp["wake_latency_us"].value("p99", 0.0));
+    std::printf("loop       %llu ticks at %.0f ms, %llu overruns, %s%s\n", lp.value("ticks", 0ULL),
+                lp.value("period_ms", 0.0), lp.value("overruns", 0ULL), wake,
                 lp.value("realtime", false) ? "" : " (not SCHED_FIFO)");
     std::printf("recording  %s\n",
                 res["recording"].is_null() ? "no" : res["recording"].get<std::string>().c_str());

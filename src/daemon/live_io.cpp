@@ -100,7 +100,9 @@ void ControlThread::body(ControlLoop& loop, const ControlTiming& timing) noexcep
     if (st.robot_age_ms >= 0) robot_age.add(static_cast<common::TimeNs>(st.robot_age_ms * 1e6));
     // Phase-lock the next wake-up to the sensor stream: `offset` after a sample.
     if (timing.phase_lock) timer.rt_shift(lock.rt_update(st.sensor_age_ms >= 0 ? age_ns : -1));
-    if (++n % 50 == 0) {
+    // The figures are published after the first tick (so status has some from the start) and
+    // then every 50.
+    if (++n % 50 == 0 || n == 1) {
       const auto& ts = timer.stats();
       LoopStats ls;
       ls.ticks = ts.ticks;

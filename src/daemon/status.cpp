@@ -66,6 +66,9 @@ json Daemon::Impl::status_json() {
        {{"ticks", s.ticks},
         {"period_ms", cfg.control.period_ms},
         {"overruns", ls.overruns},
+        // The ticks the latency and data-age figures below cover (published after the first
+        // tick and every 50): 0 means none measured yet, and the figures are not measurements.
+        {"latency_ticks", ls.ticks},
         {"wake_latency_us",
          {{"p50", ls.wake_p50_us}, {"p99", ls.wake_p99_us}, {"max", ls.wake_max_us}}},
         {"tick_us", {{"p50", ls.tick_p50_us}, {"p99", ls.tick_p99_us}, {"max", ls.tick_max_us}}},

@@ -87,6 +87,25 @@ TEST(Daemon, AFullSliceCompletesAndItsLogIsReadable) {
   EXPECT_FALSE(rd.truncated_tail());
 }
 
+// Status gives latency figures only for ticks it measured: `latency_ticks` says how many. Before
+// 2026-12-25 the figures were first published after 50 ticks and status read zeros until then,
+// which robocutctl printed as "wake p50 0 us p99 0 us".
+TEST(Daemon, StatusGivesLatencyFiguresOnlyForTheTicksItMeasured) {
+  SimDaemon d("latency");
+  ApiClient c(d.socket());
+  json lp;
+  ASSERT_TRUE(wait_until(
+      [&] {
+        lp = c.request({{"cmd", "status"}})["result"]["loop"];
+        return lp["latency_ticks"].get<std::uint64_t>() > 0;
+      },
+      60));
+  // A measured wake-up lands in a histogram bin whose upper edge is at least 1 us.
+  EXPECT_GE(lp["wake_latency_us"]["p50"].get<double>(), 1.0) << lp.dump();
+  EXPECT_GE(lp["wake_latency_us"]["p99"].get<double>(), lp["wake_latency_us"]["p50"].get<double>());
+  EXPECT_GE(lp["tick_us"]["p50"].get<double>(), 1.0) << lp.dump();
+}
+
 TEST(Daemon, SensorStreamStoppedMidCutFaultsWithinTheAgeAndStopsTheKnife) {
   SimDaemon d("sensor", "potato");
   ApiClient c(d.socket()), sub(d.socket());
