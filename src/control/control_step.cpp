@@ -78,8 +78,12 @@ StepOutput ControlStep::rt_tick(common::TimeNs now, ControlIo& io) noexcept {
   } else {
     ++send_fail_;
   }
-  // Tare in free air at the start of every approach.
-  if (o.seq.phase == Phase::kApproach && last_phase_ != Phase::kApproach) {
+  // Tare in free air at the start of every approach, and at the end of a knife switch (lifted,
+  // at rest): without a gravity model turning wrist 3 by 180 degrees turns the mount's weight in
+  // the sensor frame, and the idle reading would be off by twice it until the next approach.
+  const bool approach = o.seq.phase == Phase::kApproach && last_phase_ != Phase::kApproach;
+  const bool switched = o.seq.phase == Phase::kIdle && last_phase_ == Phase::kKnifeSwitch;
+  if (approach || switched) {
     io.rt_tare(tare_samples_);
     o.tare_requested = true;
   }

@@ -29,6 +29,30 @@ TEST(Sequencer, ItsDefaultConfigurationIsWhatAnEmptyRobocutTomlGives) {
                    common::Config{}.cell.start_edge_m[1]);
 }
 
+// Without a gravity model (the shipped configuration until robocut-ft-calib has been run) the
+// zero is the tare's: turning wrist 3 by 180 degrees turns the mount's weight in the sensor frame
+// and the idle reading moved by twice it (+10 N for the simulated 0.51 kg mount) until the next
+// approach tared again. The switch now ends with a tare, in free air and at rest.
+TEST(Sequencer, AKnifeSwitchEndsWithATareSoTheIdleForceReadsZeroWithoutAGravityModel) {
+  auto c = cell("cucumber");
+  ASSERT_TRUE(c.sequencer().request_home());
+  ASSERT_EQ(c.run_until_settled(20).phase, Phase::kIdle);
+  for (int i = 0; i < 50; ++i) c.rt_tick();
+  EXPECT_LT(std::abs(c.rt_tick().wrench[2]), 0.5) << "at home, tared by the approach";
+  ASSERT_TRUE(c.sequencer().request_switch_knife());
+  bool tared = false;
+  control::StepOutput o;
+  for (int i = 0; i < 2000 && !(tared && o.seq.phase == Phase::kIdle); ++i) {
+    o = c.rt_tick();
+    tared = tared || o.tare_requested;
+  }
+  ASSERT_TRUE(tared) << "the switch did not tare";
+  ASSERT_EQ(o.seq.phase, Phase::kIdle);
+  EXPECT_EQ(c.plant().knife_down(), sim::KnifeId::kSerrated);
+  for (int i = 0; i < 50; ++i) c.rt_tick();  // the tare's samples (sensor.tare_samples at 1 kHz)
+  EXPECT_LT(std::abs(c.rt_tick().wrench[2]), 0.5) << "after the switch";
+}
+
 TEST(Sequencer, HomeTrialCutKnifeSwitchAndThreeSlices) {
   auto c = cell("cucumber");
   ASSERT_TRUE(c.sequencer().request_home());
