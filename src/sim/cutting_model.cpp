@@ -219,8 +219,9 @@ ContactForces CuttingModel::step(const ContactInput& in) noexcept {
   // is the deflection of tissue stuck to the blade, so only travel in contact loads it: out of
   // contact at the previous step (the edge above the food's top) the state is zero, whatever the
   // blade does in the air (a move to the next slice's x left it saturated until 2026-12-25).
-  const double dx = d_e_ > 0.0 ? vx * in.dt_s : 0.0;
-  if (!(d_e_ > 0.0)) slip_ = 0.0;
+  const bool touching = d_e_ > 0.0;
+  const double dx = touching ? vx * in.dt_s : 0.0;
+  if (!touching) slip_ = 0.0;
   // Once saturated (slip_ exactly +-1 after about 37 x_pre of travel) the update is the identity:
   // the exponential is skipped. At a constant stroke speed its argument repeats: kept.
   const auto decay = [this](double arg) noexcept {

@@ -49,7 +49,8 @@ TEST(Sequencer, AKnifeSwitchEndsWithATareSoTheIdleForceReadsZeroWithoutAGravityM
   ASSERT_TRUE(tared) << "the switch did not tare";
   ASSERT_EQ(o.seq.phase, Phase::kIdle);
   EXPECT_EQ(c.plant().knife_down(), sim::KnifeId::kSerrated);
-  for (int i = 0; i < 50; ++i) c.rt_tick();  // the tare's samples (sensor.tare_samples at 1 kHz)
+  // Time for the tare's sensor.tare_samples (50 ms at 1 kHz) and the filter: 0.5 s.
+  for (int i = 0; i < 50; ++i) c.rt_tick();
   EXPECT_LT(std::abs(c.rt_tick().wrench[2]), 0.5) << "after the switch";
 }
 

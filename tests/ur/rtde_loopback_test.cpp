@@ -24,15 +24,13 @@
 
 using namespace robocut;
 using robocut::test::wait_until;
-
-namespace {
-/// The program's input watchdog here: loaded_machine.hpp's (the shipped 10 Hz is asserted on the
-/// simulated controller's virtual clock, sim/sim_robot_test.cpp).
-double test_watchdog_hz() { return std::stod(robocut::test::test_watchdog_hz()); }
-}  // namespace
 namespace regs = ur::regs;
 
 namespace {
+
+/// The program's input watchdog here: loaded_machine.hpp's (the shipped 10 Hz is asserted on the
+/// simulated controller's virtual clock, sim/sim_robot_test.cpp).
+double test_watchdog_hz() { return std::stod(robocut::test::test_watchdog_hz()); }
 
 /// Plant + simulated UR5e + RTDE server. The controller's cycle is hard real time, so the
 /// server runs SCHED_FIFO, and the client's receive thread too, with a read deadline a stalled
