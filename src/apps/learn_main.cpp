@@ -31,23 +31,31 @@ namespace {
 void progress_bar(int done, int total, const learn::SliceMetrics& m) {
   if (isatty(fileno(stderr)) == 0) {
     std::fprintf(stderr, "slice %d/%d: R %.3f, %s in %.2f s\n", done, total, m.reward,
-                 m.cut ? "cut" : (m.faulted ? "fault" : "stuck"), m.time_s);
+                 learn::outcome_name(m), m.time_s);
     return;
   }
   const int w = 30, fill = done * w / total;
   std::fprintf(stderr, "\r[%.*s%*s] slice %d/%d  R %.3f  %s %.2f s   ", fill,
                "==============================", w - fill, "", done, total, m.reward,
-               m.cut ? "cut" : "stuck", m.time_s);
+               learn::outcome_name(m), m.time_s);
   if (done == total) std::fprintf(stderr, "\n");
 }
 
 json slice_json(const learn::SliceMetrics& m, double entropy) {
-  return {
-      {"slice", m.slice},     {"cut", m.cut},           {"faulted", m.faulted},
-      {"reward", m.reward},   {"return", m.return_sum}, {"discounted_return", m.discounted_return},
-      {"time_s", m.time_s},   {"energy_j", m.energy_j}, {"ce", m.ce},
-      {"cr_cm_s", m.cr_cm_s}, {"episodes", m.episodes}, {"steps", m.steps},
-      {"entropy", entropy}};
+  return {{"slice", m.slice},
+          {"cut", m.cut},
+          {"faulted", m.faulted},
+          {"outcome", learn::outcome_name(m)},
+          {"reward", m.reward},
+          {"return", m.return_sum},
+          {"discounted_return", m.discounted_return},
+          {"time_s", m.time_s},
+          {"energy_j", m.energy_j},
+          {"ce", m.ce},
+          {"cr_cm_s", m.cr_cm_s},
+          {"episodes", m.episodes},
+          {"steps", m.steps},
+          {"entropy", entropy}};
 }
 
 // Built whole, then written atomically: a full disk is reported, not left as a short file (the

@@ -109,9 +109,11 @@ int main(int argc, char** argv) {
                 {"peak_fz_n", c.peak_fz_n}};
         if (r.have_motion) {
           const auto& s = c.metrics;
-          cj["metrics"] = {{"R", s.reward},      {"return", s.return_sum}, {"steps", s.steps},
-                           {"time_s", s.time_s}, {"depth_m", s.depth_m},   {"energy_j", s.energy_j},
-                           {"CE", s.ce},         {"CR_cm_s", s.cr_cm_s},   {"cut", s.cut}};
+          cj["metrics"] = {{"R", s.reward},        {"return", s.return_sum},
+                           {"steps", s.steps},     {"time_s", s.time_s},
+                           {"depth_m", s.depth_m}, {"energy_j", s.energy_j},
+                           {"CE", s.ce},           {"CR_cm_s", s.cr_cm_s},
+                           {"cut", s.cut},         {"outcome", robocut::learn::outcome_name(s)}};
         }
         j["cuts"].push_back(cj);
       }
@@ -190,7 +192,7 @@ int main(int argc, char** argv) {
                  {"discounted_return", sum.discounted_return}}}};
         for (const auto& s : slices) {
           j["slices"].push_back({{"slice", s.slice},
-                                 {"outcome", s.faulted ? "fault" : (s.cut ? "cut" : "stuck")},
+                                 {"outcome", robocut::learn::outcome_name(s)},
                                  {"R", s.reward},
                                  {"return", s.return_sum},
                                  {"discounted_return", s.discounted_return},
@@ -207,11 +209,10 @@ int main(int argc, char** argv) {
         std::printf("%s: %zu slices\n", log_path.c_str(), slices.size());
         for (const auto& s : slices) {
           std::printf(
-              "  slice %d  %s  R %.3f (return %.2f, %d steps, %d episodes)  %.2f s  %.1f mm  "
+              "  slice %d  %-5s  R %.3f (return %.2f, %d steps, %d episodes)  %.2f s  %.1f mm  "
               "%.3f J  CE %.2f (cm/s)/J  CR %.2f cm/s\n",
-              s.slice + 1, s.faulted ? "fault" : (s.cut ? "cut  " : "stuck"), s.reward,
-              s.return_sum, s.steps, s.episodes, s.time_s, s.depth_m * 1e3, s.energy_j, s.ce,
-              s.cr_cm_s);
+              s.slice + 1, robocut::learn::outcome_name(s), s.reward, s.return_sum, s.steps,
+              s.episodes, s.time_s, s.depth_m * 1e3, s.energy_j, s.ce, s.cr_cm_s);
         }
         if (sum.slices > 0) {
           std::printf("  last %d: R %.3f +- %.3f, CE %.2f, CR %.2f +- %.2f cm/s\n", sum.slices,

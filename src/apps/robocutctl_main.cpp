@@ -145,13 +145,13 @@ struct Ui {
     }
     clear();
     if (kind == "slice") {
-      std::fprintf(stderr, "slice %d: %s in %.2f s, %.3f J, peak |Fz| %.1f N\n",
-                   ev.value("slice", 0) + 1, ev.value("outcome", std::string()).c_str(),
-                   ev.value("time_s", 0.0), ev.value("energy_j", 0.0), ev.value("peak_fz_n", 0.0));
+      std::fprintf(stderr, "slice %d: %s in %.2f s, peak |Fz| %.1f N\n", ev.value("slice", 0) + 1,
+                   ev.value("outcome", std::string()).c_str(), ev.value("time_s", 0.0),
+                   ev.value("peak_fz_n", 0.0));
     } else if (kind == "metrics") {
-      std::fprintf(stderr, "slice %d: R %.3f, CE %.3f (cm/s)/J, CR %.2f cm/s\n",
-                   ev.value("slice", 0) + 1, ev.value("reward", 0.0), ev.value("ce", 0.0),
-                   ev.value("cr_cm_s", 0.0));
+      std::fprintf(stderr, "slice %d: R %.3f, %.3f J, CE %.3f (cm/s)/J, CR %.2f cm/s\n",
+                   ev.value("slice", 0) + 1, ev.value("reward", 0.0), ev.value("energy_j", 0.0),
+                   ev.value("ce", 0.0), ev.value("cr_cm_s", 0.0));
     } else if (kind == "episode") {
       std::fprintf(stderr, "  episode %d of slice %d: %d steps, return %.3f, entropy %.2f",
                    ev.value("episode", 0), ev.value("slice", 0) + 1, ev.value("steps", 0),

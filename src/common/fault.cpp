@@ -44,7 +44,7 @@ struct LimitInfo {
   std::uint32_t bit;
   std::string_view name;
 };
-constexpr std::array<LimitInfo, 7> kLimits{{
+constexpr std::array<LimitInfo, 8> kLimits{{
     {kLimitTargetForce, "target_force"},
     {kLimitSawSpeed, "saw_speed"},
     {kLimitVelocityZ, "velocity_z"},
@@ -52,6 +52,7 @@ constexpr std::array<LimitInfo, 7> kLimits{{
     {kLimitIntegrator, "integrator"},
     {kLimitVelocityX, "velocity_x"},
     {kLimitAccelX, "accel_x"},
+    {kLimitSliceTimeout, "slice_timeout"},
 }};
 
 }  // namespace

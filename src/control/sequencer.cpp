@@ -322,6 +322,7 @@ SequencerOutput Sequencer::rt_tick(const SequencerInput& in) noexcept {
                             t_slice - board_t_ >= cfg_.board_dwell_s);
       if (pressed || (board_t_ < 0 && t_slice >= cfg_.slice_timeout_s)) {
         cur_.cut = board_t_ >= 0;
+        if (!cur_.cut) out.ctrl.limits |= common::kLimitSliceTimeout;  // into the log row
         cur_.time_s = cur_.cut ? board_t_ : t_slice;
         cur_.duration_s = t_slice;
         board_t_ = -1;

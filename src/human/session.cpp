@@ -258,7 +258,8 @@ HumanSession evaluate(const Track& t, const FtTrace& ft, const EvalOptions& o) {
       contacts.emplace_back(i, i);
     }
   }
-  learn::SliceMeter meter(o.reward, o.diameter_m);
+  // No sequencer flags a time-out here: a cut as long as the robot's slice time-out counts as one.
+  learn::SliceMeter meter(o.reward, o.diameter_m, learn::SliceMeter::TimeoutFrom::kDuration);
   int index = 0;
   for (const auto& [b, e] : contacts) {
     if (b == 0) continue;

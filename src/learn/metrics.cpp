@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "robocut/common/fault.hpp"
+
 namespace robocut::learn {
 
 RewardParams RewardParams::from_config(const common::Config& cfg) {
@@ -22,8 +24,14 @@ double StepSums::reward(const RewardParams& p) const noexcept {
   return -p.k_energy_per_j * energy_j() + p.k_progress_per_m * progress_m;
 }
 
-SliceMeter::SliceMeter(const RewardParams& p, double diameter_m) noexcept
-    : p_(p), diameter_m_(diameter_m) {}
+const char* outcome_name(const SliceMetrics& m) noexcept {
+  if (m.faulted) return "fault";
+  if (m.unfinished) return "unfinished";
+  return m.timed_out ? "stuck" : "cut";
+}
+
+SliceMeter::SliceMeter(const RewardParams& p, double diameter_m, TimeoutFrom from) noexcept
+    : p_(p), diameter_m_(diameter_m), from_(from) {}
 
 void SliceMeter::close_step() noexcept {
   if (step_.ticks == 0) return;
@@ -49,11 +57,18 @@ void SliceMeter::close_episode() noexcept {
   ep_steps_ = 0;
 }
 
-void SliceMeter::close_slice(bool faulted) noexcept {
+void SliceMeter::close_slice(End how) noexcept {
   close_step();
-  cur_.faulted = faulted;
-  cur_.cut = !faulted && cur_.time_s + 1e-9 < p_.timeout_s;
-  if (!faulted && !cur_.cut) {
+  cur_.faulted = how == End::kFault;
+  cur_.unfinished = how == End::kUnfinished;
+  if (from_ == TimeoutFrom::kRowFlag) {
+    cur_.timed_out = how == End::kTimeoutFlag;
+  } else {
+    cur_.timed_out =
+        (how == End::kRow || how == End::kTimeoutFlag) && cur_.time_s + 1e-9 >= p_.timeout_s;
+  }
+  cur_.cut = how != End::kFault && how != End::kUnfinished && !cur_.timed_out;
+  if (cur_.timed_out) {
     // The time-out ends the episode with a penalty, on its last step.
     cur_.return_sum -= p_.timeout_penalty;
     rewards_total_ -= p_.timeout_penalty;
@@ -77,7 +92,9 @@ bool SliceMeter::rt_add(const log::LogRecord& r) noexcept {
   const bool cutting = r.phase == common::Phase::kCutting;
   bool ended = false;
   if (cutting_ && !cutting) {
-    close_slice(r.phase == common::Phase::kFault);
+    close_slice(r.phase == common::Phase::kFault                ? End::kFault
+                : (r.limits & common::kLimitSliceTimeout) != 0U ? End::kTimeoutFlag
+                                                                : End::kRow);
     ended = true;
   }
   if (cutting) {
@@ -120,14 +137,16 @@ bool SliceMeter::rt_add(const log::LogRecord& r) noexcept {
 
 bool SliceMeter::rt_finish() noexcept {
   if (!cutting_) return false;
-  close_slice(false);
+  close_slice(End::kUnfinished);
   return true;
 }
 
 std::vector<SliceMetrics> metrics_from_log(const std::string& path, const RewardParams& p,
                                            double diameter_m) {
   log::SessionLogReader in(path);
-  SliceMeter m(p, diameter_m);
+  SliceMeter m(
+      p, diameter_m,
+      in.version() >= 4 ? SliceMeter::TimeoutFrom::kRowFlag : SliceMeter::TimeoutFrom::kDuration);
   std::vector<SliceMetrics> out;
   log::LogRecord r;
   while (in.next(r)) {

@@ -265,7 +265,9 @@ FtReplayReport replay_ft(const std::string& ft_path, const std::string& pose_pat
     rep.cuts.push_back(c);
   }
   if (have_pose && !runs.empty()) {
-    learn::SliceMeter meter(learn::RewardParams::from_config(cfg), opt.diameter_m);
+    // Contact-delimited cuts, no sequencer: a time-out is judged by the cut's duration.
+    learn::SliceMeter meter(learn::RewardParams::from_config(cfg), opt.diameter_m,
+                            learn::SliceMeter::TimeoutFrom::kDuration);
     std::size_t next = 0;
     int slice = -1;
     for (std::size_t k = 0; k < n_ticks; ++k) {

@@ -5,6 +5,8 @@
 
 #include "../sim/sim_fixture.hpp"
 #include "robocut/knife/features.hpp"
+#include "robocut/learn/metrics.hpp"
+#include "robocut/sim/lockstep.hpp"
 #include "robocut/sim/lockstep_cell.hpp"
 
 using namespace robocut;
@@ -111,14 +113,50 @@ TEST(Sequencer, AStuckSliceEndsAtTheTimeOutWithoutAFault) {
   ASSERT_TRUE(c.sequencer().request_cut(1, src));
   control::SequencerOutput out;
   bool finished = false;
+  int flagged = 0, flagged_on_finish = 0;
+  learn::SliceMeter meter(learn::RewardParams::from_config(test::config()));
   for (int i = 0; i < 5000 && out.phase != Phase::kDone; ++i) {
-    out = c.rt_tick().seq;
+    const auto& o = c.rt_tick();
+    out = o.seq;
     finished = finished || out.slice_finished;
     ASSERT_NE(out.phase, Phase::kFault) << common::fault_name(out.fault);
+    // The row says so, on the slice's last tick only: what the reward meter and a log read.
+    const bool flag = (out.ctrl.limits & common::kLimitSliceTimeout) != 0U;
+    flagged += flag ? 1 : 0;
+    flagged_on_finish += flag && out.slice_finished ? 1 : 0;
+    (void)meter.rt_add(sim::log_record(o, c.time_s()));
   }
   EXPECT_TRUE(finished);
   EXPECT_FALSE(c.sequencer().last_slice().cut);
   EXPECT_NEAR(c.sequencer().last_slice().time_s, test::config().safety.slice_timeout_s, 0.02);
+  EXPECT_EQ(flagged, 1);
+  EXPECT_EQ(flagged_on_finish, 1);
+  EXPECT_TRUE(meter.last().timed_out);
+  EXPECT_FALSE(meter.last().cut);
+}
+
+TEST(Sequencer, ASliceThatReachesTheBoardRaisesNoTimeOutFlag) {
+  auto c = cell("cucumber");
+  control::SetPointSource src;
+  src.fixed = {-30.0, 0.0};
+  ASSERT_TRUE(c.sequencer().request_cut(2, src));
+  int finished = 0, flagged = 0;
+  learn::SliceMeter meter(learn::RewardParams::from_config(test::config()));
+  int measured = 0;
+  for (int i = 0; i < 20000 && c.sequencer().phase() != Phase::kDone; ++i) {
+    const auto& o = c.rt_tick();
+    finished += o.seq.slice_finished ? 1 : 0;
+    flagged += (o.seq.ctrl.limits & common::kLimitSliceTimeout) != 0U ? 1 : 0;
+    if (meter.rt_add(sim::log_record(o, c.time_s()))) {
+      ++measured;
+      EXPECT_TRUE(meter.last().cut);
+      EXPECT_FALSE(meter.last().timed_out);
+    }
+  }
+  EXPECT_EQ(finished, 2);
+  EXPECT_EQ(measured, 2);
+  EXPECT_EQ(flagged, 0);
+  EXPECT_EQ(common::limit_names(common::kLimitSliceTimeout), "slice_timeout");
 }
 
 TEST(Sequencer, ForceBeyondTheLimitLatchesAFaultStopsRetractsAndWaitsForReset) {

@@ -32,8 +32,8 @@ struct Rig {
     loop.arm();
   }
 
-  void tick() {
-    io.advance(0.01);
+  void tick(double dt_s = 0.01) {
+    io.advance(dt_s);
     loop.rt_tick(io.now_ns());
     ++ticks;
     ControlEvent e;
@@ -97,6 +97,62 @@ TEST(ControlLoop, HomeThenTwoSlicesOfCucumberThroughTheRegisterMap) {
   EXPECT_EQ(st.fault, common::Fault::kNone);
   // Every tick sent one command package (the program's input watchdog is fed).
   EXPECT_EQ(st.commands_sent, st.ticks);
+}
+
+// On the arm the ticks are not 10 ms apart: the sequencer times the slice on its own clock, the
+// meter sums the rows' intervals, and near the 20 s time-out the two can fall on either side of
+// it. The meter took the outcome from its own sum, so a slice the sequencer ended at the time-out
+// could be scored (and learnt from) as cut, without the penalty: seen through robocutd --sim,
+// a stuck potato slice had R +0.024 in the daemon and -0.024 from its log.
+TEST(ControlLoop, AStuckSliceIsScoredStuckWithItsPenaltyWhenTheTicksJitter) {
+  Rig rig("potato");  // the fruit knife does not get through potato: stuck at the time-out
+  ASSERT_TRUE(rig.loop.submit(rig.req(RequestKind::kCut, 1, 2, -30.0, 0.0)));
+  // The sequencer starts the slice's clock at the contact tick and ends it on the first tick at
+  // or past 20 s; the rows add the interval into the contact tick and lose the last one. 8 ms
+  // into the contact and out of it, then 1998 of 10 ms and one of 12 ms (the simulated
+  // controller cycles at 500 Hz: intervals are whole 2 ms): 20.000 s on the sequencer's clock,
+  // 19.996 s of rows.
+  const double timeout = test::config().safety.slice_timeout_s;
+  const int ticks_at_10ms = static_cast<int>(std::lround((timeout - 0.020) / 0.01));
+  int in_cut = -1;  // ticks since the contact tick (-1: not cutting)
+  bool done = false;
+  for (int i = 0; i < 8000 && !done; ++i) {
+    const double dt = in_cut <= 0 ? 0.008 : (in_cut <= ticks_at_10ms ? 0.010 : 0.012);
+    const std::size_t from = rig.events.size();
+    rig.tick(dt);
+    if (in_cut >= 0) ++in_cut;
+    for (std::size_t k = from; k < rig.events.size(); ++k) {
+      const auto& e = rig.events[k];
+      if (e.kind == EventKind::kPhase && e.phase == common::Phase::kCutting) in_cut = 0;
+      if (e.kind == EventKind::kSliceFinished) in_cut = -1;
+      done = done || (e.kind == EventKind::kJobDone && e.job == 1);
+    }
+  }
+  ASSERT_TRUE(done);
+  const double penalty = test::config().reward.timeout_penalty;
+  int stuck = 0, measured = 0;
+  for (const auto& e : rig.events) {
+    if (e.job != 1) continue;
+    if (e.kind == EventKind::kSliceFinished) {
+      stuck += e.slice_stats.cut ? 0 : 1;
+      EXPECT_NEAR(e.slice_stats.time_s, timeout, 1e-9) << "the sequencer's clock";
+    }
+    if (e.kind == EventKind::kSliceMetrics) {
+      ++measured;
+      EXPECT_LT(e.metrics.time_s, timeout - 0.003) << "the rows' clock: the case in point";
+      EXPECT_TRUE(e.metrics.timed_out)
+          << "slice " << e.metrics.slice << ", rows measured " << e.metrics.time_s << " s";
+      EXPECT_FALSE(e.metrics.cut);
+      // The penalty is in the return: the steps' rewards add up to K_z depth - K_e energy.
+      const auto& rw = test::config().reward;
+      EXPECT_NEAR(e.metrics.return_sum,
+                  rw.k_progress_per_m * e.metrics.depth_m - rw.k_energy_per_j * e.metrics.energy_j -
+                      penalty,
+                  1e-6);
+    }
+  }
+  EXPECT_EQ(stuck, 2);
+  EXPECT_EQ(measured, 2);
 }
 
 TEST(ControlLoop, EverySliceIsMeasuredWithThePapersMetricsUnderTheSliceEventsNumber) {

@@ -3,9 +3,11 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <fstream>
 #include <string>
 #include <vector>
 
+#include "robocut/common/fault.hpp"
 #include "robocut/learn/metrics.hpp"
 #include "robocut/log/session_log.hpp"
 
@@ -91,18 +93,84 @@ TEST(Metrics, AHandComputedLogGivesTheRewardEnergyAndRatesWorkedOutByHand) {
 }
 
 TEST(Metrics, ASliceThatRunsIntoTheTimeOutCarriesThePenaltyOnItsLastStep) {
-  auto p = params();
-  p.timeout_s = 0.25;  // the hand log's slice lasts exactly this long
-  learn::SliceMeter meter(p, 0.025);
+  auto rows = hand_log();
+  rows.back().limits = common::kLimitSliceTimeout;  // the sequencer's flag on the ending row
+  learn::SliceMeter meter(params(), 0.025);
   int ended = 0;
-  for (const auto& r : hand_log()) ended += meter.rt_add(r) ? 1 : 0;
+  for (const auto& r : rows) ended += meter.rt_add(r) ? 1 : 0;
   ASSERT_EQ(ended, 1);
   const auto& m = meter.last();
   EXPECT_FALSE(m.cut);
+  EXPECT_TRUE(m.timed_out);
+  EXPECT_STREQ(learn::outcome_name(m), "stuck");
   EXPECT_NEAR(m.return_sum, 0.50 - 2.0, 1e-6);
   EXPECT_NEAR(m.reward, (0.50 - 2.0) / 3, 1e-6);
   // Episode 1 has one step: its return 0.20 - 2.0; episode 0 unchanged at 0.29.
   EXPECT_NEAR(m.discounted_return, (0.29 + (0.20 - 2.0)) / 2, 1e-6);
+}
+
+TEST(Metrics, TheTimeOutIsTheSequencersFlagNotTheDurationTheRowsMeasure) {
+  // A live session's tick times jitter: the sequencer's 20 s can be 19.99 s of row times, and a
+  // cut that reaches the board just before the time-out presses on past it. With the hand log's
+  // 0.25 s slice and a 0.25 s (or shorter) time-out, the rows alone would call it stuck.
+  auto p = params();
+  p.timeout_s = 0.2;
+  learn::SliceMeter meter(p, 0.025);
+  for (const auto& r : hand_log()) (void)meter.rt_add(r);
+  EXPECT_TRUE(meter.last().cut) << "no flag: it reached the board";
+  EXPECT_FALSE(meter.last().timed_out);
+  EXPECT_NEAR(meter.last().return_sum, 0.50, 1e-6) << "and no penalty";
+  // The same rows with the flag, and a time-out the rows never reach: stuck, penalised.
+  auto rows = hand_log();
+  rows.back().limits = common::kLimitSliceTimeout | common::kLimitVelocityZ;
+  p.timeout_s = 100;
+  learn::SliceMeter flagged(p, 0.025);
+  for (const auto& r : rows) (void)flagged.rt_add(r);
+  EXPECT_TRUE(flagged.last().timed_out);
+  EXPECT_NEAR(flagged.last().return_sum, 0.50 - 2.0, 1e-6);
+}
+
+TEST(Metrics, ALogWrittenBeforeVersion4JudgesTheTimeOutByTheDurationItsRowsMeasure) {
+  // v1-v3 rows carry no time-out flag: metrics_from_log falls back to the duration.
+  const std::string v4 = tmp("timeout_v4.csv"), v3 = tmp("timeout_v3.csv");
+  {
+    log::SessionLogWriter w(v4, {});
+    for (const auto& r : hand_log()) w.write(r);
+  }
+  {
+    std::ifstream in(v4);
+    std::ofstream out(v3);
+    std::string line;
+    std::getline(in, line);
+    ASSERT_EQ(line, "# robocut-session v4");
+    out << "# robocut-session v3\n";
+    while (std::getline(in, line)) out << line << '\n';
+  }
+  auto p = params();
+  p.timeout_s = 0.25;  // the hand log's slice lasts exactly this long
+  const auto new_log = learn::metrics_from_log(v4, p, 0.025);
+  const auto old_log = learn::metrics_from_log(v3, p, 0.025);
+  ASSERT_EQ(new_log.size(), 1U);
+  ASSERT_EQ(old_log.size(), 1U);
+  EXPECT_TRUE(new_log[0].cut);
+  EXPECT_TRUE(old_log[0].timed_out);
+  EXPECT_NEAR(old_log[0].return_sum, new_log[0].return_sum - 2.0, 1e-6);
+}
+
+TEST(Metrics, ALogThatEndsWhileCuttingGivesAnUnfinishedSliceWithoutOutcomeOrPenalty) {
+  auto rows = hand_log();
+  rows.pop_back();  // no retract row: the log was cut short
+  auto p = params();
+  p.timeout_s = 0.1;
+  learn::SliceMeter meter(p, 0.025);
+  for (const auto& r : rows) EXPECT_FALSE(meter.rt_add(r));
+  ASSERT_TRUE(meter.rt_finish());
+  const auto& m = meter.last();
+  EXPECT_TRUE(m.unfinished);
+  EXPECT_FALSE(m.cut);
+  EXPECT_FALSE(m.timed_out);
+  EXPECT_STREQ(learn::outcome_name(m), "unfinished");
+  EXPECT_NEAR(m.return_sum, 0.50, 1e-6);
 }
 
 TEST(Metrics, AFaultEndsTheSliceWithoutPenaltyAndMarksIt) {

@@ -58,7 +58,7 @@ TEST(SessionLog, RoundTripsRowsAndMetadata) {
   }
   SessionLogReader r(path);
   EXPECT_EQ(r.metadata().at("food"), "cucumber");
-  EXPECT_EQ(r.metadata().at("format"), "robocut-session v3");
+  EXPECT_EQ(r.metadata().at("format"), "robocut-session v" + std::to_string(kFormatVersion));
   EXPECT_FALSE(r.raw());
   EXPECT_EQ(r.metadata().count("git_hash"), 1U);
   LogRecord out;

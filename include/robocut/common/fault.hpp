@@ -40,7 +40,8 @@ std::string_view fault_description(Fault f);
 /// Inverse of fault_name().
 std::optional<Fault> fault_from_name(std::string_view name);
 
-/// Limit flags: a value was clamped at a bound, still running. Bit mask.
+/// Limit flags: a value was clamped at a bound, still running; and the slice time-out, the
+/// bound on a slice's duration, which ends the cut without a fault. Bit mask.
 enum LimitFlag : std::uint32_t {
   kLimitNone = 0,
   kLimitTargetForce = 1U << 0,  ///< target force Fz~ clamped to its range
@@ -50,6 +51,10 @@ enum LimitFlag : std::uint32_t {
   kLimitIntegrator = 1U << 4,   ///< PID integrator at its anti-windup bound
   kLimitVelocityX = 1U << 5,    ///< commanded sawing velocity at its limit
   kLimitAccelX = 1U << 6,       ///< commanded sawing acceleration at its limit
+  /// The slice time-out (safety.slice_timeout_s) ended the cut on this tick ("stuck"): set by the
+  /// sequencer on that one tick, so a session log says which slices timed out, on the clock the
+  /// sequencer ran on (a live session's tick times jitter; the reward's penalty must not).
+  kLimitSliceTimeout = 1U << 7,
 };
 
 /// Comma-separated names of the set bits, e.g. "target_force,velocity_z"; "none" when empty.

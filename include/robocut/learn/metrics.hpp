@@ -31,7 +31,10 @@ struct RewardParams {
   double timeout_penalty = 10.0;
   double gamma = 0.9;       ///< discount of the per-episode return that is reported beside R
   int ticks_per_step = 10;  ///< control ticks per policy step (control.policy_decimation)
-  double timeout_s = 10.0;  ///< a slice whose cutting lasted this long ended at the time-out
+  /// Only for session logs older than v4, whose rows do not flag the time-out: a slice whose
+  /// cutting lasted this long is taken to have ended at it. Every newer source (lockstep, the
+  /// daemon, v4 logs) uses the sequencer's kLimitSliceTimeout flag instead.
+  double timeout_s = 10.0;
   static RewardParams from_config(const common::Config& cfg);
 };
 
@@ -46,11 +49,13 @@ struct StepSums {
 
 struct SliceMetrics {
   std::int32_t slice = -1;
-  bool cut = false;      ///< finished before the time-out (and without a fault)
-  bool faulted = false;  ///< the cutting phase ended in a fault
-  double time_s = 0;     ///< contact to the end of the cutting phase (incl. the press on the board)
-  double depth_m = 0;    ///< TCP descent while cutting
-  double energy_j = 0;   ///< sum over steps of |E^x| + |E^z|
+  bool cut = false;         ///< reached the board (not timed out, not faulted, not unfinished)
+  bool timed_out = false;   ///< ended by the slice time-out ("stuck"; the penalty is in R)
+  bool faulted = false;     ///< the cutting phase ended in a fault
+  bool unfinished = false;  ///< the rows ended while cutting (a truncated log): no outcome
+  double time_s = 0;    ///< contact to the end of the cutting phase (incl. the press on the board)
+  double depth_m = 0;   ///< TCP descent while cutting
+  double energy_j = 0;  ///< sum over steps of |E^x| + |E^z|
   double work_x_j = 0, work_z_j = 0;  ///< E^x, E^z summed over the slice
   double reward = 0;                  ///< R of the slice: mean step reward (penalty included)
   double return_sum = 0;              ///< sum of its step rewards (penalty included)
@@ -61,6 +66,9 @@ struct SliceMetrics {
   double ce = 0;                 ///< mean_vz_cm_s / energy_j [(cm/s)/J]
   double cr_cm_s = 0;            ///< diameter / time [cm/s]
 };
+
+/// "cut", "stuck" (timed out), "fault" or "unfinished": the slice's outcome as tools print it.
+[[nodiscard]] const char* outcome_name(const SliceMetrics& m) noexcept;
 
 /// Means over the last `n` slices (fewer if there are fewer), standard deviations beside them.
 struct MetricsSummary {
@@ -75,11 +83,18 @@ struct MetricsSummary {
 /// (a run of rows in the cutting phase).
 class SliceMeter {
  public:
+  /// How the meter learns that a slice ended at the time-out.
+  enum class TimeoutFrom : std::uint8_t {
+    kRowFlag,   ///< the sequencer's kLimitSliceTimeout on the row that ends the slice
+    kDuration,  ///< the measured cutting time reached RewardParams::timeout_s (logs before v4)
+  };
   /// `diameter_m`: the food's size across the cut, for CR (<= 0: the measured depth instead).
-  explicit SliceMeter(const RewardParams& p, double diameter_m = 0) noexcept;
+  explicit SliceMeter(const RewardParams& p, double diameter_m = 0,
+                      TimeoutFrom from = TimeoutFrom::kRowFlag) noexcept;
   /// One tick; true when this row ended a slice (then last() holds it).
   bool rt_add(const log::LogRecord& r) noexcept;
-  /// A log that ends while cutting: close the slice as it stands (true if there was one).
+  /// A log that ends while cutting: close the slice as it stands, `unfinished` (true if there
+  /// was one).
   bool rt_finish() noexcept;
   [[nodiscard]] const SliceMetrics& last() const noexcept { return last_; }
   [[nodiscard]] const RewardParams& params() const noexcept { return p_; }
@@ -95,9 +110,11 @@ class SliceMeter {
  private:
   void close_step() noexcept;
   void close_episode() noexcept;
-  void close_slice(bool faulted) noexcept;
+  enum class End : std::uint8_t { kRow, kFault, kTimeoutFlag, kUnfinished };
+  void close_slice(End how) noexcept;
   RewardParams p_;
   double diameter_m_;
+  TimeoutFrom from_;
   bool have_prev_ = false, cutting_ = false;
   double prev_t_ = 0, prev_x_ = 0, prev_z_ = 0;
   std::int32_t episode_ = 0;
@@ -109,8 +126,8 @@ class SliceMeter {
   double rewards_total_ = 0;
 };
 
-/// Every slice of a session log (robocut-session v1..v3). Throws what the reader throws
-/// (IoError, FormatError naming the line).
+/// Every slice of a session log (robocut-session v1..v4; before v4 the time-out is judged by
+/// duration). Throws what the reader throws (IoError, FormatError naming the line).
 std::vector<SliceMetrics> metrics_from_log(const std::string& path, const RewardParams& p,
                                            double diameter_m = 0);
 MetricsSummary summarise(const std::vector<SliceMetrics>& slices, int last_n = 3);

@@ -13,9 +13,11 @@
 
 namespace robocut::log {
 
-/// Written: v3 (v2's columns, then the raw wrench when the writer was asked for it, announced by
-/// the column line). Read: v1 (without q6_rad, motion_done), v2 and v3.
-inline constexpr int kFormatVersion = 3;
+/// Written: v4 (v3's columns; the row that ends a slice at the time-out carries the limits bit
+/// common::kLimitSliceTimeout). Read: v1 (without q6_rad,
+/// motion_done), v2, v3 (v2's columns, then the raw wrench when the writer was asked for it,
+/// announced by the column line) and v4.
+inline constexpr int kFormatVersion = 4;
 inline constexpr const char* kMagic = "robocut-session";
 
 /// One control tick. Trivially copyable: it crosses the RT boundary through an SpscRing.
@@ -42,7 +44,7 @@ struct LogRecord {
 
 /// Column names, in file order: v2's 30, then the 6 optional raw ones (raw_fx_n ... raw_tz_nm).
 const std::vector<std::string>& column_names();
-/// Number of columns of format `version` (1, 2 or 3), with or without the raw wrench (v3).
+/// Number of columns of format `version` (1 to 4), with or without the raw wrench (v3 on).
 std::size_t column_count(int version, bool raw = false);
 
 /// Metadata keys written by every writer: format, robocut_version, git_hash, control_rate_hz,
