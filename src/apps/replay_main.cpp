@@ -24,7 +24,7 @@ int main(int argc, char** argv) {
   std::string log_path, config_path = std::string(ROBOCUT_FIRMWARE_DIR) + "/robocut.toml";
   bool json_out = false;
   robocut::replay::ReplayOptions opt;
-  auto* log_opt = app.add_option("log", log_path, "Session log (CSV, format v1 to v3)")
+  auto* log_opt = app.add_option("log", log_path, "Session log (CSV, format v1 to v4)")
                       ->check(CLI::ExistingFile);
   std::string ft_path, pose_path;
   std::vector<double> rpy;

@@ -17,6 +17,7 @@
 #include "robocut/common/error.hpp"
 #include "robocut/common/files.hpp"
 #include "robocut/eval/sweep.hpp"
+#include "robocut/learn/ppo.hpp"
 
 namespace robocut::apps {
 
@@ -40,7 +41,13 @@ json cell_json(const eval::SweepCell& c) {
               {"CR_cm_s", c.cr_cm_s}};
 }
 
-std::vector<double> parse_list(const std::string& s, const char* what, double lo, double hi) {
+std::vector<double> parse_list(const std::string& s, const char* what, double lo, double hi,
+                               const char* unit) {
+  const auto num = [](double x) {
+    char b[32];
+    std::snprintf(b, sizeof b, "%g", x);
+    return std::string(b);
+  };
   std::vector<double> v;
   std::size_t at = 0;
   while (at <= s.size()) {
@@ -49,10 +56,16 @@ std::vector<double> parse_list(const std::string& s, const char* what, double lo
         s.substr(at, comma == std::string::npos ? std::string::npos : comma - at);
     char* end = nullptr;
     const double x = std::strtod(item.c_str(), &end);
-    if (item.empty() || end != item.c_str() + item.size() || !std::isfinite(x) || x < lo ||
-        x > hi) {
-      throw UsageError(std::string(what) + ": '" + item + "' is not a number in [" +
-                       std::to_string(lo) + ", " + std::to_string(hi) + "]");
+    if (item.empty() || end != item.c_str() + item.size() || !std::isfinite(x)) {
+      throw UsageError(std::string(what) + ": '" + item +
+                       "' is not a number (a comma-separated list is expected, e.g. " + num(lo) +
+                       "," + num(hi) + ")");
+    }
+    if (x < lo || x > hi) {
+      throw UsageError(std::string(what) + ": " + item + " " + unit +
+                       " is outside the set-point "
+                       "box [" +
+                       num(lo) + ", " + num(hi) + "] " + unit);
     }
     v.push_back(x);
     if (comma == std::string::npos) break;
@@ -90,8 +103,13 @@ int run_sweep_command(const SweepArgs& a, const common::Config& cfg, const sim::
   sp.knife = a.knife.empty()
                  ? (food.label == "serrated" ? sim::KnifeId::kSerrated : sim::KnifeId::kFruit)
                  : sim::parse_knife(a.knife);
-  sp.fz_n = a.fz.empty() ? eval::default_sweep_forces() : parse_list(a.fz, "--fz", -30, 0);
-  sp.vs_cm_s = a.vs.empty() ? eval::default_sweep_speeds() : parse_list(a.vs, "--vs", 0, 2);
+  // The set-points the controller accepts: the box of [learn] (the paper's [-30, 0] N, [0, 2]
+  // cm/s).
+  const auto box = learn::SetPointBox::from_config(cfg);
+  sp.fz_n = a.fz.empty() ? eval::default_sweep_forces()
+                         : parse_list(a.fz, "--fz", box.fz_min_n, box.fz_max_n, "N");
+  sp.vs_cm_s = a.vs.empty() ? eval::default_sweep_speeds()
+                            : parse_list(a.vs, "--vs", 0, box.vs_max_cm_s, "cm/s");
   sp.seeds = a.seeds;
   const bool tty = ::isatty(STDERR_FILENO) != 0;
   const auto res = eval::run_sweep(ls, sp, [&](int done, int total) {

@@ -50,6 +50,10 @@ expect 78 "a TOML syntax error" "$bin/robocut-replay" --config "$work/syntax.tom
 
 expect 64 "an unknown food" "$bin/robocut-sim" cut --food durian
 expect 64 "an unknown knife" "$bin/robocut-sim" cut --food tofu --knife cleaver
+expect 64 "a sweep force outside the set-point box" "$bin/robocut-sim" sweep --food tofu --fz -40
+grep -q -- "--fz: -40 N is outside the set-point box \[-30, 0\] N" "$work/err" \
+  || { echo "FAIL: robocut-sim sweep --fz -40: $(cat "$work/err")"; failures=$((failures + 1)); }
+expect 64 "a sweep speed that is not a number" "$bin/robocut-sim" sweep --food tofu --vs 1,x
 expect 64 "an unknown food" "$bin/robocut-eval" paper --only durian --out "$work/never"
 expect 64 "an unknown parameter to fit" "$bin/robocut-sim" fit --food tofu \
   --log "$src/tests/data/sessions/tofu_fruit_saw.csv" --free colour --out "$work/never.toml"
