@@ -8,6 +8,8 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
+#include <unistd.h>
+
 #include <atomic>
 #include <cmath>
 #include <csignal>
@@ -57,11 +59,20 @@ struct TagArgs {
   }
 };
 
+// On a terminal one line redrawn; into a pipe or a journal one line per report (a "\r" there
+// runs the reports together).
+bool stderr_is_tty() {
+  static const bool tty = ::isatty(STDERR_FILENO) != 0;
+  return tty;
+}
+
 void progress_line(const char* what, int done, int total) {
+  const char* lead = stderr_is_tty() ? "\r" : "";
+  const char* tail = stderr_is_tty() ? "" : "\n";
   if (total > 0) {
-    std::fprintf(stderr, "\r%s: %d/%d frames", what, done, total);
+    std::fprintf(stderr, "%s%s: %d/%d frames%s", lead, what, done, total, tail);
   } else {
-    std::fprintf(stderr, "\r%s: %d frames", what, done);
+    std::fprintf(stderr, "%s%s: %d frames%s", lead, what, done, tail);
   }
   std::fflush(stderr);
 }
@@ -73,7 +84,7 @@ h::Track track_video(const std::string& video, TagArgs& ta, const h::PlaneCalibr
   auto t = h::track_frames(*src, det, calib, [&](int d, int n) {
     if (!quiet) progress_line("track", d, n);
   });
-  if (!quiet) std::fprintf(stderr, "\n");
+  if (!quiet && stderr_is_tty()) std::fprintf(stderr, "\n");
   return t;
 }
 
@@ -92,11 +103,17 @@ int cmd_record(const std::string& config, const std::string& out, const h::Recor
   if (!as_json)
     std::fprintf(stderr, "record: %s sensor -> %s (^C stops)\n", cfg.sensor.transport.c_str(),
                  out.c_str());
+  double next_line_s = 0;  // not a terminal: a line every 10 s of recording
   const auto st = h::record_ft(cfg.sensor, out, o, g_stop, [&](const h::RecordStats& s) {
-    if (!as_json)
-      std::fprintf(stderr, "\rrecord: %8llu samples  %7.1f s  %6.1f Hz  %llu lost",
-                   static_cast<unsigned long long>(s.samples), s.seconds, s.rate_hz,
-                   static_cast<unsigned long long>(s.sequence_gaps));
+    if (as_json) return;
+    if (!stderr_is_tty()) {
+      if (s.seconds < next_line_s) return;
+      next_line_s = s.seconds + 10.0;
+    }
+    std::fprintf(stderr, "%srecord: %8llu samples  %7.1f s  %6.1f Hz  %llu lost%s",
+                 stderr_is_tty() ? "\r" : "", static_cast<unsigned long long>(s.samples), s.seconds,
+                 s.rate_hz, static_cast<unsigned long long>(s.sequence_gaps),
+                 stderr_is_tty() ? "" : "\n");
   });
   if (as_json) {
     std::cout << json{{"out", out},

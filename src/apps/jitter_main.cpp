@@ -2,6 +2,8 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
+#include <unistd.h>
+
 #include <atomic>
 #include <cstdio>
 #include <iostream>
@@ -81,6 +83,7 @@ int main(int argc, char** argv) {
   const auto period = static_cast<robocut::common::TimeNs>(1e9 / rate_hz);
   const auto ticks = static_cast<std::uint64_t>(seconds * rate_hz);
   robocut::rt::RtSetupReport report;
+  const bool tty = ::isatty(STDERR_FILENO) != 0;
   try {
     auto th = robocut::rt::start_rt_thread(
         spec,
@@ -91,9 +94,11 @@ int main(int argc, char** argv) {
           const auto every = static_cast<std::uint64_t>(rate_hz);
           for (std::uint64_t i = 0; i < ticks; ++i) {
             auto info = timer.rt_wait_next();
-            if (!json && every > 0 && info.tick % every == 0 && info.tick > 0) {
-              // Progress every second, off the measured path (after the wake-up was stamped).
-              std::fprintf(stderr, "\r%llu/%llu s",
+            if (!json && every > 0 && info.tick % every == 0 && info.tick > 0 &&
+                (tty || (info.tick / every) % 10 == 0)) {
+              // Progress every second (every 10 s, a line each, when stderr is not a
+              // terminal), off the measured path (after the wake-up was stamped).
+              std::fprintf(stderr, tty ? "\r%llu/%llu s" : "%llu/%llu s\n",
                            static_cast<unsigned long long>(info.tick / every),
                            static_cast<unsigned long long>(ticks / every));
             }
@@ -109,7 +114,7 @@ int main(int argc, char** argv) {
   }
   stop = true;
   if (busy.joinable()) busy.join();
-  if (!json) std::fprintf(stderr, "\n");
+  if (!json && tty) std::fprintf(stderr, "\n");
   if (!report.warnings.empty()) std::cerr << "robocut-jitter: warning: " << report.warnings;
 
   const auto& h = stats.latency;
