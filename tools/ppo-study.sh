@@ -86,17 +86,21 @@ for f in "${food_list[@]}"; do
 done
 total=$(wc -l < "$jobs_file")
 echo "ppo-study: $total runs on $jobs jobs into $out" >&2
-# One line per finished run on stderr; a failed run is named and fails the study.
+# Progress on stderr (redrawn on a terminal, a line per 10 runs into a log); a failed run is named and fails the study.
 fails="$out/failed.txt"
 : > "$fails"
 n=0
 while IFS= read -r line; do
   n=$((n + 1))
   if [[ "$line" == FAIL* ]]; then echo "${line#FAIL }" >> "$fails"; fi
-  printf '\rppo-study: %d/%d runs' "$n" "$total" >&2
+  if [[ -t 2 ]]; then
+    printf '\rppo-study: %d/%d runs' "$n" "$total" >&2
+  elif (( n % 10 == 0 || n == total )); then
+    echo "ppo-study: $n/$total runs" >&2  # into a log: a line per 10 runs
+  fi
 done < <(tr '\n' '\0' < "$jobs_file" |
   xargs -0 -P "$jobs" -I{} bash -c '{} 2>/dev/null && echo ok || echo "FAIL {}"')
-echo >&2
+if [[ -t 2 ]]; then echo >&2; fi
 if [[ -s "$fails" ]]; then
   echo "ppo-study: $(wc -l < "$fails") runs failed, the first: $(head -1 "$fails")" >&2
   exit 1
