@@ -20,6 +20,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <ctime>
 #include <filesystem>
 #include <iostream>
 #include <optional>
@@ -118,6 +119,73 @@ class Connection {
   std::string buf_;
 };
 
+// "HH:MM:SS.mmm", local time.
+std::string local_time_ms() {
+  timespec ts{};
+  ::clock_gettime(CLOCK_REALTIME, &ts);
+  std::tm tm{};
+  ::localtime_r(&ts.tv_sec, &tm);
+  char b[32];
+  std::snprintf(b, sizeof b, "%02d:%02d:%02d.%03ld", tm.tm_hour, tm.tm_min, tm.tm_sec,
+                ts.tv_nsec / 1000000);
+  return b;
+}
+
+// One event as a line of text ("" for progress, which only the bar shows): what `cut` prints
+// under its bar and `watch` prints, one definition.
+std::string event_text(const json& ev) {
+  const std::string kind = ev.value("event", "");
+  char b[512];
+  b[0] = '\0';
+  if (kind == "slice") {
+    std::snprintf(b, sizeof b, "slice %d: %s in %.2f s, peak |Fz| %.1f N", ev.value("slice", 0) + 1,
+                  ev.value("outcome", std::string()).c_str(), ev.value("time_s", 0.0),
+                  ev.value("peak_fz_n", 0.0));
+  } else if (kind == "metrics") {
+    std::snprintf(b, sizeof b, "slice %d: R %.3f, %.3f J, CE %.3f (cm/s)/J, CR %.2f cm/s",
+                  ev.value("slice", 0) + 1, ev.value("reward", 0.0), ev.value("energy_j", 0.0),
+                  ev.value("ce", 0.0), ev.value("cr_cm_s", 0.0));
+  } else if (kind == "episode") {
+    int n =
+        std::snprintf(b, sizeof b, "  episode %d of slice %d: %d steps, return %.3f, entropy %.2f",
+                      ev.value("episode", 0), ev.value("slice", 0) + 1, ev.value("steps", 0),
+                      ev.value("return", 0.0), ev.value("entropy", 0.0));
+    if (ev.value("updated", false) && n > 0 && static_cast<std::size_t>(n) < sizeof b) {
+      std::snprintf(b + n, sizeof b - static_cast<std::size_t>(n),
+                    ", KL %.4f, losses %.3f/%.3f, update %.1f ms", ev.value("approx_kl", 0.0),
+                    ev.value("policy_loss", 0.0), ev.value("value_loss", 0.0),
+                    ev.value("update_ms", 0.0));
+    }
+  } else if (kind == "tuned") {
+    int n = std::snprintf(b, sizeof b,
+                          "  tuner: slice %d at (%.1f N, %.2f cm/s)%s: R %.3f, peak %.1f N",
+                          ev.value("slice", 0) + 1, ev.value("fz_n", 0.0), ev.value("vs_cm_s", 0.0),
+                          ev.value("recommended", false) ? " (recommended)" : "",
+                          ev.value("reward", 0.0), ev.value("peak_fz_n", 0.0));
+    if (ev.contains("next_fz_n") && n > 0 && static_cast<std::size_t>(n) < sizeof b) {
+      std::snprintf(b + n, sizeof b - static_cast<std::size_t>(n), "; next (%.1f N, %.2f cm/s)%s",
+                    ev.value("next_fz_n", 0.0), ev.value("next_vs_cm_s", 0.0),
+                    ev.value("next_is_recommendation", false) ? ", its recommendation" : "");
+    }
+  } else if (kind == "fault") {
+    std::snprintf(b, sizeof b, "FAULT %s: %s", ev.value("fault", std::string()).c_str(),
+                  ev.value("description", std::string()).c_str());
+    if (ev.contains("blackbox"))
+      return b + std::string(" (black box ") + ev.value("blackbox", "") + ")";
+  } else if (kind == "phase") {
+    std::snprintf(b, sizeof b, "phase %s", ev.value("phase", std::string()).c_str());
+  } else if (kind == "done") {
+    const std::string f = ev.value("fault", std::string("none"));
+    std::snprintf(b, sizeof b, "done%s%s", f == "none" ? "" : ", fault ",
+                  f == "none" ? "" : f.c_str());
+  } else if (kind == "trial") {
+    std::snprintf(b, sizeof b, "trial cut finished");
+  } else if (kind != "progress") {
+    return kind;  // a kind this robocutctl does not know: at least its name (--json has it all)
+  }
+  return b;
+}
+
 struct Ui {
   bool json_out = false;
   bool tty = false;
@@ -144,41 +212,13 @@ struct Ui {
       return;
     }
     clear();
-    if (kind == "slice") {
-      std::fprintf(stderr, "slice %d: %s in %.2f s, peak |Fz| %.1f N\n", ev.value("slice", 0) + 1,
-                   ev.value("outcome", std::string()).c_str(), ev.value("time_s", 0.0),
-                   ev.value("peak_fz_n", 0.0));
-    } else if (kind == "metrics") {
-      std::fprintf(stderr, "slice %d: R %.3f, %.3f J, CE %.3f (cm/s)/J, CR %.2f cm/s\n",
-                   ev.value("slice", 0) + 1, ev.value("reward", 0.0), ev.value("energy_j", 0.0),
-                   ev.value("ce", 0.0), ev.value("cr_cm_s", 0.0));
-    } else if (kind == "episode") {
-      std::fprintf(stderr, "  episode %d of slice %d: %d steps, return %.3f, entropy %.2f",
-                   ev.value("episode", 0), ev.value("slice", 0) + 1, ev.value("steps", 0),
-                   ev.value("return", 0.0), ev.value("entropy", 0.0));
-      if (ev.value("updated", false)) {
-        std::fprintf(stderr, ", KL %.4f, losses %.3f/%.3f, update %.1f ms",
-                     ev.value("approx_kl", 0.0), ev.value("policy_loss", 0.0),
-                     ev.value("value_loss", 0.0), ev.value("update_ms", 0.0));
-      }
-      std::fprintf(stderr, "\n");
-    } else if (kind == "tuned") {
-      std::fprintf(stderr, "  tuner: slice %d at (%.1f N, %.2f cm/s)%s: R %.3f, peak %.1f N",
-                   ev.value("slice", 0) + 1, ev.value("fz_n", 0.0), ev.value("vs_cm_s", 0.0),
-                   ev.value("recommended", false) ? " (recommended)" : "", ev.value("reward", 0.0),
-                   ev.value("peak_fz_n", 0.0));
-      if (ev.contains("next_fz_n")) {
-        std::fprintf(stderr, "; next (%.1f N, %.2f cm/s)%s", ev.value("next_fz_n", 0.0),
-                     ev.value("next_vs_cm_s", 0.0),
-                     ev.value("next_is_recommendation", false) ? ", its recommendation" : "");
-      }
-      std::fprintf(stderr, "\n");
-    } else if (kind == "fault") {
-      std::fprintf(stderr, "FAULT %s: %s\n", ev.value("fault", std::string()).c_str(),
-                   ev.value("description", std::string()).c_str());
-    } else if (kind == "phase" && !tty) {
-      std::fprintf(stderr, "phase %s\n", ev.value("phase", std::string()).c_str());
-    }
+    if (kind == "phase" && tty) return;  // the bar shows the phase
+    // Under a command: what it is doing; its own end is the reply, printed after.
+    if (kind != "slice" && kind != "metrics" && kind != "episode" && kind != "tuned" &&
+        kind != "fault" && kind != "phase")
+      return;
+    const std::string text = event_text(ev);
+    if (!text.empty()) std::fprintf(stderr, "%s\n", text.c_str());
   }
   void clear() {
     if (bar_drawn) {
@@ -391,7 +431,9 @@ int main(int argc, char** argv) {
 
   auto* status = app.add_subcommand("status", "Phase, fault, knife, forces, robot, sensor, loop");
   auto* version = app.add_subcommand("version", "Daemon, API and controller versions");
-  auto* watch = app.add_subcommand("watch", "Print events (phases, slices, faults) until ^C");
+  auto* watch = app.add_subcommand(
+      "watch",
+      "Print events (phases, slices, metrics, episodes, faults) until ^C; --json: as JSON lines");
   auto* home = app.add_subcommand("home", "Move above the first slice position");
   auto* trial = app.add_subcommand("trial-cut", "One trial cut with the knife that is down");
   trial->add_option("--fz", fz, "Target force Fz~ [N], pressing down is negative (default -5)");
@@ -588,7 +630,14 @@ int main(int argc, char** argv) {
       json line = c.read();
       if (line.contains("event")) {
         if (name == "watch") {
-          std::cout << line.dump() << std::endl;
+          // --json: the events as the daemon sends them, one per line; otherwise as text, with
+          // the local time and the job (progress only shows under a cut's bar).
+          if (ui.json_out) {
+            std::cout << line.dump() << std::endl;
+          } else if (const std::string text = event_text(line); !text.empty()) {
+            std::cout << local_time_ms() << "  job " << line.value("job", 0) << "  " << text
+                      << std::endl;
+          }
         } else {
           ui.progress(line);
         }

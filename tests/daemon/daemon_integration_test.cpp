@@ -14,6 +14,10 @@
 #include <gmock/gmock.h>
 
 #include <fstream>
+#include <mutex>
+#include <regex>
+#include <sstream>
+#include <thread>
 
 #include "daemon_fixture.hpp"
 #include "robocut/log/session_log.hpp"
@@ -742,6 +746,73 @@ TEST(Robocutctl, ExitCodesAndOutputThatScriptsCanUse) {
   std::tie(rc, out) = ctl(d.dir() + "/no-such.sock", "status");
   EXPECT_EQ(rc, 2);
   EXPECT_THAT(out, ::testing::HasSubstr("is robocutd running?"));
+}
+
+// watch: the events as text lines (local time, job, what happened) by default, as the daemon's
+// JSON lines with --json; both end when the daemon goes away (exit 2).
+TEST(Robocutctl, WatchPrintsEventsAsTextAndWithJsonAsJsonLines) {
+  SimDaemon d("ctl_watch");
+  const std::string s = d.socket();
+  struct Watcher {
+    FILE* p = nullptr;
+    std::thread reader;
+    std::mutex m;
+    std::string out;
+    int rc = -1;
+    void start(const std::string& sock, const std::string& args) {
+      const std::string cmd =
+          std::string(ROBOCUT_BIN_DIR "/robocutctl --socket ") + sock + " " + args + " 2>&1";
+      p = ::popen(cmd.c_str(), "r");
+      reader = std::thread([this] {
+        char b[4096];
+        ssize_t n;  // read(2), not fread: an event must not wait for 4 kB to follow it
+        while ((n = ::read(::fileno(p), b, sizeof b)) > 0 || (n < 0 && errno == EINTR)) {
+          const std::lock_guard<std::mutex> l(m);
+          if (n > 0) out.append(b, static_cast<std::size_t>(n));
+        }
+        const int st = ::pclose(p);
+        rc = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+      });
+    }
+    bool has(const std::string& what) {
+      const std::lock_guard<std::mutex> l(m);
+      return out.find(what) != std::string::npos;
+    }
+  };
+  Watcher text, js;
+  text.start(s, "watch");
+  js.start(s, "--json watch");
+  // Until both have subscribed, a home's events reach neither or one: send homes until both
+  // have seen one (the arm is already home after the first: each is a short job).
+  bool seen = false;
+  for (int i = 0; i < 200 && !seen; ++i) {
+    ASSERT_EQ(ctl(s, "home").first, 0);
+    seen = wait_until([&] { return text.has("phase idle") && js.has("\"phase\":\"idle\""); }, 2);
+  }
+  ASSERT_TRUE(seen) << text.out << js.out;
+  EXPECT_EQ(d.stop(), 0);
+  text.reader.join();
+  js.reader.join();
+  EXPECT_EQ(text.rc, 2) << text.out;  // the daemon closed the connection
+  EXPECT_EQ(js.rc, 2) << js.out;
+  const std::regex line(R"(\d\d:\d\d:\d\d\.\d\d\d  job \d+  (phase (home|idle)|done))");
+  int events = 0;
+  std::istringstream ts(text.out);
+  for (std::string l; std::getline(ts, l);) {
+    if (l.rfind("robocutctl:", 0) == 0) continue;  // the closing message
+    EXPECT_TRUE(std::regex_match(l, line)) << l;
+    ++events;
+  }
+  EXPECT_GE(events, 3);
+  int objects = 0;
+  std::istringstream jss(js.out);
+  for (std::string l; std::getline(jss, l);) {
+    if (l.rfind("robocutctl:", 0) == 0) continue;
+    const json e = json::parse(l);
+    EXPECT_TRUE(e.contains("event")) << l;
+    ++objects;
+  }
+  EXPECT_GE(objects, 3);
 }
 
 // The global options work after the subcommand too (as in systemctl): --json and --config
