@@ -245,12 +245,22 @@ int main(int argc, char** argv) {
            {"slices", json::array()},
            {"divergences", json::array()}};
     for (const auto& s : rep.slices) {
-      j["slices"].push_back({{"slice", s.index},
-                             {"recorded_time_s", s.recorded_time_s},
-                             {"replayed_time_s", s.replayed.time_s},
-                             {"replayed_outcome", s.replayed.cut ? "cut" : "stuck"},
-                             {"replayed_energy_j", s.replayed.energy_j},
-                             {"replayed_peak_fz_n", s.replayed.peak_fz_n}});
+      json js{{"slice", s.index}};  // 0-based, as the log and the other tools' JSON
+      if (s.have_recorded) {
+        js["recorded_outcome"] = robocut::learn::outcome_name(s.recorded);
+        js["recorded_time_s"] = s.recorded.time_s;
+        js["recorded_reward"] = s.recorded.reward;
+        js["recorded_energy_j"] = s.recorded.energy_j;
+      }
+      if (s.have_replayed) {
+        js["replayed_outcome"] = robocut::learn::outcome_name(s.replayed);
+        js["replayed_time_s"] = s.replayed.time_s;
+        js["replayed_reward"] = s.replayed.reward;
+        js["replayed_energy_j"] = s.replayed.energy_j;
+        if (s.sequencer.cut) js["replayed_time_to_board_s"] = s.sequencer.time_s;
+        js["replayed_peak_fz_n"] = s.sequencer.peak_fz_n;
+      }
+      j["slices"].push_back(js);
     }
     for (const auto& d : rep.divergences)
       j["divergences"].push_back({{"row", d.row}, {"t_s", d.t_s}, {"what", d.what}});
@@ -261,10 +271,30 @@ int main(int argc, char** argv) {
     for (const auto& r : rep.requests) std::printf("  request   %s\n", r.c_str());
     for (const auto& f : rep.injected_faults)
       std::printf("  injected  %s (its inputs are not in the log)\n", f.c_str());
-    for (const auto& s : rep.slices)
-      std::printf("  slice %d   %s, replayed %.2f s (recorded %.2f s), %.3f J, peak |Fz| %.1f N\n",
-                  s.index + 1, s.replayed.cut ? "cut" : "stuck", s.replayed.time_s,
-                  s.recorded_time_s, s.replayed.energy_j, s.replayed.peak_fz_n);
+    // Like with like: outcome, cutting time (contact to the end of the cutting phase, the press
+    // on the board included), R and energy as docs/metrics.md defines them, replayed and
+    // recorded; then the replayed sequencer's time to the board and peak force.
+    for (const auto& s : rep.slices) {
+      std::printf("  slice %d   ", s.index + 1);
+      if (s.have_replayed) {
+        std::printf("%s, %.2f s, R %.3f, %.3f J", robocut::learn::outcome_name(s.replayed),
+                    s.replayed.time_s, s.replayed.reward, s.replayed.energy_j);
+      } else {
+        std::printf("not replayed");
+      }
+      if (s.have_recorded) {
+        std::printf(" (recorded: %s, %.2f s, R %.3f, %.3f J)",
+                    robocut::learn::outcome_name(s.recorded), s.recorded.time_s, s.recorded.reward,
+                    s.recorded.energy_j);
+      } else {
+        std::printf(" (not in the log)");
+      }
+      if (s.have_replayed && s.sequencer.cut)
+        std::printf("; to the board %.2f s", s.sequencer.time_s);
+      if (s.have_replayed && s.sequencer.time_s > 0)
+        std::printf(", peak |Fz| %.1f N", s.sequencer.peak_fz_n);
+      std::printf("\n");
+    }
     std::printf("  phases    %llu rows differ\n",
                 static_cast<unsigned long long>(rep.phase_mismatches));
     std::printf("  commands  %llu rows beyond %.1e m/s (max difference %.2e m/s)\n",
@@ -272,9 +302,16 @@ int main(int argc, char** argv) {
                 rep.max_cmd_diff_mps);
     std::printf("  set-points %llu rows differ\n",
                 static_cast<unsigned long long>(rep.target_mismatches));
-    for (const auto& d : rep.divergences)
-      std::printf("  row %llu (t = %.3f s): %s\n", static_cast<unsigned long long>(d.row), d.t_s,
-                  d.what.c_str());
+    std::printf("  outcomes  %llu slices differ\n",
+                static_cast<unsigned long long>(rep.outcome_mismatches));
+    for (const auto& d : rep.divergences) {
+      if (d.row == 0) {
+        std::printf("  %s\n", d.what.c_str());
+      } else {
+        std::printf("  row %llu (t = %.3f s): %s\n", static_cast<unsigned long long>(d.row), d.t_s,
+                    d.what.c_str());
+      }
+    }
     std::printf("%s\n", rep.diverged() ? "DIVERGED" : "reproduced");
   }
   return rep.diverged() ? 1 : 0;

@@ -71,7 +71,9 @@ json metrics_json(const learn::SliceMetrics& m) {
 json result_json(const sim::SliceResult& r) {
   return json{{"outcome", r.cut ? "cut" : (r.fault != common::Fault::kNone ? "fault" : "stuck")},
               {"time_s", r.time_s},
-              {"energy_j", r.energy_j},
+              // One energy everywhere: the metric's, sum over steps of |E^x| + |E^z|
+              // (docs/metrics.md); E^x and E^z over the slice beside it.
+              {"energy_j", r.metrics.energy_j},
               {"work_x_j", r.work_x_j},
               {"work_z_j", r.work_z_j},
               {"peak_fz_n", r.peak_fz_n},
@@ -313,7 +315,9 @@ int main(int argc, char** argv) {
                     static_cast<unsigned long long>(spec.seed));
         std::printf("  outcome   %s\n", r.cut ? "cut" : "stuck");
         std::printf("  time      %.2f s%s\n", r.time_s, r.cut ? "" : " (time-out)");
-        std::printf("  energy    %.3f J (Ex %.3f, Ez %.3f)\n", r.energy_j, r.work_x_j, r.work_z_j);
+        std::printf(
+            "  energy    %.3f J (sum over steps of |Ex| + |Ez|; work Ex %.3f J, Ez %.3f J)\n",
+            r.metrics.energy_j, r.work_x_j, r.work_z_j);
         std::printf("  peak |Fz| %.1f N, peak |Fx| %.1f N\n", r.peak_fz_n, r.peak_fx_n);
         std::printf("  crack     %.1f of %.1f mm\n", r.crack_m * 1e3, r.height_m * 1e3);
         std::printf(
@@ -480,12 +484,16 @@ int main(int argc, char** argv) {
       control::SetPointSource src;
       src.fixed = {fp.fz_n, fp.vs_cm_s * 0.01};
       std::vector<control::SliceStats> slices;
+      std::vector<learn::SliceMetrics> measured;  // the paper's metrics of each, as robocutd's
+      learn::SliceMeter meter(learn::RewardParams::from_config(cfg));
       if (!cell.sequencer().request_cut(ss_slices, src)) throw Error("cut refused");
       const double t_end = cell.time_s() + ss_slices * 30.0;
       bool started = false;
       while (cell.time_s() < t_end) {
         const auto& o = cell.rt_tick();
-        if (writer) writer->write(sim::log_record(o, cell.time_s()));
+        const auto row = sim::log_record(o, cell.time_s());
+        if (writer) writer->write(row);
+        if (meter.rt_add(row)) measured.push_back(meter.last());
         if (o.seq.slice_finished) slices.push_back(cell.sequencer().last_slice());
         if (o.seq.phase == common::Phase::kFault)
           throw Error("fault during the session: " + std::string(common::fault_name(o.seq.fault)));
@@ -504,13 +512,18 @@ int main(int argc, char** argv) {
                {"switched", sel.switched},
                {"library_label", label},
                {"slices", json::array()}};
-        for (const auto& sl : slices) {
-          j["slices"].push_back({{"outcome", sl.cut ? "cut" : "stuck"},
-                                 {"time_s", sl.time_s},
-                                 {"energy_j", sl.energy_j},
-                                 {"peak_fz_n", sl.peak_fz_n},
-                                 {"peak_fx_n", sl.peak_fx_n},
-                                 {"episodes", sl.episodes}});
+        for (std::size_t i = 0; i < slices.size(); ++i) {
+          const auto& sl = slices[i];
+          json js{{"outcome", sl.cut ? "cut" : "stuck"},
+                  {"time_s", sl.time_s},
+                  {"peak_fz_n", sl.peak_fz_n},
+                  {"peak_fx_n", sl.peak_fx_n},
+                  {"episodes", sl.episodes}};
+          if (i < measured.size()) {
+            js["energy_j"] = measured[i].energy_j;
+            js["metrics"] = metrics_json(measured[i]);
+          }
+          j["slices"].push_back(js);
         }
         if (!ss_log.empty()) j["log"] = ss_log;
         std::cout << j.dump(2) << '\n';
@@ -524,14 +537,15 @@ int main(int argc, char** argv) {
         std::printf("  policy: %s\n",
                     serrated ? "saw, Fz~ = -30 N, Vs~ = 2 cm/s" : "chop, Fz~ = -30 N, Vs~ = 0");
         std::printf(
-            "  | slice | outcome | time [s] | energy [J] | peak |Fz| [N] | peak |Fx| [N] | "
-            "episodes |\n"
-            "  |---|---|---|---|---|---|---|\n");
+            "  | slice | outcome | time [s] | energy [J] | R | CE [(cm/s)/J] | CR [cm/s] | "
+            "peak |Fz| [N] | peak |Fx| [N] | episodes |\n"
+            "  |---|---|---|---|---|---|---|---|---|---|\n");
         for (std::size_t i = 0; i < slices.size(); ++i) {
           const auto& sl = slices[i];
-          std::printf("  | %zu | %s | %.2f | %.3f | %.1f | %.1f | %d |\n", i + 1,
-                      sl.cut ? "cut" : "stuck", sl.time_s, sl.energy_j, sl.peak_fz_n, sl.peak_fx_n,
-                      sl.episodes);
+          const learn::SliceMetrics m = i < measured.size() ? measured[i] : learn::SliceMetrics{};
+          std::printf("  | %zu | %s | %.2f | %.3f | %.3f | %.2f | %.2f | %.1f | %.1f | %d |\n",
+                      i + 1, sl.cut ? "cut" : "stuck", sl.time_s, m.energy_j, m.reward, m.ce,
+                      m.cr_cm_s, sl.peak_fz_n, sl.peak_fx_n, sl.episodes);
         }
         if (!ss_log.empty()) std::printf("  log: %s\n", ss_log.c_str());
       }

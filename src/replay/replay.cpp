@@ -1,9 +1,11 @@
 #include "robocut/replay/replay.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <map>
 #include <sstream>
+#include <string_view>
 
 #include "robocut/common/error.hpp"
 #include "robocut/log/session_log.hpp"
@@ -54,7 +56,15 @@ ReplayReport replay_session(const std::string& path, const common::Config& cfg,
   ReplayReport rep;
   rep.path = path;
   rep.rows = rows.size();
-  std::map<int, std::pair<double, double>> cut_span;  // slice -> first, last cutting row time
+  // The paper's metrics twice: over the log as recorded (its time-out flag from v4 on, by
+  // duration before) and over the recorded inputs with the replay's outputs.
+  const auto p = learn::RewardParams::from_config(cfg);
+  learn::SliceMeter rec_meter(p, 0,
+                              rd.version() >= 4 ? learn::SliceMeter::TimeoutFrom::kRowFlag
+                                                : learn::SliceMeter::TimeoutFrom::kDuration);
+  learn::SliceMeter rep_meter(p, 0, learn::SliceMeter::TimeoutFrom::kRowFlag);
+  std::vector<learn::SliceMetrics> rec_slices, rep_slices;
+  std::vector<control::SliceStats> seq_slices;
   auto diverge = [&](std::size_t i, const std::string& what) {
     if (static_cast<int>(rep.divergences.size()) < opt.max_divergences)
       rep.divergences.push_back({i + 1, rows[i].t_s, what});
@@ -161,22 +171,53 @@ ReplayReport replay_session(const std::string& path, const common::Config& cfg,
                      " m/s), replayed (" + num(out.sp_applied.fz_target_n) + ", " +
                      num(out.sp_applied.vs_mps) + ")");
     }
-    if (row.phase == Phase::kCutting && row.slice >= 0) {
-      auto [it, fresh] = cut_span.try_emplace(row.slice, row.t_s, row.t_s);
-      if (!fresh) it->second.second = row.t_s;
-    }
-    if (out.slice_finished) {
-      ReplaySlice s;
-      s.index = static_cast<int>(rep.slices.size());
-      s.replayed = seq.last_slice();
-      rep.slices.push_back(s);
-    }
+    if (rec_meter.rt_add(row)) rec_slices.push_back(rec_meter.last());
+    log::LogRecord replayed = row;
+    replayed.phase = out.phase;
+    replayed.fault = out.fault;
+    replayed.limits = out.ctrl.limits;
+    replayed.slice = out.slice;
+    replayed.episode = out.episode;
+    replayed.target_fz_n = out.sp_applied.fz_target_n;
+    replayed.target_vs_mps = out.sp_applied.vs_mps;
+    replayed.cmd_vx_mps = vx;
+    replayed.cmd_vz_mps = vz;
+    if (rep_meter.rt_add(replayed)) rep_slices.push_back(rep_meter.last());
+    if (out.slice_finished) seq_slices.push_back(seq.last_slice());
     prev = row.phase;
   }
-  for (auto& s : rep.slices) {
-    if (auto it = cut_span.find(s.index); it != cut_span.end())
-      s.recorded_time_s = it->second.second - it->second.first + dt;
+  if (rec_meter.rt_finish()) rec_slices.push_back(rec_meter.last());
+  if (rep_meter.rt_finish()) rep_slices.push_back(rep_meter.last());
+
+  const std::size_t n = std::max({rec_slices.size(), rep_slices.size(), seq_slices.size()});
+  std::vector<ReplayDivergence> slice_divergences;
+  for (std::size_t k = 0; k < n; ++k) {
+    ReplaySlice s;
+    s.index = static_cast<int>(k);
+    s.have_recorded = k < rec_slices.size();
+    s.have_replayed = k < rep_slices.size();
+    if (s.have_recorded) s.recorded = rec_slices[k];
+    if (s.have_replayed) s.replayed = rep_slices[k];
+    if (k < seq_slices.size()) s.sequencer = seq_slices[k];
+    s.recorded_time_s = s.recorded.time_s;
+    if (s.have_recorded != s.have_replayed ||
+        std::string_view(learn::outcome_name(s.recorded)) != learn::outcome_name(s.replayed)) {
+      ++rep.outcome_mismatches;
+      if (static_cast<int>(slice_divergences.size()) < opt.max_divergences) {
+        slice_divergences.push_back(
+            {0, 0,
+             "slice " + std::to_string(k + 1) + ": recorded " +
+                 (s.have_recorded ? learn::outcome_name(s.recorded) : "absent") + ", replayed " +
+                 (s.have_replayed ? learn::outcome_name(s.replayed) : "absent")});
+      }
+    }
+    rep.slices.push_back(s);
   }
+  // A slice that ends differently heads the list: the rows that follow from it come after.
+  rep.divergences.insert(rep.divergences.begin(), slice_divergences.begin(),
+                         slice_divergences.end());
+  if (static_cast<int>(rep.divergences.size()) > opt.max_divergences)
+    rep.divergences.resize(static_cast<std::size_t>(opt.max_divergences));
   return rep;
 }
 

@@ -49,14 +49,22 @@ TEST(Replay, RecordedSessionsAreReproducedWithinTwoSidedBounds) {
     EXPECT_LE(rep.max_cmd_diff_mps, 2e-5) << e.name;
     EXPECT_TRUE(rep.injected_faults.empty()) << e.name;
     ASSERT_EQ(rep.slices.size(), e.slices) << e.name;
+    EXPECT_EQ(rep.outcome_mismatches, 0U) << e.name;
     for (const auto& s : rep.slices) {
-      EXPECT_TRUE(s.replayed.cut) << e.name;
-      EXPECT_NEAR(s.replayed.duration_s, s.recorded_time_s, 0.011) << e.name;
-      EXPECT_LT(s.replayed.time_s, s.replayed.duration_s) << e.name << ": the board press";
-      EXPECT_GE(s.replayed.time_s, e.time_lo) << e.name;
-      EXPECT_LE(s.replayed.time_s, e.time_hi) << e.name;
-      EXPECT_GE(s.replayed.peak_fz_n, e.peak_lo) << e.name;
-      EXPECT_LE(s.replayed.peak_fz_n, e.peak_hi) << e.name;
+      ASSERT_TRUE(s.have_recorded && s.have_replayed) << e.name;
+      EXPECT_TRUE(s.sequencer.cut) << e.name;
+      EXPECT_NEAR(s.sequencer.duration_s, s.recorded_time_s, 0.011) << e.name;
+      EXPECT_LT(s.sequencer.time_s, s.sequencer.duration_s) << e.name << ": the board press";
+      EXPECT_GE(s.sequencer.time_s, e.time_lo) << e.name;
+      EXPECT_LE(s.sequencer.time_s, e.time_hi) << e.name;
+      EXPECT_GE(s.sequencer.peak_fz_n, e.peak_lo) << e.name;
+      EXPECT_LE(s.sequencer.peak_fz_n, e.peak_hi) << e.name;
+      // The metrics over the replayed rows are the log's: the same inputs, the same phases.
+      EXPECT_TRUE(s.recorded.cut && s.replayed.cut) << e.name;
+      EXPECT_DOUBLE_EQ(s.replayed.time_s, s.recorded.time_s) << e.name;
+      EXPECT_DOUBLE_EQ(s.replayed.reward, s.recorded.reward) << e.name;
+      EXPECT_DOUBLE_EQ(s.replayed.energy_j, s.recorded.energy_j) << e.name;
+      EXPECT_GT(s.recorded.steps, 0) << e.name;
     }
   }
 }
@@ -69,6 +77,53 @@ TEST(Replay, AChangedControllerDiverges) {
   EXPECT_GT(rep.command_mismatches, 10U);
   ASSERT_FALSE(rep.divergences.empty());
   EXPECT_THAT(rep.divergences[0].what, ::testing::HasSubstr("command"));
+}
+
+TEST(Replay, ASliceTheReplayEndsAtTheTimeOutIsAnOutcomeDivergence) {
+  // The potato log cuts its slice in 9.3 s; with a 2 s time-out the replayed sequencer ends it
+  // stuck. The report says so for the slice, not only as rows whose phase differs. The log is
+  // v3, whose outcome is judged by duration against the replay's time-out; its rows are valid v4
+  // (no time-out to flag), and as v4 its own outcome comes from its rows.
+  std::ifstream in(session("potato_serrated_saw"));
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  ASSERT_EQ(text.rfind("# robocut-session v3\n", 0), 0U);
+  text.replace(0, 21, "# robocut-session v4\n");
+  const std::string path = ::testing::TempDir() + "/replay_v4.csv";
+  std::ofstream(path) << text;
+  auto cfg = test::config();
+  cfg.safety.slice_timeout_s = 2.0;
+  const auto rep = replay::replay_session(path, cfg);
+  EXPECT_TRUE(rep.diverged());
+  EXPECT_EQ(rep.outcome_mismatches, 1U);
+  ASSERT_GE(rep.slices.size(), 1U);
+  EXPECT_TRUE(rep.slices[0].recorded.cut);
+  EXPECT_TRUE(rep.slices[0].replayed.timed_out);
+  EXPECT_NEAR(rep.slices[0].replayed.time_s, 2.0, 0.011);
+  bool named = false;
+  for (const auto& d : rep.divergences)
+    named = named || (d.row == 0 && d.what == "slice 1: recorded cut, replayed stuck");
+  EXPECT_TRUE(named);
+}
+
+TEST(Replay, ALogThatEndsMidCutReplaysAnUnfinishedSliceOnBothSides) {
+  std::ifstream in(session("potato_serrated_saw"));
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  std::string out;
+  int cutting = 0;
+  for (std::size_t a = 0, b; (b = text.find('\n', a)) != std::string::npos; a = b + 1) {
+    const std::string l = text.substr(a, b - a);
+    if (l.find(",cutting,") != std::string::npos && ++cutting > 300) break;
+    out += l + "\n";
+  }
+  const std::string path = ::testing::TempDir() + "/replay_midcut.csv";
+  std::ofstream(path) << out;
+  const auto rep = replay::replay_session(path, test::config());
+  EXPECT_FALSE(rep.diverged()) << (rep.divergences.empty() ? "" : rep.divergences[0].what);
+  ASSERT_EQ(rep.slices.size(), 1U);
+  EXPECT_TRUE(rep.slices[0].recorded.unfinished);
+  EXPECT_TRUE(rep.slices[0].replayed.unfinished);
+  EXPECT_NEAR(rep.slices[0].recorded.time_s, 3.0, 0.011);
+  EXPECT_EQ(rep.slices[0].sequencer.time_s, 0.0) << "the sequencer did not finish it";
 }
 
 TEST(Replay, ARecordedOperatorStopIsInjectedAndTheRestReproduced) {

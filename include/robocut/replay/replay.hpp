@@ -14,6 +14,7 @@
 
 #include "robocut/common/config.hpp"
 #include "robocut/control/sequencer.hpp"
+#include "robocut/learn/metrics.hpp"
 #include "robocut/log/session_log.hpp"
 #include "robocut/replay/cell_metadata.hpp"
 
@@ -26,15 +27,22 @@ struct ReplayOptions {
 };
 
 struct ReplayDivergence {
-  std::uint64_t row = 0;  ///< data row (1 = first)
+  std::uint64_t row = 0;  ///< data row (1 = first); 0: a slice's outcome, not one row
   double t_s = 0;
   std::string what;
 };
 
+/// One slice, as the log recorded it and as the replay reproduced it. The two metrics are the
+/// paper's (learn::SliceMeter, docs/metrics.md) over the same rows: the recorded ones over the
+/// log as written, the replayed ones over the recorded inputs with the replay's phases, flags
+/// and commands, so an outcome, time or reward the replay would not reproduce shows.
 struct ReplaySlice {
   int index = 0;
-  double recorded_time_s = 0;  ///< first to last cutting row of the slice in the log
-  control::SliceStats replayed;
+  bool have_recorded = false, have_replayed = false;
+  double recorded_time_s = 0;     ///< the log's cutting time (recorded.time_s)
+  learn::SliceMetrics recorded;   ///< from the log's rows (a trailing one may be `unfinished`)
+  learn::SliceMetrics replayed;   ///< from the replayed rows
+  control::SliceStats sequencer;  ///< the replayed sequencer's own account (time to the board)
 };
 
 struct ReplayReport {
@@ -43,6 +51,7 @@ struct ReplayReport {
   std::uint64_t phase_mismatches = 0;
   std::uint64_t command_mismatches = 0;  ///< rows with a velocity beyond the tolerance
   std::uint64_t target_mismatches = 0;
+  std::uint64_t outcome_mismatches = 0;  ///< slices whose outcome differs (or exists on one side)
   double max_cmd_diff_mps = 0;
   double max_target_diff_n = 0;
   std::vector<std::string> requests;         ///< recovered from the log, in order
@@ -50,7 +59,7 @@ struct ReplayReport {
   std::vector<ReplaySlice> slices;
   std::vector<ReplayDivergence> divergences;
   [[nodiscard]] bool diverged() const {
-    return phase_mismatches + command_mismatches + target_mismatches > 0;
+    return phase_mismatches + command_mismatches + target_mismatches + outcome_mismatches > 0;
   }
 };
 
