@@ -26,6 +26,17 @@ bool reproducible(Fault f) {
          f == Fault::kNonFinite;
 }
 
+/// A policy session's decisions are not reproducible here (the policy samples its actions and
+/// its weights change after every episode): the replay takes them as inputs, the set-points the
+/// log recorded on each policy tick, and checks the rest of the control step against them.
+struct RecordedPolicy {
+  const log::LogRecord* row = nullptr;
+};
+void recorded_policy(void* ctx, const control::PolicyObservation& /*obs*/, control::SetPoints& sp) {
+  const auto* rp = static_cast<const RecordedPolicy*>(ctx);
+  sp = {rp->row->target_fz_n, rp->row->target_vs_mps};
+}
+
 std::string num(double v) {
   char b[32];
   std::snprintf(b, sizeof b, "%.6g", v);
@@ -71,8 +82,10 @@ ReplayReport replay_session(const std::string& path, const common::Config& cfg,
   };
 
   Phase prev = Phase::kIdle;
+  RecordedPolicy policy_row;
   for (std::size_t i = 0; i < rows.size(); ++i) {
     const auto& row = rows[i];
+    policy_row.row = &row;
     // ---- requests recovered from the phase sequence
     if (idle_like(prev) && !idle_like(row.phase) && row.phase != Phase::kFault) {
       if (row.phase == Phase::kHome) {
@@ -93,7 +106,7 @@ ReplayReport replay_session(const std::string& path, const common::Config& cfg,
         } else {
           int slices = 0;
           double fz = -30, vs = 0;
-          bool got_sp = false;
+          bool got_sp = false, varying = false;
           for (std::size_t k = i; k < rows.size() && !idle_like(rows[k].phase); ++k) {
             if (rows[k].phase == Phase::kCutting) {
               slices = std::max(slices, rows[k].slice + 1);
@@ -101,6 +114,8 @@ ReplayReport replay_session(const std::string& path, const common::Config& cfg,
                 fz = rows[k].target_fz_n;
                 vs = rows[k].target_vs_mps;
                 got_sp = true;
+              } else if (rows[k].target_fz_n != fz || rows[k].target_vs_mps != vs) {
+                varying = true;  // a policy (or a tuner) chose them
               }
             }
             if (rows[k].phase == Phase::kFault) break;
@@ -115,9 +130,14 @@ ReplayReport replay_session(const std::string& path, const common::Config& cfg,
           }
           control::SetPointSource src;
           src.fixed = {fz, vs};
+          if (varying) {
+            src.policy = recorded_policy;
+            src.ctx = &policy_row;
+          }
           seq.request_cut(std::max(1, slices), src);
-          rep.requests.push_back("cut slices=" + std::to_string(std::max(1, slices)) +
-                                 " fz=" + num(fz) + " vs=" + num(vs));
+          rep.requests.push_back(
+              "cut slices=" + std::to_string(std::max(1, slices)) + " fz=" + num(fz) + " vs=" +
+              num(vs) + (varying ? " (then the recorded set-points at each policy tick)" : ""));
         }
       }
     }

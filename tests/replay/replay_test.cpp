@@ -12,12 +12,16 @@
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <set>
+#include <utility>
 
 #include "../sim/sim_fixture.hpp"
 #include "robocut/common/error.hpp"
 #include "robocut/common/random.hpp"
 #include "robocut/replay/ft_replay.hpp"
 #include "robocut/replay/replay.hpp"
+#include "robocut/sim/lockstep.hpp"
+#include "robocut/sim/lockstep_cell.hpp"
 
 using namespace robocut;
 
@@ -124,6 +128,65 @@ TEST(Replay, ALogThatEndsMidCutReplaysAnUnfinishedSliceOnBothSides) {
   EXPECT_TRUE(rep.slices[0].replayed.unfinished);
   EXPECT_NEAR(rep.slices[0].recorded.time_s, 3.0, 0.011);
   EXPECT_EQ(rep.slices[0].sequencer.time_s, 0.0) << "the sequencer did not finish it";
+}
+
+namespace {
+// A policy that changes both set-points at every policy tick, on a schedule: the replay cannot
+// know it, only what the log recorded.
+void schedule_policy(void* ctx, const control::PolicyObservation& /*obs*/, control::SetPoints& sp) {
+  int& n = *static_cast<int*>(ctx);
+  sp = {-30.0 + 4.0 * (n % 3), 0.01 * (1 + n % 2)};
+  ++n;
+}
+}  // namespace
+
+TEST(Replay, APolicySessionIsReproducedWithTheRecordedSetPointsAsThePolicysDecisions) {
+  const std::string path = ::testing::TempDir() + "/replay_policy.csv";
+  int calls = 0;
+  {
+    sim::LockstepCell cell(test::foods(), test::knives(), test::config(), "potato", 4,
+                           sim::KnifeId::kSerrated);
+    log::SessionLogWriter w(path, {{"food", "potato"}, {"knife", "serrated"}});
+    ASSERT_TRUE(cell.sequencer().request_home());
+    auto run = [&] {
+      bool started = false;
+      for (int k = 0; k < 6000; ++k) {
+        const auto& o = cell.rt_tick();
+        w.write(sim::log_record(o, cell.time_s()));
+        started = started ||
+                  !(o.seq.phase == common::Phase::kIdle || o.seq.phase == common::Phase::kDone);
+        if (started && (o.seq.phase == common::Phase::kIdle || o.seq.phase == common::Phase::kDone))
+          return;
+      }
+      FAIL() << "the request did not settle";
+    };
+    run();
+    control::SetPointSource src;
+    src.fixed = {-30.0, 0.0};
+    src.policy = schedule_policy;
+    src.ctx = &calls;
+    ASSERT_TRUE(cell.sequencer().request_cut(1, src));
+    run();
+  }
+  ASSERT_GT(calls, 20);
+  const auto rep = replay::replay_session(path, test::config());
+  EXPECT_FALSE(rep.diverged()) << (rep.divergences.empty() ? "" : rep.divergences[0].what);
+  EXPECT_EQ(rep.target_mismatches, 0U);
+  EXPECT_EQ(rep.command_mismatches, 0U);
+  ASSERT_EQ(rep.requests.size(), 2U);
+  EXPECT_THAT(rep.requests[1], ::testing::HasSubstr("recorded set-points"));
+  ASSERT_EQ(rep.slices.size(), 1U);
+  EXPECT_DOUBLE_EQ(rep.slices[0].replayed.reward, rep.slices[0].recorded.reward);
+
+  // The log's set-points did change within the slice: a replay at the first row's set-points
+  // (what it did before) would have diverged at the first policy tick.
+  log::SessionLogReader rd(path);
+  log::LogRecord r;
+  std::set<std::pair<double, double>> seen;
+  while (rd.next(r)) {
+    if (r.phase == common::Phase::kCutting) seen.insert({r.target_fz_n, r.target_vs_mps});
+  }
+  EXPECT_GE(seen.size(), 4U);
 }
 
 TEST(Replay, ARecordedOperatorStopIsInjectedAndTheRestReproduced) {
