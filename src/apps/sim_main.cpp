@@ -517,10 +517,10 @@ int main(int argc, char** argv) {
           json js{{"outcome", sl.cut ? "cut" : "stuck"},
                   {"time_s", sl.time_s},
                   {"peak_fz_n", sl.peak_fz_n},
-                  {"peak_fx_n", sl.peak_fx_n},
-                  {"episodes", sl.episodes}};
+                  {"peak_fx_n", sl.peak_fx_n}};
           if (i < measured.size()) {
             js["energy_j"] = measured[i].energy_j;
+            js["episodes"] = measured[i].episodes;  // the learner's, as robocutd's
             js["metrics"] = metrics_json(measured[i]);
           }
           j["slices"].push_back(js);
@@ -545,7 +545,7 @@ int main(int argc, char** argv) {
           const learn::SliceMetrics m = i < measured.size() ? measured[i] : learn::SliceMetrics{};
           std::printf("  | %zu | %s | %.2f | %.3f | %.3f | %.2f | %.2f | %.1f | %.1f | %d |\n",
                       i + 1, sl.cut ? "cut" : "stuck", sl.time_s, m.energy_j, m.reward, m.ce,
-                      m.cr_cm_s, sl.peak_fz_n, sl.peak_fx_n, sl.episodes);
+                      m.cr_cm_s, sl.peak_fz_n, sl.peak_fx_n, m.episodes);
         }
         if (!ss_log.empty()) std::printf("  log: %s\n", ss_log.c_str());
       }

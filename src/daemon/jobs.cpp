@@ -144,9 +144,10 @@ void Daemon::Impl::on_control_event(const ControlEvent& e) {
       ev["time_s"] = s.time_s;
       // The slice's energy is the metric's (the meter's sum over steps, in the metrics event),
       // not the sequencer's |sum E^x| + |sum E^z|: one energy beside CE, as the log gives it.
+      // Its episodes too (the learner's, the last, partial stroke included), not the
+      // sequencer's count of completed strokes.
       ev["peak_fz_n"] = s.peak_fz_n;
       ev["peak_fx_n"] = s.peak_fx_n;
-      ev["episodes"] = s.episodes;
       if (it != pending.end()) {
         json sl = ev;
         sl.erase("event");
@@ -162,9 +163,11 @@ void Daemon::Impl::on_control_event(const ControlEvent& e) {
     case EventKind::kSliceMetrics: {
       // The paper's metrics (learn/metrics.hpp), measured on the control thread's rows.
       const auto& m = e.metrics;
-      const json mj{{"reward", m.reward}, {"return", m.return_sum},  {"energy_j", m.energy_j},
-                    {"ce", m.ce},         {"cr_cm_s", m.cr_cm_s},    {"steps", m.steps},
-                    {"cut", m.cut},       {"timed_out", m.timed_out}};
+      const json mj{{"reward", m.reward},      {"return", m.return_sum},
+                    {"energy_j", m.energy_j},  {"ce", m.ce},
+                    {"cr_cm_s", m.cr_cm_s},    {"steps", m.steps},
+                    {"episodes", m.episodes},  {"cut", m.cut},
+                    {"timed_out", m.timed_out}};
       ev["event"] = "metrics";
       ev["slice"] = m.slice;
       ev.update(mj);
