@@ -96,7 +96,7 @@ robocut_test(fit_test SOURCES sim/fit_test.cpp DEPS robocut::fit robocut::sim)
 robocut_test(knife_test SOURCES knife/knife_test.cpp DEPS robocut::knife)
 robocut_test(knife_experiment_test SOURCES eval/knife_experiment_test.cpp DEPS robocut::eval)
 robocut_test(sweep_test SOURCES eval/sweep_test.cpp DEPS robocut::eval)
-robocut_test(ppo_training_test SOURCES eval/ppo_training_test.cpp DEPS robocut::eval)
+robocut_test(ppo_training_test SOURCES eval/ppo_training_test.cpp DEPS robocut::eval robocut::replay)
 robocut_test(tuning_test SOURCES eval/tuning_test.cpp DEPS robocut::eval)
 robocut_test(ft_protocol_test SOURCES ft/rdt_test.cpp ft/can_test.cpp ft/netft_http_test.cpp
   ft/rate_window_test.cpp

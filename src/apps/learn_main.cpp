@@ -7,6 +7,7 @@
 
 #include <cstdio>
 #include <iostream>
+#include <memory>
 #include <sstream>
 #include <vector>
 
@@ -18,6 +19,7 @@
 #include "robocut/common/version.hpp"
 #include "robocut/eval/ppo_training.hpp"
 #include "robocut/learn/model_file.hpp"
+#include "robocut/log/session_log.hpp"
 #include "robocut/sim/food.hpp"
 
 using namespace robocut;
@@ -192,7 +194,7 @@ int main(int argc, char** argv) {
   lib.add_options(app, "robocut.toml ([learn], [reward], control limits)");
 
   eval::TrainSpec spec;
-  std::string knife = "fruit", init, out, model, curve;
+  std::string knife = "fruit", init, out, model, curve, log_path;
   bool json_out = false, slim = false;
   int seed = 1;
   auto add_common = [&](CLI::App* c) {
@@ -208,6 +210,10 @@ int main(int argc, char** argv) {
         ->capture_default_str();
     c->add_flag("--json", json_out, "Print the result as JSON on stdout");
     c->add_option("--curve", curve, "Write the per-episode learning curve (CSV) here");
+    c->add_option("--log", log_path,
+                  "Write the session log (CSV, every control tick) here: plot it with "
+                  "tools/plot_session.py, measure it with robocut-replay LOG --metrics, replay "
+                  "it with robocut-replay LOG");
   };
   auto* train = app.add_subcommand("train", "Train a policy (from scratch or --init MODEL)");
   add_common(train);
@@ -276,6 +282,27 @@ int main(int argc, char** argv) {
       if (*train) ppo.restart_schedule();
     }
     const std::string save_to = *train ? out : "";
+    std::unique_ptr<log::SessionLogWriter> writer;
+    if (!log_path.empty()) {
+      const json policy{{"policy", "ppo"},
+                        {"learning", !spec.frozen},
+                        {"greedy", spec.greedy},
+                        {"model", from.empty() ? "from scratch" : from},
+                        {"slices", spec.slices}};
+      log::Metadata m{
+          {"food", spec.food},
+          {"knife", knife},
+          {"policy", policy.dump()},
+          {"request", "cut"},
+          {"slices", std::to_string(spec.slices)},
+          {"seed", std::to_string(seed)},
+          {"control_rate_hz", std::to_string(1000.0 / cfg.control.period_ms)},
+          {"config_digest", common::config_digest(cfg)},
+          {"source", std::string("robocut-learn ") + (*train ? "train" : "run") + " (lockstep)"}};
+      log::add_standard_metadata(m);
+      writer = std::make_unique<log::SessionLogWriter>(log_path, m);
+      spec.log = writer.get();
+    }
     const auto r = eval::run_ppo(ls, ppo, spec, [&](int done, const learn::SliceMetrics& m) {
       if (!json_out) progress_bar(done, spec.slices, m);
       if (!save_to.empty()) {
@@ -289,6 +316,7 @@ int main(int argc, char** argv) {
         learn::save_model(save_to, ppo, i, !slim);  // after every slice, as the daemon does
       }
     });
+    if (writer) writer->close();
     if (!curve.empty()) write_curve(curve, r);
     json j;
     j["food"] = spec.food;
@@ -307,6 +335,7 @@ int main(int argc, char** argv) {
     j["sim_s"] = r.sim_s;
     j["wall_s"] = r.wall_s;
     if (r.fault != common::Fault::kNone) j["fault"] = common::fault_name(r.fault);
+    if (!log_path.empty()) j["log"] = log_path;
     if (json_out) {
       std::cout << j.dump(2) << "\n";
     } else {
@@ -332,6 +361,7 @@ int main(int argc, char** argv) {
       std::printf("%zu episodes, %lld updates in all, %.1f s simulated in %.2f s\n",
                   r.episodes.size(), static_cast<long long>(ppo.episodes), r.sim_s, r.wall_s);
       if (!save_to.empty()) std::printf("model: %s\n", save_to.c_str());
+      if (!log_path.empty()) std::printf("log: %s\n", log_path.c_str());
     }
     if (r.fault != common::Fault::kNone) {
       std::fprintf(stderr, "robocut-learn: the run ended in fault %s\n",

@@ -93,6 +93,7 @@ TrainResult run_ppo(const sim::Lockstep& ls, learn::Ppo& ppo, const TrainSpec& s
   while (cell.time_s() - t0 < max_s) {
     const auto& o = cell.rt_tick();
     const log::LogRecord row = sim::log_record(o, cell.time_s() - t0);
+    if (spec.log != nullptr) spec.log->write(row);
     agent.rt_on_row(row);
     if (report.rt_add(row)) {
       res.slices.push_back(report.last());

@@ -83,6 +83,9 @@ expect 1 "two calibration poses" "$bin/robocut-ft-calib" "$work/two.csv" -o "$wo
 
 expect 74 "a log in a directory that does not exist" "$bin/robocut-sim" cut --food tofu \
   --log "$work/no/such/dir/x.csv"
+expect 74 "a learning run's log in a directory that does not exist" "$bin/robocut-learn" run \
+  --model "$src/firmware_cfg/models/ppo_fruit_cucumber.model" --food tofu --slices 1 \
+  --log "$work/no/such/dir/x.csv"
 # A path the parser checks (CLI::ExistingFile) is part of the command line.
 expect 64 "a missing session log" "$bin/robocut-replay" "$work/none.csv"
 expect 74 "a missing pose file" "$bin/robocut-ft-calib" "$work/none.csv" -o "$work/g.toml"

@@ -3,10 +3,15 @@
 // deterministic for a seed, and it improves the reward on a food from scratch.
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <string>
+
 #include "../sim/sim_fixture.hpp"
 #include "robocut/eval/ppo_training.hpp"
 #include "robocut/learn/agent.hpp"
 #include "robocut/learn/model_file.hpp"
+#include "robocut/log/session_log.hpp"
+#include "robocut/replay/replay.hpp"
 #include "robocut/sim/lockstep_cell.hpp"
 
 using namespace robocut;
@@ -104,6 +109,42 @@ TEST(PpoTraining, SameSeedGivesTheSameModelAndTheRewardImprovesFromScratch) {
     last += a.slices[a.slices.size() - 1 - static_cast<std::size_t>(i)].reward / 3;
   }
   EXPECT_GT(last, first + 0.2);
+}
+
+TEST(PpoTraining, ALearningRunsLogIsReplayedAndMeasuredAsTheRunMeasuredIt) {
+  // From scratch: the first episodes start at random set-points and PPO moves them, so the
+  // set-points change within the cut. The log's metrics are the run's (to the log's rounding),
+  // and the replay, with the recorded set-points as the policy's decisions, reproduces every
+  // command, phase and slice outcome.
+  const auto ls = test::lockstep();
+  const std::string path = ::testing::TempDir() + "/ppo_run.csv";
+  learn::Ppo ppo(test::config().learn, test::config().reward.gamma);
+  eval::TrainSpec s;
+  s.food = "cucumber";
+  s.slices = 3;
+  s.seed = 2;
+  eval::TrainResult r;
+  {
+    log::SessionLogWriter w(path, {{"food", "cucumber"}, {"knife", "fruit"}});
+    s.log = &w;
+    r = eval::run_ppo(ls, ppo, s);
+  }
+  ASSERT_EQ(r.slices.size(), 3U);
+  const auto from_log =
+      learn::metrics_from_log(path, learn::RewardParams::from_config(test::config()));
+  ASSERT_EQ(from_log.size(), 3U);
+  for (std::size_t i = 0; i < 3; ++i) {
+    EXPECT_STREQ(learn::outcome_name(from_log[i]), learn::outcome_name(r.slices[i])) << i;
+    EXPECT_EQ(from_log[i].steps, r.slices[i].steps) << i;
+    EXPECT_EQ(from_log[i].episodes, r.slices[i].episodes) << i;
+    EXPECT_NEAR(from_log[i].reward, r.slices[i].reward, 1e-2 * std::abs(r.slices[i].reward) + 1e-3)
+        << i;
+  }
+  const auto rep = replay::replay_session(path, test::config());
+  EXPECT_FALSE(rep.diverged()) << (rep.divergences.empty() ? "" : rep.divergences[0].what);
+  ASSERT_EQ(rep.requests.size(), 1U);
+  EXPECT_NE(rep.requests[0].find("recorded set-points"), std::string::npos) << rep.requests[0];
+  EXPECT_EQ(rep.slices.size(), 3U);
 }
 
 namespace {

@@ -12,6 +12,7 @@
 #include "robocut/learn/metrics.hpp"
 #include "robocut/learn/ppo.hpp"
 #include "robocut/learn/trainer.hpp"
+#include "robocut/log/session_log.hpp"
 #include "robocut/sim/lockstep.hpp"
 
 namespace robocut::eval {
@@ -24,6 +25,9 @@ struct TrainSpec {
   bool randomise = true;
   bool frozen = false;  ///< run the policy without learning
   bool greedy = false;  ///< take the most probable action (evaluation)
+  /// Every control tick of the cut (time from the request), a session log robocut-replay
+  /// reproduces and `--metrics` measures as the run did. Not owned; written between ticks.
+  log::SessionLogWriter* log = nullptr;
 };
 
 using learn::EpisodeRecord;
