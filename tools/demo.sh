@@ -185,6 +185,13 @@ for r in rows:
           f"{r['energy_j']:.3f} | {r['peak_fz_n']:.1f} | {r['peak_fx_n']:.1f} |")
 PY
 
+# The learner's and the tuner's cuts too: their set-points changed while they ran, and the
+# replay takes the recorded ones as the policy's decisions (docs/operations.md, "Replay").
+for name in ppo tuned; do
+  log=$(/usr/bin/python3 -c 'import json,sys; print(json.load(open(sys.argv[1]))["result"]["log"]["path"])' "$out/cut_$name.json")
+  "$bin/robocut-replay" "$log" > "$out/replay_$name.txt" || true
+done
+
 echo
 echo "== replay of the recorded cuts through the control step"
 grep -h -E "^(/|reproduced|DIVERGED)" "$out"/replay_*.txt | sed 's/^/   /'

@@ -78,6 +78,24 @@ TEST(SessionLog, RoundTripsRowsAndMetadata) {
   EXPECT_FALSE(r.truncated_tail());
 }
 
+TEST(SessionLog, SetPointsATunerChoseRoundTripClosely) {
+  // A tuner's continuous set-points: rounded to 1 um/s, a 0.0911 cm/s stroke's reference drifted
+  // 5 um over a 16 s slice in replay (commands 1e-4 m/s apart at the reversals).
+  const auto path = tmp("sp.csv");
+  {
+    SessionLogWriter w(path, {});
+    LogRecord r = rec(0);
+    r.target_fz_n = -8.3083716;
+    r.target_vs_mps = 0.000911347;
+    w.write(r);
+  }
+  SessionLogReader rd(path);
+  LogRecord out;
+  ASSERT_TRUE(rd.next(out));
+  EXPECT_NEAR(out.target_fz_n, -8.3083716, 1e-6);
+  EXPECT_NEAR(out.target_vs_mps, 0.000911347, 1e-9);
+}
+
 TEST(SessionLog, ToleratesAFinalPartialLineLeftByACrash) {
   const auto path = tmp("partial.csv");
   {
