@@ -84,7 +84,7 @@ void SessionLogWriter::write(const LogRecord& r) {
   const auto& s = r.tcp_speed;
   const int n = std::snprintf(
       buf, sizeof buf,
-      "%.4f,%.4f,%.4f,%.4f,%.5f,%.5f,%.5f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.5f,%.5f,"
+      "%.9f,%.6f,%.6f,%.6f,%.5f,%.5f,%.5f,%.9f,%.9f,%.9f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.5f,%.5f,"
       "%.5f,%.6f,%.9f,%.6f,%.6f,%s,%s,%u,%d,%d,%.6f,%d\n",
       r.t_s, w[0], w[1], w[2], w[3], w[4], w[5], p[0], p[1], p[2], p[3], p[4], p[5], s[0], s[1],
       s[2], s[3], s[4], s[5], r.target_fz_n, r.target_vs_mps, r.cmd_vx_mps, r.cmd_vz_mps,

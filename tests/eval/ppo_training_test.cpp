@@ -137,7 +137,7 @@ TEST(PpoTraining, ALearningRunsLogIsReplayedAndMeasuredAsTheRunMeasuredIt) {
     EXPECT_STREQ(learn::outcome_name(from_log[i]), learn::outcome_name(r.slices[i])) << i;
     EXPECT_EQ(from_log[i].steps, r.slices[i].steps) << i;
     EXPECT_EQ(from_log[i].episodes, r.slices[i].episodes) << i;
-    EXPECT_NEAR(from_log[i].reward, r.slices[i].reward, 1e-2 * std::abs(r.slices[i].reward) + 1e-3)
+    EXPECT_NEAR(from_log[i].reward, r.slices[i].reward, 1e-5 * std::abs(r.slices[i].reward) + 1e-6)
         << i;
   }
   const auto rep = replay::replay_session(path, test::config());

@@ -35,13 +35,14 @@ TEST(Metrics, ALockstepSliceAndItsRecordedLogMeasureTheSame) {
   ASSERT_EQ(from_log.size(), 1U);
   const auto& a = r.metrics;
   const auto& b = from_log[0];
-  // The log rounds forces to 0.1 mN and positions to 1 um: the sums agree to that.
+  // The log rounds forces to 1 uN, positions to 1 nm and the time to 1 ns: the sums agree to
+  // that (with the rounding before 2026-12-25, 0.1 mN and 1 um, they agreed to 0.2 %).
   EXPECT_EQ(a.steps, b.steps);
   EXPECT_EQ(a.episodes, b.episodes);
-  EXPECT_NEAR(a.time_s, b.time_s, 1e-3);
-  EXPECT_NEAR(a.energy_j, b.energy_j, 2e-3 * a.energy_j);
-  EXPECT_NEAR(a.reward, b.reward, 1e-2 * std::abs(a.reward) + 1e-3);
-  EXPECT_NEAR(a.cr_cm_s, b.cr_cm_s, 1e-3 * a.cr_cm_s);
+  EXPECT_NEAR(a.time_s, b.time_s, 1e-9);
+  EXPECT_NEAR(a.energy_j, b.energy_j, 1e-5 * a.energy_j);
+  EXPECT_NEAR(a.reward, b.reward, 1e-5 * std::abs(a.reward) + 1e-6);
+  EXPECT_NEAR(a.cr_cm_s, b.cr_cm_s, 1e-6 * a.cr_cm_s);
   // And the sequencer's own energy (|E^x| + |E^z| over the slice) is the same quantity, summed
   // per step instead of once.
   EXPECT_NEAR(a.energy_j, r.energy_j, 0.05 * r.energy_j);

@@ -3,6 +3,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <fstream>
 #include <sstream>
 
@@ -78,22 +79,33 @@ TEST(SessionLog, RoundTripsRowsAndMetadata) {
   EXPECT_FALSE(r.truncated_tail());
 }
 
-TEST(SessionLog, SetPointsATunerChoseRoundTripClosely) {
-  // A tuner's continuous set-points: rounded to 1 um/s, a 0.0911 cm/s stroke's reference drifted
-  // 5 um over a 16 s slice in replay (commands 1e-4 m/s apart at the reversals).
-  const auto path = tmp("sp.csv");
+TEST(SessionLog, WhatTheReplayFeedsTheControlStepRoundTripsAtItsPrecision) {
+  // Rounded as before 2026-12-25 (0.1 ms, 1 um, 0.1 mN, 1 um/s), a jittering daemon's slice could
+  // end a tick apart in replay (the board dwell, the arrival at the board), and a tuner's
+  // 0.0911 cm/s stroke drifted 5 um from its reference over a 16 s slice.
+  const auto path = tmp("precision.csv");
+  LogRecord r = rec(0);
+  r.t_s = 26.131987654;
+  r.wrench[0] = 0.123456789;
+  r.wrench[2] = -4.816234567;
+  r.tcp_pose[0] = 0.015247891;
+  r.tcp_pose[2] = 0.189976312;
+  r.target_fz_n = -8.3083716;
+  r.target_vs_mps = 0.000911347;
   {
     SessionLogWriter w(path, {});
-    LogRecord r = rec(0);
-    r.target_fz_n = -8.3083716;
-    r.target_vs_mps = 0.000911347;
     w.write(r);
   }
   SessionLogReader rd(path);
   LogRecord out;
   ASSERT_TRUE(rd.next(out));
-  EXPECT_NEAR(out.target_fz_n, -8.3083716, 1e-6);
-  EXPECT_NEAR(out.target_vs_mps, 0.000911347, 1e-9);
+  EXPECT_EQ(std::llround(out.t_s * 1e9), 26131987654LL) << "the nanosecond clock";
+  EXPECT_NEAR(out.wrench[0], r.wrench[0], 1e-6);
+  EXPECT_NEAR(out.wrench[2], r.wrench[2], 1e-6);
+  EXPECT_NEAR(out.tcp_pose[0], r.tcp_pose[0], 1e-9);
+  EXPECT_NEAR(out.tcp_pose[2], r.tcp_pose[2], 1e-9);
+  EXPECT_NEAR(out.target_fz_n, r.target_fz_n, 1e-6);
+  EXPECT_NEAR(out.target_vs_mps, r.target_vs_mps, 1e-9);
 }
 
 TEST(SessionLog, ToleratesAFinalPartialLineLeftByACrash) {

@@ -49,7 +49,7 @@ TEST(Replay, RecordedSessionsAreReproducedWithinTwoSidedBounds) {
     EXPECT_FALSE(rep.diverged()) << e.name << ": "
                                  << (rep.divergences.empty() ? "" : rep.divergences[0].what);
     EXPECT_EQ(rep.phase_mismatches, 0U) << e.name;
-    // Inputs and outputs are logged with 4 to 6 decimals: that is the whole difference.
+    // These v3 logs hold inputs and outputs with 4 to 6 decimals: that is the whole difference.
     EXPECT_LE(rep.max_cmd_diff_mps, 2e-5) << e.name;
     EXPECT_TRUE(rep.injected_faults.empty()) << e.name;
     ASSERT_EQ(rep.slices.size(), e.slices) << e.name;
