@@ -219,7 +219,6 @@ ReplayReport replay_session(const std::string& path, const common::Config& cfg,
     if (s.have_recorded) s.recorded = rec_slices[k];
     if (s.have_replayed) s.replayed = rep_slices[k];
     if (k < seq_slices.size()) s.sequencer = seq_slices[k];
-    s.recorded_time_s = s.recorded.time_s;
     if (s.have_recorded != s.have_replayed ||
         std::string_view(learn::outcome_name(s.recorded)) != learn::outcome_name(s.replayed)) {
       ++rep.outcome_mismatches;

@@ -57,7 +57,7 @@ TEST(Replay, RecordedSessionsAreReproducedWithinTwoSidedBounds) {
     for (const auto& s : rep.slices) {
       ASSERT_TRUE(s.have_recorded && s.have_replayed) << e.name;
       EXPECT_TRUE(s.sequencer.cut) << e.name;
-      EXPECT_NEAR(s.sequencer.duration_s, s.recorded_time_s, 0.011) << e.name;
+      EXPECT_NEAR(s.sequencer.duration_s, s.recorded.time_s, 0.011) << e.name;
       EXPECT_LT(s.sequencer.time_s, s.sequencer.duration_s) << e.name << ": the board press";
       EXPECT_GE(s.sequencer.time_s, e.time_lo) << e.name;
       EXPECT_LE(s.sequencer.time_s, e.time_hi) << e.name;

@@ -39,7 +39,6 @@ struct ReplayDivergence {
 struct ReplaySlice {
   int index = 0;
   bool have_recorded = false, have_replayed = false;
-  double recorded_time_s = 0;     ///< the log's cutting time (recorded.time_s)
   learn::SliceMetrics recorded;   ///< from the log's rows (a trailing one may be `unfinished`)
   learn::SliceMetrics replayed;   ///< from the replayed rows
   control::SliceStats sequencer;  ///< the replayed sequencer's own account (time to the board)
