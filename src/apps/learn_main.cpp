@@ -296,10 +296,8 @@ int main(int argc, char** argv) {
           {"request", "cut"},
           {"slices", std::to_string(spec.slices)},
           {"seed", std::to_string(seed)},
-          {"control_rate_hz", std::to_string(1000.0 / cfg.control.period_ms)},
-          {"config_digest", common::config_digest(cfg)},
           {"source", std::string("robocut-learn ") + (*train ? "train" : "run") + " (lockstep)"}};
-      log::add_standard_metadata(m);
+      log::add_standard_metadata(m, cfg);
       writer = std::make_unique<log::SessionLogWriter>(log_path, m);
       spec.log = writer.get();
     }

@@ -285,10 +285,8 @@ int main(int argc, char** argv) {
                         {"knife", knife},
                         {"policy", policy_text(spec.fz_n, spec.vs_cm_s)},
                         {"seed", std::to_string(spec.seed)},
-                        {"control_rate_hz", std::to_string(1000.0 / cfg.control.period_ms)},
-                        {"config_digest", common::config_digest(cfg)},
                         {"source", "robocut-sim cut (lockstep)"}};
-        log::add_standard_metadata(m);
+        log::add_standard_metadata(m, cfg);
         writer = std::make_unique<log::SessionLogWriter>(log_path, m);
       }
       sim::SliceOptions opt;
@@ -468,10 +466,8 @@ int main(int argc, char** argv) {
                         {"knife", "selected by the SVM"},
                         {"policy", "paper fixed policy"},
                         {"seed", std::to_string(ss_seed)},
-                        {"control_rate_hz", std::to_string(1000.0 / cfg.control.period_ms)},
-                        {"config_digest", common::config_digest(cfg)},
                         {"source", "robocut-sim session (lockstep)"}};
-        log::add_standard_metadata(m);
+        log::add_standard_metadata(m, cfg);
         writer = std::make_unique<log::SessionLogWriter>(ss_log, m);
       }
       // The same steps as robocutd: home, knife selection (knife::select_knife), the slices.

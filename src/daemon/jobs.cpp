@@ -47,10 +47,9 @@ void Daemon::Impl::broadcast(const json& ev, std::uint64_t job) {
 log::Metadata Daemon::Impl::cell_metadata() const {
   log::Metadata m{{"food", sim ? sim->food() : std::string("unknown")},
                   {"knife", knife_of(loop->status().q6_rad)},
-                  {"control_rate_hz", std::to_string(1000.0 / cfg.control.period_ms)},
-                  {"config_digest", common::config_digest(cfg)},
                   {"source", opt.sim ? "robocutd --sim (RTDE + Net F/T over loopback)"
                                      : "robocutd (robot " + robot->endpoints().host + ")"}};
+  log::add_standard_metadata(m, cfg);
   replay::write_cell_geometry(cell, m);
   return m;
 }
@@ -63,7 +62,6 @@ std::string Daemon::Impl::record_job(std::uint64_t job, const std::string& what,
   m["request"] = what;
   if (policy.is_object() && policy.contains("slices"))
     m["slices"] = std::to_string(policy["slices"].get<int>());
-  log::add_standard_metadata(m);
   const std::string file =
       now_stamp() + "-" + what + "-" + m["food"] + "-j" + std::to_string(job) + ".csv";
   return recordings->begin(file, m, *loop, clock.now_ns(), false, job);

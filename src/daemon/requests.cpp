@@ -273,7 +273,6 @@ void Daemon::Impl::handle_request(Client& c, const std::string& line) {
       log::Metadata m = cell_metadata();
       m["policy"] = json{{"policy", "manual recording"}}.dump();
       m["request"] = "manual";
-      log::add_standard_metadata(m);
       const std::string file = q.path.empty() ? now_stamp() + "-manual-" + m["food"] + "-j" +
                                                     std::to_string(next_job - 1) + ".csv"
                                               : q.path;

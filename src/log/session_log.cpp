@@ -40,6 +40,12 @@ void add_standard_metadata(Metadata& m) {
   if (m.count("start_time") == 0) m["start_time"] = buf;
 }
 
+void add_standard_metadata(Metadata& m, const common::Config& cfg) {
+  add_standard_metadata(m);
+  m["control_rate_hz"] = std::to_string(1000.0 / cfg.control.period_ms);
+  m["config_digest"] = common::config_digest(cfg);
+}
+
 SessionLogWriter::SessionLogWriter(const std::string& path, const Metadata& meta, bool raw)
     : path_(path), raw_(raw) {
   f_ = std::fopen(path.c_str(), "w");

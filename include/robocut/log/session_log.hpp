@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "robocut/common/config.hpp"
 #include "robocut/common/fault.hpp"
 #include "robocut/common/phase.hpp"
 
@@ -53,6 +54,8 @@ using Metadata = std::map<std::string, std::string>;
 
 /// Fill format, robocut_version, git_hash and start_time (UTC, ISO 8601) into `m`.
 void add_standard_metadata(Metadata& m);
+/// The same, and the control step's: control_rate_hz and config_digest of `cfg`.
+void add_standard_metadata(Metadata& m, const common::Config& cfg);
 
 /// Writes a session file. Not RT-safe: used by the recorder thread and by lockstep tools.
 class SessionLogWriter {
