@@ -79,8 +79,12 @@ void SliceMeter::close_slice(End how) noexcept {
   cur_.reward = cur_.steps > 0 ? cur_.return_sum / cur_.steps : 0.0;
   if (cur_.time_s > 0) {
     cur_.mean_vz_cm_s = cur_.depth_m * 100.0 / cur_.time_s;
+    // A slice that cut went through the whole diameter; one that did not (stuck, faulted,
+    // unfinished) is credited only what it cut, so a slice stuck half-way does not count as
+    // a whole one cut slowly.
     const double d = diameter_m_ > 0 ? diameter_m_ : cur_.depth_m;
-    cur_.cr_cm_s = d * 100.0 / cur_.time_s;
+    const double through = cur_.cut ? d : std::max(0.0, std::min(cur_.depth_m, d));
+    cur_.cr_cm_s = through * 100.0 / cur_.time_s;
   }
   cur_.ce = cur_.energy_j > 0 ? cur_.mean_vz_cm_s / cur_.energy_j : 0.0;
   last_ = cur_;

@@ -109,6 +109,31 @@ TEST(Metrics, ASliceThatRunsIntoTheTimeOutCarriesThePenaltyOnItsLastStep) {
   EXPECT_NEAR(m.discounted_return, (0.29 + (0.20 - 2.0)) / 2, 1e-6);
 }
 
+TEST(Metrics, AStuckSliceIsCreditedTheDepthItCutNotTheWholeDiameter) {
+  // The hand log cuts 25 mm in 0.25 s. Of a 50 mm food a slice that reaches the board is a whole
+  // slice (5 cm / 0.25 s = 20 cm/s); stuck half-way it cut 2.5 cm in that time: 10 cm/s.
+  auto rows = hand_log();
+  learn::SliceMeter cut(params(), 0.05);
+  for (const auto& r : rows) cut.rt_add(r);
+  ASSERT_TRUE(cut.last().cut);
+  EXPECT_NEAR(cut.last().cr_cm_s, 20.0, 1e-4);
+
+  rows.back().limits = common::kLimitSliceTimeout;
+  learn::SliceMeter stuck(params(), 0.05);
+  for (const auto& r : rows) stuck.rt_add(r);
+  ASSERT_TRUE(stuck.last().timed_out);
+  EXPECT_NEAR(stuck.last().cr_cm_s, 10.0, 1e-4);
+  // Never more than the diameter, even when the TCP went deeper than the food is tall (it cuts
+  // the food and the board's give), and never below zero when the knife rose.
+  learn::SliceMeter shallow_food(params(), 0.02);
+  for (const auto& r : rows) shallow_food.rt_add(r);
+  EXPECT_NEAR(shallow_food.last().cr_cm_s, 8.0, 1e-4);
+  for (auto& r : rows) r.tcp_pose[2] = 0.1 - r.tcp_pose[2];  // rising instead of descending
+  learn::SliceMeter rising(params(), 0.05);
+  for (const auto& r : rows) rising.rt_add(r);
+  EXPECT_EQ(rising.last().cr_cm_s, 0.0);
+}
+
 TEST(Metrics, TheTimeOutIsTheSequencersFlagNotTheDurationTheRowsMeasure) {
   // A live session's tick times jitter: the sequencer's 20 s can be 19.99 s of row times, and a
   // cut that reaches the board just before the time-out presses on past it. With the hand log's

@@ -9,7 +9,8 @@
 // Per slice: R = the mean of its step rewards (the paper's "average reward": per 0.1 s step, so a
 //   faster cut at the same energy scores higher); return = their sum; energy = the sum of the
 //   steps' |E^x| + |E^z| [J]; time = contact to the end of the cutting phase [s]; CR = diameter /
-//   time [cm/s]; CE = mean vertical cutting speed [cm/s] / energy [J]. Over the last 3 slices: the
+//   time [cm/s] (a slice that did not cut: the depth it cut, at most the diameter, / time); CE =
+//   mean vertical cutting speed [cm/s] / energy [J]. Over the last 3 slices: the
 //   means of R and CR, and CE = mean speed / mean energy (the paper's "average vertical cutting
 //   speed divided by average energy").
 //
@@ -64,7 +65,8 @@ struct SliceMetrics {
   double discounted_return = 0;  ///< mean over its episodes of sum_k gamma^k r_k
   double mean_vz_cm_s = 0;       ///< depth / time
   double ce = 0;                 ///< mean_vz_cm_s / energy_j [(cm/s)/J]
-  double cr_cm_s = 0;            ///< diameter / time [cm/s]
+  /// diameter / time [cm/s]; a slice that did not cut: min(depth, diameter) / time
+  double cr_cm_s = 0;
 };
 
 /// "cut", "stuck" (timed out), "fault" or "unfinished": the slice's outcome as tools print it.
