@@ -246,6 +246,12 @@ add_test(NAME robocut_human_runs_the_four_steps_on_the_rendered_example
 set_tests_properties(robocut_human_runs_the_four_steps_on_the_rendered_example PROPERTIES
   LABELS "unit" ENVIRONMENT "ROBOCUT_FIRMWARE_DIR=${PROJECT_SOURCE_DIR}/firmware_cfg")
 
+# The figure-drawing apps find a python3 with matplotlib behind one on PATH that lacks it.
+add_test(NAME robocut_sim_sweep_draws_with_the_python3_that_has_matplotlib
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/apps/check_plot_python.sh ${CMAKE_RUNTIME_OUTPUT_DIRECTORY})
+set_tests_properties(robocut_sim_sweep_draws_with_the_python3_that_has_matplotlib PROPERTIES
+  LABELS "unit" ENVIRONMENT "ROBOCUT_FIRMWARE_DIR=${PROJECT_SOURCE_DIR}/firmware_cfg")
+
 add_test(NAME robocutctl_takes_global_options_before_and_after_every_subcommand
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/apps/check_ctl_options.sh ${CMAKE_RUNTIME_OUTPUT_DIRECTORY})
 set_tests_properties(robocutctl_takes_global_options_before_and_after_every_subcommand PROPERTIES
