@@ -178,8 +178,10 @@ int pretrain(const apps::LibraryPaths& lib, const PretrainOptions& o) {
                 c.converged_at_slice < 0 ? "-" : std::to_string(c.converged_at_slice).c_str(),
                 c.converged_at_end ? "converged" : "no");
   }
-  std::printf("chosen: seed %d, the lowest entropy of the runs that end converged\nmodel: %s\n",
-              chosen.seed, o.out.c_str());
+  std::printf(
+      "chosen: seed %d, the lowest entropy of the runs that end converged within %.0f %% of "
+      "their best R\nmodel: %s\n",
+      chosen.seed, eval::kPretrainRWithin * 100, o.out.c_str());
   return kExitOk;
 }
 
@@ -233,7 +235,8 @@ int main(int argc, char** argv) {
   auto* pt = app.add_subcommand(
       "pretrain",
       "Train seeded candidates from scratch and write the one to ship: of those whose last 3 "
-      "slices meet the convergence criterion, the lowest entropy");
+      "slices meet the convergence criterion with an R within 5 % of the best of them, the lowest "
+      "entropy");
   pt->add_option("--food", pre.food, "Food id (foods.toml)")->required();
   pt->add_option("--knife", pre.knife, "fruit or serrated")
       ->check(CLI::IsMember({"fruit", "serrated"}))

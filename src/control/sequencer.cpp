@@ -1,5 +1,6 @@
 #include "robocut/control/sequencer.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "robocut/common/knife.hpp"
@@ -22,6 +23,16 @@ SequencerConfig SequencerConfig::from_config(const common::Config& cfg) {
   sc.move_speed_mps = cfg.cell.move_speed_mps;
   sc.move_accel_mps2 = cfg.cell.move_accel_mps2;
   sc.contact_force_n = cfg.control.contact_force_n;
+  {
+    // The tare averages tare_samples at the stream's rate, then the 2nd-order low-pass takes
+    // about 1 / cutoff to follow the zero's step; one tick more for the request to reach the
+    // sensor's thread. A file source plays at its recording's rate: 1 kHz assumed.
+    const double rate = cfg.sensor.stream_rate_hz() > 0 ? cfg.sensor.stream_rate_hz() : 1000.0;
+    const double settle_s =
+        cfg.sensor.tare_samples / rate + 1.0 / std::max(cfg.sensor.filter_cutoff_hz, 1e-3);
+    sc.tare_settle_ticks =
+        static_cast<int>(std::ceil(settle_s / (cfg.control.period_ms * 1e-3))) + 1;
+  }
   sc.approach_speed_mps = cfg.control.approach_speed_mps;
   sc.slice_timeout_s = cfg.safety.slice_timeout_s;
   sc.policy_decimation = cfg.control.policy_decimation;
@@ -213,7 +224,12 @@ SequencerOutput Sequencer::rt_tick(const SequencerInput& in) noexcept {
         // first baseline_ticks of the descent (pressing down reads negative), for contact_ticks
         // ticks in a row. Relative and debounced, so a tare error or drift in free air and the
         // sensor noise do not count, and soft tofu (under 1 N) still does.
-        if (baseline_n_ < cfg_.baseline_ticks) {
+        // The baseline waits for the tare the approach started with: before it has settled the
+        // reading still carries the old zero (with the sensor's drift since), which a stale or
+        // early baseline would take for contact in the air, or for no contact in the food.
+        if (ticks_in_phase_ <= static_cast<std::uint64_t>(std::max(cfg_.tare_settle_ticks, 0))) {
+          contact_run_ = 0;
+        } else if (baseline_n_ < cfg_.baseline_ticks) {
           baseline_sum_ += in.fz_n;
           ++baseline_n_;
           contact_run_ = 0;
@@ -370,8 +386,14 @@ SequencerOutput Sequencer::rt_tick(const SequencerInput& in) noexcept {
         issued_ = true;
         ticks_in_phase_ = 1;
       } else if (motion_finished()) {
+        // Straight into the descent, with a fresh baseline (after the tare this approach
+        // starts): the last slice's was taken before the sensor drifted and before its re-zero.
         go(Phase::kApproach, Step::kDescend);
         issued_ = false;
+        ticks_in_phase_ = 0;  // the tare is requested now (ControlStep, at the approach's start)
+        contact_run_ = 0;
+        baseline_n_ = 0;
+        baseline_sum_ = 0;
       }
       break;
 

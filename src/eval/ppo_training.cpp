@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 
 #include "robocut/common/error.hpp"
 #include "robocut/learn/agent.hpp"
@@ -45,9 +46,16 @@ PretrainCandidate pretrain_candidate(int seed, const TrainResult& run) {
 }
 
 int pick_pretrained(const std::vector<PretrainCandidate>& c) {
+  // A policy that settled on a worse setting is not the one to ship: only the converged runs
+  // within 5 % of the best converged R compete on entropy.
+  double best_r = -std::numeric_limits<double>::infinity();
+  for (const auto& x : c) {
+    if (x.converged_at_end) best_r = std::max(best_r, x.r_last3);
+  }
+  const double floor_r = best_r - kPretrainRWithin * std::abs(best_r);
   int best = -1;
   for (std::size_t i = 0; i < c.size(); ++i) {
-    if (!c[i].converged_at_end) continue;
+    if (!c[i].converged_at_end || c[i].r_last3 < floor_r) continue;
     const auto& b = best < 0 ? c[i] : c[static_cast<std::size_t>(best)];
     if (best < 0 || c[i].entropy_last3 < b.entropy_last3 ||
         (c[i].entropy_last3 == b.entropy_last3 && c[i].seed < b.seed))

@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <vector>
 
 #include "../sim/sim_fixture.hpp"
 #include "robocut/knife/features.hpp"
@@ -27,6 +28,11 @@ TEST(Sequencer, ItsDefaultConfigurationIsWhatAnEmptyRobocutTomlGives) {
   common::Config changed;
   changed.cell.retract_m = 0.05;
   EXPECT_NE(control::SequencerConfig{}, control::SequencerConfig::from_config(changed));
+  // The wait for the approach's tare follows the tare's length and the filter: 500 samples at
+  // 1 kHz and 1 / 30 Hz, one tick more for the request: 55 ticks of 10 ms.
+  common::Config long_tare;
+  long_tare.sensor.tare_samples = 500;
+  EXPECT_EQ(control::SequencerConfig::from_config(long_tare).tare_settle_ticks, 55);
   EXPECT_DOUBLE_EQ(control::SequencerConfig{}.start_edge_m[1],
                    common::Config{}.cell.start_edge_m[1]);
 }
@@ -104,6 +110,79 @@ TEST(Sequencer, HomeTrialCutKnifeSwitchAndThreeSlices) {
   EXPECT_EQ(cut, 3);
   // 1 cm past the trial cut's cross-section, then two advances of 1 cm.
   EXPECT_NEAR(c.plant().arm().position().y() - y0, 0.03, 1e-6);
+}
+
+// Every approach tares (the control step requests it as the phase turns to approach), and the
+// descent's contact baseline must come after that tare has settled. After an advance the descent
+// starts at once; until 2026-12-25 it kept the first slice's baseline and looked for contact
+// while the tare was still averaging, so the zero error the sensor had gathered since the last
+// tare read as contact in the air (robocutd --sim: a cheese slice began 30 mm above the food and
+// counted 2.4 s of air as cutting). Here the sensor's zero moves by -0.8 N over every slice.
+TEST(Sequencer, TheDescentAfterAnAdvanceLooksForContactOnlyAfterTheApproachsTare) {
+  control::SequencerConfig sc;
+  sc.board_z_m = 0.0;
+  sc.start_edge_m[0] = 0.0;
+  sc.start_edge_m[1] = 0.0;
+  sc.start_edge_m[2] = 0.05;
+  sc.edge_offset_m[0][0] = sc.edge_offset_m[0][1] = 0.0;
+  sc.edge_offset_m[0][2] = -0.2;
+  ASSERT_EQ(sc.tare_settle_ticks, 10);
+  control::SafetyLimits lim;
+  lim.workspace_min_m[2] = -0.002;
+  control::Sequencer seq(sc, control::ControllerParams::from_config(test::config().control), lim,
+                         0.01);
+  constexpr double kTop = 0.03;  // the food's top (edge height)
+  constexpr int kTareTicks = 6;  // 50 samples at 1 kHz and the filter: the zero after 6 ticks
+  double zero_error = 0;         // what the sensor reads in free air, untared
+  int tare_left = -1;
+  control::SequencerInput in;
+  in.motion_done = true;
+  in.tcp_m[2] = 0.30;
+  double t = 1.0;
+  common::Phase last = common::Phase::kIdle;
+  std::vector<double> contact_edge_z;
+  const auto tick = [&] {
+    const double edge_z = in.tcp_m[2] + sc.edge_offset_m[0][2];
+    double food = edge_z < kTop ? -2.0 : 0.0;           // the food pushes back below its top
+    if (edge_z <= sc.board_z_m + 0.0005) food = -30.0;  // pressing on the board
+    in.fz_n = zero_error + food;
+    in.now_ns = static_cast<common::TimeNs>((t += 0.01) * 1e9);
+    in.safety.sensor_stamp_ns = in.safety.robot_stamp_ns = in.now_ns;
+    const auto out = seq.rt_tick(in);
+    if (out.cmd.kind == common::MotionCommand::kMoveL) {
+      for (int i = 0; i < 3; ++i) in.tcp_m[i] = out.cmd.target_m[i];  // moves finish at once
+    } else if (out.cmd.kind == common::MotionCommand::kSpeedL) {
+      for (int i = 0; i < 3; ++i) in.tcp_m[i] += out.cmd.v_mps[i] * 0.01;
+    }
+    if (out.phase == common::Phase::kCutting) zero_error -= 0.8 / 300;  // drifts while cutting
+    if (out.phase == common::Phase::kApproach && last != common::Phase::kApproach) {
+      tare_left = kTareTicks;  // ControlStep: a tare at the start of every approach
+    }
+    if (tare_left > 0 && --tare_left == 0) zero_error = 0;
+    if (out.phase == common::Phase::kCutting && last == common::Phase::kApproach) {
+      contact_edge_z.push_back(in.tcp_m[2] + sc.edge_offset_m[0][2]);
+    }
+    last = out.phase;
+    return out;
+  };
+  ASSERT_TRUE(seq.request_home());
+  for (int i = 0; i < 5; ++i) tick();
+  control::SetPointSource src;
+  src.fixed = {-30.0, 0.0};
+  ASSERT_TRUE(seq.request_cut(3, src));
+  int finished = 0;
+  for (int i = 0; i < 20000 && last != common::Phase::kDone; ++i) {
+    const auto out = tick();
+    ASSERT_NE(out.phase, common::Phase::kFault) << common::fault_name(out.fault);
+    finished += out.slice_finished ? 1 : 0;
+  }
+  EXPECT_EQ(finished, 3);
+  ASSERT_EQ(contact_edge_z.size(), 3U);
+  for (std::size_t k = 0; k < 3; ++k) {
+    // Contact where the food begins (within the ticks the debounce takes), not in the air.
+    EXPECT_LE(contact_edge_z[k], kTop) << "slice " << k;
+    EXPECT_GT(contact_edge_z[k], kTop - 0.001) << "slice " << k;
+  }
 }
 
 TEST(Sequencer, AStuckSliceEndsAtTheTimeOutWithoutAFault) {

@@ -190,6 +190,24 @@ TEST(Pretrain, TheModelToShipIsTheLowestEntropyOfTheCandidatesThatEndConverged) 
   EXPECT_EQ(eval::pick_pretrained({}), -1);
 }
 
+TEST(Pretrain, ACandidateThatSettledMoreThanFivePercentBelowTheBestConvergedRIsNotShipped) {
+  // The baguette runs of 2026-12-25: seed 20 settled lowest (0.19 nats) at R 1.041, 6.2 % below
+  // seed 3's 1.110; its fine-tuning on the other serrated foods then converged in 0 of 20 runs.
+  std::vector<eval::PretrainCandidate> c(4);
+  c[0] = {3, true, 0.62, 1.110, 16};
+  c[1] = {19, true, 0.29, 1.100, 18};
+  c[2] = {20, true, 0.19, 1.041, 20};
+  c[3] = {9, false, 0.10, 1.200, 12};  // the best R, but not converged: sets no bar
+  EXPECT_EQ(eval::pick_pretrained(c), 1);
+  c[2].r_last3 = 1.110 * 0.951;  // within 5 %: it competes, and its entropy wins
+  EXPECT_EQ(eval::pick_pretrained(c), 2);
+  // Negative rewards (a hard food): 5 % of the best R's magnitude below it.
+  c[0].r_last3 = -0.100;
+  c[1].r_last3 = -0.104;
+  c[2].r_last3 = -0.106;
+  EXPECT_EQ(eval::pick_pretrained(c), 1);
+}
+
 TEST(Pretrain, ACandidateIsConvergedAtTheEndOnlyIfItsLastThreeSlicesMeetTheCriterion) {
   eval::TrainResult r;
   r.slices = slices_with({1.0, 1.0, 1.0, 1.0});

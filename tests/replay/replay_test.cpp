@@ -86,14 +86,15 @@ TEST(Replay, AChangedControllerDiverges) {
 TEST(Replay, ASliceTheReplayEndsAtTheTimeOutIsAnOutcomeDivergence) {
   // The potato log cuts its slice in 9.3 s; with a 2 s time-out the replayed sequencer ends it
   // stuck. The report says so for the slice, not only as rows whose phase differs. The log is
-  // v3, whose outcome is judged by duration against the replay's time-out; its rows are valid v4
-  // (no time-out to flag), and as v4 its own outcome comes from its rows.
-  std::ifstream in(session("potato_serrated_saw"));
-  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  ASSERT_EQ(text.rfind("# robocut-session v3\n", 0), 0U);
-  text.replace(0, 21, "# robocut-session v4\n");
-  const std::string path = ::testing::TempDir() + "/replay_v4.csv";
-  std::ofstream(path) << text;
+  // v4, so its own outcome comes from its rows (the sequencer's time-out flag), not from the
+  // replay configuration's time-out.
+  const std::string path = session("potato_serrated_saw");
+  {
+    std::ifstream in(path);
+    std::string first;
+    std::getline(in, first);
+    ASSERT_EQ(first, "# robocut-session v4");
+  }
   auto cfg = test::config();
   cfg.safety.slice_timeout_s = 2.0;
   const auto rep = replay::replay_session(path, cfg);
@@ -386,15 +387,15 @@ TEST(FtReplay, ASessionLogThroughFtGivesOneCutPerSliceWithTheSlicesDescent) {
   ASSERT_EQ(r.cuts.size(), recorded.size());
   for (std::size_t i = 0; i < r.cuts.size(); ++i) {
     // Contact-delimited cuts against the sequencer's cutting phase: the contact contains the
-    // phase. It starts earlier (the force leaves the noise before the sequencer has seen 3 ticks
-    // below contact_force_n; tofu resists 0.4-0.6 N on the approach, against the 0.5 N
-    // threshold, so the sequencer can detect it millimetres into the block) and it ends when
-    // the knife leaves the board (within 0.5 s). What the contact adds is the same descent
-    // seen from both sides: no more depth than the knife can travel in the added time, and no
-    // more time than the added depth at the approach speed plus the end.
+    // phase but for a millimetre or two at its start. Both look for the same 0.5 N, and tofu
+    // resists 0.4-0.6 N on the approach, so either may see it first (the sequencer, with a fresh
+    // baseline on every descent since 2026-12-25, saw it 1.1 mm before the F/T replay on this
+    // recording), and it ends when the knife leaves the board (within 0.5 s). What the contact
+    // adds is the same descent seen from both sides: no more depth than the knife can travel in
+    // the added time, and no more time than the added depth at the approach speed plus the end.
     const double extra_depth = r.cuts[i].metrics.depth_m - recorded[i].depth_m;
     const double extra_time = r.cuts[i].metrics.time_s - recorded[i].time_s;
-    EXPECT_GE(extra_depth, -0.001) << i;
+    EXPECT_GE(extra_depth, -0.002) << i;
     EXPECT_GE(extra_time, -0.05) << i;
     EXPECT_LE(extra_depth, std::max(extra_time, 0.0) * cfg.control.max_speed_z_mps + 0.001) << i;
     EXPECT_LE(extra_time, std::max(extra_depth, 0.0) / cfg.control.approach_speed_mps + 0.5) << i;

@@ -79,10 +79,13 @@ struct PretrainCandidate {
   int converged_at_slice = -1;    ///< first slice meeting the criterion (-1: none)
 };
 
+/// How far below the best converged candidate's R a candidate may be and still be shipped.
+inline constexpr double kPretrainRWithin = 0.05;
 /// The candidate to ship (index into `c`), from the training runs alone: of those whose last 3
-/// slices meet the convergence criterion, the one with the lowest mean entropy over them (the
-/// paper's "entropy -> 0": the policy that has settled); ties go to the lower seed. -1 when no
-/// candidate ends converged.
+/// slices meet the convergence criterion and whose R over them is within kPretrainRWithin (5 %)
+/// of the best such R, the one with the lowest mean entropy over them (the paper's "entropy ->
+/// 0": the policy that has settled, on a setting as good as the others found); ties go to the
+/// lower seed. -1 when no candidate ends converged.
 int pick_pretrained(const std::vector<PretrainCandidate>& c);
 
 /// `run`'s slices and entropies as a candidate of seed `seed`.
