@@ -42,7 +42,7 @@ struct SequencerConfig {
   int baseline_ticks = 10;  ///< free-air ticks at the start of the descent (the baseline)
   /// Ticks from the start of an approach (where the control step requests a tare) before the
   /// baseline may begin: the tare's samples and the low-pass filter's settling after the zero
-  /// steps. `sequencer_config` derives it from [sensor] and [control] (10 at the defaults).
+  /// steps. `from_config` derives it from [sensor] and [control] (10 at the defaults).
   int tare_settle_ticks = 10;
   double approach_speed_mps = kControlDefaults.approach_speed_mps;  ///< descent to contact
   double move_speed_mps = kCellDefaults.move_speed_mps;             ///< point-to-point moves
