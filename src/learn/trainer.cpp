@@ -9,14 +9,13 @@ Trainer::Trainer(const common::Config& cfg, Ppo& ppo, PolicyMailbox& box, bool l
       box_(box),
       sp_box_(SetPointBox::from_config(cfg)),
       random_init_(cfg.learn.random_init_episodes),
-      learning_(learning) {
+      learning_(learning),
+      // The sequencer hands a slice to the policy when the knife, descending at the approach
+      // speed and not sawing yet, has pressed `contact_force_n` into the food.
+      contact_(make_observation(0, -cfg.control.approach_speed_mps, 0, -cfg.control.contact_force_n,
+                                0, 0)) {
   ep_.steps.reserve(256);
 }
-
-namespace {
-// The state of a knife that has just touched the food: not moving, pressing lightly.
-Obs contact_state() { return make_observation(0, -0.005, 0, -2.0, 0, 0); }
-}  // namespace
 
 void Trainer::publish_after(const Obs& at) {
   selector_at_ = at;
@@ -28,17 +27,10 @@ void Trainer::publish_after(const Obs& at) {
   box_.publish_from(ppo_, have, fz, vs);
 }
 
-void Trainer::publish_start() {
-  slice_start_ = contact_state();
-  publish_after(slice_start_);
-}
+void Trainer::publish_start() { publish_after(contact_); }
 
 bool Trainer::consume(const AgentEvent& e) {
   if (e.kind == AgentEvent::Kind::kStep) {
-    if (e.slice != start_slice_) {
-      start_slice_ = e.slice;
-      slice_start_ = e.step.obs;
-    }
     ep_.steps.push_back(e.step);
     ent_sum_ += e.entropy;
     return false;
@@ -61,8 +53,13 @@ bool Trainer::consume(const AgentEvent& e) {
   }
   last_ = rec;
   // The next episode starts where this one ended, or, after a slice, at the next contact: the
-  // critic is asked about the state it will be in (at the board it would extrapolate).
-  publish_after(e.slice_end ? slice_start_ : e.next_obs);
+  // critic is asked about the state it will be in (at the board it would extrapolate). That
+  // contact is the sequencer's hand-over state, not the last slice's first observation: the
+  // choice is made before the knife touches the next item, and the force of that first
+  // observation (the food's stiffness times the three ticks contact detection takes: 0.8 N on
+  // baguette, 4-6 N on lemon and carrot) is, for a model pre-trained on another food, a state
+  // its critic has never seen (docs/learning.md, "Initial value selector").
+  publish_after(e.slice_end ? contact_ : e.next_obs);
   ep_.steps.clear();
   ent_sum_ = 0;
   return true;

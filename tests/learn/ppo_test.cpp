@@ -592,17 +592,23 @@ TEST(PolicyMailbox, AReaderNeverSeesATornPolicy) {
 
 // The initial value selector chooses the set-points of the next episode where the critic expects
 // the highest return from the state that episode starts in: after a stroke boundary where the
-// last one ended, after a slice at the next contact (the slice's first observation), never the
-// knife pressing on the board, a state no episode starts from.
+// last one ended, after a slice at the next contact as the sequencer hands it over (approach
+// speed, contact force; not the last slice's first observation, whose force is the last item's
+// stiffness), never the knife pressing on the board, a state no episode starts from.
 TEST(Trainer, TheSelectorAsksTheCriticAboutTheStateTheNextEpisodeStartsIn) {
   common::Config cfg;
   cfg.learn.hidden_layers = 2;
   cfg.learn.hidden_units = 16;
   cfg.learn.random_init_episodes = 0;  // the critic chooses from the first episode on
+  cfg.control.approach_speed_mps = 0.008;
+  cfg.control.contact_force_n = 0.7;
   learn::Ppo ppo(cfg.learn, 0.9);
   learn::PolicyMailbox box(cfg.learn);
   learn::Trainer trainer(cfg, ppo, box, true);
+  const learn::Obs handover = learn::make_observation(0, -0.008, 0, -0.7, 0, 0);
+  EXPECT_EQ(trainer.contact_state(), handover);
   trainer.publish_start();
+  EXPECT_EQ(trainer.selector_state(), handover);
 
   auto step = [&](int slice, int episode, const learn::Obs& o, double reward) {
     learn::AgentEvent e;
@@ -625,8 +631,8 @@ TEST(Trainer, TheSelectorAsksTheCriticAboutTheStateTheNextEpisodeStartsIn) {
     e.episode = episode;
     EXPECT_TRUE(trainer.consume(e));
   };
-  // (v_x, v_z [m/s], f_x, f_z [N], Fz~ [N], Vs~ [m/s])
-  const learn::Obs contact = learn::make_observation(0, -0.01, 0.1, -0.6, -30, 0.004);
+  // (v_x, v_z [m/s], f_x, f_z [N], Fz~ [N], Vs~ [m/s]); a stiff item: 4.6 N by the first tick
+  const learn::Obs contact = learn::make_observation(0, -0.008, 0.1, -4.6, -30, 0.004);
   const learn::Obs mid = learn::make_observation(0.004, -0.011, 0.8, -3.0, -28, 0.006);
   const learn::Obs stroke_end = learn::make_observation(-0.004, -0.011, -0.7, -3.2, -26, 0.006);
   const learn::Obs board = learn::make_observation(0, 0, 0.2, -30.0, -26, 0.006);
@@ -638,17 +644,18 @@ TEST(Trainer, TheSelectorAsksTheCriticAboutTheStateTheNextEpisodeStartsIn) {
   EXPECT_EQ(trainer.selector_state(), stroke_end);
   step(1, 1, stroke_end, 1.0);
   end(1, 1, board, true);  // the slice is through: the next episode starts at the next contact
-  EXPECT_EQ(trainer.selector_state(), contact);
+  EXPECT_EQ(trainer.selector_state(), handover);
+  EXPECT_NE(trainer.selector_state(), contact);
   EXPECT_NE(trainer.selector_state(), board);
   ASSERT_TRUE(box.rt_acquire());
   const auto& pub = box.rt_current();
   ASSERT_TRUE(pub.have_initial);
-  const auto [fz, vs] = ppo.best_initial(contact, learn::SetPointBox::from_config(cfg));
+  const auto [fz, vs] = ppo.best_initial(handover, learn::SetPointBox::from_config(cfg));
   EXPECT_EQ(pub.initial_fz_n, fz);
   EXPECT_EQ(pub.initial_vs_cm_s, vs);
 
-  step(2, 0, contact2, 1.0);  // the next slice's first observation replaces the first's
+  step(2, 0, contact2, 1.0);  // another item, another first observation: the same hand-over
   end(2, 0, board, true);
-  EXPECT_EQ(trainer.selector_state(), contact2);
+  EXPECT_EQ(trainer.selector_state(), handover);
   EXPECT_EQ(trainer.updates(), 3);
 }

@@ -43,10 +43,13 @@ class Trainer {
   [[nodiscard]] std::int64_t updates() const noexcept { return updates_; }
   [[nodiscard]] bool learning() const noexcept { return learning_; }
   /// The state the initial value selector last evaluated the critic at: where the next episode
-  /// starts. After a stroke boundary that is where the last episode ended; after a slice it is
-  /// the first observation of that slice (the next slice starts, as it did, at contact), not
-  /// the knife pressing on the board.
+  /// starts. After a stroke boundary that is where the last episode ended; before the first
+  /// slice and after every slice it is contact_state(), not the knife pressing on the board.
   [[nodiscard]] const Obs& selector_state() const noexcept { return selector_at_; }
+  /// The state a slice starts in, as the sequencer hands it over: descending at
+  /// [control] approach_speed_mps, not sawing, pressing [control] contact_force_n, set-points
+  /// zero (the selector fills them in).
+  [[nodiscard]] const Obs& contact_state() const noexcept { return contact_; }
   Ppo& ppo() noexcept { return ppo_; }
 
  private:
@@ -58,8 +61,7 @@ class Trainer {
   bool learning_;
   Episode ep_;
   double ent_sum_ = 0;
-  Obs slice_start_{};  ///< first observation of the current slice (kStep events only)
-  std::int32_t start_slice_ = -1;
+  Obs contact_{};
   Obs selector_at_{};
   EpisodeRecord last_;
   std::int64_t updates_ = 0;
