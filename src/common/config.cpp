@@ -168,6 +168,7 @@ Config read_all(const toml::table& root, const std::string& file) {
     s.number("clip", l.clip, 0.01, 1.0);
     s.number("gae_lambda", l.gae_lambda, 0.0, 1.0);
     s.number("entropy_coef", l.entropy_coef, 0.0, 1.0);
+    s.number("fine_tune_entropy_coef", l.fine_tune_entropy_coef, 0.0, 1.0);
     s.number("value_coef", l.value_coef, 0.0, 10.0);
     s.number("max_grad_norm", l.max_grad_norm, 1e-3, 100.0);
     s.number("target_kl", l.target_kl, 1e-4, 10.0);
@@ -418,6 +419,7 @@ std::string to_toml(const Config& c) {
                             {"clip", c.learn.clip},
                             {"gae_lambda", c.learn.gae_lambda},
                             {"entropy_coef", c.learn.entropy_coef},
+                            {"fine_tune_entropy_coef", c.learn.fine_tune_entropy_coef},
                             {"value_coef", c.learn.value_coef},
                             {"max_grad_norm", c.learn.max_grad_norm},
                             {"target_kl", c.learn.target_kl},

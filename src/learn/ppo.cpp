@@ -268,6 +268,9 @@ UpdateStats Ppo::update(const Episode& ep) {
   st.steps = static_cast<int>(n);
   for (const auto& s : ep.steps) st.episode_return += s.reward;
   if (n == 0) return st;
+  // A pre-trained policy has done its exploring: a smaller bonus keeps it from spreading back
+  // out while R is flat (docs/learning.md, "An entropy bonus of its own for fine-tuning").
+  const double entropy_coef = fine_tuning_ ? cfg_.fine_tune_entropy_coef : cfg_.entropy_coef;
 
   // Observations under the normalisation the actor has now: the one the episode ran with
   // (frozen until its end), or, for an episode that ran on the policy before the last update,
@@ -382,7 +385,7 @@ UpdateStats Ppo::update(const Episode& ep) {
         vl += 0.5 * e * e;
       }
       const PolicyLoss pl_out =
-          policy_loss(logits, acts, lpo, advb, cfg_.clip, cfg_.entropy_coef, dlog, wb);
+          policy_loss(logits, acts, lpo, advb, cfg_.clip, entropy_coef, dlog, wb);
       const double kl = pl_out.approx_kl;
       if (kl > 1.5 * cfg_.target_kl) {
         // The policy moved too far from the one this update started from: stop here, before

@@ -463,6 +463,30 @@ TEST(ModelFile, ASlimModelStartsFineTuningAtItsOwnRateAndAFullOneResumesWhereItS
       << "the round trip keeps every byte, the fine_tuning line included";
 }
 
+// Fine-tuning weighs the entropy bonus with fine_tune_entropy_coef, training from scratch with
+// entropy_coef: each update depends on its own coefficient and not on the other.
+TEST(Ppo, AFineTuningUpdateUsesTheFineTuningEntropyBonusAndNotTheOther) {
+  auto updated = [](double entropy_coef, double fine_tune_entropy_coef, bool fine_tuning) {
+    common::LearnConfig cfg;
+    cfg.hidden_layers = 1;
+    cfg.hidden_units = 16;
+    cfg.entropy_coef = entropy_coef;
+    cfg.fine_tune_entropy_coef = fine_tune_entropy_coef;
+    learn::Ppo p(cfg, 0.9);
+    if (fine_tuning) p.restart_schedule();
+    const learn::Episode ep = sampled_episode(p, 4, 10);
+    (void)p.update(ep);
+    return p.actor().net().params();
+  };
+  const auto tuned = updated(0.01, 0.003, true);
+  EXPECT_EQ(updated(0.5, 0.003, true), tuned) << "entropy_coef does not reach a fine-tuning";
+  EXPECT_NE(updated(0.01, 0.5, true), tuned) << "fine_tune_entropy_coef does";
+  const auto scratch = updated(0.01, 0.003, false);
+  EXPECT_EQ(updated(0.01, 0.5, false), scratch)
+      << "fine_tune_entropy_coef does not reach training from scratch";
+  EXPECT_NE(updated(0.5, 0.003, false), scratch) << "entropy_coef does";
+}
+
 TEST(ModelFile, CorruptTruncatedWrongVersionAndWrongShapeAreRefusedAndLeaveThePolicyAlone) {
   auto cfg = small_cfg();
   learn::Ppo a(cfg, 0.9);

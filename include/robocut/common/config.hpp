@@ -196,8 +196,10 @@ struct LearnConfig {
   double clip = 0.2;                ///< paper: clip 0.2
   double gae_lambda = 0.95;         ///< paper: lambda 0.95 (gamma is reward.gamma, 0.9)
   double entropy_coef = 0.01;       ///< entropy bonus
-  double value_coef = 0.5;          ///< weight of the value loss
-  double max_grad_norm = 0.5;       ///< global gradient-norm clip
+  /// Entropy bonus while a pre-trained model is fine-tuned (docs/learning.md)
+  double fine_tune_entropy_coef = 0.003;
+  double value_coef = 0.5;     ///< weight of the value loss
+  double max_grad_norm = 0.5;  ///< global gradient-norm clip
   double target_kl = 0.02;  ///< an epoch whose approximate KL exceeds 1.5 x this stops the update
   /// Importance weights pi_prox / pi_behaviour of an episode that ran on an older policy are
   /// truncated at this (docs/learning.md, "The hand-off's lag").

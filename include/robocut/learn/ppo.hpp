@@ -172,10 +172,12 @@ class Ppo {
   std::int64_t episodes = 0;      ///< episodes trained on
   std::int64_t epochs_total = 0;  ///< epochs run (the learning-rate schedule's clock)
   /// Fine-tune from here: restart the learning-rate schedule, at `fine_tune_learning_rate`,
-  /// and the optimiser (a pre-trained model on a new food).
+  /// and the optimiser (a pre-trained model on a new food); the entropy bonus becomes
+  /// `fine_tune_entropy_coef`.
   void restart_schedule();
-  /// Whether this policy is being fine-tuned (its schedule runs from fine_tune_learning_rate);
-  /// stored in the model file, so a resumed fine-tuning keeps its rate.
+  /// Whether this policy is being fine-tuned (its schedule runs from fine_tune_learning_rate,
+  /// its bonus is fine_tune_entropy_coef); stored in the model file, so a resumed fine-tuning
+  /// keeps both.
   [[nodiscard]] bool fine_tuning() const noexcept { return fine_tuning_; }
   void set_fine_tuning(bool on) noexcept { fine_tuning_ = on; }
   [[nodiscard]] double learning_rate() const noexcept;
