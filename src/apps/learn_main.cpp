@@ -5,10 +5,12 @@
 
 #include <unistd.h>
 
+#include <cmath>
 #include <cstdio>
 #include <iostream>
 #include <memory>
 #include <sstream>
+#include <string>
 #include <vector>
 
 #include "exit_codes.hpp"
@@ -235,8 +237,9 @@ int main(int argc, char** argv) {
   auto* pt = app.add_subcommand(
       "pretrain",
       "Train seeded candidates from scratch and write the one to ship: of those whose last 3 "
-      "slices meet the convergence criterion with an R within 5 % of the best of them, the lowest "
-      "entropy");
+      "slices meet the convergence criterion with an R within " +
+          std::to_string(static_cast<int>(std::lround(eval::kPretrainRWithin * 100))) +
+          " % of the best of them, the lowest entropy");
   pt->add_option("--food", pre.food, "Food id (foods.toml)")->required();
   pt->add_option("--knife", pre.knife, "fruit or serrated")
       ->check(CLI::IsMember({"fruit", "serrated"}))

@@ -210,11 +210,7 @@ SequencerOutput Sequencer::rt_tick(const SequencerInput& in) noexcept {
           issued_ = true;
           ticks_in_phase_ = 1;
         } else if (motion_finished()) {
-          step_ = Step::kDescend;
-          issued_ = false;
-          contact_run_ = 0;
-          baseline_n_ = 0;
-          baseline_sum_ = 0;
+          begin_descent();  // ticks_in_phase_ runs on from the approach's start (the tare)
         }
       } else {  // descend slowly until the food pushes back
         out.cmd.kind = MotionCommand::kSpeedL;
@@ -389,11 +385,8 @@ SequencerOutput Sequencer::rt_tick(const SequencerInput& in) noexcept {
         // Straight into the descent, with a fresh baseline (after the tare this approach
         // starts): the last slice's was taken before the sensor drifted and before its re-zero.
         go(Phase::kApproach, Step::kDescend);
-        issued_ = false;
+        begin_descent();
         ticks_in_phase_ = 0;  // the tare is requested now (ControlStep, at the approach's start)
-        contact_run_ = 0;
-        baseline_n_ = 0;
-        baseline_sum_ = 0;
       }
       break;
 

@@ -180,6 +180,14 @@ class Sequencer {
     phase_ = p;
     step_ = s;
   }
+  /// Start looking for contact: a fresh free-air baseline and no contact run (every descent).
+  void begin_descent() noexcept {
+    step_ = Step::kDescend;
+    issued_ = false;
+    contact_run_ = 0;
+    baseline_n_ = 0;
+    baseline_sum_ = 0;
+  }
   /// A linear move that brings the down knife's edge to `edge` (base frame).
   MotionCommand move_edge_to(const double edge[3]) noexcept;
   MotionCommand move_tcp_to(const double tcp[3]) noexcept;
